@@ -1,0 +1,55 @@
+cmake_minimum_required(VERSION 3.18)
+project(GRANVIB VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(GRANVIB_WITH_LAMMPS "Build the LAMMPS package (libgranvib.so, lmp_granvib)" ON)
+option(GRANVIB_WITH_TESTS "Build the tests" ON)
+option(GRANVIB_WITH_BENCH "Build the benchmarks" ON)
+set(GRANVIB_SANITIZE "" CACHE STRING "Sanitizers, e.g. address;undefined (empty = off)")
+set(GRANVIB_LAMMPS_SOURCE "${CMAKE_BINARY_DIR}/lammps-src/tree" CACHE PATH
+    "Unpacked Debian LAMMPS source tree (internal headers); tools/setup.sh fetches it")
+
+# Common warnings and sanitizers for every project target
+add_library(granvib_options INTERFACE)
+target_compile_options(granvib_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+                                                 -Wno-unused-parameter)
+if(GRANVIB_SANITIZE)
+  string(REPLACE ";" "," _san "${GRANVIB_SANITIZE}")
+  target_compile_options(granvib_options INTERFACE -fsanitize=${_san} -fno-omit-frame-pointer
+                                                   -fno-sanitize-recover=all)
+  target_link_options(granvib_options INTERFACE -fsanitize=${_san})
+endif()
+
+# Physics shared by both engines: header only, no LAMMPS
+add_library(granvib_physics INTERFACE)
+target_include_directories(granvib_physics INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src/GRANVIB)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+
+if(GRANVIB_WITH_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tools/edmd/CMakeLists.txt)
+  add_subdirectory(tools/edmd)
+endif()
+if(GRANVIB_WITH_LAMMPS)
+  include(cmake/granvib_lammps.cmake)
+endif()
+
+if(GRANVIB_WITH_TESTS)
+  add_subdirectory(unittest)
+endif()
+if(GRANVIB_WITH_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()

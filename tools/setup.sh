@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# GRANVIB set-up: installs the Debian packages the project needs (idempotent, fast when done),
+# and fetches Debian's LAMMPS source package (for internal headers) into the build folder.
+# Usage: tools/setup.sh [BUILD_DIR]     (run as root on Debian bookworm)
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+build=${1:-$here/build}
+pkgs=(build-essential cmake pkg-config dpkg-dev
+      lammps liblammps-dev python3-lammps openmpi-bin libopenmpi-dev
+      libeigen3-dev libtoml11-dev libgtest-dev libgmock-dev
+      python3-pytest python3-numpy python3-matplotlib python3-tqdm)
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "ok installed" || missing+=("$p")
+done
+SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO=sudo
+# deb-src entry derived from the machine's own apt sources (no host is named here)
+srcfile=/etc/apt/sources.list.d/granvib-deb-src.sources
+need_update=0
+if [ ! -f "$srcfile" ]; then
+  tmp=$(mktemp)
+  for f in /etc/apt/sources.list.d/*.sources; do
+    [ -f "$f" ] || continue
+    case "$f" in *granvib*) continue ;; esac
+    # keep only stanzas of type deb whose components include main, rewrite their type
+    awk 'BEGIN{RS="";ORS="\n\n"} /(^|\n)Types:[^\n]*deb/ && /Components:[^\n]*main/ {
+           gsub(/(^|\n)#[^\n]*/, ""); sub(/Types:[^\n]*/, "Types: deb-src"); print }' "$f" >>"$tmp"
+  done
+  if [ -f /etc/apt/sources.list ]; then
+    grep -E '^deb ' /etc/apt/sources.list | sed 's/^deb /deb-src /' >/etc/apt/sources.list.d/granvib-deb-src.list || true
+  fi
+  if [ -s "$tmp" ]; then $SUDO cp "$tmp" "$srcfile"; fi
+  rm -f "$tmp"
+  need_update=1
+fi
+if [ ${#missing[@]} -gt 0 ] || [ $need_update -eq 1 ]; then
+  echo "[setup] installing: ${missing[*]:-(none; refreshing deb-src)}" >&2
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  [ ${#missing[@]} -eq 0 ] || $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+# LAMMPS source of the installed version (internal headers), unpacked under the build folder
+ver=$(dpkg-query -W -f='${source:Version}' lammps)
+srcdir=$build/lammps-src
+if [ ! -f "$srcdir/.version" ] || [ "$(cat "$srcdir/.version")" != "$ver" ]; then
+  echo "[setup] fetching Debian source of lammps $ver" >&2
+  rm -rf "$srcdir"; mkdir -p "$srcdir"
+  (cd "$srcdir" && apt-get source -qq --download-only "lammps=$ver" >/dev/null &&
+     dpkg-source -x --no-check ./*.dsc tree >/dev/null)
+  echo "$ver" >"$srcdir/.version"
+fi
+echo "[setup] ok (lammps $ver, source in $srcdir/tree)" >&2
+# Python: make `import granvib` work for Debian's /usr/bin/python3 (points at this checkout)
+pth=$(/usr/bin/python3 -c 'import sys; print(next(p for p in sys.path if p.startswith("/usr/local/lib/python3") and p.endswith("dist-packages")))')
+mkdir -p "$pth"
+if [ "$(cat "$pth/granvib.pth" 2>/dev/null)" != "$here/python" ]; then
+  echo "$here/python" | $SUDO tee "$pth/granvib.pth" >/dev/null
+fi

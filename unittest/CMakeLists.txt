@@ -1,0 +1,10 @@
+# Test tiers: label "unit" (fast, default CI suite) and "validation" (long runs, opt-in:
+# ctest -L validation). Each subdirectory registers its own tests.
+foreach(sub edmd lammps python)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
+    if(sub STREQUAL "lammps" AND NOT GRANVIB_WITH_LAMMPS)
+      continue()
+    endif()
+    add_subdirectory(${sub})
+  endif()
+endforeach()
