@@ -1,0 +1,239 @@
+"""`granvib`: one scene, two engines (doc/granvib-command.md).
+
+  granvib run SCENE.toml --engine hard|soft [--set section.key=value ...] [--np K] --out DIR
+  granvib show DIR
+  granvib compare DIR_A DIR_B [...] [--out PLOTDIR]
+  granvib sweep SWEEP.toml [--jobs K] [--dry-run] [--plot-only]
+  granvib plot DIR [--out PLOTDIR]
+  granvib tradeoff SCENE.toml [--tc ...] [--target 0.03] [--set ...] [--out DIR]
+  granvib keys                      (every scene key with its default, unit and range)
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+from . import results as res
+from . import scene as sc
+
+
+def _fmt(x, digits=6) -> str:
+    if x is None:
+        return "-"
+    if isinstance(x, (int,)) and not isinstance(x, bool):
+        return str(x)
+    try:
+        x = float(x)
+    except (TypeError, ValueError):
+        return str(x)
+    if math.isnan(x):
+        return "nan"
+    return f"{x:.{digits}g}"
+
+
+def _pm(v, e, digits=4) -> str:
+    v, e = res.num(v), res.num(e)
+    if math.isnan(e) or e == 0:
+        return _fmt(v, digits + 2)
+    return f"{v:.{digits}f} +- {e:.{digits}f}"
+
+
+def scene_line(scene: dict) -> str:
+    if not scene:
+        return "(no scene in summary)"
+    try:
+        s = scene
+        b = s["base"]
+        vb = 4 * b["amplitude"] * b["frequency"] if b.get("waveform", "sawtooth") == "sawtooth" \
+            else 2 * math.pi * b["amplitude"] * b["frequency"]
+        return (f"N = {s['system']['particles']}, R = {s['system']['radius']}, A = "
+                f"{b['amplitude']}, nu = {b['frequency']} (v_b = {vb:.4g}, {b.get('waveform')}), "
+                f"c = {s['particle']['restitution']}, c_w = {s['wall']['restitution']}, c_b = "
+                f"{b['restitution']}")
+    except (KeyError, TypeError):
+        return "(scene: " + ", ".join(str(k) for k in scene) + ")"
+
+
+def show_text(run_dir: str | Path) -> str:
+    s = res.read_summary(run_dir)
+    t = res.num(s.get("time"))
+    L = [f"run {run_dir}   engine: {s.get('engine', '?')}",
+         f"scene: {scene_line(s.get('scene') or {})}",
+         f"averaging time t = {_fmt(t)} sqrt(d/g)", "",
+         "energy ledger (rates, m g d per sqrt(d/g) time unit)",
+         f"  {'quantity':42s} {'rate':>14s} {'/ P_b':>10s}"]
+    Pb = res.num(s.get("P_b"))
+    for key, desc in (("P_b", "power from the base"),
+                      ("D_pp", "particle-particle"),
+                      ("D_pp_par", "particle-particle, parallel (z)"),
+                      ("D_pp_perp", "particle-particle, perp (x, y)"),
+                      ("D_pw", "particle-wall")):
+        v = res.num(s.get(key))
+        L.append(f"  {key + '  ' + desc:42s} {_fmt(v, 8):>14s} {_fmt(v / Pb if Pb else math.nan, 4):>10s}")
+    tot = sum(res.num(s.get(k)) for k in ("P_b", "D_pp", "D_pw"))
+    L.append(f"  {'P_b + D_pp + D_pw (steady: 0)':42s} {_fmt(tot, 4):>14s} "
+             f"{_fmt(tot / Pb if Pb else math.nan, 3):>10s}")
+    L.append(f"  {'delta_Phi, delta_K_par, delta_K_perp':42s} "
+             f"{_fmt(s.get('delta_Phi'), 5)}, {_fmt(s.get('delta_K_par'), 5)}, "
+             f"{_fmt(s.get('delta_K_perp'), 5)}  (energy, m g d)")
+    bal = s.get("balance") or {}
+    L.append(f"  balance residuals: parallel {_fmt(bal.get('par_residual'), 3)}, perpendicular "
+             f"{_fmt(bal.get('perp_residual'), 3)}"
+             + (f" (relative to {bal['relative_to']})" if bal.get("relative_to") else ""))
+    L.append("")
+    L.append(f"beta      = -D_pp_perp / D_pp_par = {_pm(s.get('beta'), s.get('beta_err'))}")
+    bw_err = s.get("beta_wall_err")
+    L.append(f"beta_wall = -D_pw / P_b           = {_pm(s.get('beta_wall'), bw_err)}")
+    T = s.get("T") or {}
+    if T:
+        L.append(f"T_x, T_y, T_z = {_fmt(T.get('x'), 5)}, {_fmt(T.get('y'), 5)}, "
+                 f"{_fmt(T.get('z'), 5)}  (m g d; T_z / T_x = "
+                 f"{_fmt(res.num(T.get('z')) / res.num(T.get('x')) if res.num(T.get('x')) else math.nan, 4)})")
+    if s.get("base_force_mean") is not None:
+        N = (s.get("scene") or {}).get("system", {}).get("particles")
+        L.append(f"mean base force = {_fmt(s['base_force_mean'], 6)}"
+                 + (f"  (N m g = {N})" if N else ""))
+    counts = s.get("counts") or {}
+    if counts:
+        L.append("counts: " + ", ".join(f"{k} {_fmt(v)}" for k, v in counts.items()))
+    perf = s.get("performance") or {}
+    if perf:
+        L.append("performance: " + ", ".join(f"{k} {_fmt(v, 4)}" for k, v in perf.items()))
+    if s.get("soft"):
+        so = s["soft"]
+        L.append(f"soft contacts: t_c = {_fmt(so.get('tc'))}, dt = {_fmt(so.get('dt'))}, "
+                 f"kn_pp = {_fmt(so.get('kn_pp'))}, kn_wall = {_fmt(so.get('kn_wall'))}, "
+                 f"kn_base = {_fmt(so.get('kn_base'))}, ranks {so.get('np')}")
+    return "\n".join(L)
+
+
+def cmd_run(a) -> int:
+    scene = sc.load(a.scene, a.set or [])
+    out = Path(a.out)
+    if a.np is not None:
+        scene["soft"]["np"] = a.np
+    if a.engine == "hard":
+        from . import hard
+        hard.run(scene, out, quiet=a.quiet, resume=a.resume)
+    else:
+        from . import soft
+        soft.run(scene, out, np_=a.np, progress=not a.quiet)
+    if not a.quiet:
+        print(f"wrote {out}/summary.json", file=sys.stderr)
+    return 0
+
+
+def cmd_show(a) -> int:
+    for i, d in enumerate(a.dirs):
+        if i:
+            print()
+        print(show_text(d))
+    return 0
+
+
+def cmd_compare(a) -> int:
+    from . import compare
+    print(compare.compare(a.dirs, out=a.out, plots=not a.no_plots))
+    return 0
+
+
+def cmd_sweep(a) -> int:
+    from . import sweep
+    return sweep.main(a)
+
+
+def cmd_plot(a) -> int:
+    from . import plot
+    files = plot.plot_run(a.dir, out=a.out)
+    for f in files:
+        print(f)
+    return 0
+
+
+def cmd_tradeoff(a) -> int:
+    from . import tradeoff
+    return tradeoff.main(a)
+
+
+def cmd_keys(a) -> int:
+    print(sc.describe())
+    return 0
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="granvib", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = p.add_subparsers(dest="cmd", required=True)
+
+    r = sub.add_parser("run", help="run one scene with the hard or the soft engine")
+    r.add_argument("scene")
+    r.add_argument("--engine", choices=("hard", "soft"), required=True)
+    r.add_argument("--set", action="append", metavar="section.key=value",
+                   help="override a scene key (repeatable)")
+    r.add_argument("--np", type=int, default=None, help="MPI ranks (soft engine)")
+    r.add_argument("--out", required=True, help="run directory")
+    r.add_argument("--quiet", action="store_true", help="no progress output")
+    r.add_argument("--resume", action="store_true",
+                   help="hard engine: continue from the checkpoint in --out")
+    r.set_defaults(func=cmd_run)
+
+    s = sub.add_parser("show", help="print the ledger, beta and counts of run directories")
+    s.add_argument("dirs", nargs="+")
+    s.set_defaults(func=cmd_show)
+
+    c = sub.add_parser("compare", help="side-by-side table and overlay plots of runs")
+    c.add_argument("dirs", nargs="+")
+    c.add_argument("--out", default=None, help="folder for the PNGs (default DIR_A/compare)")
+    c.add_argument("--no-plots", action="store_true")
+    c.set_defaults(func=cmd_compare)
+
+    w = sub.add_parser("sweep", help="run a parameter sweep (parallel, resumable)")
+    w.add_argument("sweep")
+    w.add_argument("--jobs", type=int, default=None, help="parallel points (default: cores/np)")
+    w.add_argument("--dry-run", action="store_true", help="list the points, write the Snakefile "
+                   "and points list, run nothing")
+    w.add_argument("--plot-only", action="store_true", help="only collect data and plot")
+    w.add_argument("--out", default=None, help="override the sweep's output folder")
+    w.add_argument("--set", action="append", metavar="section.key=value",
+                   help="extra override applied to every point (e.g. run.average=20)")
+    w.add_argument("--quiet", action="store_true")
+    w.set_defaults(func=cmd_sweep)
+
+    pl = sub.add_parser("plot", help="paper-style pictures of one run")
+    pl.add_argument("dir")
+    pl.add_argument("--out", default=None, help="folder for the PNGs (default DIR/plots)")
+    pl.set_defaults(func=cmd_plot)
+
+    t = sub.add_parser("tradeoff", help="soft engine at a ladder of contact times vs hard")
+    t.add_argument("scene")
+    t.add_argument("--tc", type=float, nargs="+", default=None,
+                   help="contact times (default: [soft] levels of potentials/ or 0.04 0.02 0.01 "
+                   "0.005)")
+    t.add_argument("--target", type=float, default=0.03, help="relative beta error target")
+    t.add_argument("--set", action="append", metavar="section.key=value")
+    t.add_argument("--np", type=int, default=1)
+    t.add_argument("--jobs", type=int, default=1, help="soft runs in parallel")
+    t.add_argument("--out", default=None, help="folder (default runs/tradeoff-<scene>)")
+    t.add_argument("--quiet", action="store_true")
+    t.set_defaults(func=cmd_tradeoff)
+
+    k = sub.add_parser("keys", help="list every scene key")
+    k.set_defaults(func=cmd_keys)
+    return p
+
+
+def main(argv=None) -> int:
+    a = parser().parse_args(argv)
+    try:
+        return a.func(a) or 0
+    except sc.SceneError as e:
+        print(f"granvib: scene error: {e}", file=sys.stderr)
+        return 2
+    except (RuntimeError, FileNotFoundError, ValueError) as e:
+        print(f"granvib {a.cmd}: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("granvib: interrupted", file=sys.stderr)
+        return 130
