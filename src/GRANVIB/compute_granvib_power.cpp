@@ -1,0 +1,359 @@
+/* ----------------------------------------------------------------------
+   GRANVIB package: compute granvib/power
+
+   For every overlapping pair (i,j) the gran/hooke normal contact force F_ij on
+   i is re-evaluated exactly as the pair style did (positions at t_n, the
+   velocities the force was computed with: v(t_n) - f dt/(2m), the half-step
+   velocity, on every step after the first; v itself at the setup step), and
+     P_par  = F_ij,z (v_i - v_j)_z,
+     P_perp = F_ij,x (v_i - v_j)_x + F_ij,y (v_i - v_j)_y
+   with full-step velocities v(t_n); half of each goes to i and half to j.
+   Ghost velocities are refreshed by one forward communication; per-atom
+   values on ghosts are summed back (newton on). Pairs of the list are counted
+   once on each side with newton off.
+
+   Pair styles: gran/hooke and gran/hooke/history whose tangential force
+   vanishes (xmu = 0, or gamma_t = 0 for gran/hooke, or kt = gamma_t = 0 for
+   gran/hooke/history); anything else is refused: its tangential force is
+   not re-evaluated here. Coefficients are read from the pair
+   (granvib_compat.h).
+------------------------------------------------------------------------- */
+
+#include "compute_granvib_power.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "error.h"
+#include "force.h"
+#include "granvib_compat.h"
+#include "memory.h"
+#include "neigh_list.h"
+#include "neighbor.h"
+#include "pair.h"
+#include "update.h"
+#include "utils.h"
+
+#include <cmath>
+#include <cstring>
+
+using namespace LAMMPS_NS;
+
+static constexpr double BIG = 1.0e300;
+static constexpr double MY_PI = 3.14159265358979323846;
+
+/* ---------------------------------------------------------------------- */
+
+ComputeGranvibPower::ComputeGranvibPower(LAMMPS *lmp_, int narg, char **arg) :
+    Compute(lmp_, narg, arg), list(nullptr), power(nullptr), vel(nullptr)
+{
+  if (narg != 3)
+    error->all(FLERR, "Compute granvib/power takes no arguments, got {}", narg - 3);
+  if (!atom->radius_flag || !atom->rmass_flag)
+    error->all(FLERR, "Compute granvib/power requires atom attributes radius and rmass "
+                      "(atom_style sphere)");
+
+  vector_flag = 1;
+  size_vector = 2;
+  extvector = 0;
+  peratom_flag = 1;
+  size_peratom_cols = 2;
+  comm_forward = 6;
+  comm_reverse = 2;
+
+  kn = gamman = 0.0;
+  limit_damping = 0;
+  freeze_group_bit = 0;
+  nmax = 0;
+  vector = new double[2];
+  vector[0] = vector[1] = 0.0;
+}
+
+/* ---------------------------------------------------------------------- */
+
+ComputeGranvibPower::~ComputeGranvibPower()
+{
+  memory->destroy(power);
+  memory->destroy(vel);
+  delete[] vector;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void ComputeGranvibPower::check_pair()
+{
+  if (force->pair == nullptr)
+    error->all(FLERR, "Compute granvib/power requires a pair style (gran/hooke)");
+  const char *ps = force->pair_style;
+  const bool hooke = (strcmp(ps, "gran/hooke") == 0);
+  const bool history = (strcmp(ps, "gran/hooke/history") == 0);
+  if (!hooke && !history)
+    error->all(FLERR,
+               "Compute granvib/power requires pair_style gran/hooke or gran/hooke/history, "
+               "got {} (its contact force is not re-evaluated here)",
+               ps);
+  auto c = granvib_compat::GranHookeAccess::get(force->pair);
+  bool tangential = (c.xmu > 0.0) && (c.gammat > 0.0 || (history && c.kt > 0.0));
+  if (tangential)
+    error->all(FLERR,
+               "Compute granvib/power supports only normal contact forces, but pair_style {} "
+               "has tangential forces (kt = {}, gamma_t = {}, xmu = {}); use xmu = 0 for "
+               "smooth spheres",
+               ps, c.kt, c.gammat, c.xmu);
+  kn = c.kn;
+  gamman = c.gamman;
+  limit_damping = c.limit_damping;
+  freeze_group_bit = c.freeze_group_bit;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void ComputeGranvibPower::init()
+{
+  check_pair();
+  if (comm->ghost_velocity == 0)
+    error->all(FLERR, "Compute granvib/power requires ghost atoms store velocity "
+                      "(comm_modify vel yes)");
+  if (utils::strmatch(update->integrate_style, "^respa"))
+    error->all(FLERR, "Compute granvib/power does not support run_style respa");
+
+  // timestep against the pair contact time (m_eff = m/2 of the lightest atom)
+
+  double mmin = BIG;
+  for (int i = 0; i < atom->nlocal; i++)
+    if (atom->rmass[i] < mmin) mmin = atom->rmass[i];
+  double mall;
+  MPI_Allreduce(&mmin, &mall, 1, MPI_DOUBLE, MPI_MIN, world);
+  if (mall < BIG && kn > 0.0) {
+    const double meff = 0.5 * mall;
+    const double w2 = kn / meff - 0.25 * gamman * gamman;
+    if (w2 <= 0.0)
+      error->all(FLERR,
+                 "Compute granvib/power: pair contact is overdamped (kn = {}, gamma_n = {}, "
+                 "m_eff = {}); no rebound",
+                 kn, gamman, meff);
+    const double tc = MY_PI / std::sqrt(w2);
+    const double dt = update->dt;
+    if (dt > tc / 5.0)
+      error->all(FLERR,
+                 "Compute granvib/power timestep {} exceeds t_c/5 = {} (pair contact time "
+                 "t_c = {} for kn = {}, gamma_n = {}, m_eff = {})",
+                 dt, tc / 5.0, tc, kn, gamman, meff);
+    else if (dt > tc / 20.0 && comm->me == 0)
+      error->warning(FLERR,
+                     "Compute granvib/power timestep {} exceeds t_c/20 = {} (pair contact "
+                     "time t_c = {} for kn = {}, gamma_n = {}, m_eff = {})",
+                     dt, tc / 20.0, tc, kn, gamman, meff);
+  }
+
+  granvib_compat::request_size_list(lmp, this, instance_me);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void ComputeGranvibPower::init_list(int /*id*/, NeighList *ptr)
+{
+  list = ptr;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void ComputeGranvibPower::compute_vector()
+{
+  invoked_vector = update->ntimestep;
+  evaluate(0);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void ComputeGranvibPower::compute_peratom()
+{
+  invoked_peratom = update->ntimestep;
+  evaluate(1);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void ComputeGranvibPower::evaluate(int peratom)
+{
+  const int nlocal = atom->nlocal;
+  const int nall = nlocal + atom->nghost;
+  if (atom->nmax > nmax) {
+    memory->destroy(power);
+    memory->destroy(vel);
+    nmax = atom->nmax;
+    memory->create(power, nmax, 2, "granvib/power:power");
+    memory->create(vel, nmax, 6, "granvib/power:vel");
+    array_atom = power;
+  }
+
+  double **x = atom->x;
+  double **v = atom->v;
+  double **f = atom->f;
+  double *radius = atom->radius;
+  double *rmass = atom->rmass;
+  int *mask = atom->mask;
+  const int newton_pair = force->newton_pair;
+
+  // velocities: full step and the one the pair force was computed with
+
+  const bool first = (update->setupflag || update->ntimestep == update->firststep);
+  const double dtf = 0.5 * update->dt * force->ftm2v;
+  for (int i = 0; i < nlocal; i++) {
+    const double s = first ? 0.0 : dtf / rmass[i];
+    for (int a = 0; a < 3; a++) {
+      vel[i][a] = v[i][a];
+      vel[i][3 + a] = v[i][a] - s * f[i][a];
+    }
+  }
+  granvib_compat::forward_comm(lmp, this);
+
+  if (peratom)
+    for (int i = 0; i < (newton_pair ? nall : nlocal); i++) power[i][0] = power[i][1] = 0.0;
+
+  double tot[2] = {0.0, 0.0};
+  const int inum = list->inum;
+  int *ilist = list->ilist;
+  int *numneigh = list->numneigh;
+  int **firstneigh = list->firstneigh;
+
+  for (int ii = 0; ii < inum; ii++) {
+    const int i = ilist[ii];
+    if (!(mask[i] & groupbit)) continue;
+    const double xtmp = x[i][0], ytmp = x[i][1], ztmp = x[i][2];
+    const double radi = radius[i];
+    int *jlist = firstneigh[i];
+    const int jnum = numneigh[i];
+    for (int jj = 0; jj < jnum; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      if (!(mask[j] & groupbit)) continue;
+      const double delx = xtmp - x[j][0];
+      const double dely = ytmp - x[j][1];
+      const double delz = ztmp - x[j][2];
+      const double rsq = delx * delx + dely * dely + delz * delz;
+      const double radsum = radi + radius[j];
+      if (rsq >= radsum * radsum) continue;
+
+      // the normal force of pair gran/hooke (same operations, same velocities)
+      const double r = sqrt(rsq);
+      const double rinv = 1.0 / r;
+      const double rsqinv = 1.0 / rsq;
+      const double vr1 = vel[i][3] - vel[j][3];
+      const double vr2 = vel[i][4] - vel[j][4];
+      const double vr3 = vel[i][5] - vel[j][5];
+      const double vnnr = vr1 * delx + vr2 * dely + vr3 * delz;
+      const double mi = rmass[i], mj = rmass[j];
+      double meff = mi * mj / (mi + mj);
+      if (mask[i] & freeze_group_bit) meff = mj;
+      if (mask[j] & freeze_group_bit) meff = mi;
+      const double damp = meff * gamman * vnnr * rsqinv;
+      double ccel = kn * (radsum - r) * rinv - damp;
+      if (limit_damping && (ccel < 0.0)) ccel = 0.0;
+
+      // power into the kinetic energy, by direction, with full-step velocities
+      const double ppar = delz * ccel * (vel[i][2] - vel[j][2]);
+      const double pperp =
+          delx * ccel * (vel[i][0] - vel[j][0]) + dely * ccel * (vel[i][1] - vel[j][1]);
+
+      const bool jown = (newton_pair || j < nlocal);
+      const double w = jown ? 1.0 : 0.5;
+      tot[0] += w * ppar;
+      tot[1] += w * pperp;
+      if (peratom) {
+        power[i][0] += 0.5 * ppar;
+        power[i][1] += 0.5 * pperp;
+        if (jown) {
+          power[j][0] += 0.5 * ppar;
+          power[j][1] += 0.5 * pperp;
+        }
+      }
+    }
+  }
+
+  if (peratom && newton_pair) granvib_compat::reverse_comm(lmp, this);
+  MPI_Allreduce(tot, vector, 2, MPI_DOUBLE, MPI_SUM, world);
+}
+
+/* ----------------------------------------------------------------------
+   pair elastic energy kn delta^2 / 2 on this rank (each pair once overall)
+------------------------------------------------------------------------- */
+
+double ComputeGranvibPower::elastic_local()
+{
+  double **x = atom->x;
+  double *radius = atom->radius;
+  int *mask = atom->mask;
+  const int nlocal = atom->nlocal;
+  const int newton_pair = force->newton_pair;
+  double e = 0.0;
+  for (int ii = 0; ii < list->inum; ii++) {
+    const int i = list->ilist[ii];
+    if (!(mask[i] & groupbit)) continue;
+    int *jlist = list->firstneigh[i];
+    for (int jj = 0; jj < list->numneigh[i]; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      if (!(mask[j] & groupbit)) continue;
+      const double delx = x[i][0] - x[j][0];
+      const double dely = x[i][1] - x[j][1];
+      const double delz = x[i][2] - x[j][2];
+      const double rsq = delx * delx + dely * dely + delz * delz;
+      const double radsum = radius[i] + radius[j];
+      if (rsq >= radsum * radsum) continue;
+      const double delta = radsum - sqrt(rsq);
+      e += ((newton_pair || j < nlocal) ? 0.5 : 0.25) * kn * delta * delta;
+    }
+  }
+  return e;
+}
+
+/* ---------------------------------------------------------------------- */
+
+int ComputeGranvibPower::pack_forward_comm(int n, int *list_, double *buf, int /*pbc_flag*/,
+                                           int * /*pbc*/)
+{
+  int m = 0;
+  for (int k = 0; k < n; k++) {
+    const int j = list_[k];
+    for (int a = 0; a < 6; a++) buf[m++] = vel[j][a];
+  }
+  return m;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void ComputeGranvibPower::unpack_forward_comm(int n, int first, double *buf)
+{
+  int m = 0;
+  for (int i = first; i < first + n; i++)
+    for (int a = 0; a < 6; a++) vel[i][a] = buf[m++];
+}
+
+/* ---------------------------------------------------------------------- */
+
+int ComputeGranvibPower::pack_reverse_comm(int n, int first, double *buf)
+{
+  int m = 0;
+  for (int i = first; i < first + n; i++) {
+    buf[m++] = power[i][0];
+    buf[m++] = power[i][1];
+  }
+  return m;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void ComputeGranvibPower::unpack_reverse_comm(int n, int *list_, double *buf)
+{
+  int m = 0;
+  for (int k = 0; k < n; k++) {
+    const int j = list_[k];
+    power[j][0] += buf[m++];
+    power[j][1] += buf[m++];
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+double ComputeGranvibPower::memory_usage()
+{
+  return (double) nmax * 8 * sizeof(double);
+}

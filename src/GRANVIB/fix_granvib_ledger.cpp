@@ -1,0 +1,423 @@
+/* ----------------------------------------------------------------------
+   GRANVIB package: fix granvib/ledger
+
+   Velocity Verlet (fix nve/sphere) gives, for every particle and direction,
+     K(t_N) - K(t_0) = sum_s W_s + (dt^2/8m) (|f_N|^2 - |f_0|^2)
+   with W_s = sum_n v(t_n + dt/2) . (f_s(t_n) + f_s(t_n+1)) dt/2 the work of
+   force source s. Rearranged, W_s = dt [P_0/2 + P_1 + ... + P_N/2] +
+   (dt^2/4m)(f_0.f_s,0 - f_N.f_s,N) with P_n = f_s(t_n).v(t_n); for gravity
+   W_g = -Delta Phi exactly. Hence
+     Delta K + Delta Phi - sum_{s != g} trapz(P_s) = C(t_N) - C(t_0),
+     C = sum_i (ftm2v dt^2 / m_i) (|f_i|^2/8 - f_i.(f_i - f_g,i)/4),
+   per direction, with only total and gravity forces at the two ends. The
+   residuals reported are what is left of this identity: round-off, unless a
+   force is acting that the ledger does not know about.
+
+   The pair power is f_pair . v per atom with f_pair = f - f_base - f_wall -
+   f_gravity (at end_of_step f holds the total force of the step); summed
+   over atoms this equals the sum over contacts of F_ij . (v_i - v_j), the
+   global vector of compute granvib/power.
+------------------------------------------------------------------------- */
+
+#include "fix_granvib_ledger.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "compute_granvib_power.h"
+#include "error.h"
+#include "fix_granvib_base.h"
+#include "fix_granvib_wall.h"
+#include "force.h"
+#include "granvib_compat.h"
+#include "modify.h"
+#include "update.h"
+#include "utils.h"
+
+#include <cmath>
+#include <cstring>
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+
+/* ---------------------------------------------------------------------- */
+
+FixGranvibLedger::FixGranvibLedger(LAMMPS *lmp_, int narg, char **arg) :
+    Fix(lmp_, narg, arg), base(nullptr), wall(nullptr), power(nullptr)
+{
+  int iarg = 3;
+  while (iarg < narg) {
+    if (iarg + 1 >= narg)
+      error->all(FLERR, "Fix granvib/ledger keyword {} needs a value", arg[iarg]);
+    if (strcmp(arg[iarg], "base") == 0)
+      id_base = arg[iarg + 1];
+    else if (strcmp(arg[iarg], "wall") == 0)
+      id_wall = arg[iarg + 1];
+    else if (strcmp(arg[iarg], "power") == 0)
+      id_power = arg[iarg + 1];
+    else
+      error->all(FLERR, "Unknown fix granvib/ledger keyword '{}'", arg[iarg]);
+    iarg += 2;
+  }
+  if (id_base.empty()) error->all(FLERR, "Fix granvib/ledger requires keyword base BASE-ID");
+  if (id_wall.empty()) error->all(FLERR, "Fix granvib/ledger requires keyword wall WALL-ID");
+  if (id_power.empty())
+    error->all(FLERR, "Fix granvib/ledger requires keyword power POWER-ID");
+  if (!atom->rmass_flag)
+    error->all(FLERR, "Fix granvib/ledger requires atom attribute rmass (atom_style sphere)");
+
+  resolve(false);
+
+  vector_flag = 1;
+  size_vector = NVALUES;
+  global_freq = 1;
+  extvector = 0;
+  restart_global = 1;
+  nevery = 1;
+
+  started = segment_open = 0;
+  t_ref = 0.0;
+  dt_ref = update->dt;
+  step_ref = update->ntimestep;
+  eb0 = ew0 = g0 = u0 = 0.0;
+  k0[0] = k0[1] = 0.0;
+  corr_closed[0] = corr_closed[1] = c_start[0] = c_start[1] = 0.0;
+  dt_seg = update->dt;
+  reduced_step = -1;
+  for (double &v : vector_all) v = 0.0;
+}
+
+/* ----------------------------------------------------------------------
+   find the base, wall and power styles; strict: also their order and groups
+------------------------------------------------------------------------- */
+
+void FixGranvibLedger::resolve(bool strict)
+{
+  Fix *fb = granvib_compat::fix_by_id(lmp, id_base);
+  if (!fb) error->all(FLERR, "Fix granvib/ledger: base fix ID {} does not exist", id_base);
+  if (strcmp(fb->style, "granvib/base") != 0)
+    error->all(FLERR, "Fix granvib/ledger: fix {} is of style {}, not granvib/base", id_base,
+               fb->style);
+  Fix *fw = granvib_compat::fix_by_id(lmp, id_wall);
+  if (!fw) error->all(FLERR, "Fix granvib/ledger: wall fix ID {} does not exist", id_wall);
+  if (strcmp(fw->style, "granvib/wall") != 0)
+    error->all(FLERR, "Fix granvib/ledger: fix {} is of style {}, not granvib/wall", id_wall,
+               fw->style);
+  Compute *cp = granvib_compat::compute_by_id(lmp, id_power);
+  if (!cp)
+    error->all(FLERR, "Fix granvib/ledger: power compute ID {} does not exist", id_power);
+  if (strcmp(cp->style, "granvib/power") != 0)
+    error->all(FLERR, "Fix granvib/ledger: compute {} is of style {}, not granvib/power",
+               id_power, cp->style);
+  base = static_cast<FixGranvibBase *>(fb);
+  wall = static_cast<FixGranvibWall *>(fw);
+  power = static_cast<ComputeGranvibPower *>(cp);
+
+  gravity.clear();
+  gvec.clear();
+  for (int i = 0; i < modify->nfix; i++) {
+    Fix *f = modify->fix[i];
+    if (strcmp(f->style, "gravity") == 0) {
+      int dim = 0;
+      auto *g = (double *) f->extract("gvec", dim);
+      if (!g) error->all(FLERR, "Fix granvib/ledger cannot read the vector of fix gravity {}", f->id);
+      gravity.push_back(f);
+      gvec.push_back(g);
+    }
+  }
+  if (!strict) return;
+
+  const int me = granvib_compat::fix_index(lmp, this);
+  if (granvib_compat::fix_index(lmp, fb) > me || granvib_compat::fix_index(lmp, fw) > me)
+    error->all(FLERR, "Fix granvib/ledger must be defined after fixes {} and {}", id_base,
+               id_wall);
+  for (auto *g : gravity)
+    if (granvib_compat::fix_index(lmp, g) > me)
+      error->all(FLERR, "Fix granvib/ledger must be defined after fix gravity {}", g->id);
+  if (fb->igroup != igroup || fw->igroup != igroup)
+    error->all(FLERR, "Fix granvib/ledger must use the same group as fixes {} and {}", id_base,
+               id_wall);
+  for (int i = 0; i < modify->nfix; i++) {
+    Fix *f = modify->fix[i];
+    if (f == this || f == fb || f == fw || strcmp(f->style, "gravity") == 0) continue;
+    if ((modify->fmask[i] & POST_FORCE) && comm->me == 0)
+      error->warning(FLERR,
+                     "Fix granvib/ledger: fix {} (style {}) may add forces; they are counted "
+                     "as pair work",
+                     f->id, f->style);
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixGranvibLedger::setmask()
+{
+  int mask = 0;
+  mask |= END_OF_STEP;
+  mask |= POST_RUN;
+  return mask;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixGranvibLedger::init()
+{
+  if (utils::strmatch(update->integrate_style, "^respa"))
+    error->all(FLERR, "Fix granvib/ledger does not support run_style respa");
+  resolve(true);
+  for (auto *g : gvec)
+    if (g[0] != 0.0 || g[1] != 0.0)
+      error->all(FLERR, "Fix granvib/ledger requires gravity along z, got ({}, {}, {})", g[0],
+                 g[1], g[2]);
+}
+
+/* ---------------------------------------------------------------------- */
+
+double FixGranvibLedger::elapsed() const
+{
+  return t_ref + (double) (update->ntimestep - step_ref) * dt_ref;
+}
+
+void FixGranvibLedger::reset_dt()
+{
+  t_ref = elapsed();
+  step_ref = update->ntimestep;
+  dt_ref = update->dt;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixGranvibLedger::gravity_force(int i, double *fg) const
+{
+  fg[0] = fg[1] = fg[2] = 0.0;
+  const int mi = atom->mask[i];
+  const double m = atom->rmass[i];
+  for (std::size_t k = 0; k < gravity.size(); k++)
+    if (mi & gravity[k]->groupbit)
+      for (int a = 0; a < 3; a++) fg[a] += m * gvec[k][a];
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixGranvibLedger::pp_power_local(double *p) const
+{
+  double **v = atom->v;
+  double **f = atom->f;
+  int *mask = atom->mask;
+  double ppar = 0.0, pperp = 0.0, fg[3];
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    gravity_force(i, fg);
+    ppar += (f[i][2] - fg[2]) * v[i][2];
+    pperp += f[i][0] * v[i][0] + f[i][1] * v[i][1];
+  }
+  p[0] = ppar - base->power_local();
+  p[1] = pperp - wall->power_local();
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixGranvibLedger::kinetic(double *k) const
+{
+  double **v = atom->v;
+  double *rmass = atom->rmass;
+  int *mask = atom->mask;
+  double loc[2] = {0.0, 0.0};
+  for (int i = 0; i < atom->nlocal; i++)
+    if (mask[i] & groupbit) {
+      loc[0] += rmass[i] * v[i][2] * v[i][2];
+      loc[1] += rmass[i] * (v[i][0] * v[i][0] + v[i][1] * v[i][1]);
+    }
+  MPI_Allreduce(loc, k, 2, MPI_DOUBLE, MPI_SUM, world);
+  k[0] *= 0.5 * force->mvv2e;
+  k[1] *= 0.5 * force->mvv2e;
+}
+
+/* ---------------------------------------------------------------------- */
+
+// sum_i f_g,i . x_i (gravity along z): Delta Phi = -(G - G0)
+double FixGranvibLedger::gravity_sum() const
+{
+  double **x = atom->x;
+  int *mask = atom->mask;
+  double loc = 0.0, all = 0.0, fg[3];
+  for (int i = 0; i < atom->nlocal; i++)
+    if (mask[i] & groupbit) {
+      gravity_force(i, fg);
+      loc += fg[2] * x[i][2];
+    }
+  MPI_Allreduce(&loc, &all, 1, MPI_DOUBLE, MPI_SUM, world);
+  return all;
+}
+
+/* ---------------------------------------------------------------------- */
+
+double FixGranvibLedger::elastic_all() const
+{
+  double loc = base->elastic_local() + wall->elastic_local() + power->elastic_local();
+  double all = 0.0;
+  MPI_Allreduce(&loc, &all, 1, MPI_DOUBLE, MPI_SUM, world);
+  return all;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixGranvibLedger::correction_now(double *c) const
+{
+  double **f = atom->f;
+  double *rmass = atom->rmass;
+  int *mask = atom->mask;
+  const double s = force->ftm2v * dt_seg * dt_seg;
+  double loc[2] = {0.0, 0.0}, fg[3];
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    gravity_force(i, fg);
+    const double w = s / rmass[i];
+    const double fz = f[i][2];
+    loc[0] += w * (0.125 * fz * fz - 0.25 * fz * (fz - fg[2]));
+    const double fx = f[i][0], fy = f[i][1];
+    loc[1] += w * (0.125 * (fx * fx + fy * fy) - 0.25 * (fx * (fx - fg[0]) + fy * (fy - fg[1])));
+  }
+  MPI_Allreduce(loc, c, 2, MPI_DOUBLE, MPI_SUM, world);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixGranvibLedger::setup(int /*vflag*/)
+{
+  // every force fix has done its setup (the ledger is defined after them): f = f(t_0)
+  reduced_step = -1;
+  dt_seg = update->dt;
+  if (!started) {
+    double loc[2] = {base->energy_local(), wall->energy_local()}, all[2];
+    MPI_Allreduce(loc, all, 2, MPI_DOUBLE, MPI_SUM, world);
+    eb0 = all[0];
+    ew0 = all[1];
+    kinetic(k0);
+    g0 = gravity_sum();
+    u0 = elastic_all();
+    t_ref = 0.0;
+    step_ref = update->ntimestep;
+    dt_ref = update->dt;
+    started = 1;
+  }
+  double p[2];
+  pp_power_local(p);
+  epp[0].start(p[0], update->dt);
+  epp[1].start(p[1], update->dt);
+  correction_now(c_start);
+  segment_open = 1;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixGranvibLedger::end_of_step()
+{
+  double p[2];
+  pp_power_local(p);
+  epp[0].add(p[0]);
+  epp[1].add(p[1]);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixGranvibLedger::post_run()
+{
+  if (!segment_open) return;
+  double c[2];
+  correction_now(c);
+  corr_closed[0] += c[0] - c_start[0];
+  corr_closed[1] += c[1] - c_start[1];
+  epp[0].close();
+  epp[1].close();
+  segment_open = 0;
+}
+
+/* ---------------------------------------------------------------------- */
+
+double FixGranvibLedger::compute_vector(int n)
+{
+  if (!started) return 0.0;
+  if (reduced_step != update->ntimestep) {
+    double loc[4] = {base->energy_local(), wall->energy_local(), epp[0].value(), epp[1].value()};
+    double all[4];
+    MPI_Allreduce(loc, all, 4, MPI_DOUBLE, MPI_SUM, world);
+    double k[2], c[2] = {0.0, 0.0};
+    kinetic(k);
+    if (segment_open) correction_now(c);
+    const double eb = all[0] - eb0, ew = all[1] - ew0;
+    const double dphi = -(gravity_sum() - g0);
+    const double corr_par = corr_closed[0] + (segment_open ? c[0] - c_start[0] : 0.0);
+    const double corr_perp = corr_closed[1] + (segment_open ? c[1] - c_start[1] : 0.0);
+    double *r = vector_all;
+    r[TIME] = elapsed();
+    r[EBASE] = eb;
+    r[EWALL] = ew;
+    r[EPP_PAR] = all[2];
+    r[EPP_PERP] = all[3];
+    r[DPHI] = dphi;
+    r[DK_PAR] = k[0] - k0[0];
+    r[DK_PERP] = k[1] - k0[1];
+    r[DELASTIC] = elastic_all() - u0;
+    r[RES_PAR] = r[DK_PAR] + dphi - eb - all[2] - corr_par;
+    r[RES_PERP] = r[DK_PERP] - ew - all[3] - corr_perp;
+    r[BETA] = (all[2] != 0.0) ? -all[3] / all[2] : 0.0;
+    r[BETA_WALL] = (eb != 0.0) ? -ew / eb : 0.0;
+    reduced_step = update->ntimestep;
+  }
+  return vector_all[n];
+}
+
+/* ----------------------------------------------------------------------
+   global state: start references, pair work, accumulated end-point terms
+------------------------------------------------------------------------- */
+
+void FixGranvibLedger::write_restart(FILE *fp)
+{
+  double loc[2] = {epp[0].value(), epp[1].value()}, all[2];
+  MPI_Allreduce(loc, all, 2, MPI_DOUBLE, MPI_SUM, world);
+  double c[2] = {0.0, 0.0};
+  if (segment_open) correction_now(c);
+  double list[13];
+  int n = 0;
+  list[n++] = started;
+  list[n++] = elapsed();
+  list[n++] = eb0;
+  list[n++] = ew0;
+  list[n++] = k0[0];
+  list[n++] = k0[1];
+  list[n++] = g0;
+  list[n++] = u0;
+  list[n++] = corr_closed[0] + (segment_open ? c[0] - c_start[0] : 0.0);
+  list[n++] = corr_closed[1] + (segment_open ? c[1] - c_start[1] : 0.0);
+  list[n++] = all[0];
+  list[n++] = all[1];
+  if (comm->me == 0) {
+    int size = n * sizeof(double);
+    fwrite(&size, sizeof(int), 1, fp);
+    fwrite(list, sizeof(double), n, fp);
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixGranvibLedger::restart(char *buf)
+{
+  auto *list = (double *) buf;
+  int n = 0;
+  started = (int) list[n++];
+  t_ref = list[n++];
+  step_ref = update->ntimestep;
+  dt_ref = update->dt;
+  eb0 = list[n++];
+  ew0 = list[n++];
+  k0[0] = list[n++];
+  k0[1] = list[n++];
+  g0 = list[n++];
+  u0 = list[n++];
+  corr_closed[0] = list[n++];
+  corr_closed[1] = list[n++];
+  const double e0 = list[n++], e1 = list[n++];
+  epp[0].set(comm->me == 0 ? e0 : 0.0);
+  epp[1].set(comm->me == 0 ? e1 : 0.0);
+  segment_open = 0;
+}

@@ -1,0 +1,77 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   GRANVIB package: energy ledger of a vibrofluidized bed (base, wall, pair
+   contacts by direction, gravity, kinetic energy by direction) that closes
+   to round-off under velocity Verlet.
+------------------------------------------------------------------------- */
+
+#ifdef FIX_CLASS
+// clang-format off
+FixStyle(granvib/ledger,FixGranvibLedger);
+// clang-format on
+#else
+
+#ifndef LMP_FIX_GRANVIB_LEDGER_H
+#define LMP_FIX_GRANVIB_LEDGER_H
+
+#include "fix.h"
+#include "granvib_tally.h"
+
+#include <string>
+#include <vector>
+
+namespace LAMMPS_NS {
+
+class FixGranvibLedger : public Fix {
+ public:
+  FixGranvibLedger(class LAMMPS *, int, char **);
+  int setmask() override;
+  void init() override;
+  void setup(int) override;
+  void end_of_step() override;
+  void post_run() override;
+  void reset_dt() override;
+  double compute_vector(int) override;
+  void write_restart(FILE *) override;
+  void restart(char *) override;
+
+  enum {
+    TIME, EBASE, EWALL, EPP_PAR, EPP_PERP, DPHI, DK_PAR, DK_PERP, DELASTIC,
+    RES_PAR, RES_PERP, BETA, BETA_WALL, NVALUES
+  };
+
+ private:
+  std::string id_base, id_wall, id_power;
+  class FixGranvibBase *base;
+  class FixGranvibWall *wall;
+  class ComputeGranvibPower *power;
+  std::vector<class Fix *> gravity;
+  std::vector<double *> gvec;
+
+  int started, segment_open;
+  double t_ref, dt_ref;
+  bigint step_ref;
+
+  // reference values at the start (global)
+  double eb0, ew0, k0[2], g0, u0;
+  // end-point corrections of the Verlet identity (global)
+  double corr_closed[2], c_start[2], dt_seg;
+  // pair work on this rank
+  granvib_tally::Trapezoid epp[2];
+
+  bigint reduced_step;
+  double vector_all[NVALUES];
+
+  void resolve(bool strict);
+  double elapsed() const;
+  void pp_power_local(double *p) const;
+  void kinetic(double *k) const;
+  double gravity_sum() const;
+  double elastic_all() const;
+  void correction_now(double *c) const;
+  void gravity_force(int i, double *fg) const;
+};
+
+}    // namespace LAMMPS_NS
+
+#endif
+#endif
