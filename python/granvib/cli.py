@@ -198,6 +198,8 @@ def parser() -> argparse.ArgumentParser:
     w.add_argument("--out", default=None, help="override the sweep's output folder")
     w.add_argument("--set", action="append", metavar="section.key=value",
                    help="extra override applied to every point (e.g. run.average=20)")
+    w.add_argument("--vary", action="append", metavar="section.key=v1,v2,...",
+                   help="replace the values of one varied key (e.g. system.particles=700,2100)")
     w.add_argument("--quiet", action="store_true")
     w.set_defaults(func=cmd_sweep)
 

@@ -1,0 +1,149 @@
+"""`granvib compare DIR_A DIR_B [...]`: side-by-side ledger and beta (with errors), profile
+differences against the first run, and overlay plots of D_par(z), D_perp(z), T_alpha(z), eta(z).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from . import results as res
+
+ROWS = [("engine", "engine"), ("time", "t"), ("P_b", "P_b"), ("D_pp", "D_pp"),
+        ("D_pp_par", "D_pp_par"), ("D_pp_perp", "D_pp_perp"), ("D_pw", "D_pw"),
+        ("beta", "beta"), ("beta_wall", "beta_wall"), ("balance.par_residual", "par residual"),
+        ("balance.perp_residual", "perp residual"), ("T.x", "T_x"), ("T.z", "T_z"),
+        ("performance.wall_seconds", "wall s")]
+
+
+def _get(s: dict, dotted: str):
+    cur = s
+    for k in dotted.split("."):
+        if not isinstance(cur, dict) or k not in cur:
+            return None
+        cur = cur[k]
+    return cur
+
+
+def _cell(x, e=None) -> str:
+    if x is None:
+        return "-"
+    if isinstance(x, str):
+        return x
+    x = res.num(x)
+    if e is not None and not math.isnan(res.num(e)):
+        return f"{x:.4f}+-{res.num(e):.4f}"
+    return f"{x:.6g}"
+
+
+def profile_diff(a: dict, b: dict, q: str) -> dict:
+    """b - a for column q of two profiles_z tables on a's z grid (b interpolated), over the
+    common z range where both are finite. rms_rel: RMS difference / max |a|;
+    chi2: mean of (diff / combined error)^2 where both have q_err; within2: fraction within
+    2 sigma."""
+    if a is None or b is None or q not in a or q not in b:
+        return {}
+    za, ya = a["z"], a[q]
+    zb, yb = b["z"], b[q]
+    lo, hi = max(za.min(), zb.min()), min(za.max(), zb.max())
+    m = (za >= lo) & (za <= hi) & np.isfinite(ya)
+    okb = np.isfinite(yb)
+    if m.sum() < 2 or okb.sum() < 2:
+        return {}
+    yb_i = np.interp(za[m], zb[okb], yb[okb])
+    d = yb_i - ya[m]
+    scale = np.nanmax(np.abs(ya[m])) or 1.0
+    out = {"max_abs": float(np.nanmax(np.abs(d))), "rms_rel": float(np.sqrt(np.nanmean(d ** 2))
+                                                                    / scale),
+           "scale": float(scale)}
+    ea, eb = a.get(q + "_err"), b.get(q + "_err")
+    if ea is not None or eb is not None:
+        ea_m = ea[m] if ea is not None else 0.0
+        eb_i = np.interp(za[m], zb[okb], eb[okb]) if eb is not None else 0.0
+        sig = np.sqrt(np.asarray(ea_m) ** 2 + np.asarray(eb_i) ** 2)
+        w = (sig > 0) & np.isfinite(sig) & (np.abs(ya[m]) > 1e-3 * scale)
+        if w.any():
+            x = d[w] / sig[w]
+            out["chi2"] = float(np.mean(x ** 2))
+            out["within2"] = float(np.mean(np.abs(x) <= 2))
+            out["nbins"] = int(w.sum())
+    return out
+
+
+def compare(dirs, out=None, plots=True) -> str:
+    runs = [res.load_run(d) for d in dirs]
+    names = [Path(d).name for d in dirs]
+    w = max(14, *(len(n) for n in names)) + 2
+    L = [f"{'':16s}" + "".join(f"{n:>{w}s}" for n in names)]
+    for key, lab in ROWS:
+        cells = []
+        for r in runs:
+            s = r["summary"]
+            v = _get(s, key)
+            e = s.get("beta_err") if key == "beta" else s.get("beta_wall_err") \
+                if key == "beta_wall" else None
+            cells.append(_cell(v, e))
+        L.append(f"{lab:16s}" + "".join(f"{c:>{w}s}" for c in cells))
+    a = runs[0]["summary"]
+    L.append("")
+    L.append(f"against {names[0]}:")
+    for r, n in zip(runs[1:], names[1:]):
+        s = r["summary"]
+        ba, bb = res.num(a.get("beta")), res.num(s.get("beta"))
+        ea, eb = res.num(a.get("beta_err"), 0), res.num(s.get("beta_err"), 0)
+        sig = math.sqrt((0 if math.isnan(ea) else ea) ** 2 + (0 if math.isnan(eb) else eb) ** 2)
+        rel = (bb - ba) / ba if ba else math.nan
+        L.append(f"  {n}: beta {bb - ba:+.4f} ({100 * rel:+.2f} %"
+                 + (f", {(bb - ba) / sig:+.2f} sigma" if sig > 0 else "") + ")")
+        for q in ("D_pp_par", "D_pp_perp", "T_x", "T_z", "eta"):
+            d = profile_diff(runs[0]["z"], r["z"], q)
+            if not d:
+                continue
+            txt = f"    {q + '(z)':12s} max|diff| {d['max_abs']:.4g}  rms/max|A| {d['rms_rel']:.3f}"
+            if "chi2" in d:
+                txt += f"  chi2/bin {d['chi2']:.2f}  within 2 sigma {100 * d['within2']:.0f} % " \
+                       f"of {d['nbins']} bins"
+            L.append(txt)
+    if plots:
+        files = overlay(runs, names, out or Path(dirs[0]) / "compare")
+        L.append("")
+        L.append("plots: " + ", ".join(str(f) for f in files))
+    return "\n".join(L)
+
+
+def overlay(runs, names, out) -> list[Path]:
+    from . import plot
+    plt = plot.plt
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7.5))
+    panels = [("D_pp_par", axes[0, 0]), ("D_pp_perp", axes[0, 1]), ("T", axes[1, 0]),
+              ("eta", axes[1, 1])]
+    ztop = None
+    for i, (r, n) in enumerate(zip(runs, names)):
+        zp = r["z"]
+        if zp is None:
+            continue
+        zt = plot._ztop(zp)
+        ztop = max(ztop or 0, zt or 0) or None
+        c = f"C{i % 10}"
+        for q, ax in panels:
+            if q == "T":
+                plot._line(ax, zp, "T_x", c, f"{n} T_x", ls="--")
+                plot._line(ax, zp, "T_z", c, f"{n} T_z")
+            else:
+                plot._line(ax, zp, q, c, n)
+    for q, ax in panels:
+        ax.set_xlabel("z")
+        ax.set_ylabel({"T": "T_alpha(z)", "eta": "eta(z)"}.get(q, q + "(z)"))
+        if ztop:
+            ax.set_xlim(0, ztop)
+        if q.startswith("D"):
+            ax.axhline(0, color="k", lw=0.5)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    f = out / "compare_profiles.png"
+    fig.savefig(f, dpi=110)
+    plt.close(fig)
+    return [f]

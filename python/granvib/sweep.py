@@ -1,0 +1,383 @@
+"""`granvib sweep SWEEP.toml`: any scene keys over lists, cartesian or zipped, run in parallel on
+the local cores, resumable, plus a Snakefile and a points list for a workflow engine or a batch
+system (doc/granvib-command.md).
+
+Sweep file (paths relative to the sweep file, except `out`, relative to the current folder):
+
+    [sweep]
+    name   = "beta_vs_vb"
+    scene  = "../scenes/headline.toml"
+    engine = "hard"              # hard | soft
+    mode   = "cartesian"         # cartesian | zip
+    out    = "runs/paper/beta_vs_vb"   # default runs/sweeps/<name>
+    np     = 1                   # MPI ranks per soft point
+    jobs   = 0                   # parallel points, 0 = cores / np
+    [set]                        # fixed overrides for every point
+    "run.average" = 200.0
+    [vary]                       # key = list (or nested: [vary.system] particles = [...])
+    "system.particles" = [700, 1400]
+    "base.frequency"   = [0.565, 1.13]
+    [figure]                     # optional: what to draw from the points
+    kind   = "beta"              # beta | profiles | maps
+    x      = "v_b"               # a varied key, or v_b (= 4 A nu)
+    series = "system.particles"
+    file   = "figures/beta_vs_vb.png"
+    data   = "data/beta_vs_vb.csv"
+
+Each point is `granvib run SCENE --engine E --set k=v ... --out OUT/<point>.partial`, renamed to
+OUT/<point> when it finished (a point is done when OUT/<point>/summary.json exists; done points
+are never run again; a stale .partial folder is removed and the point rerun).
+"""
+from __future__ import annotations
+
+import csv
+import itertools
+import json
+import math
+import os
+import shlex
+import shutil
+import subprocess
+import sys
+import tomllib
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from pathlib import Path
+
+from . import results as res
+from . import scene as sc
+
+
+class SweepError(ValueError):
+    pass
+
+
+SWEEP_KEYS = {"name", "scene", "engine", "mode", "out", "np", "jobs", "description"}
+FIGURE_KEYS = {"kind", "x", "series", "file", "data", "xlabel", "title", "xscale", "select",
+               "zmax"}
+
+
+def _flatten(d: dict, prefix="") -> dict:
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flatten(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def load(path, extra_set=(), vary_override=()) -> dict:
+    path = Path(path)
+    try:
+        with open(path, "rb") as f:
+            raw = tomllib.load(f)
+    except FileNotFoundError:
+        raise SweepError(f"{path}: no such sweep file") from None
+    except tomllib.TOMLDecodeError as e:
+        raise SweepError(f"{path}: not valid TOML: {e}") from None
+    for sec in raw:
+        if sec not in ("sweep", "set", "vary", "figure"):
+            raise SweepError(f"{path}: unknown section [{sec}] (sweep, set, vary, figure)")
+    sw = raw.get("sweep", {})
+    for k in sw:
+        if k not in SWEEP_KEYS:
+            raise SweepError(f"{path}: unknown key sweep.{k} (known: {', '.join(sorted(SWEEP_KEYS))})")
+    fig = raw.get("figure", {})
+    for k in fig:
+        if k not in FIGURE_KEYS:
+            raise SweepError(f"{path}: unknown key figure.{k} "
+                             f"(known: {', '.join(sorted(FIGURE_KEYS))})")
+    if "scene" not in sw:
+        raise SweepError(f"{path}: sweep.scene is required")
+    name = sw.get("name", path.stem)
+    engine = sw.get("engine", "hard")
+    if engine not in ("hard", "soft"):
+        raise SweepError(f"{path}: sweep.engine = {engine!r}: must be hard or soft")
+    mode = sw.get("mode", "cartesian")
+    if mode not in ("cartesian", "zip"):
+        raise SweepError(f"{path}: sweep.mode = {mode!r}: must be cartesian or zip")
+    fixed = _flatten(raw.get("set", {}))
+    for t in extra_set:
+        s_, k_, v_ = sc.parse_override(t)
+        fixed[f"{s_}.{k_}"] = v_
+    vary = _flatten(raw.get("vary", {}))
+    for t in vary_override:
+        if "=" not in t:
+            raise SweepError(f"--vary {t!r}: expected section.key=v1,v2,...")
+        k_, vals = t.split("=", 1)
+        vary[k_.strip()] = [sc.parse_override(f"{k_.strip()}={v}")[2] for v in vals.split(",")]
+    for k, v in vary.items():
+        if not isinstance(v, list) or not v:
+            raise SweepError(f"{path}: vary.{k} = {v!r}: expected a non-empty list")
+        if k.count(".") != 1:
+            raise SweepError(f"{path}: vary.{k}: key must be section.key")
+    if mode == "zip" and len({len(v) for v in vary.values()}) > 1:
+        raise SweepError(f"{path}: mode zip needs lists of equal length: "
+                         + ", ".join(f"{k} ({len(v)})" for k, v in vary.items()))
+    scene_path = (path.parent / sw["scene"]).resolve()
+    out = Path(sw.get("out", f"runs/sweeps/{name}"))
+    return {"path": path.resolve(), "name": name, "scene": scene_path, "engine": engine,
+            "mode": mode, "out": out, "np": int(sw.get("np", 1)), "jobs": int(sw.get("jobs", 0)),
+            "set": fixed, "vary": vary, "figure": fig, "description": sw.get("description", "")}
+
+
+def _val(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return v
+    return repr(v) if isinstance(v, float) else str(v)
+
+
+def _tag(v) -> str:
+    return _val(v).replace("/", "_").replace(" ", "_")
+
+
+def points(sw: dict) -> list[dict]:
+    """Expand the sweep into points: [{'name', 'values' {key: v}, 'sets' [k=v, ...]}]."""
+    keys = list(sw["vary"])
+    lists = [sw["vary"][k] for k in keys]
+    combos = list(zip(*lists)) if sw["mode"] == "zip" else list(itertools.product(*lists))
+    if not keys:
+        combos = [()]
+    pts = []
+    width = max(3, len(str(len(combos) - 1)))
+    for i, combo in enumerate(combos):
+        values = dict(zip(keys, combo))
+        tag = "_".join(f"{k.split('.')[-1]}-{_tag(v)}" for k, v in values.items())
+        name = f"p{i:0{width}d}" + (f"_{tag}" if tag else "")
+        sets = [f"{k}={_val(v)}" for k, v in sw["set"].items()]
+        sets += [f"{k}={_val(v)}" for k, v in values.items()]
+        pts.append({"name": name, "values": values, "sets": sets})
+    return pts
+
+
+def validate_points(sw: dict, pts: list[dict]) -> None:
+    """Every point's scene must load (fails early, naming the key)."""
+    for p in pts:
+        try:
+            sc.load(sw["scene"], p["sets"])
+        except sc.SceneError as e:
+            raise SweepError(f"{sw['path']}: point {p['name']}: {e}") from None
+
+
+def point_command(sw: dict, p: dict, out_dir: str, launcher: str | None = None) -> list[str]:
+    exe = shlex.split(launcher) if launcher else [sys.executable, "-m", "granvib"]
+    cmd = exe + ["run", str(sw["scene"]), "--engine", sw["engine"], "--out", out_dir, "--quiet"]
+    for s in p["sets"]:
+        cmd += ["--set", s]
+    if sw["engine"] == "soft":
+        cmd += ["--np", str(sw["np"])]
+    return cmd
+
+
+def is_done(out: Path, p: dict) -> bool:
+    return (out / p["name"] / "summary.json").exists()
+
+
+def run_point(sw: dict, p: dict, out: Path) -> tuple[str, int, str]:
+    final = out / p["name"]
+    tmp = out / (p["name"] + ".partial")
+    if is_done(out, p):
+        return p["name"], 0, "done before"
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    if final.exists():          # a folder without summary.json: an unfinished earlier run
+        shutil.rmtree(final)
+    tmp.mkdir(parents=True)
+    cmd = point_command(sw, p, str(tmp))
+    env = dict(os.environ)
+    from . import repo_root
+    env["PYTHONPATH"] = str(repo_root() / "python") + (
+        os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+    with open(out / (p["name"] + ".log"), "w") as log:
+        log.write(" ".join(shlex.quote(c) for c in cmd) + "\n")
+        log.flush()
+        rc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, env=env).returncode
+    if rc == 0 and (tmp / "summary.json").exists():
+        os.replace(tmp, final)
+        return p["name"], 0, "ran"
+    return p["name"], rc or 1, f"failed (see {out / (p['name'] + '.log')})"
+
+
+def write_workflow(sw: dict, pts: list[dict], out: Path) -> None:
+    """points.tsv (name, --set list), commands.txt (one shell command per point, for a batch
+    array job) and a Snakefile (snakemake -s OUT/Snakefile -d OUT -j K)."""
+    out.mkdir(parents=True, exist_ok=True)
+    from . import repo_root
+    launcher = str(repo_root() / "tools" / "granvib")
+    with open(out / "points.tsv", "w") as f:
+        f.write("# name\tsets (section.key=value ...)\n")
+        for p in pts:
+            f.write(p["name"] + "\t" + " ".join(p["sets"]) + "\n")
+    with open(out / "commands.txt", "w") as f:
+        for p in pts:
+            tmp = str((out / (p["name"] + ".partial")).resolve())
+            fin = str((out / p["name"]).resolve())
+            cmd = point_command(sw, p, tmp, launcher)
+            f.write(f"test -f {shlex.quote(fin)}/summary.json || {{ rm -rf {shlex.quote(tmp)} && "
+                    + " ".join(shlex.quote(c) for c in cmd)
+                    + f" && mv {shlex.quote(tmp)} {shlex.quote(fin)}; }}\n")
+    pt = {p["name"]: p["sets"] for p in pts}
+    threads = sw["np"] if sw["engine"] == "soft" else 1
+    snake = f'''# Generated by `granvib sweep {sw["path"]}`; run the same points with Snakemake:
+#   snakemake -s {out}/Snakefile -d {out} -j 2                 (local cores)
+#   snakemake -s {out}/Snakefile -d {out} -j 100 --executor slurm   (or --cluster "sbatch ...")
+# Each point is written to <name>.partial and renamed when complete, as `granvib sweep` does.
+POINTS = {json.dumps(pt, indent=4)}
+GRANVIB = {launcher!r}
+SCENE = {str(sw["scene"])!r}
+
+rule all:
+    input: expand("{{p}}/summary.json", p=POINTS)
+
+rule point:
+    output: "{{p}}/summary.json"
+    threads: {threads}
+    params: sets=lambda w: " ".join("--set " + s for s in POINTS[w.p])
+    shell:
+        "rm -rf {{wildcards.p}}.partial && "
+        "{{GRANVIB}} run {{SCENE}} --engine {sw["engine"]} {{params.sets}}"
+        "{" --np " + str(sw["np"]) if sw["engine"] == "soft" else ""} "
+        "--out {{wildcards.p}}.partial --quiet && "
+        "rm -rf {{wildcards.p}} && mv {{wildcards.p}}.partial {{wildcards.p}}"
+'''
+    (out / "Snakefile").write_text(snake)
+
+
+def collect(sw: dict, pts: list[dict], out: Path) -> list[dict]:
+    rows = []
+    for p in pts:
+        d = out / p["name"]
+        if not (d / "summary.json").exists():
+            continue
+        s = res.read_summary(d)
+        scene = sc.load(sw["scene"], p["sets"])
+        row = {"point": p["name"], **p["values"], "v_b": sc.base_speed(scene)}
+        for k in ("beta", "beta_err", "beta_wall", "P_b", "D_pp", "D_pp_par", "D_pp_perp",
+                  "D_pw", "time"):
+            row[k] = s.get(k)
+        row["T_x"] = (s.get("T") or {}).get("x")
+        row["T_z"] = (s.get("T") or {}).get("z")
+        row["wall_seconds"] = (s.get("performance") or {}).get("wall_seconds")
+        row["engine"] = s.get("engine")
+        rows.append(row)
+    return rows
+
+
+def write_csv(rows: list[dict], path: Path, comment: str = "") -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if not rows:
+        return
+    keys = list(rows[0])
+    with open(path, "w", newline="") as f:
+        if comment:
+            for line in comment.splitlines():
+                f.write(f"# {line}\n")
+        w = csv.DictWriter(f, fieldnames=keys)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: r.get(k) for k in keys})
+
+
+def make_figure(sw: dict, pts: list[dict], rows: list[dict], out: Path) -> list[Path]:
+    from . import plot
+    fig = sw["figure"]
+    if not fig:
+        return []
+    base = sw["path"].parent
+    kind = fig.get("kind", "beta")
+    fpath = base / fig.get("file", f"figures/{sw['name']}.png")
+    fpath.parent.mkdir(parents=True, exist_ok=True)
+    overrides = " ".join(f"{k}={_val(v)}" for k, v in sw["set"].items())
+    title = fig.get("title", sw["name"]) + (f"\n[{overrides}]" if overrides else "")
+    made = []
+    if fig.get("data"):
+        write_csv(rows, base / fig["data"],
+                  f"granvib sweep {sw['path'].name}: {len(rows)} of {len(pts)} points"
+                  + (f"; overrides {overrides}" if overrides else ""))
+    if kind == "beta":
+        x = fig.get("x", next(iter(sw["vary"]), "v_b"))
+        made.append(plot.beta_figure(rows, x, fig.get("series"), fpath,
+                                     xlabel=fig.get("xlabel"), title=title,
+                                     xscale=fig.get("xscale", "linear")))
+    elif kind == "profiles":
+        series = fig.get("series", next(iter(sw["vary"])))
+        runs = []
+        for p in pts:
+            if (out / p["name"] / "summary.json").exists():
+                lab = f"{series.split('.')[-1]} = {_val(p['values'].get(series))}"
+                runs.append((lab, out / p["name"]))
+        made.append(plot.profile_figure(runs, fpath, title=title, zmax=fig.get("zmax")))
+        if fig.get("data"):
+            dd = base / Path(fig["data"]).with_suffix("")
+            dd.mkdir(parents=True, exist_ok=True)
+            for p in pts:
+                src = out / p["name"] / "profiles_z.csv"
+                if src.exists():
+                    shutil.copyfile(src, dd / f"{p['name']}.csv")
+    elif kind == "maps":
+        for p in pts:
+            d = out / p["name"]
+            if (d / "summary.json").exists():
+                files = plot.plot_run(d, out=d / "plots")
+                for f in files:
+                    dst = fpath.with_name(f"{fpath.stem}_{p['name']}_{f.name}")
+                    shutil.copyfile(f, dst)
+                    made.append(dst)
+                if fig.get("data"):
+                    dd = base / Path(fig["data"]).with_suffix("")
+                    dd.mkdir(parents=True, exist_ok=True)
+                    for n in ("profiles_rz.csv", "profiles_z.csv", "summary.json"):
+                        if (d / n).exists():
+                            shutil.copyfile(d / n, dd / f"{p['name']}_{n}")
+    else:
+        raise SweepError(f"{sw['path']}: figure.kind = {kind!r}: must be beta, profiles or maps")
+    return made
+
+
+def main(a) -> int:
+    sw = load(a.sweep, extra_set=a.set or [], vary_override=getattr(a, "vary", None) or [])
+    if a.out:
+        sw["out"] = Path(a.out)
+    out = sw["out"]
+    pts = points(sw)
+    validate_points(sw, pts)
+    write_workflow(sw, pts, out)
+    todo = [p for p in pts if not is_done(out, p)]
+    print(f"sweep {sw['name']}: {len(pts)} points ({len(pts) - len(todo)} done), engine "
+          f"{sw['engine']}, out {out}", file=sys.stderr)
+    if a.dry_run:
+        for p in pts:
+            print(("done  " if is_done(out, p) else "todo  ") + p["name"] + "  " + " ".join(p["sets"]))
+        print(f"workflow files: {out}/points.tsv, {out}/commands.txt, {out}/Snakefile")
+        return 0
+    failed = []
+    if todo and not a.plot_only:
+        ncores = os.cpu_count() or 1
+        per = sw["np"] if sw["engine"] == "soft" else 1
+        jobs = a.jobs or sw["jobs"] or max(1, ncores // per)
+        bar = None
+        if not a.quiet:
+            try:
+                from tqdm import tqdm
+                bar = tqdm(total=len(todo), unit="point", desc=sw["name"], file=sys.stderr)
+            except ImportError:
+                pass
+        with ThreadPoolExecutor(max_workers=jobs) as ex:
+            futs = [ex.submit(run_point, sw, p, out) for p in todo]
+            for f in as_completed(futs):
+                name, rc, msg = f.result()
+                if rc:
+                    failed.append(name)
+                    print(f"  {name}: {msg}", file=sys.stderr)
+                if bar:
+                    bar.update(1)
+        if bar:
+            bar.close()
+    rows = collect(sw, pts, out)
+    write_csv(rows, out / "data.csv", f"granvib sweep {sw['path']}")
+    for f in make_figure(sw, pts, rows, out):
+        print(f)
+    print(f"{len(rows)}/{len(pts)} points complete; table {out}/data.csv", file=sys.stderr)
+    return 1 if failed else 0
