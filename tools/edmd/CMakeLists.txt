@@ -1,0 +1,12 @@
+# GRANVIB event-driven hard-sphere engine (issue 3)
+find_path(GRANVIB_TOML11_INCLUDE toml.hpp REQUIRED)
+
+add_library(granvib_edmd_core STATIC engine.cpp scene.cpp)
+target_include_directories(granvib_edmd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+                                                    ${GRANVIB_TOML11_INCLUDE})
+target_link_libraries(granvib_edmd_core PUBLIC granvib_physics PRIVATE granvib_options)
+target_compile_features(granvib_edmd_core PUBLIC cxx_std_17)
+
+add_executable(granvib-edmd main.cpp)
+target_link_libraries(granvib-edmd PRIVATE granvib_edmd_core granvib_options)
+set_target_properties(granvib-edmd PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

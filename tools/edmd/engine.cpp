@@ -1,0 +1,1120 @@
+// GRANVIB EDMD engine: prediction, scheduling, collision application, ledger, profiles.
+#include "engine.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+namespace granvib::edmd {
+
+namespace {
+constexpr double kCellMargin = 1.0 + 1e-9;    // cell edge >= d (1 + margin)
+constexpr double kBurstWindow = 1e-5;         // collapse detector window (time)
+constexpr uint32_t kBurstMax = 100000;        // collisions of one particle within the window
+// Minimum rebound speed after a wall/base collision (round-off guard): a normal speed below
+// round-off cannot advance time; the (tiny, exactly booked) energy change is in the ledger.
+constexpr double kMinRebound = 1e-11;
+}    // namespace
+
+// ------------------------------------------------------------------------------------------
+// construction
+// ------------------------------------------------------------------------------------------
+Engine::Engine(const Scene &scene) : scene_(scene)
+{
+  init_common();
+  random_start();
+  ev_.assign(p_.size(), Event{});
+  for (int i = 0; i < int(p_.size()); ++i) predict(i);
+  tree_build();
+}
+
+Engine::Engine(const Scene &scene, std::vector<Particle> init) : scene_(scene)
+{
+  init_common();
+  p_ = std::move(init);
+  scene_.particles = static_cast<long long>(p_.size());
+  build_cells();
+  ev_.assign(p_.size(), Event{});
+  for (int i = 0; i < int(p_.size()); ++i) predict(i);
+  tree_build();
+}
+
+void Engine::init_common()
+{
+  const Scene &s = scene_;
+  base_.waveform = s.waveform == "sine" ? Waveform::Sine : Waveform::Sawtooth;
+  sine_ = base_.waveform == Waveform::Sine;
+  base_.amplitude = s.amplitude;
+  base_.frequency = s.frequency;
+  base_.z0 = 0.0;
+  base_.phase = 0.0;
+  g_ = s.gravity;
+  rw_ = s.radius - 0.5;
+  c_ = s.restitution;
+  cw_ = s.wall_restitution;
+  cb_ = s.base_restitution;
+  tc_ = s.tc;
+  // cells over the square [-R, R]^2 and z from below the lowest base position
+  nx_ = ny_ = std::max(1, int(std::floor(2.0 * s.radius / kCellMargin)));
+  cx_ = cy_ = 2.0 * s.radius / nx_;
+  x0_ = y0_ = -s.radius;
+  cz_ = kCellMargin;
+  z0_ = -s.amplitude - 1.0;
+  nz_ = 1;
+  // bins
+  nr_ = std::max(1, int(std::ceil(s.radius / s.dr - 1e-12)));
+  nzb_ = std::max(1, int(std::ceil(s.zmax / s.dz - 1e-12)));
+  const size_t nb = size_t(nr_) * nzb_;
+  bin_n_.assign(nb, 0.0);
+  for (auto &v : bin_v2_) v.assign(nb, 0.0);
+  bin_dpar_.assign(nb, 0.0);
+  bin_dperp_.assign(nb, 0.0);
+  blk_par_.assign(size_t(s.blocks), 0.0);
+  blk_perp_.assign(size_t(s.blocks), 0.0);
+  blk_pw_.assign(size_t(s.blocks), 0.0);
+  blk_pb_.assign(size_t(s.blocks), 0.0);
+  next_sample_ = s.equilibrate;
+}
+
+void Engine::grow_z(int iz)
+{
+  if (iz < nz_) return;
+  int nn = std::max(iz + 1, nz_ + nz_ / 4 + 4);
+  head_.resize(size_t(nx_) * ny_ * nn, -1);
+  nz_ = nn;
+}
+
+void Engine::cell_insert(int i, int c)
+{
+  Particle &a = p_[i];
+  a.cell = c;
+  prev_[i] = -1;
+  next_[i] = head_[c];
+  if (head_[c] >= 0) prev_[head_[c]] = i;
+  head_[c] = i;
+}
+
+void Engine::cell_remove(int i)
+{
+  const int c = p_[i].cell;
+  if (prev_[i] >= 0)
+    next_[prev_[i]] = next_[i];
+  else
+    head_[c] = next_[i];
+  if (next_[i] >= 0) prev_[next_[i]] = prev_[i];
+}
+
+void Engine::build_cells()
+{
+  const int n = int(p_.size());
+  next_.assign(n, -1);
+  prev_.assign(n, -1);
+  int izmax = 0;
+  for (auto &a : p_) {
+    a.ix = std::clamp(int(std::floor((a.x - x0_) / cx_)), 0, nx_ - 1);
+    a.iy = std::clamp(int(std::floor((a.y - y0_) / cy_)), 0, ny_ - 1);
+    a.iz = std::max(0, int(std::floor((a.z - z0_) / cz_)));
+    izmax = std::max(izmax, a.iz);
+  }
+  nz_ = 0;
+  head_.clear();
+  grow_z(izmax + 2);
+  for (int i = 0; i < n; ++i) {
+    const Particle &a = p_[i];
+    cell_insert(i, (a.iz * ny_ + a.iy) * nx_ + a.ix);
+  }
+}
+
+void Engine::random_start()
+{
+  const Scene &s = scene_;
+  const int n = int(s.particles);
+  std::mt19937_64 rng(static_cast<uint64_t>(s.seed));
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  std::normal_distribution<double> G(0.0, std::sqrt(s.temperature));
+  const double zlo = s.amplitude + 0.5 + 1e-9;
+  double zhi = s.init_height;
+  if (!(zhi > 0)) {
+    const double area = kPi * s.radius * s.radius;
+    zhi = zlo + n * (kPi / 6.0) / (0.2 * area) + 1.0;
+  }
+  p_.assign(n, Particle{});
+  next_.assign(n, -1);
+  prev_.assign(n, -1);
+  nz_ = 0;
+  head_.clear();
+  grow_z(int(std::floor((zhi - z0_) / cz_)) + 2);
+  const double rmax = std::max(rw_, 0.0);
+  for (int i = 0; i < n; ++i) {
+    bool placed = false;
+    for (int attempt = 0; attempt < 1000000 && !placed; ++attempt) {
+      const double r = rmax * std::sqrt(U(rng)), th = 2.0 * kPi * U(rng);
+      const double x = r * std::cos(th), y = r * std::sin(th), z = zlo + (zhi - zlo) * U(rng);
+      const int ix = std::clamp(int(std::floor((x - x0_) / cx_)), 0, nx_ - 1);
+      const int iy = std::clamp(int(std::floor((y - y0_) / cy_)), 0, ny_ - 1);
+      const int iz = std::max(0, int(std::floor((z - z0_) / cz_)));
+      bool ok = true;
+      for (int dz = -1; dz <= 1 && ok; ++dz)
+        for (int dy = -1; dy <= 1 && ok; ++dy)
+          for (int dx = -1; dx <= 1 && ok; ++dx) {
+            const int jx = ix + dx, jy = iy + dy, jz = iz + dz;
+            if (jx < 0 || jy < 0 || jz < 0 || jx >= nx_ || jy >= ny_ || jz >= nz_) continue;
+            for (int k = head_[(jz * ny_ + jy) * nx_ + jx]; k >= 0; k = next_[k]) {
+              const double ddx = p_[k].x - x, ddy = p_[k].y - y, ddz = p_[k].z - z;
+              if (ddx * ddx + ddy * ddy + ddz * ddz < 1.0 + 1e-9) {
+                ok = false;
+                break;
+              }
+            }
+          }
+      if (!ok) continue;
+      Particle &a = p_[i];
+      a.x = x;
+      a.y = y;
+      a.z = z;
+      a.ix = ix;
+      a.iy = iy;
+      a.iz = iz;
+      cell_insert(i, (iz * ny_ + iy) * nx_ + ix);
+      placed = true;
+    }
+    if (!placed)
+      throw SceneError(s.source + ": [system] particles = " + std::to_string(n) +
+                       ": cannot place the particles without overlap ([run] init_height)");
+  }
+  for (auto &a : p_) {
+    a.vx = G(rng);
+    a.vy = G(rng);
+    a.vz = G(rng);
+    a.t = 0.0;
+    a.t_last = -kInf;
+    a.count = 0;
+    a.burst_t = -kInf;
+    a.burst_n = 0;
+  }
+}
+
+// ------------------------------------------------------------------------------------------
+// kinematics
+// ------------------------------------------------------------------------------------------
+Particle Engine::state_at(int i, double t) const
+{
+  Particle a = p_[i];
+  const double d = t - a.t;
+  a.x += a.vx * d;
+  a.y += a.vy * d;
+  a.z += a.vz * d - 0.5 * g_ * d * d;
+  a.vz -= g_ * d;
+  a.t = t;
+  return a;
+}
+
+Energies Engine::energies_at(double t) const
+{
+  KSum kp, kq, ph;
+  for (int i = 0; i < int(p_.size()); ++i) {
+    const Particle a = state_at(i, t);
+    kp.add(0.5 * a.vz * a.vz);
+    kq.add(0.5 * (a.vx * a.vx + a.vy * a.vy));
+    ph.add(g_ * a.z);
+  }
+  return {kp.value(), kq.value(), ph.value()};
+}
+
+double Engine::total_energy_at(double t) const
+{
+  const Energies e = energies_at(t);
+  return e.K_par + e.K_perp + e.Phi;
+}
+
+// ------------------------------------------------------------------------------------------
+// predictors (canonical reference times)
+// ------------------------------------------------------------------------------------------
+double Engine::predict_pair(int i, int j) const
+{
+  const Particle &a = p_[i], &b = p_[j];
+  double tr, dx, dy, dz, dvx, dvy, dvz;
+  if (a.t >= b.t) {
+    tr = a.t;
+    const double d = a.t - b.t;
+    dx = (b.x + b.vx * d) - a.x;
+    dy = (b.y + b.vy * d) - a.y;
+    dz = (b.z + b.vz * d - 0.5 * g_ * d * d) - a.z;
+    dvx = b.vx - a.vx;
+    dvy = b.vy - a.vy;
+    dvz = (b.vz - g_ * d) - a.vz;
+  } else {
+    tr = b.t;
+    const double d = b.t - a.t;
+    dx = b.x - (a.x + a.vx * d);
+    dy = b.y - (a.y + a.vy * d);
+    dz = b.z - (a.z + a.vz * d - 0.5 * g_ * d * d);
+    dvx = b.vx - a.vx;
+    dvy = b.vy - a.vy;
+    dvz = b.vz - (a.vz - g_ * d);
+  }
+  const double bb = dx * dvx + dy * dvy + dz * dvz;
+  if (bb >= 0.0) return kInf;
+  const double cc = dx * dx + dy * dy + dz * dz - 1.0;
+  if (cc <= 0.0) return tr;    // touching/overlapping by round-off and approaching
+  const double v2 = dvx * dvx + dvy * dvy + dvz * dvz;
+  const double disc = bb * bb - v2 * cc;
+  if (disc <= 0.0) return kInf;
+  return tr + cc / (-bb + std::sqrt(disc));
+}
+
+double Engine::predict_wall(int i) const
+{
+  const Particle &a = p_[i];
+  const double u2 = a.vx * a.vx + a.vy * a.vy;
+  if (u2 == 0.0) return kInf;
+  const double pu = a.x * a.vx + a.y * a.vy;
+  double cc = a.x * a.x + a.y * a.y - rw_ * rw_;
+  if (cc >= 0.0 && pu > 0.0) return a.t;
+  // on the wall by round-off and moving inward: the chord starts at the current point
+  if (cc > 0.0) cc = 0.0;
+  const double disc = pu * pu - u2 * cc;
+  const double dt = (pu > 0.0) ? -cc / (pu + std::sqrt(disc)) : (-pu + std::sqrt(disc)) / u2;
+  return a.t + dt;
+}
+
+// first time tau >= 0 at which h(tau) = h0 + u tau - g tau^2/2 reaches 0 while decreasing
+static inline double first_descent(double h0, double u, double g)
+{
+  if (h0 <= 0.0 && u < 0.0) return 0.0;
+  const double disc = u * u + 2.0 * g * h0;
+  if (h0 < 0.0) return disc < 0.0 ? u / g : (u + std::sqrt(disc)) / g;
+  return u < 0.0 ? 2.0 * h0 / (std::sqrt(disc) - u) : (u + std::sqrt(disc)) / g;
+}
+
+double Engine::predict_base(int i, double *vb) const
+{
+  const Particle &a = p_[i];
+  const double A = base_.amplitude, nu = base_.frequency, g = g_;
+  // skip the flight above the highest base position
+  double ts = a.t;
+  {
+    const double h0 = a.z - 0.5 - A;
+    if (h0 > 0.0) ts = a.t + first_descent(h0, a.vz, g);
+  }
+  if (!sine_) {
+    const double speed = 4.0 * A * nu;
+    // segment k covers phase [1/4 + k/2, 3/4 + k/2): even k descending from +A
+    double k = std::floor(2.0 * (nu * ts + base_.phase) - 0.5);
+    double tk = (0.5 * k + 0.25 - base_.phase) / nu;    // segment start
+    double tcur = ts;
+    if (tcur < tk) tcur = tk;    // guard against round-off in floor
+    for (int it = 0; it < 10000000; ++it) {
+      const bool desc = std::fmod(k, 2.0) == 0.0;
+      const double w = desc ? -speed : speed;
+      const double te = (0.5 * (k + 1.0) + 0.25 - base_.phase) / nu;
+      const double zb = desc ? A - speed * (tcur - tk) : -A + speed * (tcur - tk);
+      const double d = tcur - a.t;
+      const double zp = a.z + a.vz * d - 0.5 * g * d * d;
+      const double vzp = a.vz - g * d;
+      const double tau = first_descent(zp - 0.5 - zb, vzp - w, g);
+      if (tcur + tau <= te) {
+        *vb = w;
+        return tcur + tau;
+      }
+      k += 1.0;
+      tk = te;
+      tcur = te;
+    }
+    throw std::runtime_error("predict_base: no base contact found (sawtooth)");
+  }
+  // sine: bracket h(t) = z_p - 1/2 - z_b on a fine grid, then bisect
+  auto h = [&](double t) {
+    const double d = t - a.t;
+    return a.z + a.vz * d - 0.5 * g * d * d - 0.5 - base_.z(t);
+  };
+  auto hd = [&](double t) { return a.vz - g * (t - a.t) - base_.v(t); };
+  const double step = 1.0 / (64.0 * nu);
+  double ta = ts, ha = h(ta);
+  if (ha <= 0.0 && hd(ta) < 0.0) {
+    *vb = base_.v(ta);
+    return ta;
+  }
+  for (int it = 0; it < 100000000; ++it) {
+    const double tb = ta + step, hb = h(tb);
+    double lo = ta, hi = tb;
+    bool found = false;
+    if (ha > 0.0 && hb <= 0.0) {
+      found = true;
+    } else if (ha > 0.0 && hb > 0.0 && hd(ta) < 0.0 && hd(tb) > 0.0) {
+      // possible graze: locate the minimum of h in [ta, tb]
+      double l = ta, r = tb;
+      for (int k = 0; k < 200 && r - l > 0; ++k) {
+        const double m = 0.5 * (l + r);
+        if (m <= l || m >= r) break;
+        (hd(m) < 0.0 ? l : r) = m;
+      }
+      if (h(r) <= 0.0) {
+        hi = r;
+        found = true;
+      }
+    }
+    if (found) {
+      for (int k = 0; k < 200; ++k) {
+        const double m = 0.5 * (lo + hi);
+        if (m <= lo || m >= hi) break;
+        (h(m) > 0.0 ? lo : hi) = m;
+      }
+      *vb = base_.v(lo);
+      return lo;
+    }
+    ta = tb;
+    ha = hb;
+  }
+  throw std::runtime_error("predict_base: no base contact found (sine)");
+}
+
+double Engine::predict_cell(int i, int *face) const
+{
+  const Particle a = state_at(i, now_);
+  double best = kInf;
+  int f = -1;
+  if (a.vx > 0.0 && a.ix < nx_ - 1) {
+    const double t = std::max(0.0, (x0_ + (a.ix + 1) * cx_ - a.x) / a.vx);
+    if (t < best) best = t, f = 1;
+  } else if (a.vx < 0.0 && a.ix > 0) {
+    const double t = std::max(0.0, (x0_ + a.ix * cx_ - a.x) / a.vx);
+    if (t < best) best = t, f = 0;
+  }
+  if (a.vy > 0.0 && a.iy < ny_ - 1) {
+    const double t = std::max(0.0, (y0_ + (a.iy + 1) * cy_ - a.y) / a.vy);
+    if (t < best) best = t, f = 3;
+  } else if (a.vy < 0.0 && a.iy > 0) {
+    const double t = std::max(0.0, (y0_ + a.iy * cy_ - a.y) / a.vy);
+    if (t < best) best = t, f = 2;
+  }
+  {
+    const double zl = z0_ + a.iz * cz_, zh = zl + cz_;
+    double t = kInf;
+    int fz = -1;
+    bool up = false;
+    if (a.vz > 0.0) {
+      const double dh = zh - a.z;
+      if (dh <= 0.0) {
+        t = 0.0;
+        up = true;
+      } else {
+        const double disc = a.vz * a.vz - 2.0 * g_ * dh;
+        if (disc >= 0.0) {
+          t = 2.0 * dh / (a.vz + std::sqrt(disc));
+          up = true;
+        }
+      }
+    }
+    if (!up && a.iz > 0) {
+      const double dl = std::max(0.0, a.z - zl);
+      const double s = std::sqrt(a.vz * a.vz + 2.0 * g_ * dl);
+      if (a.vz > 0.0)
+        t = (a.vz + s) / g_;
+      else
+        t = (dl == 0.0) ? 0.0 : 2.0 * dl / (s - a.vz);
+      fz = 4;
+    }
+    if (up) fz = 5;
+    if (fz >= 0 && t < best) best = t, f = fz;
+  }
+  *face = f;
+  return f < 0 ? kInf : now_ + best;
+}
+
+void Engine::predict(int i)
+{
+  Event best;
+  const double tw = predict_wall(i);
+  if (tw < best.t) {
+    best.t = tw;
+    best.type = kWall;
+  }
+  double vb = 0.0;
+  const double tb = predict_base(i, &vb);
+  if (tb < best.t) {
+    best.t = tb;
+    best.type = kBase;
+    best.aux = vb;
+  }
+  int face = -1;
+  const double tcl = predict_cell(i, &face);
+  if (tcl < best.t) {
+    best.t = tcl;
+    best.type = kCell;
+    best.partner = face;
+  }
+  const Particle &a = p_[i];
+  const int z1 = std::max(0, a.iz - 1), z2 = std::min(nz_ - 1, a.iz + 1);
+  const int y1 = std::max(0, a.iy - 1), y2 = std::min(ny_ - 1, a.iy + 1);
+  const int x1 = std::max(0, a.ix - 1), x2 = std::min(nx_ - 1, a.ix + 1);
+  for (int cz = z1; cz <= z2; ++cz)
+    for (int cy = y1; cy <= y2; ++cy) {
+      const int row = (cz * ny_ + cy) * nx_;
+      for (int cx = x1; cx <= x2; ++cx)
+        for (int k = head_[row + cx]; k >= 0; k = next_[k]) {
+          if (k == i) continue;
+          const double t = predict_pair(i, k);
+          if (t < best.t) {
+            best.t = t;
+            best.type = kPair;
+            best.partner = k;
+            best.pcount = p_[k].count;
+          }
+        }
+    }
+  if (best.t < now_) best.t = now_;
+  ev_[i] = best;
+  tree_update(i);
+}
+
+// ------------------------------------------------------------------------------------------
+// tournament tree
+// ------------------------------------------------------------------------------------------
+void Engine::tree_build()
+{
+  const int n = int(p_.size());
+  leaves_ = 1;
+  while (leaves_ < n) leaves_ *= 2;
+  tree_.assign(2 * size_t(leaves_), -1);
+  for (int i = 0; i < n; ++i) tree_[leaves_ + i] = i;
+  for (int k = leaves_ - 1; k >= 1; --k) {
+    const int l = tree_[2 * k], r = tree_[2 * k + 1];
+    tree_[k] = (r < 0) ? l : (l < 0 ? r : (ev_[r].t < ev_[l].t ? r : l));
+  }
+}
+
+void Engine::tree_update(int i)
+{
+  if (tree_.empty()) return;    // during construction
+  for (int k = (leaves_ + i) >> 1; k >= 1; k >>= 1) {
+    const int l = tree_[2 * k], r = tree_[2 * k + 1];
+    tree_[k] = (r < 0) ? l : (l < 0 ? r : (ev_[r].t < ev_[l].t ? r : l));
+  }
+}
+
+// ------------------------------------------------------------------------------------------
+// collisions
+// ------------------------------------------------------------------------------------------
+static inline void advance(Particle &a, double t, double g)
+{
+  const double d = t - a.t;
+  a.x += a.vx * d;
+  a.y += a.vy * d;
+  a.z += a.vz * d - 0.5 * g * d * d;
+  a.vz -= g * d;
+  a.t = t;
+}
+
+double Engine::restitution_tc(int i, int j, double c, double t) const
+{
+  if (tc_ > 0.0) {
+    if (t - p_[i].t_last < tc_) return 1.0;
+    if (j >= 0 && t - p_[j].t_last < tc_) return 1.0;
+  }
+  return c;
+}
+
+void Engine::note_collision(int i, double t)
+{
+  Particle &a = p_[i];
+  a.t_last = t;
+  ++a.count;
+  if (tc_ > 0.0) return;
+  if (t - a.burst_t > kBurstWindow) {
+    a.burst_t = t;
+    a.burst_n = 1;
+  } else if (++a.burst_n > kBurstMax) {
+    char msg[512];
+    std::snprintf(msg, sizeof msg,
+                  "inelastic collapse at t = %.9g: particle %d had %u collisions within %.1e "
+                  "time units (z = %.4g, r = %.4g); remedy: enable the TC model, set [hard] tc = "
+                  "1e-4 (e.g. --set hard.tc=1e-4)",
+                  t, i, a.burst_n, kBurstWindow, a.z, std::hypot(a.x, a.y));
+    throw CollapseError(msg);
+  }
+}
+
+static inline int block_of(double t, double t0, double len, int nb)
+{
+  int b = int((t - t0) / len * nb);
+  return std::clamp(b, 0, nb - 1);
+}
+
+void Engine::bin_pp(double x, double y, double z, const EnergySplit &de)
+{
+  const int iz = int(std::floor(z / scene_.dz));
+  if (iz < 0 || iz >= nzb_) return;
+  const int ir = std::min(nr_ - 1, int(std::hypot(x, y) / scene_.dr));
+  bin_dpar_[size_t(ir) * nzb_ + iz] += de.par;
+  bin_dperp_[size_t(ir) * nzb_ + iz] += de.perp;
+}
+
+void Engine::apply_pair(int i, int j, double t)
+{
+  Particle &a = p_[i], &b = p_[j];
+  advance(a, t, g_);
+  advance(b, t, g_);
+  double n[3] = {b.x - a.x, b.y - a.y, b.z - a.z};
+  const double inv = 1.0 / std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+  n[0] *= inv;
+  n[1] *= inv;
+  n[2] *= inv;
+  const double c = restitution_tc(i, j, c_, t);
+  double vi[3] = {a.vx, a.vy, a.vz}, vj[3] = {b.vx, b.vy, b.vz};
+  EnergySplit de;
+  const bool ok = collide_pp(1.0, c, n, vi, vj, &de);
+  if (ok) {
+    a.vx = vi[0], a.vy = vi[1], a.vz = vi[2];
+    b.vx = vj[0], b.vy = vj[1], b.vz = vj[2];
+  }
+  note_collision(i, t);
+  note_collision(j, t);
+  if (started_ && !ended_) {
+    ++led_.n_pp;
+    if (ok) {
+      led_.pp_par.add(de.par);
+      led_.pp_perp.add(de.perp);
+      const int k = block_of(t, scene_.equilibrate, scene_.average, int(blk_par_.size()));
+      blk_par_[k] += de.par;
+      blk_perp_[k] += de.perp;
+      bin_pp(0.5 * (a.x + b.x), 0.5 * (a.y + b.y), 0.5 * (a.z + b.z), de);
+    }
+  }
+  if (on_collision) on_collision(on_collision_ctx, kPair, i, j, t);
+}
+
+void Engine::apply_wall(int i, double t)
+{
+  Particle &a = p_[i];
+  advance(a, t, g_);
+  const double r = std::hypot(a.x, a.y);
+  const double rhat[3] = {a.x / r, a.y / r, 0.0};
+  double v[3] = {a.vx, a.vy, a.vz};
+  double de = collide_wall(1.0, restitution_tc(i, -1, cw_, t), rhat, v);
+  const double vn = v[0] * rhat[0] + v[1] * rhat[1];
+  if (vn > -kMinRebound) {
+    v[0] -= (vn + kMinRebound) * rhat[0];
+    v[1] -= (vn + kMinRebound) * rhat[1];
+    de = 0.5 * ((v[0] * v[0] + v[1] * v[1]) - (a.vx * a.vx + a.vy * a.vy));
+  }
+  a.vx = v[0];
+  a.vy = v[1];
+  note_collision(i, t);
+  if (started_ && !ended_) {
+    ++led_.n_wall;
+    led_.pw.add(de);
+    blk_pw_[block_of(t, scene_.equilibrate, scene_.average, int(blk_pw_.size()))] += de;
+  }
+  if (on_collision) on_collision(on_collision_ctx, kWall, i, -1, t);
+}
+
+void Engine::apply_base(int i, double t, double vb)
+{
+  Particle &a = p_[i];
+  advance(a, t, g_);
+  double v[3] = {a.vx, a.vy, a.vz};
+  const double vz0 = a.vz;
+  double de = collide_base(1.0, restitution_tc(i, -1, cb_, t), vb, v);
+  if (v[2] - vb < kMinRebound) {
+    v[2] = vb + kMinRebound;
+    de = 0.5 * (v[2] * v[2] - vz0 * vz0);
+  }
+  a.vz = v[2];
+  note_collision(i, t);
+  if (started_ && !ended_) {
+    ++led_.n_base;
+    led_.pb.add(de);
+    led_.base_impulse.add(a.vz - vz0);
+    blk_pb_[block_of(t, scene_.equilibrate, scene_.average, int(blk_pb_.size()))] += de;
+  }
+  if (on_collision) on_collision(on_collision_ctx, kBase, i, -1, t);
+}
+
+void Engine::apply_cell(int i, int face)
+{
+  Particle &a = p_[i];
+  switch (face) {
+  case 0: --a.ix; break;
+  case 1: ++a.ix; break;
+  case 2: --a.iy; break;
+  case 3: ++a.iy; break;
+  case 4: --a.iz; break;
+  case 5: ++a.iz; break;
+  default: break;
+  }
+  cell_remove(i);
+  if (a.iz >= nz_) grow_z(a.iz + 1);
+  cell_insert(i, (a.iz * ny_ + a.iy) * nx_ + a.ix);
+  if (started_ && !ended_) ++led_.n_cell;
+  predict(i);
+}
+
+// ------------------------------------------------------------------------------------------
+// main loop
+// ------------------------------------------------------------------------------------------
+double Engine::next_global() const
+{
+  if (!started_) return scene_.equilibrate;
+  if (ended_) return kInf;
+  return next_sample_ < t_end() ? next_sample_ : t_end();
+}
+
+void Engine::handle_global(double t)
+{
+  if (!started_) {
+    started_ = true;
+    e_start_ = energies_at(t);
+    next_sample_ = t;
+    return;
+  }
+  if (next_sample_ < t_end()) {
+    sample(t);
+    next_sample_ = scene_.equilibrate + double(nsamples_) * scene_.sample_interval;
+    return;
+  }
+  e_end_ = energies_at(t);
+  ended_ = true;
+}
+
+void Engine::sample(double t)
+{
+  for (int i = 0; i < int(p_.size()); ++i) {
+    const Particle a = state_at(i, t);
+    tsum_[0] += a.vx * a.vx;
+    tsum_[1] += a.vy * a.vy;
+    tsum_[2] += a.vz * a.vz;
+    const int iz = int(std::floor(a.z / scene_.dz));
+    if (iz < 0 || iz >= nzb_) continue;
+    const int ir = std::min(nr_ - 1, int(std::hypot(a.x, a.y) / scene_.dr));
+    const size_t b = size_t(ir) * nzb_ + iz;
+    bin_n_[b] += 1.0;
+    bin_v2_[0][b] += a.vx * a.vx;
+    bin_v2_[1][b] += a.vy * a.vy;
+    bin_v2_[2][b] += a.vz * a.vz;
+  }
+  ++nsamples_;
+}
+
+int Engine::step(double t_stop)
+{
+  if (ended_) return 0;
+  const int i = tree_[1];
+  const double te = ev_[i].t;
+  const double tg = next_global();
+  if (tg <= te) {
+    if (tg >= t_stop) return 0;
+    handle_global(tg);
+    return 1;
+  }
+  if (te >= t_stop) return 0;
+  const Event e = ev_[i];
+  if (e.t > now_) now_ = e.t;
+  ++events_;
+  switch (e.type) {
+  case kPair: {
+    const int j = e.partner;
+    if (p_[j].count != e.pcount) {
+      if (started_ && !ended_) ++led_.n_stale;
+      predict(i);
+      break;
+    }
+    ++collisions_;
+    apply_pair(i, j, now_);
+    predict(i);
+    predict(j);
+    break;
+  }
+  case kWall:
+    ++collisions_;
+    apply_wall(i, now_);
+    predict(i);
+    break;
+  case kBase:
+    ++collisions_;
+    apply_base(i, now_, e.aux);
+    predict(i);
+    break;
+  case kCell: apply_cell(i, e.partner); break;
+  default: predict(i); break;
+  }
+  if (tc_ == 0.0 && (events_ & 0xFFFFF) == 0) {
+    if (stuck_t_ >= 0.0 && now_ - stuck_t_ <= 1e-12 * std::max(1.0, now_))
+      throw CollapseError("inelastic collapse: simulated time stopped advancing at t = " +
+                          std::to_string(now_) +
+                          "; remedy: set [hard] tc = 1e-4 (e.g. --set hard.tc=1e-4)");
+    stuck_t_ = now_;
+  }
+  return 2;
+}
+
+bool Engine::run_until(double t_stop)
+{
+  uint64_t since_poll = 0;
+  for (;;) {
+    const int r = step(t_stop);
+    if (r == 0) return ended_;
+    if (poll && ++since_poll >= 4096) {
+      since_poll = 0;
+      if (poll(poll_ctx)) return ended_;
+    }
+  }
+}
+
+void Engine::run_events(uint64_t n)
+{
+  const uint64_t target = events_ + n;
+  while (events_ < target && step(kInf) != 0) {
+  }
+}
+
+// ------------------------------------------------------------------------------------------
+// results and output
+// ------------------------------------------------------------------------------------------
+static void block_ratio(const std::vector<double> &num, const std::vector<double> &den,
+                        double *mean, double *err)
+{
+  const size_t nb = num.size();
+  std::vector<double> r;
+  for (size_t k = 0; k < nb; ++k)
+    if (den[k] != 0.0) r.push_back(-num[k] / den[k]);
+  if (r.size() < 2) {
+    *mean = r.empty() ? 0.0 : r[0];
+    *err = 0.0;
+    return;
+  }
+  double m = 0;
+  for (double x : r) m += x;
+  m /= double(r.size());
+  double v = 0;
+  for (double x : r) v += (x - m) * (x - m);
+  v /= double(r.size() - 1);
+  *mean = m;
+  *err = std::sqrt(v / double(r.size()));
+}
+
+Results Engine::results() const
+{
+  Results R;
+  const double T = ended_ ? scene_.average : std::max(0.0, now_ - scene_.equilibrate);
+  R.time = T;
+  R.n_pp = led_.n_pp;
+  R.n_wall = led_.n_wall;
+  R.n_base = led_.n_base;
+  R.n_cell = led_.n_cell;
+  R.n_stale = led_.n_stale;
+  const double spar = led_.pp_par.value(), sperp = led_.pp_perp.value();
+  const double spw = led_.pw.value(), spb = led_.pb.value();
+  if (T > 0) {
+    R.P_b = spb / T;
+    R.D_pp = (spar + sperp) / T;
+    R.D_pp_par = spar / T;
+    R.D_pp_perp = sperp / T;
+    R.D_pw = spw / T;
+    R.base_force_mean = led_.base_impulse.value() / T;
+  }
+  const Energies e1 = ended_ ? e_end_ : energies_at(now_);
+  if (started_) {
+    R.delta_Phi = e1.Phi - e_start_.Phi;
+    R.delta_K_par = e1.K_par - e_start_.K_par;
+    R.delta_K_perp = e1.K_perp - e_start_.K_perp;
+  }
+  R.beta = spar != 0.0 ? -sperp / spar : 0.0;
+  R.beta_wall = spb != 0.0 ? -spw / spb : 0.0;
+  double m;
+  block_ratio(blk_perp_, blk_par_, &m, &R.beta_err);
+  block_ratio(blk_pw_, blk_pb_, &m, &R.beta_wall_err);
+  // balances: sum of collision energy changes = Delta K + Delta Phi
+  R.par_residual_abs = (spar + spb) - (R.delta_K_par + R.delta_Phi);
+  R.perp_residual_abs = (sperp + spw) - R.delta_K_perp;
+  const double np = std::fabs(spar) + std::fabs(spb) + std::fabs(R.delta_K_par) +
+                    std::fabs(R.delta_Phi);
+  const double nq = std::fabs(sperp) + std::fabs(spw) + std::fabs(R.delta_K_perp);
+  R.par_residual = np > 0 ? R.par_residual_abs / np : 0.0;
+  R.perp_residual = nq > 0 ? R.perp_residual_abs / nq : 0.0;
+  const double ns = double(nsamples_) * double(p_.size());
+  for (int a = 0; a < 3; ++a) R.T[a] = ns > 0 ? tsum_[a] / ns : 0.0;
+  R.samples = nsamples_;
+  return R;
+}
+
+static std::string num(double v)
+{
+  if (!std::isfinite(v)) return "null";
+  char b[40];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+
+static std::string csvnum(double v)
+{
+  if (!std::isfinite(v)) return "nan";
+  char b[40];
+  std::snprintf(b, sizeof b, "%.10g", v);
+  return b;
+}
+
+std::string Engine::summary_json(double wall_seconds, uint64_t events, uint64_t collisions) const
+{
+  const Results R = results();
+  const uint64_t coll = R.n_pp + R.n_wall + R.n_base;
+  std::ostringstream o;
+  o << "{\n  \"engine\": \"hard\",\n  \"version\": 1,\n  \"scene\": " << scene_.to_json()
+    << ",\n  \"time\": " << num(R.time) << ",\n  \"t_start\": " << num(scene_.equilibrate)
+    << ",\n  \"t_end\": " << num(t_end()) << ",\n  \"finished\": " << (ended_ ? "true" : "false")
+    << ",\n  \"counts\": {\"pp\": " << R.n_pp << ", \"wall\": " << R.n_wall
+    << ", \"base\": " << R.n_base << ", \"cell\": " << R.n_cell << ", \"stale\": " << R.n_stale
+    << ", \"total\": " << (coll + R.n_cell) << "},\n  \"P_b\": " << num(R.P_b)
+    << ",\n  \"D_pp\": " << num(R.D_pp) << ",\n  \"D_pp_par\": " << num(R.D_pp_par)
+    << ",\n  \"D_pp_perp\": " << num(R.D_pp_perp) << ",\n  \"D_pw\": " << num(R.D_pw)
+    << ",\n  \"delta_Phi\": " << num(R.delta_Phi) << ",\n  \"delta_K_par\": " << num(R.delta_K_par)
+    << ",\n  \"delta_K_perp\": " << num(R.delta_K_perp) << ",\n  \"beta\": " << num(R.beta)
+    << ",\n  \"beta_err\": " << num(R.beta_err) << ",\n  \"beta_wall\": " << num(R.beta_wall)
+    << ",\n  \"beta_wall_err\": " << num(R.beta_wall_err)
+    << ",\n  \"balance\": {\"par_residual\": " << num(R.par_residual)
+    << ", \"perp_residual\": " << num(R.perp_residual)
+    << ", \"par_residual_abs\": " << num(R.par_residual_abs)
+    << ", \"perp_residual_abs\": " << num(R.perp_residual_abs) << "},\n  \"base_force_mean\": "
+    << num(R.base_force_mean) << ",\n  \"base_force_expected\": "
+    << num(double(p_.size()) * g_) << ",\n  \"T\": {\"x\": " << num(R.T[0])
+    << ", \"y\": " << num(R.T[1]) << ", \"z\": " << num(R.T[2])
+    << "},\n  \"samples\": " << R.samples << ",\n  \"performance\": {\"wall_seconds\": "
+    << num(wall_seconds) << ", \"events\": " << events << ", \"events_per_second\": "
+    << num(wall_seconds > 0 ? double(events) / wall_seconds : 0.0)
+    << ", \"collisions_per_second\": "
+    << num(wall_seconds > 0 ? double(collisions) / wall_seconds : 0.0)
+    << ", \"collisions\": " << collisions << "}\n}\n";
+  return o.str();
+}
+
+std::string Engine::profiles_rz_csv() const
+{
+  const Results R = results();
+  std::ostringstream o;
+  o << "r,z,eta,T_x,T_y,T_z,D_pp_par,D_pp_perp\n";
+  o << "# GRANVIB EDMD profiles on annular (r; z) bins: r and z = bin centres (d); z from the mean "
+       "base height\n"
+       "# eta = packing fraction <n> pi d^3 / (6 V); T_a = m <v_a^2> (m g d); nan if the bin was "
+       "never occupied\n"
+       "# D_pp_par and D_pp_perp = sum of pair-collision energy changes with the contact point in "
+       "the bin / (t V)  (m g d / (d^3 sqrt(d/g)))\n"
+       "# t = "
+    << num(R.time) << "; samples = " << nsamples_ << "; dr = " << scene_.dr
+    << "; dz = " << scene_.dz << "; R = " << scene_.radius << "\n";
+  const double R2 = scene_.radius;
+  for (int ir = 0; ir < nr_; ++ir) {
+    const double r0 = ir * scene_.dr, r1 = std::min(R2, (ir + 1) * scene_.dr);
+    const double rc = 0.5 * (r0 + r1);
+    for (int iz = 0; iz < nzb_; ++iz) {
+      const size_t b = size_t(ir) * nzb_ + iz;
+      const double V = kPi * (r1 * r1 - r0 * r0) * scene_.dz;
+      const double n = bin_n_[b];
+      const double eta = nsamples_ ? n / double(nsamples_) * (kPi / 6.0) / V : 0.0;
+      const double nan = std::nan("");
+      o << csvnum(rc) << ',' << csvnum((iz + 0.5) * scene_.dz) << ',' << csvnum(eta) << ','
+        << csvnum(n > 0 ? bin_v2_[0][b] / n : nan) << ','
+        << csvnum(n > 0 ? bin_v2_[1][b] / n : nan) << ','
+        << csvnum(n > 0 ? bin_v2_[2][b] / n : nan) << ','
+        << csvnum(R.time > 0 ? bin_dpar_[b] / (R.time * V) : 0.0) << ','
+        << csvnum(R.time > 0 ? bin_dperp_[b] / (R.time * V) : 0.0) << '\n';
+    }
+  }
+  return o.str();
+}
+
+std::string Engine::profiles_z_csv() const
+{
+  const Results R = results();
+  std::ostringstream o;
+  o << "z,eta,T_x,T_y,T_z,D_pp_par,D_pp_perp\n";
+  o << "# GRANVIB EDMD profiles on z slices (bin centres in d; z from the mean base height)\n"
+       "# eta = <n> pi d^3 / (6 pi R^2 dz); T_a = m <v_a^2> over the slice (m g d)\n"
+       "# D_pp_par(z) and D_pp_perp(z) = 2 pi Int D(r,z) r dr = slice sum / (t dz) (m g d / (d "
+       "sqrt(d/g))); Sum D(z) dz = D_pp\n"
+       "# t = "
+    << num(R.time) << "; samples = " << nsamples_ << "; dz = " << scene_.dz << "\n";
+  for (int iz = 0; iz < nzb_; ++iz) {
+    double n = 0, v2[3] = {0, 0, 0}, dp = 0, dq = 0;
+    for (int ir = 0; ir < nr_; ++ir) {
+      const size_t b = size_t(ir) * nzb_ + iz;
+      n += bin_n_[b];
+      for (int a = 0; a < 3; ++a) v2[a] += bin_v2_[a][b];
+      dp += bin_dpar_[b];
+      dq += bin_dperp_[b];
+    }
+    const double V = kPi * scene_.radius * scene_.radius * scene_.dz;
+    const double nan = std::nan("");
+    o << csvnum((iz + 0.5) * scene_.dz) << ','
+      << csvnum(nsamples_ ? n / double(nsamples_) * (kPi / 6.0) / V : 0.0) << ','
+      << csvnum(n > 0 ? v2[0] / n : nan) << ',' << csvnum(n > 0 ? v2[1] / n : nan) << ','
+      << csvnum(n > 0 ? v2[2] / n : nan) << ','
+      << csvnum(R.time > 0 ? dp / (R.time * scene_.dz) : 0.0) << ','
+      << csvnum(R.time > 0 ? dq / (R.time * scene_.dz) : 0.0) << '\n';
+  }
+  return o.str();
+}
+
+// ------------------------------------------------------------------------------------------
+// checkpoint (binary, versioned)
+// ------------------------------------------------------------------------------------------
+namespace {
+constexpr char kMagic[8] = {'G', 'V', 'E', 'D', 'M', 'D', 'C', 'K'};
+constexpr uint32_t kVersion = 1;
+
+struct Writer {
+  std::ofstream &f;
+  template <class T> void pod(const T &v) { f.write(reinterpret_cast<const char *>(&v), sizeof v); }
+  template <class T> void vec(const std::vector<T> &v)
+  {
+    const uint64_t n = v.size();
+    pod(n);
+    if (n) f.write(reinterpret_cast<const char *>(v.data()), std::streamsize(n * sizeof(T)));
+  }
+  void str(const std::string &s)
+  {
+    const uint64_t n = s.size();
+    pod(n);
+    f.write(s.data(), std::streamsize(n));
+  }
+};
+struct Reader {
+  std::ifstream &f;
+  std::string path;
+  void check()
+  {
+    if (!f) throw std::runtime_error(path + ": truncated or unreadable checkpoint");
+  }
+  template <class T> void pod(T &v)
+  {
+    f.read(reinterpret_cast<char *>(&v), sizeof v);
+    check();
+  }
+  template <class T> void vec(std::vector<T> &v)
+  {
+    uint64_t n = 0;
+    pod(n);
+    if (n > (uint64_t(1) << 34)) throw std::runtime_error(path + ": corrupt checkpoint");
+    v.resize(n);
+    if (n) f.read(reinterpret_cast<char *>(v.data()), std::streamsize(n * sizeof(T)));
+    check();
+  }
+  void str(std::string &s)
+  {
+    uint64_t n = 0;
+    pod(n);
+    if (n > (uint64_t(1) << 30)) throw std::runtime_error(path + ": corrupt checkpoint");
+    s.resize(n);
+    f.read(s.data(), std::streamsize(n));
+    check();
+  }
+};
+}    // namespace
+
+void Engine::save(const std::string &path) const
+{
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) throw std::runtime_error("cannot write checkpoint " + tmp);
+    Writer w{f};
+    f.write(kMagic, 8);
+    w.pod(kVersion);
+    w.str(scene_.to_toml());
+    w.pod(now_);
+    w.pod(started_);
+    w.pod(ended_);
+    w.pod(next_sample_);
+    w.pod(events_);
+    w.pod(collisions_);
+    w.pod(e_start_);
+    w.pod(e_end_);
+    w.pod(led_);
+    w.pod(wall_before);
+    w.pod(events_before);
+    w.pod(nz_);
+    w.vec(p_);
+    w.vec(ev_);
+    w.vec(head_);
+    w.vec(next_);
+    w.vec(prev_);
+    w.vec(blk_par_);
+    w.vec(blk_perp_);
+    w.vec(blk_pw_);
+    w.vec(blk_pb_);
+    w.vec(bin_n_);
+    for (const auto &v : bin_v2_) w.vec(v);
+    w.vec(bin_dpar_);
+    w.vec(bin_dperp_);
+    w.pod(tsum_);
+    w.pod(nsamples_);
+    w.pod(stuck_events_);
+    w.pod(stuck_t_);
+    f.write(kMagic, 8);
+    if (!f) throw std::runtime_error("cannot write checkpoint " + tmp);
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0)
+    throw std::runtime_error("cannot rename checkpoint to " + path);
+}
+
+Engine Engine::load(const std::string &path)
+{
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw std::runtime_error(path + ": cannot open checkpoint");
+  Reader r{f, path};
+  char magic[8];
+  f.read(magic, 8);
+  r.check();
+  if (std::memcmp(magic, kMagic, 8) != 0) throw std::runtime_error(path + ": not a checkpoint");
+  uint32_t ver = 0;
+  r.pod(ver);
+  if (ver != kVersion)
+    throw std::runtime_error(path + ": checkpoint version " + std::to_string(ver) +
+                             " not supported (expected " + std::to_string(kVersion) + ")");
+  std::string text;
+  r.str(text);
+  Engine e;
+  e.scene_ = parse_scene(text, path + " (embedded scene)");
+  e.init_common();
+  r.pod(e.now_);
+  r.pod(e.started_);
+  r.pod(e.ended_);
+  r.pod(e.next_sample_);
+  r.pod(e.events_);
+  r.pod(e.collisions_);
+  r.pod(e.e_start_);
+  r.pod(e.e_end_);
+  r.pod(e.led_);
+  r.pod(e.wall_before);
+  r.pod(e.events_before);
+  r.pod(e.nz_);
+  r.vec(e.p_);
+  r.vec(e.ev_);
+  r.vec(e.head_);
+  r.vec(e.next_);
+  r.vec(e.prev_);
+  r.vec(e.blk_par_);
+  r.vec(e.blk_perp_);
+  r.vec(e.blk_pw_);
+  r.vec(e.blk_pb_);
+  r.vec(e.bin_n_);
+  for (auto &v : e.bin_v2_) r.vec(v);
+  r.vec(e.bin_dpar_);
+  r.vec(e.bin_dperp_);
+  r.pod(e.tsum_);
+  r.pod(e.nsamples_);
+  r.pod(e.stuck_events_);
+  r.pod(e.stuck_t_);
+  f.read(magic, 8);
+  r.check();
+  if (std::memcmp(magic, kMagic, 8) != 0) throw std::runtime_error(path + ": corrupt checkpoint");
+  if (e.p_.size() != size_t(e.scene_.particles) || e.ev_.size() != e.p_.size())
+    throw std::runtime_error(path + ": inconsistent checkpoint");
+  e.tree_build();
+  return e;
+}
+
+}    // namespace granvib::edmd

@@ -1,0 +1,210 @@
+// GRANVIB EDMD: exact event-driven engine for inelastic hard spheres in a vibrated cylinder.
+//
+// Units d = m = 1, lengths in d, times in sqrt(d/g) when gravity = 1. z is measured from the mean
+// base height; the base surface is at z_b(t) (BaseMotion, z0 = 0); a particle touches it when its
+// centre is at z_b + 1/2, and touches the wall when its centre is at r = R - 1/2.
+//
+// Scheduling: every particle stores its state at its own time t_i (lazy update) and its single
+// earliest predicted event; a tournament tree over particles gives the global minimum. An event
+// with a partner is stale when the partner's collision counter changed since the prediction.
+// All predictions are computed from canonical reference times (a pair from max(t_i, t_j), a
+// single particle from t_i), never from "now", so any correct scheduler produces bit-identical
+// event times (the reference scheduler in the tests relies on it).
+#ifndef GRANVIB_EDMD_ENGINE_H
+#define GRANVIB_EDMD_ENGINE_H
+
+#include "granvib_physics.h"
+#include "scene.h"
+
+#include <cstdint>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace granvib::edmd {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+enum EventType : int32_t { kNone = 0, kPair = 1, kWall = 2, kBase = 3, kCell = 4 };
+
+struct Particle {
+  double x, y, z, vx, vy, vz;    // state at time t
+  double t;                      // time of the stored state
+  double t_last;                 // time of the last collision (TC model), -inf at start
+  uint32_t count;                // collision counter (invalidates partners' predictions)
+  int32_t cell;                  // linear cell index
+  int32_t ix, iy, iz;            // cell coordinates
+  // collapse detector: collisions in the current burst window
+  double burst_t;
+  uint32_t burst_n;
+  uint32_t pad_;
+};
+
+struct Event {
+  double t = kInf;
+  int32_t type = kNone;
+  int32_t partner = -1;       // pair partner or cell face (0..5)
+  uint32_t pcount = 0;        // partner's counter at prediction
+  uint32_t pad_ = 0;
+  double aux = 0.0;           // base velocity for base events
+};
+
+// Thrown when the trajectory collapses with tc = 0.
+struct CollapseError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// Neumaier-compensated sum
+struct KSum {
+  double s = 0.0, c = 0.0;
+  void add(double x)
+  {
+    const double t = s + x;
+    if (std::fabs(s) >= std::fabs(x))
+      c += (s - t) + x;
+    else
+      c += (x - t) + s;
+    s = t;
+  }
+  double value() const { return s + c; }
+};
+
+struct Ledger {
+  KSum pp_par, pp_perp, pw, pb, base_impulse;
+  uint64_t n_pp = 0, n_wall = 0, n_base = 0, n_cell = 0, n_stale = 0;
+};
+
+struct Energies {
+  double K_par = 0, K_perp = 0, Phi = 0;
+};
+
+struct Results {
+  double time = 0;    // averaging window length
+  uint64_t n_pp = 0, n_wall = 0, n_base = 0, n_cell = 0, n_stale = 0;
+  double P_b = 0, D_pp = 0, D_pp_par = 0, D_pp_perp = 0, D_pw = 0;
+  double delta_Phi = 0, delta_K_par = 0, delta_K_perp = 0;
+  double beta = 0, beta_err = 0, beta_wall = 0, beta_wall_err = 0;
+  double par_residual = 0, perp_residual = 0;    // relative
+  double par_residual_abs = 0, perp_residual_abs = 0;
+  double base_force_mean = 0;
+  double T[3] = {0, 0, 0};
+  uint64_t samples = 0;
+};
+
+class Engine {
+public:
+  explicit Engine(const Scene &scene);    // random initial state from the scene's seed
+  Engine(const Scene &scene, std::vector<Particle> init);    // explicit initial state
+
+  const Scene &scene() const { return scene_; }
+  double now() const { return now_; }
+  double t_end() const { return scene_.equilibrate + scene_.average; }
+  bool finished() const { return ended_; }
+  uint64_t events() const { return events_; }
+  uint64_t collisions() const { return collisions_; }
+
+  // Process events and global actions (sampling, window start/end) up to simulated time t_stop
+  // (events at exactly t_stop are left for later). Returns true when the run has finished.
+  bool run_until(double t_stop);
+  // Process at most n events (for the tests); stops at the end of the run.
+  void run_events(uint64_t n);
+
+  // Evaluate particle i at time t (no state change).
+  Particle state_at(int i, double t) const;
+  Energies energies_at(double t) const;
+  double total_energy_at(double t) const;
+  const std::vector<Particle> &particles() const { return p_; }
+
+  // --- building blocks shared with the reference scheduler in the tests ---
+  // earliest collision time of pair (i, j) (kInf if none), canonical reference time
+  double predict_pair(int i, int j) const;
+  // earliest wall contact of i (kInf if none), from t_i
+  double predict_wall(int i) const;
+  // earliest base contact of i from t_i; *vb receives the base velocity at contact
+  double predict_base(int i, double *vb) const;
+  // apply a collision at time t (advances the particles, updates ledger and counters)
+  void apply_pair(int i, int j, double t);
+  void apply_wall(int i, double t);
+  void apply_base(int i, double t, double vb);
+  // ledger state
+  const Ledger &ledger() const { return led_; }
+  Results results() const;
+  // the per-event log hook (tests): called after each collision with (type, i, j, t)
+  void (*on_collision)(void *, int, int, int, double) = nullptr;
+  void *on_collision_ctx = nullptr;
+
+  // profiles
+  int nr() const { return nr_; }
+  int nzb() const { return nzb_; }
+  std::string profiles_rz_csv() const;
+  std::string profiles_z_csv() const;
+  std::string summary_json(double wall_seconds, uint64_t events, uint64_t collisions) const;
+
+  // checkpoint
+  void save(const std::string &path) const;
+  static Engine load(const std::string &path);
+
+  // accumulated wall time of earlier segments (stored in checkpoints)
+  double wall_before = 0.0;
+  uint64_t events_before = 0;
+
+  // called every 4096 events by run_until; returning true interrupts the run
+  bool (*poll)(void *) = nullptr;
+  void *poll_ctx = nullptr;
+
+private:
+  Engine() = default;
+  void init_common();
+  void random_start();
+  void build_cells();
+  void grow_z(int iz);
+  void cell_insert(int i, int c);
+  void cell_remove(int i);
+  void predict(int i);
+  double predict_cell(int i, int *face) const;
+  void tree_update(int i);
+  void tree_build();
+  void apply_cell(int i, int face);
+  void note_collision(int i, double t);
+  void handle_global(double t);
+  int step(double t_stop);    // 0 = stop, 1 = global action, 2 = particle event
+  double next_global() const;
+  void sample(double t);
+  void bin_pp(double x, double y, double z, const EnergySplit &de);
+  double restitution_tc(int i, int j, double c, double t) const;
+
+  Scene scene_;
+  BaseMotion base_;
+  bool sine_ = false;
+  double g_ = 1.0, rw_ = 0.0, c_ = 1.0, cw_ = 1.0, cb_ = 1.0, tc_ = 0.0;
+  std::vector<Particle> p_;
+  std::vector<Event> ev_;
+  std::vector<int32_t> tree_;
+  int leaves_ = 1;
+  // cells
+  int nx_ = 1, ny_ = 1, nz_ = 1;
+  double cx_ = 1, cy_ = 1, cz_ = 1, x0_ = 0, y0_ = 0, z0_ = 0;
+  std::vector<int32_t> head_, next_, prev_;
+  // time & phases
+  double now_ = 0.0;
+  bool started_ = false, ended_ = false;
+  double next_sample_ = 0.0;
+  uint64_t events_ = 0, collisions_ = 0;
+  Energies e_start_, e_end_;
+  Ledger led_;
+  // blocks
+  std::vector<double> blk_par_, blk_perp_, blk_pw_, blk_pb_;
+  // bins
+  int nr_ = 0, nzb_ = 0;
+  std::vector<double> bin_n_, bin_v2_[3], bin_dpar_, bin_dperp_;
+  double tsum_[3] = {0, 0, 0};
+  uint64_t nsamples_ = 0;
+  // collapse detector
+  uint64_t stuck_events_ = 0;
+  double stuck_t_ = -1.0;
+};
+
+}    // namespace granvib::edmd
+
+#endif

@@ -1,0 +1,303 @@
+// GRANVIB EDMD: scene parsing and validation (toml11).
+#include "scene.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <toml.hpp>
+
+namespace granvib::edmd {
+namespace {
+
+enum class Kind { Int, Float, String };
+
+struct KeyDef {
+  const char *section;
+  const char *key;
+  Kind kind;
+  long long Scene::*ival;
+  double Scene::*dval;
+  std::string Scene::*sval;
+};
+
+const std::vector<KeyDef> &keys()
+{
+  static const std::vector<KeyDef> k = {
+      {"system", "particles", Kind::Int, &Scene::particles, nullptr, nullptr},
+      {"system", "radius", Kind::Float, nullptr, &Scene::radius, nullptr},
+      {"system", "gravity", Kind::Float, nullptr, &Scene::gravity, nullptr},
+      {"base", "waveform", Kind::String, nullptr, nullptr, &Scene::waveform},
+      {"base", "amplitude", Kind::Float, nullptr, &Scene::amplitude, nullptr},
+      {"base", "frequency", Kind::Float, nullptr, &Scene::frequency, nullptr},
+      {"base", "restitution", Kind::Float, nullptr, &Scene::base_restitution, nullptr},
+      {"particle", "restitution", Kind::Float, nullptr, &Scene::restitution, nullptr},
+      {"wall", "restitution", Kind::Float, nullptr, &Scene::wall_restitution, nullptr},
+      {"run", "seed", Kind::Int, &Scene::seed, nullptr, nullptr},
+      {"run", "temperature", Kind::Float, nullptr, &Scene::temperature, nullptr},
+      {"run", "equilibrate", Kind::Float, nullptr, &Scene::equilibrate, nullptr},
+      {"run", "average", Kind::Float, nullptr, &Scene::average, nullptr},
+      {"run", "sample_interval", Kind::Float, nullptr, &Scene::sample_interval, nullptr},
+      {"run", "blocks", Kind::Int, &Scene::blocks, nullptr, nullptr},
+      {"run", "checkpoint_interval", Kind::Float, nullptr, &Scene::checkpoint_interval, nullptr},
+      {"run", "init_height", Kind::Float, nullptr, &Scene::init_height, nullptr},
+      {"bins", "dr", Kind::Float, nullptr, &Scene::dr, nullptr},
+      {"bins", "dz", Kind::Float, nullptr, &Scene::dz, nullptr},
+      {"bins", "zmax", Kind::Float, nullptr, &Scene::zmax, nullptr},
+      {"hard", "tc", Kind::Float, nullptr, &Scene::tc, nullptr},
+  };
+  return k;
+}
+
+const char *const kSoftKeys[] = {"tc", "dt_fraction", "level"};
+
+std::string fmt(double v)
+{
+  char b[64];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  std::string s(b);
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+  return s;
+}
+
+std::string literal(const toml::value &v)
+{
+  std::ostringstream os;
+  if (v.is_string()) {
+    os << '"' << v.as_string().str << '"';
+  } else if (v.is_integer()) {
+    os << v.as_integer();
+  } else if (v.is_floating()) {
+    os << fmt(v.as_floating());
+  } else if (v.is_boolean()) {
+    os << (v.as_boolean() ? "true" : "false");
+  } else {
+    os << v;
+  }
+  return os.str();
+}
+
+std::string where(const std::string &file, const std::string &sec, const std::string &key)
+{
+  return file + ": [" + sec + "] " + key;
+}
+
+void set_value(Scene &s, const std::string &file, const std::string &sec, const std::string &key,
+               const toml::value &v)
+{
+  if (sec == "soft") {
+    for (const char *k : kSoftKeys)
+      if (key == k) {
+        if (!(v.is_integer() || v.is_floating() || v.is_string() || v.is_boolean()))
+          throw SceneError(where(file, sec, key) + " = " + literal(v) + ": must be a scalar");
+        s.soft[key] = literal(v);
+        return;
+      }
+    throw SceneError(where(file, sec, key) + " = " + literal(v) +
+                     ": unknown key (known in [soft]: tc, dt_fraction, level)");
+  }
+  for (const KeyDef &d : keys()) {
+    if (sec != d.section || key != d.key) continue;
+    switch (d.kind) {
+    case Kind::Int:
+      if (!v.is_integer())
+        throw SceneError(where(file, sec, key) + " = " + literal(v) + ": must be an integer");
+      s.*(d.ival) = v.as_integer();
+      return;
+    case Kind::Float:
+      if (v.is_integer())
+        s.*(d.dval) = static_cast<double>(v.as_integer());
+      else if (v.is_floating())
+        s.*(d.dval) = v.as_floating();
+      else
+        throw SceneError(where(file, sec, key) + " = " + literal(v) + ": must be a number");
+      return;
+    case Kind::String:
+      if (!v.is_string())
+        throw SceneError(where(file, sec, key) + " = " + literal(v) + ": must be a string");
+      s.*(d.sval) = v.as_string().str;
+      return;
+    }
+  }
+  throw SceneError(where(file, sec, key) + " = " + literal(v) + ": unknown key");
+}
+
+void apply_table(Scene &s, const toml::value &root, const std::string &file)
+{
+  if (!root.is_table()) throw SceneError(file + ": not a TOML table");
+  for (const auto &[sec, tab] : root.as_table()) {
+    static const char *const sections[] = {"system", "base", "particle", "wall",
+                                           "run",    "bins", "hard",     "soft"};
+    bool known = false;
+    for (const char *k : sections) known = known || sec == k;
+    if (!known) throw SceneError(file + ": unknown section [" + sec + "]");
+    if (!tab.is_table()) throw SceneError(file + ": [" + sec + "] must be a table");
+    for (const auto &[key, v] : tab.as_table()) set_value(s, file, sec, key, v);
+  }
+}
+
+[[noreturn]] void bad(const Scene &s, const char *sec, const char *key, double v, const char *why)
+{
+  throw SceneError(where(s.source, sec, key) + " = " + fmt(v) + ": " + why);
+}
+
+}    // namespace
+
+Scene parse_scene(const std::string &text, const std::string &name)
+{
+  Scene s;
+  s.source = name;
+  std::istringstream is(text);
+  toml::value root;
+  try {
+    root = toml::parse(is, name);
+  } catch (const std::exception &e) {
+    throw SceneError(name + ": TOML syntax error: " + e.what());
+  }
+  apply_table(s, root, name);
+  validate(s);
+  return s;
+}
+
+Scene load_scene(const std::string &path)
+{
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw SceneError(path + ": cannot open scene file");
+  std::ostringstream ss;
+  ss << f.rdbuf();
+  return parse_scene(ss.str(), path);
+}
+
+void apply_override(Scene &s, const std::string &a)
+{
+  const auto eq = a.find('=');
+  const auto dot = a.find('.');
+  if (eq == std::string::npos || dot == std::string::npos || dot > eq)
+    throw SceneError("--set " + a + ": expected section.key=value");
+  const std::string sec = a.substr(0, dot), key = a.substr(dot + 1, eq - dot - 1);
+  const std::string val = a.substr(eq + 1);
+  toml::value v;
+  try {
+    std::istringstream is("v = " + val);
+    v = toml::parse(is, "--set").as_table().at("v");
+  } catch (const std::exception &) {
+    v = toml::value(val);    // bare word, e.g. waveform=sine
+  }
+  const std::string file = "--set";
+  static const char *const sections[] = {"system", "base", "particle", "wall",
+                                         "run",    "bins", "hard",     "soft"};
+  bool known = false;
+  for (const char *k : sections) known = known || sec == k;
+  if (!known) throw SceneError("--set " + a + ": unknown section [" + sec + "]");
+  const std::string saved = s.source;
+  set_value(s, file, sec, key, v);
+  s.source = "--set " + a;
+  validate(s);
+  s.source = saved;
+}
+
+void validate(const Scene &s)
+{
+  auto unit = [&](const char *sec, const char *key, double v) {
+    if (!(v >= 0.0 && v <= 1.0)) bad(s, sec, key, v, "restitution must be in [0, 1]");
+  };
+  if (s.particles < 1) bad(s, "system", "particles", double(s.particles), "must be >= 1");
+  if (s.particles > 100000000)
+    bad(s, "system", "particles", double(s.particles), "too many (> 1e8)");
+  if (!(s.radius > 0.5) || !std::isfinite(s.radius))
+    bad(s, "system", "radius", s.radius, "must be > 0.5 (a particle of diameter 1 must fit)");
+  if (!(s.gravity > 0.0) || !std::isfinite(s.gravity))
+    bad(s, "system", "gravity", s.gravity, "must be > 0");
+  if (s.waveform != "sawtooth" && s.waveform != "sine")
+    throw SceneError(where(s.source, "base", "waveform") + " = \"" + s.waveform +
+                     "\": must be \"sawtooth\" or \"sine\"");
+  if (!(s.amplitude >= 0.0) || !std::isfinite(s.amplitude))
+    bad(s, "base", "amplitude", s.amplitude, "must be >= 0");
+  if (!(s.frequency > 0.0) || !std::isfinite(s.frequency))
+    bad(s, "base", "frequency", s.frequency, "must be > 0");
+  unit("base", "restitution", s.base_restitution);
+  unit("particle", "restitution", s.restitution);
+  unit("wall", "restitution", s.wall_restitution);
+  if (!(s.temperature >= 0.0) || !std::isfinite(s.temperature))
+    bad(s, "run", "temperature", s.temperature, "must be >= 0");
+  if (!(s.equilibrate >= 0.0) || !std::isfinite(s.equilibrate))
+    bad(s, "run", "equilibrate", s.equilibrate, "must be a time >= 0");
+  if (!(s.average > 0.0) || !std::isfinite(s.average))
+    bad(s, "run", "average", s.average, "must be a time > 0");
+  if (!(s.sample_interval > 0.0) || !std::isfinite(s.sample_interval))
+    bad(s, "run", "sample_interval", s.sample_interval, "must be a time > 0");
+  if (s.sample_interval > s.average)
+    bad(s, "run", "sample_interval", s.sample_interval, "must not exceed [run] average");
+  if (s.blocks < 1 || s.blocks > 100000) bad(s, "run", "blocks", double(s.blocks), "must be in [1, 1e5]");
+  if (!(s.checkpoint_interval >= 0.0))
+    bad(s, "run", "checkpoint_interval", s.checkpoint_interval, "must be >= 0 (seconds)");
+  if (!(s.init_height >= 0.0) || !std::isfinite(s.init_height))
+    bad(s, "run", "init_height", s.init_height, "must be >= 0 (0 = automatic)");
+  if (s.init_height > 0.0) {
+    // random sequential placement jams near packing 0.38; allow up to 0.3 of the fill volume
+    const double rw = s.radius - 0.5;
+    const double h = s.init_height - (s.amplitude + 0.5);
+    const double cap = h > 0 ? 1.8 * std::max(rw, 0.5) * std::max(rw, 0.5) * h : 0.0;    // 0.3 packing
+    if (double(s.particles) > cap)
+      bad(s, "system", "particles", double(s.particles),
+          "cannot fit in the initial fill region ([run] init_height too small for N)");
+  }
+  if (!(s.dr > 0.0) || !std::isfinite(s.dr)) bad(s, "bins", "dr", s.dr, "must be > 0");
+  if (!(s.dz > 0.0) || !std::isfinite(s.dz)) bad(s, "bins", "dz", s.dz, "must be > 0");
+  if (!(s.zmax > 0.0) || !std::isfinite(s.zmax)) bad(s, "bins", "zmax", s.zmax, "must be > 0");
+  if (s.zmax / s.dz * (s.radius / s.dr) > 5e7) bad(s, "bins", "dz", s.dz, "too many bins (> 5e7)");
+  if (!(s.tc >= 0.0) || !std::isfinite(s.tc)) bad(s, "hard", "tc", s.tc, "must be a time >= 0");
+}
+
+std::string Scene::to_toml() const
+{
+  std::ostringstream o;
+  o << "[system]\nparticles = " << particles << "\nradius = " << fmt(radius)
+    << "\ngravity = " << fmt(gravity) << "\n\n[base]\nwaveform = \"" << waveform
+    << "\"\namplitude = " << fmt(amplitude) << "\nfrequency = " << fmt(frequency)
+    << "\nrestitution = " << fmt(base_restitution) << "\n\n[particle]\nrestitution = "
+    << fmt(restitution) << "\n\n[wall]\nrestitution = " << fmt(wall_restitution)
+    << "\n\n[run]\nseed = " << seed << "\ntemperature = " << fmt(temperature)
+    << "\nequilibrate = " << fmt(equilibrate) << "\naverage = " << fmt(average)
+    << "\nsample_interval = " << fmt(sample_interval) << "\nblocks = " << blocks
+    << "\ncheckpoint_interval = " << fmt(checkpoint_interval)
+    << "\ninit_height = " << fmt(init_height) << "\n\n[bins]\ndr = " << fmt(dr)
+    << "\ndz = " << fmt(dz) << "\nzmax = " << fmt(zmax) << "\n\n[hard]\ntc = " << fmt(tc)
+    << "\n";
+  if (!soft.empty()) {
+    o << "\n[soft]\n";
+    for (const auto &[k, v] : soft) o << k << " = " << v << "\n";
+  }
+  return o.str();
+}
+
+std::string Scene::to_json() const
+{
+  auto js = [](const std::string &v) {
+    // TOML literal -> JSON literal (strings keep their quotes; numbers as they are)
+    return v;
+  };
+  std::ostringstream o;
+  o << "{\"system\": {\"particles\": " << particles << ", \"radius\": " << fmt(radius)
+    << ", \"gravity\": " << fmt(gravity) << "}, \"base\": {\"waveform\": \"" << waveform
+    << "\", \"amplitude\": " << fmt(amplitude) << ", \"frequency\": " << fmt(frequency)
+    << ", \"restitution\": " << fmt(base_restitution) << "}, \"particle\": {\"restitution\": "
+    << fmt(restitution) << "}, \"wall\": {\"restitution\": " << fmt(wall_restitution)
+    << "}, \"run\": {\"seed\": " << seed << ", \"temperature\": " << fmt(temperature)
+    << ", \"equilibrate\": " << fmt(equilibrate) << ", \"average\": " << fmt(average)
+    << ", \"sample_interval\": " << fmt(sample_interval) << ", \"blocks\": " << blocks
+    << ", \"checkpoint_interval\": " << fmt(checkpoint_interval)
+    << ", \"init_height\": " << fmt(init_height) << "}, \"bins\": {\"dr\": " << fmt(dr)
+    << ", \"dz\": " << fmt(dz) << ", \"zmax\": " << fmt(zmax) << "}, \"hard\": {\"tc\": "
+    << fmt(tc) << "}, \"soft\": {";
+  bool first = true;
+  for (const auto &[k, v] : soft) {
+    o << (first ? "" : ", ") << "\"" << k << "\": " << js(v);
+    first = false;
+  }
+  o << "}}";
+  return o.str();
+}
+
+}    // namespace granvib::edmd
