@@ -21,7 +21,7 @@ def repo_root() -> Path:
 
 def build_dir() -> Path:
     """Build folder: $GRANVIB_BUILD, else <repo>/build."""
-    return Path(os.environ.get("GRANVIB_BUILD", repo_root() / "build"))
+    return Path(os.environ.get("GRANVIB_BUILD", repo_root() / "build")).resolve()
 
 
 def library_path() -> Path:
