@@ -61,46 +61,90 @@ def potentials_dir() -> Path:
     return Path(os.environ.get("GRANVIB_POTENTIALS", repo_root() / "potentials"))
 
 
-def level_tc(level: str) -> tuple[float, Path | None]:
-    """Contact time of a shipped stiffness level: a file in potentials/ whose name contains the
-    level, carrying its contact time ('tc = ...', 't_c ...' or 'variable tc equal ...')."""
+def _c_tag(c: float) -> str:
+    return f"{c:g}"
+
+
+def read_potential(path: Path) -> dict:
+    """The `variable gv_NAME equal VALUE` lines of a potentials/ include file."""
+    out = {}
+    for line in path.read_text(errors="replace").splitlines():
+        t = line.split()
+        if len(t) >= 4 and t[0] == "variable" and t[2] == "equal" and t[1].startswith("gv_"):
+            try:
+                out[t[1][3:]] = float(t[3])
+            except ValueError:
+                pass
+    return out
+
+
+def shipped_levels(scene: dict | None = None) -> list[str]:
+    """Stiffness levels (contact-time tags, e.g. '1e-3') shipped in potentials/, softest first;
+    with a scene: only files made for its restitution values."""
     d = potentials_dir()
-    files = sorted(p for p in d.glob("*") if p.is_file() and level in p.name) if d.is_dir() else []
-    if not files:
-        try:
-            tc = float(level)
-            return tc, None
-        except ValueError:
-            pass
-        known = sorted(p.name for p in d.glob("*")) if d.is_dir() else []
-        raise SoftError(f"[soft] level = {level!r}: no file in {d} names it"
-                        + (f" (there: {', '.join(known[:12])})" if known else
-                           " (potentials/ not generated yet: use [soft] tc)"))
-    pat = re.compile(r"\bt_?c(?:_\w+)?\b\s*(?:equal|=|:)?\s*([0-9.]+(?:[eE][-+]?\d+)?)")
-    for f in files:
-        for line in f.read_text(errors="replace").splitlines():
-            m = pat.search(line)
-            if m:
-                return float(m.group(1)), f
-    raise SoftError(f"[soft] level = {level!r}: {files[0]} does not state its contact time")
+    if not d.is_dir():
+        return []
+    pat = re.compile(r"granvib_c([0-9.]+)_cw([0-9.]+)_cb([0-9.]+)_tc([0-9.eE+-]+)\.inc$")
+    levels = {}
+    for f in d.iterdir():
+        m = pat.match(f.name)
+        if not m:
+            continue
+        if scene is not None and (
+                float(m.group(1)) != scene["particle"]["restitution"]
+                or float(m.group(2)) != scene["wall"]["restitution"]
+                or float(m.group(3)) != scene["base"]["restitution"]):
+            continue
+        levels[m.group(4)] = float(m.group(4))
+    return sorted(levels, key=lambda k: -levels[k])
+
+
+def level_file(scene: dict, level: str) -> Path | None:
+    d = potentials_dir()
+    name = (f"granvib_c{_c_tag(scene['particle']['restitution'])}_cw"
+            f"{_c_tag(scene['wall']['restitution'])}_cb{_c_tag(scene['base']['restitution'])}"
+            f"_tc{level}.inc")
+    f = d / name
+    return f if f.exists() else None
 
 
 def contact_parameters(scene: dict) -> dict:
+    """Contact time, timestep, kn and damping. [soft] level = '1e-3' takes them from the shipped
+    potentials/granvib_c<c>_cw<c_w>_cb<c_b>_tc<level>.inc (tools/make_potentials.py); a level
+    whose file is not shipped for these restitution values (or [soft] tc) is computed here
+    with the same exact relations."""
     soft = scene["soft"]
-    source = None
-    if soft["level"]:
-        tc, source = level_tc(soft["level"])
-    else:
-        tc = soft["tc"]
-    dt = soft["dt_fraction"] * tc
     c = scene["particle"]["restitution"]
     cw = scene["wall"]["restitution"]
     cb = scene["base"]["restitution"]
+    source = None
+    if soft["level"]:
+        f = level_file(scene, soft["level"])
+        if f is not None:
+            v = read_potential(f)
+            need = ("tc", "kn_pp", "gamma_pp", "kn_wall", "kn_base")
+            if all(k in v for k in need):
+                tc = v["tc"]
+                return {"tc": tc, "dt": soft["dt_fraction"] * tc, "kn_pp": v["kn_pp"],
+                        "gamma_pp": v["gamma_pp"], "kn_wall": v["kn_wall"],
+                        "kn_base": v["kn_base"], "level": soft["level"],
+                        "level_file": str(f)}
+        try:
+            tc = float(soft["level"])
+        except ValueError:
+            known = shipped_levels(scene) or shipped_levels()
+            raise SoftError(f"[soft] level = {soft['level']!r}: not a shipped level for c = {c}, "
+                            f"c_w = {cw}, c_b = {cb} (levels in {potentials_dir()}: "
+                            f"{', '.join(known) or 'none'}); a level is a contact time like 1e-3")
+        source = "computed (no shipped file for these restitution values)"
+    else:
+        tc = soft["tc"]
+    dt = soft["dt_fraction"] * tc
     kn_pp, g_pp = spring_dashpot(c, tc, 0.5)
     kn_w, _ = spring_dashpot(cw, tc, 1.0)
     kn_b, _ = spring_dashpot(cb, tc, 1.0)
     return {"tc": tc, "dt": dt, "kn_pp": kn_pp, "gamma_pp": g_pp, "kn_wall": kn_w,
-            "kn_base": kn_b, "level": soft["level"], "level_file": str(source) if source else None}
+            "kn_base": kn_b, "level": soft["level"], "level_file": source}
 
 
 # ------------------------------------------------------------------------------------------
@@ -226,7 +270,9 @@ def input_script(scene: dict, p: dict) -> str:
       f"({b['waveform']}), c = {s['particle']['restitution']}, c_w = "
       f"{s['wall']['restitution']}, c_b = {b['restitution']}; units d = m = g = 1 (lj)")
     a(f"# contact time t_c = {p['tc']:.6g} (all contacts), dt = {p['dt']:.6g} = "
-      f"{s['soft']['dt_fraction']} t_c" + (f"; level {p['level']}" if p["level"] else ""))
+      f"{s['soft']['dt_fraction']} t_c")
+    if p["level"]:
+        a(f"# stiffness level {p['level']}: {p['level_file']}")
     a("")
     a("units           lj")
     a("dimension       3")
