@@ -8,7 +8,7 @@
 #   fix wall all granvib/wall R ${gv_c_wall} ${gv_kn_wall}
 #   timestep ${gv_dt}
 variable gv_tc equal 0.001
-variable gv_dt equal 2e-05
+variable gv_dt equal 1e-05
 variable gv_c_pp equal 0.91
 variable gv_c_wall equal 0.68
 variable gv_c_base equal 0.88

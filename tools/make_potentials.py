@@ -19,7 +19,7 @@ import sys
 
 C_PAIR, C_WALL, C_BASE = 0.91, 0.68, 0.88      # Krouskop & Talbot
 TC_LEVELS = ["1e-2", "3e-3", "1e-3", "3e-4", "1e-4"]
-DT_PER_TC = 50                                  # recommended timestep t_c / 50
+DT_PER_TC = 100                                 # recommended timestep t_c / 100
 MASS = 1.0
 
 

@@ -17,6 +17,7 @@
 #include "error.h"
 #include "force.h"
 #include "granvib_compat.h"
+#include "granvib_contact.h"
 #include "memory.h"
 #include "respa.h"
 #include "update.h"
@@ -210,20 +211,24 @@ void FixGranvibBase::contact_forces()
   const double vb = motion.v(t);
   const double sqkn = std::sqrt(kn);
 
+  const double dt = update->dt;
   ncontact = 0;
   double eel = 0.0;
   for (int i = 0; i < nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
     const double delta = radius[i] - (x[i][2] - zb);
-    if (delta <= 0.0) continue;
+    const double u = vb - v[i][2];    // d(delta)/dt
+    if (delta <= -0.5 * dt * std::fabs(u)) continue;    // no overlap within the window
     const double m = rmass[i];
     const double gam = gfac * sqkn / std::sqrt(m);
-    const double fz = kn * delta - m * gam * (v[i][2] - vb);
+    bool touch = false;
+    const double fz = granvib_contact::window_force(delta, u, dt, kn, m * gam, &touch);
+    if (!touch) continue;
     f[i][2] += fz;
     clist[ncontact] = i;
     cforce[ncontact] = fz;
     ncontact++;
-    eel += 0.5 * kn * delta * delta;
+    if (delta > 0.0) eel += 0.5 * kn * delta * delta;
   }
   elastic_now = eel;
 }

@@ -16,6 +16,7 @@
 #include "error.h"
 #include "force.h"
 #include "granvib_compat.h"
+#include "granvib_contact.h"
 #include "memory.h"
 #include "update.h"
 #include "utils.h"
@@ -168,6 +169,7 @@ void FixGranvibWall::contact_forces()
   }
 
   const double sqkn = std::sqrt(kn);
+  const double dt = update->dt;
   ncontact = 0;
   double eel = 0.0;
   for (int i = 0; i < nlocal; i++) {
@@ -175,16 +177,20 @@ void FixGranvibWall::contact_forces()
     const double dx = x[i][0] - xc;
     const double dy = x[i][1] - yc;
     const double rsq = dx * dx + dy * dy;
-    const double lim = radius_wall - radius[i];
-    if (rsq <= lim * lim) continue;
+    // candidates: within half a step of touching at the atom's current speed
+    const double vsq = v[i][0] * v[i][0] + v[i][1] * v[i][1];
+    const double lim = radius_wall - radius[i] - 0.5 * dt * std::sqrt(vsq);
+    if (lim > 0.0 && rsq <= lim * lim) continue;
     const double rho = std::sqrt(rsq);
     if (rho == 0.0) continue;
-    const double delta = rho - lim;
+    const double delta = rho - (radius_wall - radius[i]);
     const double nx = dx / rho, ny = dy / rho;
     const double m = rmass[i];
     const double gam = gfac * sqkn / std::sqrt(m);
-    const double vn = v[i][0] * nx + v[i][1] * ny;
-    const double fn = -(kn * delta + m * gam * vn);
+    const double vn = v[i][0] * nx + v[i][1] * ny;    // d(delta)/dt
+    bool touch = false;
+    const double fn = -granvib_contact::window_force(delta, vn, dt, kn, m * gam, &touch);
+    if (!touch) continue;
     const double fx = fn * nx, fy = fn * ny;
     f[i][0] += fx;
     f[i][1] += fy;
@@ -192,7 +198,7 @@ void FixGranvibWall::contact_forces()
     cforce[ncontact][0] = fx;
     cforce[ncontact][1] = fy;
     ncontact++;
-    eel += 0.5 * kn * delta * delta;
+    if (delta > 0.0) eel += 0.5 * kn * delta * delta;
   }
   elastic_now = eel;
 }

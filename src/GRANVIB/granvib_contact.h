@@ -1,0 +1,53 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   GRANVIB package: linear spring-dashpot contact force averaged over the
+   kick window of velocity Verlet.
+
+   Switching a spring-dashpot force on at the first step with overlap (and
+   off at the last) makes the restitution depend on where in a step the
+   contact begins and ends: an O(dt/t_c) error (about 1% at dt = t_c/50 for
+   e = 0.68). The fixes granvib/base and granvib/wall instead apply, at t_n,
+   the average of kn delta + m gamma u over the window [t_n - dt/2, t_n + dt/2]
+   with the overlap extrapolated linearly, delta(s) = delta_n + u s, and only
+   the part of the window with delta > 0 counted. Inside a contact this is the
+   usual force; at its ends the force ramps with the fraction of the window in
+   contact. Measured restitution then stays within 0.35% of e at dt = t_c/100
+   (tests in unittest/lammps/test_collisions.py).
+------------------------------------------------------------------------- */
+
+#ifndef LMP_GRANVIB_CONTACT_H
+#define LMP_GRANVIB_CONTACT_H
+
+namespace LAMMPS_NS {
+namespace granvib_contact {
+
+  // delta: overlap at t_n (may be < 0), u: d(delta)/dt (> 0 approaching), dt: timestep,
+  // kn: spring, mgam: m * gamma. Returns the repulsive force (> 0 pushes apart); 0 if the
+  // window has no overlap. Sets *in_contact.
+  inline double window_force(double delta, double u, double dt, double kn, double mgam,
+                             bool *in_contact)
+  {
+    double a = -0.5 * dt, b = 0.5 * dt;
+    if (u > 0.0) {
+      const double s0 = -delta / u;
+      if (s0 > a) a = s0;
+    } else if (u < 0.0) {
+      const double s0 = -delta / u;
+      if (s0 < b) b = s0;
+    } else if (delta <= 0.0) {
+      *in_contact = false;
+      return 0.0;
+    }
+    if (b <= a) {
+      *in_contact = false;
+      return 0.0;
+    }
+    *in_contact = true;
+    const double len = b - a;
+    const double integral = delta * len + 0.5 * u * (b * b - a * a);
+    return (kn * integral + mgam * u * len) / dt;
+  }
+
+}    // namespace granvib_contact
+}    // namespace LAMMPS_NS
+
+#endif
