@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <toml.hpp>
@@ -55,7 +56,8 @@ const char *const kSoftKeys[] = {"tc", "dt_fraction", "level"};
 std::string fmt(double v)
 {
   char b[64];
-  std::snprintf(b, sizeof b, "%.17g", v);
+  std::snprintf(b, sizeof b, "%.15g", v);
+  if (std::strtod(b, nullptr) != v) std::snprintf(b, sizeof b, "%.17g", v);
   std::string s(b);
   if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
   return s;

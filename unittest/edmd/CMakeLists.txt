@@ -1,0 +1,20 @@
+# GRANVIB EDMD tests (issue 3). Labels: "unit" (fast), "validation" (long physics runs).
+add_executable(granvib_edmd_tests test_collisions.cpp test_predictors.cpp test_scheduler.cpp
+                                  test_physics.cpp test_scene.cpp test_checkpoint.cpp)
+target_link_libraries(granvib_edmd_tests PRIVATE granvib_edmd_core granvib_options GTest::gtest_main)
+gtest_discover_tests(granvib_edmd_tests TEST_PREFIX "edmd." PROPERTIES LABELS "unit"
+                     DISCOVERY_TIMEOUT 60)
+
+add_executable(granvib_edmd_validation test_validation.cpp)
+target_link_libraries(granvib_edmd_validation PRIVATE granvib_edmd_core granvib_options
+                                                      GTest::gtest_main)
+gtest_discover_tests(granvib_edmd_validation TEST_PREFIX "edmd." PROPERTIES LABELS "validation"
+                     TIMEOUT 3600 DISCOVERY_TIMEOUT 60
+                     ENVIRONMENT "GRANVIB_SCENES=${PROJECT_SOURCE_DIR}/examples/scenes")
+
+add_test(NAME edmd.cli_resume_and_errors
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli_resume.py
+                 $<TARGET_FILE:granvib-edmd> ${PROJECT_SOURCE_DIR}/examples/scenes/small.toml
+                 ${CMAKE_CURRENT_BINARY_DIR}/cli_work
+                 ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_restitution.toml)
+set_tests_properties(edmd.cli_resume_and_errors PROPERTIES LABELS "unit" TIMEOUT 300)

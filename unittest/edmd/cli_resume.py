@@ -1,0 +1,34 @@
+"""CLI check: --stop-at + --resume gives the same summary numbers as an uninterrupted run,
+and a bad scene exits with code 2 naming the key. Usage: cli_resume.py BINARY SCENE WORKDIR BAD"""
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+exe, scene, work, bad = sys.argv[1:5]
+shutil.rmtree(work, ignore_errors=True)
+os.makedirs(work)
+common = ["--quiet", "--set", "run.equilibrate=4", "--set", "run.average=6"]
+subprocess.run([exe, scene, "--out", work + "/full"] + common, check=True)
+subprocess.run([exe, scene, "--out", work + "/split", "--stop-at", "5"] + common, check=True)
+assert os.path.exists(work + "/split/checkpoint.bin")
+assert not os.path.exists(work + "/split/summary.json")
+subprocess.run([exe, "--resume", work + "/split", "--quiet"], check=True)
+a = json.load(open(work + "/full/summary.json"))
+b = json.load(open(work + "/split/summary.json"))
+for d in (a, b):
+    d.pop("performance")
+assert a == b, "resumed run differs"
+for f in ("profiles_rz.csv", "profiles_z.csv"):
+    assert open(work + "/full/" + f).read() == open(work + "/split/" + f).read(), f
+r = subprocess.run([exe, bad, "--out", work + "/bad"], capture_output=True, text=True)
+assert r.returncode == 2, r.returncode
+assert "[particle] restitution" in r.stderr and "1.5" in r.stderr and "bad_restitution" in r.stderr, r.stderr
+r = subprocess.run([exe, scene, "--set", "wall.restitution=7", "--out", work + "/bad"],
+                   capture_output=True, text=True)
+assert r.returncode == 2 and "[wall] restitution" in r.stderr, r.stderr
+r = subprocess.run([exe, scene, "--set", "hard.tc=0", "--set", "run.equilibrate=50", "--quiet",
+                    "--out", work + "/collapse"], capture_output=True, text=True, timeout=120)
+assert r.returncode == 3 and "[hard] tc" in r.stderr, (r.returncode, r.stderr)
+print("cli ok")

@@ -1,0 +1,74 @@
+// Checkpoint/resume continues bit for bit the uninterrupted trajectory.
+#include "test_util.h"
+
+#include <cstdio>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+using namespace granvib::edmd;
+
+namespace {
+Scene ck_scene()
+{
+  Scene s;
+  s.particles = 150;
+  s.radius = 4.5;
+  s.seed = 17;
+  s.equilibrate = 5;
+  s.average = 10;
+  s.sample_interval = 0.25;
+  s.blocks = 4;
+  s.zmax = 15;
+  s.tc = 1e-4;
+  return s;
+}
+void expect_same(const Results &a, const Results &b)
+{
+  EXPECT_EQ(a.n_pp, b.n_pp);
+  EXPECT_EQ(a.n_wall, b.n_wall);
+  EXPECT_EQ(a.n_base, b.n_base);
+  EXPECT_EQ(a.n_cell, b.n_cell);
+  EXPECT_EQ(a.P_b, b.P_b);
+  EXPECT_EQ(a.D_pp_par, b.D_pp_par);
+  EXPECT_EQ(a.D_pp_perp, b.D_pp_perp);
+  EXPECT_EQ(a.D_pw, b.D_pw);
+  EXPECT_EQ(a.delta_Phi, b.delta_Phi);
+  EXPECT_EQ(a.delta_K_par, b.delta_K_par);
+  EXPECT_EQ(a.beta, b.beta);
+  EXPECT_EQ(a.beta_err, b.beta_err);
+  EXPECT_EQ(a.beta_wall_err, b.beta_wall_err);
+  EXPECT_EQ(a.base_force_mean, b.base_force_mean);
+  EXPECT_EQ(a.T[2], b.T[2]);
+}
+}    // namespace
+
+TEST(Checkpoint, ResumeIsBitForBit)
+{
+  Engine full(ck_scene());
+  ASSERT_TRUE(full.run_until(kInf));
+  const std::string path = "edmd_ck_test_" + std::to_string(::getpid()) + ".bin";
+  for (double split : {2.5, 7.5}) {    // during the transient and during averaging
+    Engine first(ck_scene());
+    ASSERT_FALSE(first.run_until(split));
+    first.save(path);
+    Engine second = Engine::load(path);
+    EXPECT_EQ(second.now(), first.now());
+    ASSERT_TRUE(second.run_until(kInf));
+    expect_same(full.results(), second.results());
+    EXPECT_EQ(full.profiles_rz_csv(), second.profiles_rz_csv());
+    EXPECT_EQ(full.events(), second.events());
+  }
+  std::remove(path.c_str());
+}
+
+TEST(Checkpoint, RejectsGarbage)
+{
+  const std::string path = "edmd_ck_garbage_" + std::to_string(::getpid()) + ".bin";
+  {
+    FILE *f = std::fopen(path.c_str(), "wb");
+    std::fputs("not a checkpoint at all", f);
+    std::fclose(f);
+  }
+  EXPECT_THROW(Engine::load(path), std::runtime_error);
+  std::remove(path.c_str());
+}

@@ -1,0 +1,130 @@
+// Physics checks of whole runs: energy conservation, ledger balances, beta, base force, collapse.
+#include "test_util.h"
+
+#include <cmath>
+#include <gtest/gtest.h>
+
+using namespace granvib::edmd;
+using namespace granvib::edmd::test;
+
+namespace {
+Scene small_scene()
+{
+  Scene s;
+  s.particles = 200;
+  s.radius = 5.0;
+  s.seed = 7;
+  s.equilibrate = 20;
+  s.average = 40;
+  s.sample_interval = 0.1;
+  s.blocks = 8;
+  s.zmax = 20;
+  s.tc = 1e-4;
+  return s;
+}
+}    // namespace
+
+TEST(Physics, ElasticStaticBaseConservesEnergy)
+{
+  Scene s;
+  s.particles = 100;
+  s.radius = 4.0;
+  s.amplitude = 0.0;
+  s.restitution = s.wall_restitution = s.base_restitution = 1.0;
+  s.seed = 5;
+  s.temperature = 2.0;
+  s.equilibrate = 1e9;
+  Engine e(s);
+  const double E0 = e.total_energy_at(0.0);
+  e.run_events(1000000);
+  EXPECT_EQ(e.events(), 1000000u);
+  EXPECT_GT(e.now(), 10.0);
+  const double E1 = e.total_energy_at(e.now());
+  EXPECT_NEAR((E1 - E0) / E0, 0.0, 1e-10) << "E0 " << E0 << " E1 " << E1;
+  // particles stay inside the cylinder and above the base, never overlap beyond round-off
+  const auto &P = e.particles();
+  for (int i = 0; i < int(P.size()); ++i) {
+    const Particle a = e.state_at(i, e.now());
+    EXPECT_LE(std::hypot(a.x, a.y), s.radius - 0.5 + 1e-9);
+    EXPECT_GE(a.z, 0.5 - 1e-9);
+    for (int j = i + 1; j < int(P.size()); ++j) {
+      const Particle b = e.state_at(j, e.now());
+      const double d2 = (a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y) +
+                        (a.z - b.z) * (a.z - b.z);
+      EXPECT_GE(d2, 1.0 - 1e-9) << i << " " << j;
+    }
+  }
+}
+
+TEST(Physics, LedgerBalancesAtRoundOffAndBetaInRange)
+{
+  Engine e(small_scene());
+  ASSERT_TRUE(e.run_until(kInf));
+  const Results r = e.results();
+  EXPECT_LT(std::fabs(r.par_residual), 1e-12);
+  EXPECT_LT(std::fabs(r.perp_residual), 1e-12);
+  EXPECT_GT(r.beta, 0.0);
+  EXPECT_LT(r.beta, 1.0);
+  EXPECT_GT(r.beta_wall, 0.0);
+  EXPECT_LT(r.beta_wall, 1.0);
+  EXPECT_LT(r.D_pp_par, 0.0);
+  EXPECT_GT(r.D_pp_perp, 0.0);
+  EXPECT_LT(r.D_pw, 0.0);
+  EXPECT_GT(r.P_b, 0.0);
+  EXPECT_LT(r.D_pp, 0.0);
+  // steady state: mean base force = N m g (within 3 %), beta ~ beta_wall
+  EXPECT_NEAR(r.base_force_mean / 200.0, 1.0, 0.03);
+  EXPECT_NEAR(r.beta, r.beta_wall, 4 * std::hypot(r.beta_err, r.beta_wall_err) + 0.01);
+  EXPECT_GT(r.beta_err, 0.0);
+  EXPECT_GT(r.n_pp, 10000u);
+  EXPECT_EQ(r.samples, 400u);
+  // D(z) integrates to D_pp (collisions within zmax)
+  EXPECT_GT(r.T[2], r.T[0]);    // anisotropy: T_z > T_x
+}
+
+TEST(Physics, CollapseStopsRunWithoutTC)
+{
+  Scene s = small_scene();
+  s.tc = 0.0;
+  Engine e(s);
+  try {
+    e.run_until(kInf);
+    FAIL() << "expected a collapse";
+  } catch (const CollapseError &ex) {
+    const std::string m = ex.what();
+    EXPECT_NE(m.find("particle"), std::string::npos);
+    EXPECT_NE(m.find("[hard] tc"), std::string::npos);
+  }
+}
+
+TEST(Physics, ProfilesIntegrateToLedger)
+{
+  Scene s = small_scene();
+  s.average = 10;
+  Engine e(s);
+  ASSERT_TRUE(e.run_until(kInf));
+  const std::string csv = e.profiles_z_csv();
+  std::istringstream is(csv);
+  std::string line;
+  std::getline(is, line);
+  EXPECT_EQ(line, "z,eta,T_x,T_y,T_z,D_pp_par,D_pp_perp");
+  double spar = 0, sperp = 0, seta = 0;
+  while (std::getline(is, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    double z, eta, tx, ty, tz, dp, dq;
+    ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf,%lf", &z, &eta, &tx, &ty, &tz,
+                          &dp, &dq) >= 2,
+              true);
+    if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf,%lf", &z, &eta, &tx, &ty, &tz, &dp,
+                    &dq) == 7) {
+      spar += dp * s.dz;
+      sperp += dq * s.dz;
+    }
+    seta += eta * s.dz;
+  }
+  const Results r = e.results();
+  EXPECT_NEAR(spar / r.D_pp_par, 1.0, 1e-3);
+  EXPECT_NEAR(sperp / r.D_pp_perp, 1.0, 1e-2);
+  // Int eta dz * pi R^2 / (pi/6) = N (particles within zmax)
+  EXPECT_NEAR(seta * 3.14159265358979 * 25.0 * 6.0 / 3.14159265358979, 200.0, 2.0);
+}

@@ -1,0 +1,129 @@
+// Scene parser: defaults, overrides, and errors that name the file, key and value.
+#include "scene.h"
+
+#include <fstream>
+#include <gtest/gtest.h>
+
+using namespace granvib::edmd;
+
+namespace {
+std::string error_of(const std::string &text, const std::string &name = "bad.toml")
+{
+  try {
+    parse_scene(text, name);
+  } catch (const SceneError &e) {
+    return e.what();
+  }
+  return "";
+}
+void expect_error(const std::string &text, std::initializer_list<const char *> parts)
+{
+  const std::string m = error_of(text);
+  ASSERT_FALSE(m.empty()) << "no error for:\n" << text;
+  EXPECT_NE(m.find("bad.toml"), std::string::npos) << m;
+  for (const char *p : parts) EXPECT_NE(m.find(p), std::string::npos) << m << "  [missing " << p << "]";
+}
+}    // namespace
+
+TEST(Scene, DefaultsAreTheHeadlineSystem)
+{
+  const Scene s = parse_scene("", "empty.toml");
+  EXPECT_EQ(s.particles, 2100);
+  EXPECT_EQ(s.radius, 14.5);
+  EXPECT_EQ(s.amplitude, 0.348);
+  EXPECT_EQ(s.frequency, 1.13);
+  EXPECT_EQ(s.restitution, 0.91);
+  EXPECT_EQ(s.wall_restitution, 0.68);
+  EXPECT_EQ(s.base_restitution, 0.88);
+  EXPECT_EQ(s.waveform, "sawtooth");
+  EXPECT_EQ(s.tc, 0.0);
+}
+
+TEST(Scene, ParsesAllSectionsAndRoundTrips)
+{
+  const Scene s = parse_scene(R"([system]
+particles = 300
+radius = 6
+[base]
+waveform = "sine"
+amplitude = 0.2
+[particle]
+restitution = 0.8
+[wall]
+restitution = 1
+[run]
+seed = 42
+average = 10.5
+[bins]
+dz = 0.5
+[hard]
+tc = 1e-5
+[soft]
+tc = 0.002
+dt_fraction = 0.05
+level = 2
+)",
+                              "ok.toml");
+  EXPECT_EQ(s.particles, 300);
+  EXPECT_EQ(s.radius, 6.0);
+  EXPECT_EQ(s.waveform, "sine");
+  EXPECT_EQ(s.wall_restitution, 1.0);
+  EXPECT_EQ(s.seed, 42);
+  EXPECT_EQ(s.tc, 1e-5);
+  EXPECT_EQ(s.soft.at("dt_fraction"), "0.05");
+  EXPECT_NE(s.to_json().find("\"level\": 2"), std::string::npos);
+  const Scene t = parse_scene(s.to_toml(), "roundtrip");
+  EXPECT_EQ(t.to_toml(), s.to_toml());
+}
+
+TEST(Scene, ErrorsNameKeyAndValue)
+{
+  expect_error("[system]\nparticle = 5\n", {"[system] particle", "unknown key"});
+  expect_error("[system]\nparticles = \"many\"\n", {"[system] particles", "many", "integer"});
+  expect_error("[system]\nparticles = 2100.0\n", {"[system] particles", "integer"});
+  expect_error("[particle]\nrestitution = 1.5\n", {"[particle] restitution", "1.5", "[0, 1]"});
+  expect_error("[wall]\nrestitution = -0.1\n", {"[wall] restitution", "-0.1"});
+  expect_error("[base]\nrestitution = 2\n", {"[base] restitution", "2"});
+  expect_error("[run]\naverage = -1\n", {"[run] average", "-1"});
+  expect_error("[run]\nequilibrate = -5\n", {"[run] equilibrate", "-5"});
+  expect_error("[run]\nsample_interval = 0\n", {"[run] sample_interval"});
+  expect_error("[system]\nradius = 0.3\n", {"[system] radius", "0.3"});
+  expect_error("[system]\nparticles = 0\n", {"[system] particles", "0"});
+  expect_error("[system]\nparticles = 5000\nradius = 3\n[run]\ninit_height = 2\n",
+               {"[system] particles", "5000", "fit"});
+  expect_error("[base]\nwaveform = \"square\"\n", {"[base] waveform", "square"});
+  expect_error("[base]\nfrequency = 0\n", {"[base] frequency"});
+  expect_error("[hard]\ntc = -1\n", {"[hard] tc", "-1"});
+  expect_error("[soft]\nfoo = 1\n", {"[soft] foo", "unknown key"});
+  expect_error("[nonsense]\nx = 1\n", {"[nonsense]", "unknown section"});
+  expect_error("[system\nparticles = 1\n", {"syntax"});
+  expect_error("[bins]\ndr = \"wide\"\n", {"[bins] dr", "wide", "number"});
+}
+
+TEST(Scene, OverridesUseTheSameValidation)
+{
+  Scene s = parse_scene("", "x.toml");
+  apply_override(s, "base.waveform=sine");
+  EXPECT_EQ(s.waveform, "sine");
+  apply_override(s, "system.particles=700");
+  EXPECT_EQ(s.particles, 700);
+  apply_override(s, "base.frequency=11.3");
+  EXPECT_EQ(s.frequency, 11.3);
+  apply_override(s, "soft.level=\"fast\"");
+  EXPECT_EQ(s.soft.at("level"), "\"fast\"");
+  auto err = [&](const std::string &a) {
+    Scene c = s;
+    try {
+      apply_override(c, a);
+    } catch (const SceneError &e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(err("wall.restitution=2").find("[wall] restitution"), std::string::npos);
+  EXPECT_NE(err("wall.restitution=2").find("--set"), std::string::npos);
+  EXPECT_NE(err("run.seed=abc").find("[run] seed"), std::string::npos);
+  EXPECT_NE(err("run.bogus=1").find("[run] bogus"), std::string::npos);
+  EXPECT_NE(err("nodot=1").find("section.key=value"), std::string::npos);
+  EXPECT_NE(err("system.radius=0.2").find("[system] radius"), std::string::npos);
+}
