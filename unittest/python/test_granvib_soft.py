@@ -1,0 +1,221 @@
+"""Soft engine: contact parameters, initial condition, LAMMPS input generation, output parsing,
+and (when lmp_granvib is built) a tiny end-to-end run through `granvib run`."""
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from granvib import repo_root
+from granvib import results as res
+from granvib import scene as sc
+from granvib import soft
+
+SMALL = """
+[system]
+particles = 40
+radius = 3.0
+[run]
+equilibrate = 0.1
+average = 0.2
+sample_interval = 0.02
+blocks = 4
+[soft]
+tc = 0.02
+"""
+
+
+@pytest.fixture
+def scene(tmp_path):
+    p = tmp_path / "small.toml"
+    p.write_text(SMALL)
+    return sc.load(p)
+
+
+def test_spring_dashpot_gives_restitution_and_contact_time():
+    for c in (0.5, 0.68, 0.88, 0.91, 1.0):
+        tc = 1e-3
+        kn, g = soft.spring_dashpot(c, tc, 0.5)
+        w = math.sqrt(kn / 0.5 - g * g / 4)
+        assert math.isclose(math.pi / w, tc, rel_tol=1e-12)
+        assert math.isclose(math.exp(-g / 2 * tc), c, rel_tol=1e-12)
+    with pytest.raises(soft.SoftError, match="c = 0"):
+        soft.spring_dashpot(0.0, 1e-3, 1.0)
+
+
+def test_spring_dashpot_matches_a_direct_integration():
+    c, tc, m = 0.8, 1e-2, 0.5
+    kn, g = soft.spring_dashpot(c, tc, m)
+    x, v, dt, t = 0.0, -1.0, tc / 20000, 0.0   # x = overlap coordinate, approach at v = -1
+    while True:
+        a = (-kn * x - m * g * v) / m
+        v += a * dt
+        x += v * dt
+        t += dt
+        if x >= 0:
+            break
+    assert abs(v - c) < 2e-3
+    assert abs(t - tc) < 2e-3 * tc
+
+
+def test_initial_state_non_overlapping_inside_and_seeded(scene):
+    pos, vel, (zlo, zhi) = soft.initial_state(scene)
+    N = scene["system"]["particles"]
+    assert pos.shape == (N, 3) and vel.shape == (N, 3)
+    r = np.hypot(pos[:, 0], pos[:, 1])
+    assert r.max() <= scene["system"]["radius"] - 0.5
+    assert pos[:, 2].min() >= scene["base"]["amplitude"] + 0.5
+    d = np.linalg.norm(pos[:, None, :] - pos[None, :, :], axis=2) + np.eye(N) * 10
+    assert d.min() >= 1.0
+    pos2, vel2, _ = soft.initial_state(scene)
+    assert np.array_equal(pos, pos2) and np.array_equal(vel, vel2)
+    scene["run"]["seed"] = 2
+    pos3, _, _ = soft.initial_state(scene)
+    assert not np.array_equal(pos, pos3)
+
+
+def lines(text):
+    return [" ".join(ln.split("#")[0].split()) for ln in text.splitlines() if ln.split("#")[0].strip()]
+
+
+def test_input_has_the_model_and_ledger_after_equilibration(scene):
+    p = soft.plan(scene)
+    text = soft.input_script(scene, p)
+    L = lines(text)
+    cmds = [ln.split()[0] for ln in L]
+    assert any(ln.startswith("pair_style gran/hooke") for ln in L)
+    pair = next(ln for ln in L if ln.startswith("pair_style")).split()
+    assert pair[3] == "0.0" and pair[5] == "0.0" and pair[6] == "0.0"   # kt, gamma_t, xmu
+    assert any(ln.split()[:4] == ["fix", "integrate", "all", "nve"] for ln in L)
+    assert not any("nve/sphere" in ln for ln in L)          # smooth: no rotation
+    assert not any("history" in ln for ln in L)
+    assert any("granvib/base" in ln and "waveform sawtooth" in ln for ln in L)
+    assert any("granvib/wall 3.0 0.68" in ln for ln in L)
+    assert any(ln.startswith("fix grav all gravity 1.0 vector 0 0 -1") or
+               ln.split()[:4] == ["fix", "grav", "all", "gravity"] for ln in L)
+    first_run = cmds.index("run")
+    ledger = next(i for i, ln in enumerate(L) if "granvib/ledger" in ln)
+    assert ledger > first_run
+    assert "base base wall wall power power" in L[ledger]
+    assert cmds.count("run") == 2
+    assert f"run {p['navg']}" in " ".join(L[-1].split())
+    assert any(ln.split()[:3] == ["neighbor", "0.3", "bin"] for ln in L)
+    assert any("chunk/atom bin/cylinder" in ln for ln in L)
+    assert sum("ave/chunk" in ln for ln in L) == 2
+    # timestep = dt_fraction * t_c
+    ts = float(next(ln for ln in L if ln.startswith("timestep")).split()[1])
+    assert math.isclose(ts, 0.02 * 0.02, rel_tol=1e-9)
+
+
+def test_no_chunks_when_maps_are_off_and_skin_follows_scene(scene):
+    scene["soft"]["maps"] = False
+    scene["soft"]["skin"] = 0.45
+    L = lines(soft.input_script(scene, soft.plan(scene)))
+    assert not any("chunk" in ln for ln in L)
+    assert any(ln.split()[:3] == ["neighbor", "0.45", "bin"] for ln in L)
+
+
+def test_plan_aligns_blocks(scene):
+    p = soft.plan(scene)
+    assert p["navg"] == p["blocks"] * p["nfreq"]
+    assert p["nfreq"] % p["sample_every"] == 0 and p["nfreq"] % p["power_every"] == 0
+    assert p["neq"] % p["nfreq"] == 0
+    assert abs(p["navg"] * p["dt"] - scene["run"]["average"]) <= p["nfreq"] * p["dt"]
+
+
+def test_level_from_potentials(scene):
+    levels = soft.shipped_levels(scene)
+    if not levels:
+        pytest.skip("potentials/ has no file for c = 0.91, c_w = 0.68, c_b = 0.88")
+    scene["soft"]["level"] = levels[0]
+    cp = soft.contact_parameters(scene)
+    v = soft.read_potential(soft.level_file(scene, levels[0]))
+    assert cp["kn_pp"] == v["kn_pp"] and cp["tc"] == v["tc"]
+    kn, g = soft.spring_dashpot(0.91, v["tc"], 0.5)
+    assert math.isclose(kn, v["kn_pp"], rel_tol=1e-9) and math.isclose(g, v["gamma_pp"],
+                                                                       rel_tol=1e-9)
+    scene["soft"]["level"] = "softest"
+    with pytest.raises(soft.SoftError, match="level"):
+        soft.contact_parameters(scene)
+
+
+def fake_outputs(scene, out, p):
+    """ledger.dat and map files as LAMMPS would write them, with known contents."""
+    bb = soft.bins(scene)
+    rows = []
+    steps = range(p["neq"], p["neq"] + p["navg"] + 1, p["sample_every"])
+    for st in steps:
+        t = (st - p["neq"]) * p["dt"]
+        led = [t, 10 * t, -3 * t, -8 * t, 3 * t, 0.1, 0.2, 0.3, 0.0, 1e-12, -1e-12, 0.375, 0.3]
+        rows.append(" ".join(str(x) for x in [st] + led + [1.0, 1.1, 2.0]))
+    (out / "ledger.dat").write_text("# Time-averaged data\n# TimeStep ...\n" + "\n".join(rows)
+                                    + "\n")
+    nchunk = bb["nr"] * bb["nz"]
+    for name, vals in (("map_T.dat", (1.0, 1.0, 2.0)), ("map_P.dat", (-0.01, 0.005))):
+        txt = ["# Chunk-averaged data", "# Timestep Number-of-chunks Total-count",
+               "# Chunk Coord1 Coord2 Ncount " + " ".join(f"v{i}" for i in range(len(vals)))]
+        for k in range(p["blocks"]):
+            txt.append(f"{p['neq'] + (k + 1) * p['nfreq']} {nchunk} 40")
+            for ir in range(bb["nr"]):
+                for iz in range(bb["nz"]):
+                    cid = ir * bb["nz"] + iz + 1
+                    rc = (ir + 0.5) * bb["dr"]
+                    zc = (iz + 0.5) * bb["dz"]
+                    cnt = 0.5 if iz < 4 else 0.0
+                    v = vals if cnt else (0.0,) * len(vals)
+                    txt.append(f"  {cid} {rc} {zc} {cnt} " + " ".join(str(x) for x in v))
+        (out / name).write_text("\n".join(txt) + "\n")
+
+
+def test_collect_writes_the_hard_engine_contract(scene, tmp_path):
+    out = tmp_path / "run"
+    out.mkdir()
+    p = soft.plan(scene)
+    fake_outputs(scene, out, p)
+    s = soft.collect(scene, out, p, wall=1.5, np_=1)
+    for k in ("engine", "scene", "time", "counts", "P_b", "D_pp", "D_pp_par", "D_pp_perp", "D_pw",
+              "delta_Phi", "delta_K_par", "delta_K_perp", "beta", "beta_err", "beta_wall",
+              "balance", "base_force_mean", "T", "performance"):
+        assert k in s, k
+    assert s["engine"] == "soft"
+    assert math.isclose(s["beta"], 3 / 8) and math.isclose(s["beta_wall"], 0.3)
+    assert math.isclose(s["P_b"], 10.0) and math.isclose(s["D_pp"], -5.0)
+    assert s["beta_err"] == pytest.approx(0.0, abs=1e-12)
+    assert s["performance"]["wall_seconds"] == 1.5 and s["performance"]["steps"] > 0
+    assert s["T"]["z"] == pytest.approx(2.0)
+    z = res.read_profile(out / "profiles_z.csv")
+    rz = res.read_profile(out / "profiles_rz.csv")
+    assert list(rz)[:8] == res.RZ_COLUMNS
+    assert list(z)[:7] == res.Z_COLUMNS
+    bb = soft.bins(scene)
+    # reduced profile: sum over annuli of the chunk power / dz
+    assert z["D_pp_par"][0] == pytest.approx(-0.01 * bb["nr"] / bb["dz"])
+    # the map integrates back to the reduced profile
+    vol = math.pi * ((rz["r"] + bb["dr"] / 2) ** 2 - (rz["r"] - bb["dr"] / 2) ** 2) * bb["dz"]
+    assert np.nansum(rz["D_pp_perp"] * vol) == pytest.approx(np.nansum(z["D_pp_perp"]) * bb["dz"])
+    assert np.nanmax(z["T_z"]) == pytest.approx(2.0)
+    assert res.read_summary(out)["beta"] == s["beta"]
+
+
+lmp = soft.lmp_binary()
+
+
+@pytest.mark.skipif(not lmp.exists(), reason=f"{lmp} not built (tools/build.sh; CI builds it)")
+def test_tiny_soft_run_end_to_end(tmp_path):
+    p = tmp_path / "tiny.toml"
+    p.write_text(SMALL)
+    out = tmp_path / "soft"
+    r = subprocess.run([sys.executable, "-m", "granvib", "run", str(p), "--engine", "soft",
+                        "--out", str(out), "--quiet"], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr + r.stdout
+    s = res.read_summary(out)
+    assert s["engine"] == "soft"
+    assert s["performance"]["steps"] > 100
+    assert math.isfinite(s["P_b"])
+    assert abs(s["balance"]["par_residual"]) < 1e-6 and abs(s["balance"]["perp_residual"]) < 1e-6
+    assert (out / "in.granvib").exists() and (out / "profiles_z.csv").exists()
+    show = subprocess.run([sys.executable, "-m", "granvib", "show", str(out)],
+                          capture_output=True, text=True)
+    assert "beta" in show.stdout and show.returncode == 0
