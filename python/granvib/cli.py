@@ -213,6 +213,8 @@ def parser() -> argparse.ArgumentParser:
     t.add_argument("--tc", type=float, nargs="+", default=None,
                    help="contact times (default: [soft] levels of potentials/ or 0.04 0.02 0.01 "
                    "0.005)")
+    t.add_argument("--levels", nargs="+", default=None,
+                   help="shipped stiffness levels to use (e.g. 1e-2 3e-3 1e-3), default all")
     t.add_argument("--target", type=float, default=0.03, help="relative beta error target")
     t.add_argument("--set", action="append", metavar="section.key=value")
     t.add_argument("--np", type=int, default=1)

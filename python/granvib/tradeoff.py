@@ -28,8 +28,11 @@ from . import sweep as sw_mod
 DEFAULT_TC = [0.04, 0.02, 0.01, 0.005]
 
 
-def ladder(scene: dict, tcs=None) -> list[dict]:
+def ladder(scene: dict, tcs=None, levels=None) -> list[dict]:
     """[{'name', 'sets', 'tc'}] softest first."""
+    if levels:
+        return [{"name": f"soft-{lv}", "sets": [f'soft.level="{lv}"'], "tc": float(lv)}
+                for lv in sorted(levels, key=lambda v: -float(v))]
     if tcs:
         return [{"name": f"soft-tc{tc:g}", "sets": [f"soft.tc={tc!r}"], "tc": float(tc)}
                 for tc in sorted(tcs, reverse=True)]
@@ -178,7 +181,7 @@ def main(a) -> int:
     scene = sc.load(a.scene, a.set or [])
     out = Path(a.out) if a.out else Path("runs") / f"tradeoff-{Path(a.scene).stem}"
     out.mkdir(parents=True, exist_ok=True)
-    levels = ladder(scene, a.tc)
+    levels = ladder(scene, a.tc, getattr(a, 'levels', None))
     base = {"scene": Path(a.scene).resolve(), "np": a.np, "set": {}}
     fixed = list(a.set or [])
     jobs = []
