@@ -28,6 +28,8 @@ Engine::Engine(const Scene &scene) : scene_(scene)
   init_common();
   random_start();
   ev_.assign(p_.size(), Event{});
+  pbest_.assign(p_.size(), Event{});
+  single_.assign(p_.size(), SingleCache{0, 0, 0, 0, 0});
   for (int i = 0; i < int(p_.size()); ++i) predict(i);
   tree_build();
 }
@@ -39,6 +41,8 @@ Engine::Engine(const Scene &scene, std::vector<Particle> init) : scene_(scene)
   scene_.particles = static_cast<long long>(p_.size());
   build_cells();
   ev_.assign(p_.size(), Event{});
+  pbest_.assign(p_.size(), Event{});
+  single_.assign(p_.size(), SingleCache{0, 0, 0, 0, 0});
   for (int i = 0; i < int(p_.size()); ++i) predict(i);
   tree_build();
 }
@@ -309,7 +313,7 @@ double Engine::predict_base(int i, double *vb) const
     double tcur = ts;
     if (tcur < tk) tcur = tk;    // guard against round-off in floor
     for (int it = 0; it < 10000000; ++it) {
-      const bool desc = std::fmod(k, 2.0) == 0.0;
+      const bool desc = (static_cast<long long>(k) & 1LL) == 0;
       const double w = desc ? -speed : speed;
       const double te = (0.5 * (k + 1.0) + 0.25 - base_.phase) / nu;
       const double zb = desc ? A - speed * (tcur - tk) : -A + speed * (tcur - tk);
@@ -426,20 +430,40 @@ double Engine::predict_cell(int i, int *face) const
   return f < 0 ? kInf : now_ + best;
 }
 
-void Engine::predict(int i)
+static inline void pair_scan(const Engine &e, const std::vector<int32_t> &head,
+                             const std::vector<int32_t> &next, const std::vector<Particle> &p,
+                             int i, int row0, int x1, int x2, Event *best)
 {
-  Event best;
-  const double tw = predict_wall(i);
-  if (tw < best.t) {
-    best.t = tw;
+  for (int cx = x1; cx <= x2; ++cx)
+    for (int k = head[row0 + cx]; k >= 0; k = next[k]) {
+      if (k == i) continue;
+      const double t = e.predict_pair(i, k);
+      if (t < best->t) {
+        best->t = t;
+        best->type = kPair;
+        best->partner = k;
+        best->pcount = p[k].count;
+      }
+    }
+}
+
+void Engine::finish_predict(int i, Event best)
+{
+  pbest_[i] = best;
+  SingleCache &sc = single_[i];
+  if (!sc.valid) {
+    sc.tw = predict_wall(i);
+    sc.tb = predict_base(i, &sc.vb);
+    sc.valid = 1;
+  }
+  if (sc.tw < best.t) {
+    best.t = sc.tw;
     best.type = kWall;
   }
-  double vb = 0.0;
-  const double tb = predict_base(i, &vb);
-  if (tb < best.t) {
-    best.t = tb;
+  if (sc.tb < best.t) {
+    best.t = sc.tb;
     best.type = kBase;
-    best.aux = vb;
+    best.aux = sc.vb;
   }
   int face = -1;
   const double tcl = predict_cell(i, &face);
@@ -448,28 +472,52 @@ void Engine::predict(int i)
     best.type = kCell;
     best.partner = face;
   }
+  if (best.t < now_) best.t = now_;
+  ev_[i] = best;
+  tree_update(i);
+}
+
+void Engine::predict(int i)
+{
+  Event best;
   const Particle &a = p_[i];
   const int z1 = std::max(0, a.iz - 1), z2 = std::min(nz_ - 1, a.iz + 1);
   const int y1 = std::max(0, a.iy - 1), y2 = std::min(ny_ - 1, a.iy + 1);
   const int x1 = std::max(0, a.ix - 1), x2 = std::min(nx_ - 1, a.ix + 1);
   for (int cz = z1; cz <= z2; ++cz)
-    for (int cy = y1; cy <= y2; ++cy) {
-      const int row = (cz * ny_ + cy) * nx_;
-      for (int cx = x1; cx <= x2; ++cx)
-        for (int k = head_[row + cx]; k >= 0; k = next_[k]) {
-          if (k == i) continue;
-          const double t = predict_pair(i, k);
-          if (t < best.t) {
-            best.t = t;
-            best.type = kPair;
-            best.partner = k;
-            best.pcount = p_[k].count;
-          }
-        }
-    }
-  if (best.t < now_) best.t = now_;
-  ev_[i] = best;
-  tree_update(i);
+    for (int cy = y1; cy <= y2; ++cy)
+      pair_scan(*this, head_, next_, p_, i, (cz * ny_ + cy) * nx_, x1, x2, &best);
+  finish_predict(i, best);
+}
+
+// after a cell crossing: the best pair event of the previous scan stays exact if its partner
+// has not collided since (the particle's own trajectory is unchanged); only the 9 cells that
+// became adjacent are scanned.
+void Engine::predict_after_cross(int i, int face)
+{
+  Event best = pbest_[i];
+  if (best.type == kPair && p_[best.partner].count != best.pcount) {
+    predict(i);
+    return;
+  }
+  const Particle &a = p_[i];
+  int z1 = std::max(0, a.iz - 1), z2 = std::min(nz_ - 1, a.iz + 1);
+  int y1 = std::max(0, a.iy - 1), y2 = std::min(ny_ - 1, a.iy + 1);
+  int x1 = std::max(0, a.ix - 1), x2 = std::min(nx_ - 1, a.ix + 1);
+  switch (face) {
+  case 0: x1 = x2 = a.ix - 1; break;
+  case 1: x1 = x2 = a.ix + 1; break;
+  case 2: y1 = y2 = a.iy - 1; break;
+  case 3: y1 = y2 = a.iy + 1; break;
+  case 4: z1 = z2 = a.iz - 1; break;
+  case 5: z1 = z2 = a.iz + 1; break;
+  default: break;
+  }
+  if (x1 >= 0 && y1 >= 0 && z1 >= 0 && x2 < nx_ && y2 < ny_ && z2 < nz_)
+    for (int cz = z1; cz <= z2; ++cz)
+      for (int cy = y1; cy <= y2; ++cy)
+        pair_scan(*this, head_, next_, p_, i, (cz * ny_ + cy) * nx_, x1, x2, &best);
+  finish_predict(i, best);
 }
 
 // ------------------------------------------------------------------------------------------
@@ -524,6 +572,7 @@ void Engine::note_collision(int i, double t)
   Particle &a = p_[i];
   a.t_last = t;
   ++a.count;
+  single_[i].valid = 0;
   if (tc_ > 0.0) return;
   if (t - a.burst_t > kBurstWindow) {
     a.burst_t = t;
@@ -549,7 +598,7 @@ void Engine::bin_pp(double x, double y, double z, const EnergySplit &de)
 {
   const int iz = int(std::floor(z / scene_.dz));
   if (iz < 0 || iz >= nzb_) return;
-  const int ir = std::min(nr_ - 1, int(std::hypot(x, y) / scene_.dr));
+  const int ir = std::min(nr_ - 1, int(std::sqrt(x * x + y * y) / scene_.dr));
   bin_dpar_[size_t(ir) * nzb_ + iz] += de.par;
   bin_dperp_[size_t(ir) * nzb_ + iz] += de.perp;
 }
@@ -592,7 +641,7 @@ void Engine::apply_wall(int i, double t)
 {
   Particle &a = p_[i];
   advance(a, t, g_);
-  const double r = std::hypot(a.x, a.y);
+  const double r = std::sqrt(a.x * a.x + a.y * a.y);
   const double rhat[3] = {a.x / r, a.y / r, 0.0};
   double v[3] = {a.vx, a.vy, a.vz};
   double de = collide_wall(1.0, restitution_tc(i, -1, cw_, t), rhat, v);
@@ -651,7 +700,7 @@ void Engine::apply_cell(int i, int face)
   if (a.iz >= nz_) grow_z(a.iz + 1);
   cell_insert(i, (a.iz * ny_ + a.iy) * nx_ + a.ix);
   if (started_ && !ended_) ++led_.n_cell;
-  predict(i);
+  predict_after_cross(i, face);
 }
 
 // ------------------------------------------------------------------------------------------
@@ -690,7 +739,7 @@ void Engine::sample(double t)
     tsum_[2] += a.vz * a.vz;
     const int iz = int(std::floor(a.z / scene_.dz));
     if (iz < 0 || iz >= nzb_) continue;
-    const int ir = std::min(nr_ - 1, int(std::hypot(a.x, a.y) / scene_.dr));
+    const int ir = std::min(nr_ - 1, int(std::sqrt(a.x * a.x + a.y * a.y) / scene_.dr));
     const size_t b = size_t(ir) * nzb_ + iz;
     bin_n_[b] += 1.0;
     bin_v2_[0][b] += a.vx * a.vx;
@@ -963,7 +1012,7 @@ std::string Engine::profiles_z_csv() const
 // ------------------------------------------------------------------------------------------
 namespace {
 constexpr char kMagic[8] = {'G', 'V', 'E', 'D', 'M', 'D', 'C', 'K'};
-constexpr uint32_t kVersion = 1;
+constexpr uint32_t kVersion = 2;
 
 struct Writer {
   std::ofstream &f;
@@ -1038,6 +1087,7 @@ void Engine::save(const std::string &path) const
     w.pod(nz_);
     w.vec(p_);
     w.vec(ev_);
+    w.vec(pbest_);
     w.vec(head_);
     w.vec(next_);
     w.vec(prev_);
@@ -1093,6 +1143,8 @@ Engine Engine::load(const std::string &path)
   r.pod(e.nz_);
   r.vec(e.p_);
   r.vec(e.ev_);
+  r.vec(e.pbest_);
+  e.single_.assign(e.p_.size(), SingleCache{0, 0, 0, 0, 0});
   r.vec(e.head_);
   r.vec(e.next_);
   r.vec(e.prev_);

@@ -28,12 +28,14 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 enum EventType : int32_t { kNone = 0, kPair = 1, kWall = 2, kBase = 3, kCell = 4 };
 
-struct Particle {
+struct alignas(64) Particle {
+  // hot part (one cache line): read by every pair prediction
   double x, y, z, vx, vy, vz;    // state at time t
   double t;                      // time of the stored state
-  double t_last;                 // time of the last collision (TC model), -inf at start
   uint32_t count;                // collision counter (invalidates partners' predictions)
   int32_t cell;                  // linear cell index
+  // cold part
+  double t_last;                 // time of the last collision (TC model), -inf at start
   int32_t ix, iy, iz;            // cell coordinates
   // collapse detector: collisions in the current burst window
   double burst_t;
@@ -162,6 +164,8 @@ private:
   void cell_insert(int i, int c);
   void cell_remove(int i);
   void predict(int i);
+  void predict_after_cross(int i, int face);
+  void finish_predict(int i, Event best);
   double predict_cell(int i, int *face) const;
   void tree_update(int i);
   void tree_build();
@@ -180,6 +184,14 @@ private:
   double g_ = 1.0, rw_ = 0.0, c_ = 1.0, cw_ = 1.0, cb_ = 1.0, tc_ = 0.0;
   std::vector<Particle> p_;
   std::vector<Event> ev_;
+  std::vector<Event> pbest_;    // best pair event of the last neighbour scan
+  // wall and base predictions depend only on the particle's own trajectory: cached until its
+  // next collision (recomputing them gives the same bits, so the cache is not checkpointed)
+  struct SingleCache {
+    double tw, tb, vb;
+    uint32_t valid, pad_;
+  };
+  std::vector<SingleCache> single_;
   std::vector<int32_t> tree_;
   int leaves_ = 1;
   // cells

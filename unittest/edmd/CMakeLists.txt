@@ -8,9 +8,10 @@ gtest_discover_tests(granvib_edmd_tests TEST_PREFIX "edmd." PROPERTIES LABELS "u
 add_executable(granvib_edmd_validation test_validation.cpp)
 target_link_libraries(granvib_edmd_validation PRIVATE granvib_edmd_core granvib_options
                                                       GTest::gtest_main)
+target_compile_definitions(granvib_edmd_validation
+                           PRIVATE GRANVIB_SCENES_DIR="${PROJECT_SOURCE_DIR}/examples/scenes")
 gtest_discover_tests(granvib_edmd_validation TEST_PREFIX "edmd." PROPERTIES LABELS "validation"
-                     TIMEOUT 3600 DISCOVERY_TIMEOUT 60
-                     ENVIRONMENT "GRANVIB_SCENES=${PROJECT_SOURCE_DIR}/examples/scenes")
+                     TIMEOUT 3600 DISCOVERY_TIMEOUT 60)
 
 add_test(NAME edmd.cli_resume_and_errors
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli_resume.py

@@ -11,7 +11,7 @@ using namespace granvib::edmd;
 TEST(Validation, HeadlineBetaAgreesWithBetaWall)
 {
   const char *dir = std::getenv("GRANVIB_SCENES");
-  const std::string path = std::string(dir ? dir : "examples/scenes") + "/headline.toml";
+  const std::string path = std::string(dir ? dir : GRANVIB_SCENES_DIR) + "/headline.toml";
   Scene s = load_scene(path);
   Engine e(s);
   ASSERT_TRUE(e.run_until(kInf));

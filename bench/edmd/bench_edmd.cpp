@@ -1,0 +1,121 @@
+// GRANVIB EDMD benchmark (not a test): events/s and collisions/s for the paper's N = 2100 scene
+// at v_b = 1.57 and 15.7, and the cost per event for N = 700 ... 210000 (wider cylinders at the
+// headline areal density, so the bed height stays the same).
+//   granvib-edmd-bench [--repeat K] [--sizes 700,2100,21000,210000] [--measure T]
+// Each case: equilibrate, then time run_until over `measure` simulated time units (includes the
+// averaging bookkeeping: ledger, binning, sampling). Medians over K repeats (different seeds).
+#include "engine.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <sstream>
+#include <string>
+#include <vector>
+
+using namespace granvib::edmd;
+
+namespace {
+struct Sample {
+  double eps, cps, ns_per_event, ns_per_coll, sim_per_s;
+};
+
+Sample run_case(Scene s, double warm, double measure)
+{
+  s.equilibrate = warm;
+  s.average = measure * 1.5;
+  s.sample_interval = 0.1;
+  Engine e(s);
+  e.run_until(warm + 0.25 * measure);
+  const uint64_t ev0 = e.events(), co0 = e.collisions();
+  const auto t0 = std::chrono::steady_clock::now();
+  e.run_until(warm + 1.25 * measure);
+  const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double ev = double(e.events() - ev0), co = double(e.collisions() - co0);
+  return {ev / dt, co / dt, 1e9 * dt / ev, 1e9 * dt / co, measure / dt};
+}
+
+double median(std::vector<double> v)
+{
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+void report(const char *name, long long n, double vb, const std::vector<Sample> &ss)
+{
+  std::vector<double> a, b, c, d;
+  for (const auto &x : ss) {
+    a.push_back(x.eps);
+    b.push_back(x.cps);
+    c.push_back(x.ns_per_event);
+    d.push_back(x.ns_per_coll);
+  }
+  std::printf("%-22s N=%-7lld v_b=%-5.3g events/s=%9.3e collisions/s=%9.3e ns/event=%7.1f "
+              "ns/collision=%7.1f (median of %zu)\n",
+              name, n, vb, median(a), median(b), median(c), median(d), ss.size());
+  std::fflush(stdout);
+}
+}    // namespace
+
+int main(int argc, char **argv)
+{
+  int repeat = 3;
+  double measure = 20.0;
+  std::vector<long long> sizes = {700, 2100, 21000, 210000};
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--repeat" && i + 1 < argc)
+      repeat = std::atoi(argv[++i]);
+    else if (a == "--measure" && i + 1 < argc)
+      measure = std::atof(argv[++i]);
+    else if (a == "--sizes" && i + 1 < argc) {
+      sizes.clear();
+      std::stringstream ss(argv[++i]);
+      std::string tok;
+      while (std::getline(ss, tok, ',')) sizes.push_back(std::atoll(tok.c_str()));
+    } else {
+      std::fprintf(stderr, "usage: %s [--repeat K] [--measure T] [--sizes a,b,c]\n", argv[0]);
+      return 2;
+    }
+  }
+  Scene head;    // defaults = the paper's headline system
+  head.tc = 1e-4;
+  std::printf("# GRANVIB EDMD benchmark: headline scene (N=2100 R=14.5 A=0.348 c=0.91 c_w=0.68 "
+              "c_b=0.88, [hard] tc=1e-4), one core\n");
+  {
+    std::vector<Sample> ss;
+    for (int k = 0; k < repeat; ++k) {
+      Scene s = head;
+      s.seed = 1 + k;
+      ss.push_back(run_case(s, 50.0, measure));
+    }
+    report("headline", 2100, 1.57, ss);
+  }
+  {
+    std::vector<Sample> ss;
+    for (int k = 0; k < repeat; ++k) {
+      Scene s = head;
+      s.seed = 1 + k;
+      s.frequency = 11.3;
+      s.zmax = 200;
+      ss.push_back(run_case(s, 50.0, measure));
+    }
+    report("headline nu=11.3", 2100, 15.7, ss);
+  }
+  for (long long n : sizes) {
+    std::vector<Sample> ss;
+    const int rep = n > 50000 ? 1 : repeat;
+    for (int k = 0; k < rep; ++k) {
+      Scene s = head;
+      s.seed = 1 + k;
+      s.particles = n;
+      s.radius = 14.5 * std::sqrt(double(n) / 2100.0);    // same particles per base area
+      const double scale = n > 50000 ? 0.25 : 1.0;
+      ss.push_back(run_case(s, 30.0 * scale, measure * scale));
+    }
+    report("width scaling", n, 1.57, ss);
+  }
+  return 0;
+}
