@@ -67,11 +67,17 @@ def plot_run(run_dir, out=None) -> list[Path]:
             if not finite.any():
                 ax.set_title(LABELS.get(q, q) + " (no data)")
                 continue
+            # colour scales from the 99th percentile, so a few bins at the wall do not wash
+            # out the rest (values beyond are drawn in the end colours)
             if q.startswith("D_"):
-                v = np.nanmax(np.abs(G)) or 1.0
-                cs = ax.contourf(ru, zu, G, levels=np.linspace(-v, v, 21), cmap="RdBu_r")
+                v = np.nanpercentile(np.abs(G), 99) or np.nanmax(np.abs(G)) or 1.0
+                cs = ax.contourf(ru, zu, np.clip(G, -v, v), levels=np.linspace(-v, v, 21),
+                                 cmap="RdBu_r")
             else:
-                cs = ax.contourf(ru, zu, np.ma.masked_invalid(G), levels=20, cmap="viridis")
+                lo, hi = np.nanpercentile(G, 0.5), np.nanpercentile(G, 99)
+                hi = hi if hi > lo else lo + 1.0
+                cs = ax.contourf(ru, zu, np.ma.masked_invalid(np.clip(G, lo, hi)),
+                                 levels=np.linspace(lo, hi, 21), cmap="viridis")
             fig.colorbar(cs, ax=ax, shrink=0.85)
             ax.set_xlabel("r")
             ax.set_ylabel("z")

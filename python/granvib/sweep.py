@@ -292,8 +292,12 @@ def make_figure(sw: dict, pts: list[dict], rows: list[dict], out: Path) -> list[
     overrides = " ".join(f"{k}={_val(v)}" for k, v in sw["set"].items())
     title = fig.get("title", sw["name"]) + (f"\n[{overrides}]" if overrides else "")
     made = []
+    data = base / fig["data"] if fig.get("data") else None
+    if data is not None and data.suffix == "":
+        data = data.with_suffix(".csv")
+    files_dir = data.with_suffix("") if data is not None else None
     if fig.get("data"):
-        write_csv(rows, base / fig["data"],
+        write_csv(rows, data,
                   f"granvib sweep {sw['path'].name}: {len(rows)} of {len(pts)} points"
                   + (f"; overrides {overrides}" if overrides else ""))
     if kind == "beta":
@@ -310,7 +314,7 @@ def make_figure(sw: dict, pts: list[dict], rows: list[dict], out: Path) -> list[
                 runs.append((lab, out / p["name"]))
         made.append(plot.profile_figure(runs, fpath, title=title, zmax=fig.get("zmax")))
         if fig.get("data"):
-            dd = base / Path(fig["data"]).with_suffix("")
+            dd = files_dir
             dd.mkdir(parents=True, exist_ok=True)
             for p in pts:
                 src = out / p["name"] / "profiles_z.csv"
@@ -326,7 +330,7 @@ def make_figure(sw: dict, pts: list[dict], rows: list[dict], out: Path) -> list[
                     shutil.copyfile(f, dst)
                     made.append(dst)
                 if fig.get("data"):
-                    dd = base / Path(fig["data"]).with_suffix("")
+                    dd = files_dir
                     dd.mkdir(parents=True, exist_ok=True)
                     for n in ("profiles_rz.csv", "profiles_z.csv", "summary.json"):
                         if (d / n).exists():
