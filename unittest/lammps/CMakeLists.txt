@@ -1,0 +1,19 @@
+# GRANVIB LAMMPS styles: pytest files run against lmp_granvib (unit = fast, validation = long)
+set(_py /usr/bin/python3)
+if(NOT EXISTS ${_py})
+  set(_py ${Python3_EXECUTABLE})
+endif()
+set(_env "GRANVIB_LMP=$<TARGET_FILE:lmp_granvib>" "GRANVIB_ROOT=${PROJECT_SOURCE_DIR}")
+
+foreach(t potentials collisions ledger errors)
+  add_test(NAME lammps_${t}
+           COMMAND ${_py} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.py
+           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  set_tests_properties(lammps_${t} PROPERTIES ENVIRONMENT "${_env}" LABELS "unit" TIMEOUT 300)
+endforeach()
+
+add_test(NAME lammps_validation
+         COMMAND ${_py} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_validation.py
+         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(lammps_validation PROPERTIES ENVIRONMENT "${_env}" LABELS "validation"
+                                                  TIMEOUT 3600)

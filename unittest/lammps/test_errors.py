@@ -1,0 +1,147 @@
+"""Every bad input gets its own ERROR message (error->all exits: matched in the output)."""
+import pytest
+
+from conftest import potential_file, run_lmp
+
+SETUP = """
+include {pot}
+units lj
+atom_style {style}
+boundary {bnd}
+comm_modify vel yes
+region box block -6 6 -6 6 -1 10 units box
+create_box 1 box
+create_atoms 1 single 0 0 2 units box
+"""
+SPHERE = """
+set group all diameter 1.0
+set group all density 1.909859317102744
+pair_style gran/hooke ${gv_kn_pp} 0.0 ${gv_gamma_pp} 0.0 0.0 0
+pair_coeff * *
+fix integ all nve/sphere
+timestep ${gv_dt}
+"""
+OK_BASE = "fix base all granvib/base 0.348 1.13 ${gv_c_base} ${gv_kn_base}\n"
+OK_WALL = "fix wall all granvib/wall 5.0 ${gv_c_wall} ${gv_kn_wall}\n"
+OK_POW = "compute pow all granvib/power\n"
+
+CASES = [
+    # fix granvib/base
+    ("base_missing", "fix b all granvib/base 0.3 1.1 0.88\n",
+     "Fix granvib/base requires 4 arguments (A nu c_b kn), got 3"),
+    ("base_unknown_kw", "fix b all granvib/base 0.3 1.1 0.88 1e5 foo 1\n",
+     "Unknown fix granvib/base keyword 'foo'"),
+    ("base_kw_no_value", "fix b all granvib/base 0.3 1.1 0.88 1e5 z0\n",
+     "Fix granvib/base keyword z0 needs a value"),
+    ("base_nonnumeric", "fix b all granvib/base 0.3 abc 0.88 1e5\n",
+     "Fix granvib/base frequency must be a number, got 'abc'"),
+    ("base_amplitude", "fix b all granvib/base -0.3 1.1 0.88 1e5\n",
+     "Fix granvib/base amplitude must be >= 0, got -0.3"),
+    ("base_frequency", "fix b all granvib/base 0.3 0 0.88 1e5\n",
+     "Fix granvib/base frequency must be > 0, got 0"),
+    ("base_kn", "fix b all granvib/base 0.3 1.1 0.88 0\n", "Fix granvib/base kn must be > 0, got 0"),
+    ("base_cb_high", "fix b all granvib/base 0.3 1.1 1.2 1e5\n",
+     "Fix granvib/base restitution c_b must be in (0,1], got 1.2"),
+    ("base_cb_zero", "fix b all granvib/base 0.3 1.1 0 1e5\n",
+     "Fix granvib/base restitution c_b must be in (0,1], got 0"),
+    ("base_waveform", "fix b all granvib/base 0.3 1.1 0.88 1e5 waveform square\n",
+     "Fix granvib/base waveform must be sawtooth or sine, got 'square'"),
+    ("base_phase", "fix b all granvib/base 0.3 1.1 0.88 1e5 phase 1.5\n",
+     "Fix granvib/base phase must be in [0,1) periods, got 1.5"),
+    ("base_dt_error", OK_BASE + "timestep $(v_gv_tc/3)\nrun 0\n",
+     "exceeds t_c/5 = 0.002 (contact time t_c = 0.01"),
+    # fix granvib/wall
+    ("wall_missing", "fix w all granvib/wall 5.0 0.68\n",
+     "Fix granvib/wall requires 3 arguments (R c_w kn), got 2"),
+    ("wall_radius", "fix w all granvib/wall -1 0.68 1e5\n",
+     "Fix granvib/wall radius R must be > 0, got -1"),
+    ("wall_cw", "fix w all granvib/wall 5 1.01 1e5\n",
+     "Fix granvib/wall restitution c_w must be in (0,1], got 1.01"),
+    ("wall_kn", "fix w all granvib/wall 5 0.68 -3\n", "Fix granvib/wall kn must be > 0, got -3"),
+    ("wall_nonnumeric", "fix w all granvib/wall 5 0.68 stiff\n",
+     "Fix granvib/wall kn must be a number, got 'stiff'"),
+    ("wall_center", "fix w all granvib/wall 5 0.68 1e5 center 1\n",
+     "Fix granvib/wall keyword center needs 2 values (xc yc)"),
+    ("wall_unknown_kw", "fix w all granvib/wall 5 0.68 1e5 axis z\n",
+     "Unknown fix granvib/wall keyword 'axis'"),
+    ("wall_small_R", "fix w all granvib/wall 0.4 0.68 1e5\nrun 0\n",
+     "Fix granvib/wall radius R = 0.4 is not larger than the particle radius 0.5"),
+    ("wall_dt_error", OK_WALL + "timestep $(v_gv_tc/4)\nrun 0\n",
+     "Fix granvib/wall timestep 0.0025 exceeds t_c/5"),
+    # compute granvib/power
+    ("power_args", "compute p all granvib/power extra\n",
+     "Compute granvib/power takes no arguments, got 1"),
+    ("power_tangential",
+     "pair_style gran/hooke ${gv_kn_pp} 0.0 ${gv_gamma_pp} 10.0 0.5 1\npair_coeff * *\n"
+     + OK_POW + "run 0\n",
+     "Compute granvib/power supports only normal contact forces"),
+    ("power_pair_style",
+     "pair_style gran/hertz/history ${gv_kn_pp} 0.0 ${gv_gamma_pp} 0.0 0.0 0\npair_coeff * *\n"
+     + OK_POW + "run 0\n",
+     "Compute granvib/power requires pair_style gran/hooke or gran/hooke/history, got "
+     "gran/hertz/history"),
+    ("power_dt_error", OK_POW + "timestep $(v_gv_tc/2)\nrun 0\n",
+     "Compute granvib/power timestep 0.005 exceeds t_c/5"),
+    # fix granvib/ledger
+    ("ledger_missing_base", OK_WALL + OK_POW + "fix l all granvib/ledger wall wall power pow\n",
+     "Fix granvib/ledger requires keyword base BASE-ID"),
+    ("ledger_no_such_base", OK_WALL + OK_POW
+     + "fix l all granvib/ledger base nope wall wall power pow\n",
+     "Fix granvib/ledger: base fix ID nope does not exist"),
+    ("ledger_wrong_style", OK_BASE + OK_WALL + OK_POW
+     + "fix l all granvib/ledger base wall wall wall power pow\n",
+     "Fix granvib/ledger: fix wall is of style granvib/wall, not granvib/base"),
+    ("ledger_wrong_compute", OK_BASE + OK_WALL + "compute k all ke\n"
+     + "fix l all granvib/ledger base base wall wall power k\n",
+     "Fix granvib/ledger: compute k is of style ke, not granvib/power"),
+    ("ledger_no_such_power", OK_BASE + OK_WALL
+     + "fix l all granvib/ledger base base wall wall power nope\n",
+     "Fix granvib/ledger: power compute ID nope does not exist"),
+    ("ledger_unknown_kw", OK_BASE + OK_WALL + OK_POW
+     + "fix l all granvib/ledger base base wall wall power pow gravity g\n",
+     "Unknown fix granvib/ledger keyword 'gravity'"),
+    ("ledger_order", OK_BASE + OK_WALL + OK_POW
+     + "fix l all granvib/ledger base base wall wall power pow\n"
+     + "fix grav all gravity 1.0 vector 0 0 -1\nrun 0\n",
+     "Fix granvib/ledger must be defined after fix gravity grav"),
+]
+
+
+@pytest.mark.parametrize("name,cmd,msg", CASES, ids=[c[0] for c in CASES])
+def test_error_message(tmp_path, lmp_exists, name, cmd, msg):
+    text = SETUP.format(pot=potential_file("1e-2"), style="sphere", bnd="f f f") + SPHERE + cmd
+    rc, out = run_lmp(text, tmp_path, check=False)
+    assert rc != 0, out[-2000:]
+    errors = [l for l in out.splitlines() if l.startswith("ERROR")]
+    assert errors, out[-2000:]
+    assert msg in errors[0], f"expected '{msg}', got '{errors[0]}'"
+    assert "Illegal" not in errors[0]
+
+
+@pytest.mark.parametrize("cmd,msg", [
+    ("fix b all granvib/base 0.3 1.1 0.88 1e5\n",
+     "Fix granvib/base requires atom attributes radius and rmass (atom_style sphere)"),
+    ("fix w all granvib/wall 5 0.68 1e5\n",
+     "Fix granvib/wall requires atom attributes radius and rmass (atom_style sphere)"),
+    ("compute p all granvib/power\n",
+     "Compute granvib/power requires atom attributes radius and rmass (atom_style sphere)"),
+])
+def test_error_no_radius(tmp_path, lmp_exists, cmd, msg):
+    text = SETUP.format(pot=potential_file("1e-2"), style="atomic", bnd="f f f") + "mass 1 1.0\n" + cmd
+    rc, out = run_lmp(text, tmp_path, check=False)
+    assert rc != 0 and msg in out, out[-2000:]
+
+
+def test_error_periodic_z(tmp_path, lmp_exists):
+    text = SETUP.format(pot=potential_file("1e-2"), style="sphere", bnd="f f p") + SPHERE + OK_BASE
+    rc, out = run_lmp(text, tmp_path, check=False)
+    assert rc != 0 and "Fix granvib/base requires a non-periodic z boundary" in out
+
+
+@pytest.mark.parametrize("div,style", [(10, "base"), (10, "wall")])
+def test_timestep_warning(tmp_path, lmp_exists, div, style):
+    cmd = {"base": OK_BASE, "wall": OK_WALL}[style]
+    text = (SETUP.format(pot=potential_file("1e-2"), style="sphere", bnd="f f f") + SPHERE + cmd
+            + f"timestep $(v_gv_tc/{div})\nrun 0\n")
+    rc, out = run_lmp(text, tmp_path)
+    assert f"WARNING: Fix granvib/{style} timestep 0.001 exceeds t_c/20" in out
