@@ -3,7 +3,8 @@ set(_py /usr/bin/python3)
 if(NOT EXISTS ${_py})
   set(_py ${Python3_EXECUTABLE})
 endif()
-set(_env "GRANVIB_LMP=$<TARGET_FILE:lmp_granvib>" "GRANVIB_ROOT=${PROJECT_SOURCE_DIR}")
+set(_env "GRANVIB_LMP=$<TARGET_FILE:lmp_granvib>" "GRANVIB_ROOT=${PROJECT_SOURCE_DIR}"
+         "PYTHONDONTWRITEBYTECODE=1")
 
 foreach(t potentials collisions ledger errors)
   add_test(NAME lammps_${t}
