@@ -241,26 +241,17 @@ double Engine::total_energy_at(double t) const
 double Engine::predict_pair(int i, int j) const
 {
   const Particle &a = p_[i], &b = p_[j];
-  double tr, dx, dy, dz, dvx, dvy, dvz;
-  if (a.t >= b.t) {
-    tr = a.t;
-    const double d = a.t - b.t;
-    dx = (b.x + b.vx * d) - a.x;
-    dy = (b.y + b.vy * d) - a.y;
-    dz = (b.z + b.vz * d - 0.5 * g_ * d * d) - a.z;
-    dvx = b.vx - a.vx;
-    dvy = b.vy - a.vy;
-    dvz = (b.vz - g_ * d) - a.vz;
-  } else {
-    tr = b.t;
-    const double d = b.t - a.t;
-    dx = b.x - (a.x + a.vx * d);
-    dy = b.y - (a.y + a.vy * d);
-    dz = b.z - (a.z + a.vz * d - 0.5 * g_ * d * d);
-    dvx = b.vx - a.vx;
-    dvy = b.vy - a.vy;
-    dvz = b.vz - (a.vz - g_ * d);
-  }
+  // advance the earlier of the two to the later reference time (the other moves by exactly 0,
+  // which leaves its coordinates bit-identical): symmetric in (i, j), independent of "now"
+  const double tr = a.t >= b.t ? a.t : b.t;
+  const double da = tr - a.t, db = tr - b.t;
+  const double hg = 0.5 * g_;
+  const double dx = (b.x + b.vx * db) - (a.x + a.vx * da);
+  const double dy = (b.y + b.vy * db) - (a.y + a.vy * da);
+  const double dz = (b.z + b.vz * db - hg * db * db) - (a.z + a.vz * da - hg * da * da);
+  const double dvx = b.vx - a.vx;
+  const double dvy = b.vy - a.vy;
+  const double dvz = (b.vz - g_ * db) - (a.vz - g_ * da);
   const double bb = dx * dvx + dy * dvy + dz * dvz;
   if (bb >= 0.0) return kInf;
   const double cc = dx * dx + dy * dy + dz * dz - 1.0;
@@ -523,25 +514,39 @@ void Engine::predict_after_cross(int i, int face)
 // ------------------------------------------------------------------------------------------
 // tournament tree
 // ------------------------------------------------------------------------------------------
+static inline bool node_less(double ta, int ia, double tb, int ib)
+{
+  return ta < tb || (ta == tb && ia < ib);
+}
+
 void Engine::tree_build()
 {
   const int n = int(p_.size());
   leaves_ = 1;
   while (leaves_ < n) leaves_ *= 2;
-  tree_.assign(2 * size_t(leaves_), -1);
-  for (int i = 0; i < n; ++i) tree_[leaves_ + i] = i;
+  tree_.assign(2 * size_t(leaves_), Node{kInf, std::numeric_limits<int32_t>::max(), 0});
+  for (int i = 0; i < n; ++i) tree_[leaves_ + i] = Node{ev_[i].t, i, 0};
   for (int k = leaves_ - 1; k >= 1; --k) {
-    const int l = tree_[2 * k], r = tree_[2 * k + 1];
-    tree_[k] = (r < 0) ? l : (l < 0 ? r : (ev_[r].t < ev_[l].t ? r : l));
+    const Node &l = tree_[2 * k], &r = tree_[2 * k + 1];
+    tree_[k] = node_less(r.t, r.i, l.t, l.i) ? r : l;
   }
 }
 
 void Engine::tree_update(int i)
 {
   if (tree_.empty()) return;    // during construction
-  for (int k = (leaves_ + i) >> 1; k >= 1; k >>= 1) {
-    const int l = tree_[2 * k], r = tree_[2 * k + 1];
-    tree_[k] = (r < 0) ? l : (l < 0 ? r : (ev_[r].t < ev_[l].t ? r : l));
+  int k = leaves_ + i;
+  double t = ev_[i].t;
+  int w = i;
+  tree_[k].t = t;
+  for (; k > 1; k >>= 1) {
+    const Node &sib = tree_[k ^ 1];
+    if (node_less(sib.t, sib.i, t, w)) {
+      t = sib.t;
+      w = sib.i;
+    }
+    tree_[k >> 1].t = t;
+    tree_[k >> 1].i = w;
   }
 }
 
@@ -752,8 +757,8 @@ void Engine::sample(double t)
 int Engine::step(double t_stop)
 {
   if (ended_) return 0;
-  const int i = tree_[1];
-  const double te = ev_[i].t;
+  const int i = tree_[1].i;
+  const double te = tree_[1].t;
   const double tg = next_global();
   if (tg <= te) {
     if (tg >= t_stop) return 0;

@@ -192,7 +192,11 @@ private:
     uint32_t valid, pad_;
   };
   std::vector<SingleCache> single_;
-  std::vector<int32_t> tree_;
+  struct Node {
+    double t;
+    int32_t i, pad_;
+  };
+  std::vector<Node> tree_;    // tournament tree of (time, particle), min at tree_[1]
   int leaves_ = 1;
   // cells
   int nx_ = 1, ny_ = 1, nz_ = 1;
