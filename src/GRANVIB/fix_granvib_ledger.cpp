@@ -188,6 +188,11 @@ void FixGranvibLedger::reset_dt()
 
 void FixGranvibLedger::gravity_force(int i, double *fg) const
 {
+  if (gravity.size() == 1) {    // the usual case: one fix gravity
+    const double m = (atom->mask[i] & gravity[0]->groupbit) ? atom->rmass[i] : 0.0;
+    for (int a = 0; a < 3; a++) fg[a] = m * gvec[0][a];
+    return;
+  }
   fg[0] = fg[1] = fg[2] = 0.0;
   const int mi = atom->mask[i];
   const double m = atom->rmass[i];

@@ -177,13 +177,17 @@ void FixGranvibWall::contact_forces()
     const double dx = x[i][0] - xc;
     const double dy = x[i][1] - yc;
     const double rsq = dx * dx + dy * dy;
-    // candidates: within half a step of touching at the atom's current speed
-    const double vsq = v[i][0] * v[i][0] + v[i][1] * v[i][1];
-    const double lim = radius_wall - radius[i] - 0.5 * dt * std::sqrt(vsq);
-    if (lim > 0.0 && rsq <= lim * lim) continue;
+    // skip unless within half a step of touching: lim - rho >= (lim^2 - rsq) / (2 lim)
+    // must exceed dt |v_xy| / 2 >= dt |v_n| / 2 (no square root for the bulk of atoms)
+    const double lim = radius_wall - radius[i];
+    const double gap2 = lim * lim - rsq;
+    if (gap2 > 0.0) {
+      const double vsq = v[i][0] * v[i][0] + v[i][1] * v[i][1];
+      if (gap2 * gap2 >= lim * lim * dt * dt * vsq) continue;
+    }
     const double rho = std::sqrt(rsq);
     if (rho == 0.0) continue;
-    const double delta = rho - (radius_wall - radius[i]);
+    const double delta = rho - lim;
     const double nx = dx / rho, ny = dy / rho;
     const double m = rmass[i];
     const double gam = gfac * sqkn / std::sqrt(m);
