@@ -3,7 +3,8 @@
 // headline areal density, so the bed height stays the same).
 //   granvib-edmd-bench [--repeat K] [--sizes 700,2100,21000,210000] [--measure T]
 // Each case: equilibrate, then time run_until over `measure` simulated time units (includes the
-// averaging bookkeeping: ledger, binning, sampling). Medians over K repeats (different seeds).
+// averaging bookkeeping: ledger, binning, sampling). Process CPU time; medians over K repeats
+// (different seeds).
 #include "engine.h"
 
 #include <algorithm>
@@ -11,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -30,9 +32,10 @@ Sample run_case(Scene s, double warm, double measure)
   Engine e(s);
   e.run_until(warm + 0.25 * measure);
   const uint64_t ev0 = e.events(), co0 = e.collisions();
-  const auto t0 = std::chrono::steady_clock::now();
+  // process CPU time: less sensitive than wall time to the other jobs on this shared machine
+  const std::clock_t c0 = std::clock();
   e.run_until(warm + 1.25 * measure);
-  const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double dt = double(std::clock() - c0) / CLOCKS_PER_SEC;
   const double ev = double(e.events() - ev0), co = double(e.collisions() - co0);
   return {ev / dt, co / dt, 1e9 * dt / ev, 1e9 * dt / co, measure / dt};
 }
@@ -52,9 +55,10 @@ void report(const char *name, long long n, double vb, const std::vector<Sample> 
     c.push_back(x.ns_per_event);
     d.push_back(x.ns_per_coll);
   }
-  std::printf("%-22s N=%-7lld v_b=%-5.3g events/s=%9.3e collisions/s=%9.3e ns/event=%7.1f "
-              "ns/collision=%7.1f (median of %zu)\n",
-              name, n, vb, median(a), median(b), median(c), median(d), ss.size());
+  std::printf("%-18s N=%-7lld v_b=%-5.3g events/s=%9.3e collisions/s=%9.3e ns/event=%7.1f "
+              "ns/collision=%7.1f (median of %zu; best %.3e coll/s)\n",
+              name, n, vb, median(a), median(b), median(c), median(d), ss.size(),
+              *std::max_element(b.begin(), b.end()));
   std::fflush(stdout);
 }
 }    // namespace

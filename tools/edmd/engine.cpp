@@ -541,10 +541,9 @@ void Engine::tree_update(int i)
   tree_[k].t = t;
   for (; k > 1; k >>= 1) {
     const Node &sib = tree_[k ^ 1];
-    if (node_less(sib.t, sib.i, t, w)) {
-      t = sib.t;
-      w = sib.i;
-    }
+    const bool take = (sib.t < t) | ((sib.t == t) & (sib.i < w));
+    t = take ? sib.t : t;
+    w = take ? sib.i : w;
     tree_[k >> 1].t = t;
     tree_[k >> 1].i = w;
   }
