@@ -6,6 +6,7 @@
   granvib sweep SWEEP.toml [--jobs K] [--dry-run] [--plot-only]
   granvib plot DIR [--out PLOTDIR]
   granvib tradeoff SCENE.toml [--tc ...] [--target 0.03] [--set ...] [--out DIR]
+  granvib merge DIR... --out DIR    (combine independent runs, e.g. seeds: errors from spread)
   granvib keys                      (every scene key with its default, unit and range)
 """
 from __future__ import annotations
@@ -135,7 +136,7 @@ def cmd_show(a) -> int:
 
 def cmd_compare(a) -> int:
     from . import compare
-    print(compare.compare(a.dirs, out=a.out, plots=not a.no_plots))
+    print(compare.compare(a.dirs, out=a.out, plots=not a.no_plots, smooth=a.smooth))
     return 0
 
 
@@ -155,6 +156,12 @@ def cmd_plot(a) -> int:
 def cmd_tradeoff(a) -> int:
     from . import tradeoff
     return tradeoff.main(a)
+
+
+def cmd_merge(a) -> int:
+    m = res.merge(a.dirs, a.out)
+    print(f"merged {len(a.dirs)} runs into {a.out}: beta = {_pm(m['beta'], m.get('beta_err'))}")
+    return 0
 
 
 def cmd_keys(a) -> int:
@@ -187,6 +194,9 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("dirs", nargs="+")
     c.add_argument("--out", default=None, help="folder for the PNGs (default DIR_A/compare)")
     c.add_argument("--no-plots", action="store_true")
+    c.add_argument("--smooth", type=float, default=0.0, metavar="W",
+                   help="compare profiles after a running mean over W (d) in z; 1.0 matches "
+                   "the soft engine's per-atom attribution of contact power")
     c.set_defaults(func=cmd_compare)
 
     w = sub.add_parser("sweep", help="run a parameter sweep (parallel, resumable)")
@@ -217,11 +227,18 @@ def parser() -> argparse.ArgumentParser:
                    help="shipped stiffness levels to use (e.g. 1e-2 3e-3 1e-3), default all")
     t.add_argument("--target", type=float, default=0.03, help="relative beta error target")
     t.add_argument("--set", action="append", metavar="section.key=value")
+    t.add_argument("--hard-seeds", type=int, default=4,
+                   help="independent hard-engine runs (seeds) averaged into the reference")
     t.add_argument("--np", type=int, default=1)
     t.add_argument("--jobs", type=int, default=1, help="soft runs in parallel")
     t.add_argument("--out", default=None, help="folder (default runs/tradeoff-<scene>)")
     t.add_argument("--quiet", action="store_true")
     t.set_defaults(func=cmd_tradeoff)
+
+    m = sub.add_parser("merge", help="combine independent runs (e.g. seeds) of one scene")
+    m.add_argument("dirs", nargs="+")
+    m.add_argument("--out", required=True)
+    m.set_defaults(func=cmd_merge)
 
     k = sub.add_parser("keys", help="list every scene key")
     k.set_defaults(func=cmd_keys)

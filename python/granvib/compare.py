@@ -37,13 +37,37 @@ def _cell(x, e=None) -> str:
     return f"{x:.6g}"
 
 
-def profile_diff(a: dict, b: dict, q: str) -> dict:
+def smoothed(p: dict | None, width: float) -> dict | None:
+    """The profile with every column (but z) averaged over a running window of `width` in z
+    (errors divided by sqrt(bins)); width 0 = unchanged. The soft engine attributes a contact's
+    power half to each atom (at +- n_z/2 from the contact point where the hard engine bins it),
+    so D(z) of the two engines are compared after smoothing over about one diameter."""
+    if p is None or width <= 0 or len(p["z"]) < 2:
+        return p
+    dz = float(np.median(np.diff(p["z"])))
+    k = int(round(width / dz))
+    if k <= 1:
+        return p
+    ker = np.ones(k) / k
+    out = {"z": p["z"]}
+    for c, v in p.items():
+        if c == "z":
+            continue
+        if c.endswith("_err"):
+            out[c] = np.sqrt(np.convolve(np.nan_to_num(v) ** 2, ker, mode="same") / k)
+        else:
+            out[c] = np.convolve(np.nan_to_num(v), ker, mode="same")
+    return out
+
+
+def profile_diff(a: dict, b: dict, q: str, smooth: float = 0.0) -> dict:
     """b - a for column q of two profiles_z tables on a's z grid (b interpolated), over the
     common z range where both are finite. rms_rel: RMS difference / max |a|;
     chi2: mean of (diff / combined error)^2 where both have q_err; within2: fraction within
     2 sigma."""
     if a is None or b is None or q not in a or q not in b:
         return {}
+    a, b = smoothed(a, smooth), smoothed(b, smooth)
     za, ya = a["z"], a[q]
     zb, yb = b["z"], b[q]
     lo, hi = max(za.min(), zb.min()), min(za.max(), zb.max())
@@ -71,7 +95,7 @@ def profile_diff(a: dict, b: dict, q: str) -> dict:
     return out
 
 
-def compare(dirs, out=None, plots=True) -> str:
+def compare(dirs, out=None, plots=True, smooth=0.0) -> str:
     runs = [res.load_run(d) for d in dirs]
     names = [Path(d).name for d in dirs]
     w = max(14, *(len(n) for n in names)) + 2
@@ -87,7 +111,8 @@ def compare(dirs, out=None, plots=True) -> str:
         L.append(f"{lab:16s}" + "".join(f"{c:>{w}s}" for c in cells))
     a = runs[0]["summary"]
     L.append("")
-    L.append(f"against {names[0]}:")
+    L.append(f"against {names[0]}" + (f" (profiles smoothed over {smooth:g} d in z)" if smooth
+                                       else "") + ":")
     for r, n in zip(runs[1:], names[1:]):
         s = r["summary"]
         ba, bb = res.num(a.get("beta")), res.num(s.get("beta"))
@@ -97,12 +122,17 @@ def compare(dirs, out=None, plots=True) -> str:
         L.append(f"  {n}: beta {bb - ba:+.4f} ({100 * rel:+.2f} %"
                  + (f", {(bb - ba) / sig:+.2f} sigma" if sig > 0 else "") + ")")
         for q in ("D_pp_par", "D_pp_perp", "T_x", "T_z", "eta"):
-            d = profile_diff(runs[0]["z"], r["z"], q)
+            d = profile_diff(runs[0]["z"], r["z"], q, smooth=smooth)
             if not d:
                 continue
             txt = f"    {q + '(z)':12s} max|diff| {d['max_abs']:.4g}  rms/max|A| {d['rms_rel']:.3f}"
             if "chi2" in d:
+                who = [n for n, rr in ((names[0], runs[0]), (n, r))
+                       if rr["z"] is not None and q + "_err" in rr["z"]]
                 txt += f"  chi2/bin {d['chi2']:.2f}  within 2 sigma {100 * d['within2']:.0f} % " \
+                       f"of {d['nbins']} bins (errors of {', '.join(who)} only)" \
+                       if len(who) == 1 else \
+                       f"  chi2/bin {d['chi2']:.2f}  within 2 sigma {100 * d['within2']:.0f} % " \
                        f"of {d['nbins']} bins"
             L.append(txt)
     if plots:

@@ -123,3 +123,55 @@ def num(x, default=math.nan) -> float:
         return float(x) if x is not None else default
     except (TypeError, ValueError):
         return default
+
+
+def merge(dirs, out: str | Path) -> dict:
+    """Combine independent runs of one scene (e.g. different seeds) into one run folder: rates
+    averaged, beta = -sum D_pp_perp / sum D_pp_par with its error from the spread over the runs
+    (standard error of the mean; for one run its own beta_err), profiles averaged with *_err
+    columns = standard error over the runs."""
+    import shutil  # noqa: F401
+    runs = [load_run(d) for d in dirs]
+    if not runs:
+        raise ValueError("merge: no run folders")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    S = [r["summary"] for r in runs]
+    K = len(S)
+    m = dict(S[0])
+    for k in ("P_b", "D_pp", "D_pp_par", "D_pp_perp", "D_pw", "base_force_mean"):
+        vals = [num(s.get(k)) for s in S]
+        m[k] = float(np.mean(vals)) if all(math.isfinite(v) for v in vals) else None
+    betas = np.array([num(s.get("beta")) for s in S])
+    bw = np.array([num(s.get("beta_wall")) for s in S])
+    m["beta"] = -m["D_pp_perp"] / m["D_pp_par"] if m["D_pp_par"] else math.nan
+    m["beta_wall"] = -m["D_pw"] / m["P_b"] if m["P_b"] else math.nan
+    if K > 1:
+        m["beta_err"] = float(betas.std(ddof=1) / math.sqrt(K))
+        m["beta_wall_err"] = float(bw.std(ddof=1) / math.sqrt(K))
+    m["time"] = float(sum(num(s.get("time"), 0) for s in S))
+    m["T"] = {a: float(np.mean([num((s.get("T") or {}).get(a)) for s in S])) for a in "xyz"}
+    m["merged_from"] = [str(Path(d)) for d in dirs]
+    m["beta_runs"] = betas.tolist()
+    perf = {"wall_seconds": float(sum(num((s.get("performance") or {}).get("wall_seconds"), 0)
+                                      for s in S)), "runs": K}
+    m["performance"] = perf
+    write_json_atomic(out / "summary.json", m)
+    for key, name, cols in (("z", "profiles_z.csv", Z_COLUMNS), ("rz", "profiles_rz.csv",
+                                                                  RZ_COLUMNS)):
+        ps = [r[key] for r in runs if r[key] is not None]
+        if len(ps) != K or any(len(p["z"]) != len(ps[0]["z"]) for p in ps):
+            continue
+        merged = {}
+        for c in cols:
+            stack = np.array([p[c] for p in ps])
+            merged[c] = np.nanmean(stack, axis=0) if K > 1 else stack[0]
+        if K > 1:
+            for c in PROFILE_QUANTITIES:
+                if c in ("eta", "D_pp_par", "D_pp_perp"):
+                    stack = np.array([p[c] for p in ps])
+                    merged[c + "_err"] = np.nanstd(stack, axis=0, ddof=1) / math.sqrt(K)
+        write_profile(out / name, merged,
+                      [f"mean of {K} runs: " + ", ".join(str(Path(d).name) for d in dirs),
+                       "*_err: standard error of the mean over the runs"])
+    return m

@@ -5,7 +5,9 @@ beta(t_c) = beta_inf + b1 t_c extrapolates to infinite stiffness; and the answer
 stiffness reaches a beta error below X at the least cost" (measured levels, and the fit's
 largest admissible t_c with its predicted cost, since cost ~ 1/t_c).
 
-Folder (default runs/tradeoff-<scene>): hard/, soft-<level>/ (resumable: finished runs are
+The hard reference is the mean of --hard-seeds independent runs (seeds run.seed, +1, ...;
+default 4), so its profiles carry errors too (hard/ is their merge, see results.merge).
+Folder (default runs/tradeoff-<scene>): hard/ (hard-s<seed>/), soft-<level>/ (resumable: finished runs are
 kept), tradeoff.json, tradeoff.md, tradeoff.png.
 """
 from __future__ import annotations
@@ -26,6 +28,7 @@ from . import soft
 from . import sweep as sw_mod
 
 DEFAULT_TC = [0.04, 0.02, 0.01, 0.005]
+SMOOTH = 1.0   # profiles compared after a running mean over 1 d (see compare.smoothed)
 
 
 def ladder(scene: dict, tcs=None, levels=None) -> list[dict]:
@@ -72,8 +75,8 @@ def analyse(hard_dir: Path, soft_dirs: list[tuple[dict, Path]], target: float) -
         b, e = res.num(s.get("beta")), res.num(s.get("beta_err"), 0.0)
         so = s.get("soft") or {}
         perf = s.get("performance") or {}
-        dpar = cmp.profile_diff(h["z"], r["z"], "D_pp_par")
-        dperp = cmp.profile_diff(h["z"], r["z"], "D_pp_perp")
+        dpar = cmp.profile_diff(h["z"], r["z"], "D_pp_par", smooth=SMOOTH)
+        dperp = cmp.profile_diff(h["z"], r["z"], "D_pp_perp", smooth=SMOOTH)
         sig = math.sqrt((he if math.isfinite(he) else 0) ** 2 + (e if math.isfinite(e) else 0) ** 2)
         rows.append({"level": lv["name"], "tc": res.num(so.get("tc"), lv["tc"]),
                      "dt": so.get("dt"), "steps": perf.get("steps"),
@@ -113,7 +116,7 @@ def table(a: dict) -> str:
     L = [f"hard engine: beta = {h['beta']:.4f} +- {h['beta_err']:.4f}, wall "
          f"{res.num(h['wall_seconds']):.3g} s", "",
          "| level | t_c | dt | steps | wall s | beta | beta err vs hard | in sigma | "
-         "D_par(z) rms/max | D_perp(z) rms/max |",
+         "D_par(z) rms/max* | D_perp(z) rms/max* |",
          "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in a["levels"]:
         L.append(f"| {r['level']} | {r['tc']:.3g} | {res.num(r['dt']):.3g} | {r['steps']} | "
@@ -122,6 +125,8 @@ def table(a: dict) -> str:
                  f"{res.num(r['D_par_rms_rel']):.3f} | {res.num(r['D_perp_rms_rel']):.3f} |")
     f = a["fit"]
     L.append("")
+    L.append(f"(* RMS difference from the hard engine's profile divided by its largest |value|, "
+             f"both smoothed over {SMOOTH:g} d in z)")
     L.append(f"fit beta(t_c) = beta_inf + b1 t_c: beta_inf = {f['beta_inf']:.4f} +- "
              f"{f['beta_inf_err']:.4f} ({100 * f['beta_inf_vs_hard_rel']:+.2f} % vs hard), "
              f"b1 = {f['slope']:.4g} +- {f['slope_err']:.2g}")
@@ -186,7 +191,12 @@ def main(a) -> int:
     fixed = list(a.set or [])
     jobs = []
     hard_sw = dict(base, engine="hard")
-    jobs.append((hard_sw, {"name": "hard", "sets": fixed, "values": {}}))
+    K = max(1, a.hard_seeds)
+    seed0 = scene["run"]["seed"]
+    hard_names = ["hard"] if K == 1 else [f"hard-s{seed0 + k}" for k in range(K)]
+    for k, name in enumerate(hard_names):
+        sets = fixed + ([f"run.seed={seed0 + k}"] if K > 1 else [])
+        jobs.append((hard_sw, {"name": name, "sets": sets, "values": {}}))
     soft_sw = dict(base, engine="soft")
     for lv in levels:
         jobs.append((soft_sw, {"name": lv["name"], "sets": fixed + lv["sets"], "values": {}}))
@@ -201,6 +211,15 @@ def main(a) -> int:
                 print(f"  {name}: {msg}", file=sys.stderr)
             if rc:
                 failed.append(name)
+    if K > 1:
+        done = [out / n for n in hard_names if (out / n / "summary.json").exists()]
+        if len(done) != K:
+            print("tradeoff: a hard run failed; see " + str(out), file=sys.stderr)
+            return 1
+        import shutil
+        if (out / "hard").exists():
+            shutil.rmtree(out / "hard")
+        res.merge(done, out / "hard")
     if not (out / "hard" / "summary.json").exists():
         print("tradeoff: the hard run failed; see " + str(out / "hard.log"), file=sys.stderr)
         return 1

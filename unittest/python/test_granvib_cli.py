@@ -267,3 +267,25 @@ def test_missing_binary_is_a_clear_error(tmp_path, monkeypatch, capsys):
     p.write_text("")
     assert cli.main(["run", str(p), "--engine", "hard", "--out", str(tmp_path / "o")]) == 1
     assert "not built" in capsys.readouterr().err
+
+
+def test_merge_runs_gives_errors_from_the_spread(tmp_path):
+    a = fake_run(tmp_path / "s1", beta=0.2, shift=0.0)
+    b = fake_run(tmp_path / "s2", beta=0.3, shift=0.1)
+    assert cli.main(["merge", str(a), str(b), "--out", str(tmp_path / "m")]) == 0
+    m = res.read_summary(tmp_path / "m")
+    assert m["D_pp_perp"] == pytest.approx(12.5)
+    assert m["beta"] == pytest.approx(12.5 / 50.0)
+    assert m["beta_err"] == pytest.approx(0.05)
+    z = res.read_profile(tmp_path / "m" / "profiles_z.csv")
+    assert z["D_pp_par_err"][0] == pytest.approx(0.05 * np.exp(-0.125), rel=1e-6)
+
+
+def test_smoothing_removes_a_half_diameter_shift(tmp_path):
+    z = np.arange(0.125, 10, 0.25)
+    sharp = {"z": z, "D_pp_par": np.where(np.abs(z - 3) < 0.2, -1.0, 0.0)}
+    # the same energy spread to +- 0.5 around the contact point
+    spread = {"z": z, "D_pp_par": np.where(np.abs(np.abs(z - 3) - 0.5) < 0.2, -0.5, 0.0)}
+    raw = compare.profile_diff(sharp, spread, "D_pp_par")
+    sm = compare.profile_diff(sharp, spread, "D_pp_par", smooth=1.5)
+    assert sm["max_abs"] < 0.3 * raw["max_abs"]
