@@ -1,8 +1,8 @@
 # Test tiers: label "unit" (fast, default CI suite) and "validation" (long runs, opt-in:
 # ctest -L validation). Each subdirectory registers its own tests.
-foreach(sub edmd lammps python)
+foreach(sub edmd lammps python extremes)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
-    if(sub STREQUAL "lammps" AND NOT GRANVIB_WITH_LAMMPS)
+    if(sub MATCHES "^(lammps|extremes)$" AND NOT GRANVIB_WITH_LAMMPS)
       continue()
     endif()
     add_subdirectory(${sub})
