@@ -51,7 +51,7 @@ class SweepError(ValueError):
     pass
 
 
-SWEEP_KEYS = {"name", "scene", "engine", "mode", "out", "np", "jobs", "description"}
+SWEEP_KEYS = {"name", "scene", "engine", "mode", "out", "np", "jobs", "description", "seeds"}
 FIGURE_KEYS = {"kind", "x", "series", "file", "data", "xlabel", "title", "xscale", "select",
                "zmax"}
 
@@ -118,6 +118,7 @@ def load(path, extra_set=(), vary_override=()) -> dict:
     out = Path(sw.get("out", f"runs/sweeps/{name}"))
     return {"path": path.resolve(), "name": name, "scene": scene_path, "engine": engine,
             "mode": mode, "out": out, "np": int(sw.get("np", 1)), "jobs": int(sw.get("jobs", 0)),
+            "seeds": int(sw.get("seeds", 1)),
             "set": fixed, "vary": vary, "figure": fig, "description": sw.get("description", "")}
 
 
@@ -150,6 +151,43 @@ def points(sw: dict) -> list[dict]:
         sets += [f"{k}={_val(v)}" for k, v in values.items()]
         pts.append({"name": name, "values": values, "sets": sets})
     return pts
+
+
+def units(sw: dict, pts: list[dict]) -> list[dict]:
+    """The runs of the points: the points themselves, or with [sweep] seeds = K > 1, K runs per
+    point (<point>__s<seed>, seeds run.seed, run.seed + 1, ...) that are merged into <point>
+    (results.merge: means, errors from the spread over the seeds, also for the profiles)."""
+    K = sw.get("seeds", 1)
+    if K <= 1:
+        return pts
+    out = []
+    for p in pts:
+        seed0 = sc.load(sw["scene"], p["sets"])["run"]["seed"]
+        for k in range(K):
+            out.append({"name": f"{p['name']}__s{seed0 + k}", "values": p["values"],
+                        "sets": p["sets"] + [f"run.seed={seed0 + k}"], "parent": p["name"]})
+    return out
+
+
+def merge_points(sw: dict, pts: list[dict], us: list[dict], out: Path) -> None:
+    if sw.get("seeds", 1) <= 1:
+        return
+    for p in pts:
+        dirs = [out / u["name"] for u in us if u.get("parent") == p["name"]]
+        if not all((d / "summary.json").exists() for d in dirs):
+            continue
+        final = out / p["name"]
+        if (final / "summary.json").exists() and all(
+                (d / "summary.json").stat().st_mtime <= (final / "summary.json").stat().st_mtime
+                for d in dirs):
+            continue
+        tmp = out / (p["name"] + ".merging")
+        if tmp.exists():
+            shutil.rmtree(tmp)
+        res.merge(dirs, tmp)
+        if final.exists():
+            shutil.rmtree(final)
+        os.replace(tmp, final)
 
 
 def validate_points(sw: dict, pts: list[dict]) -> None:
@@ -224,6 +262,8 @@ def write_workflow(sw: dict, pts: list[dict], out: Path) -> None:
 #   snakemake -s {out}/Snakefile -d {out} -j 2                 (local cores)
 #   snakemake -s {out}/Snakefile -d {out} -j 100 --executor slurm   (or --cluster "sbatch ...")
 # Each point is written to <name>.partial and renamed when complete, as `granvib sweep` does.
+# With [sweep] seeds > 1 the rules are the single-seed runs <point>__s<seed>; afterwards
+# `granvib sweep <file> --plot-only` merges them into the points and draws the figure.
 POINTS = {json.dumps(pt, indent=4)}
 GRANVIB = {launcher!r}
 SCENE = {str(sw["scene"])!r}
@@ -347,12 +387,13 @@ def main(a) -> int:
     out = sw["out"]
     pts = points(sw)
     validate_points(sw, pts)
-    write_workflow(sw, pts, out)
-    todo = [p for p in pts if not is_done(out, p)]
-    print(f"sweep {sw['name']}: {len(pts)} points ({len(pts) - len(todo)} done), engine "
-          f"{sw['engine']}, out {out}", file=sys.stderr)
+    us = units(sw, pts)
+    write_workflow(sw, us, out)
+    todo = [p for p in us if not is_done(out, p)]
+    print(f"sweep {sw['name']}: {len(pts)} points, {len(us)} runs ({len(us) - len(todo)} done), "
+          f"engine {sw['engine']}, out {out}", file=sys.stderr)
     if a.dry_run:
-        for p in pts:
+        for p in us:
             print(("done  " if is_done(out, p) else "todo  ") + p["name"] + "  " + " ".join(p["sets"]))
         print(f"workflow files: {out}/points.tsv, {out}/commands.txt, {out}/Snakefile")
         return 0
@@ -379,6 +420,7 @@ def main(a) -> int:
                     bar.update(1)
         if bar:
             bar.close()
+    merge_points(sw, pts, us, out)
     rows = collect(sw, pts, out)
     write_csv(rows, out / "data.csv", f"granvib sweep {sw['path']}")
     for f in make_figure(sw, pts, rows, out):

@@ -289,3 +289,17 @@ def test_smoothing_removes_a_half_diameter_shift(tmp_path):
     raw = compare.profile_diff(sharp, spread, "D_pp_par")
     sm = compare.profile_diff(sharp, spread, "D_pp_par", smooth=1.5)
     assert sm["max_abs"] < 0.3 * raw["max_abs"]
+
+
+def test_sweep_with_seeds_merges_runs(tmp_path, fake_engine):
+    swf = write_sweep(tmp_path, '"system.particles" = [700, 1400]')
+    swf.write_text(swf.read_text().replace('mode = "cartesian"', 'mode = "cartesian"\nseeds = 3'))
+    assert cli.main(["sweep", str(swf), "--quiet", "--jobs", "2"]) == 0
+    out = tmp_path / "out"
+    assert len(fake_engine.read_text().split()) == 6
+    assert (out / "p000_particles-700__s1" / "summary.json").exists()
+    m = res.read_summary(out / "p000_particles-700")
+    assert len(m["merged_from"]) == 3 and m["beta"] == pytest.approx(0.3 * 1.113)
+    assert "D_pp_par_err" in res.read_profile(out / "p000_particles-700" / "profiles_z.csv")
+    assert cli.main(["sweep", str(swf), "--quiet"]) == 0
+    assert len(fake_engine.read_text().split()) == 6
