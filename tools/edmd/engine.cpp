@@ -27,6 +27,17 @@ Engine::Engine(const Scene &scene) : scene_(scene)
 {
   init_common();
   random_start();
+  // number the particles in cell order (memory locality of the neighbour scans)
+  {
+    std::vector<int> order(p_.size());
+    for (size_t k = 0; k < order.size(); ++k) order[k] = int(k);
+    std::stable_sort(order.begin(), order.end(),
+                     [&](int a, int b) { return p_[a].cell < p_[b].cell; });
+    std::vector<Particle> q(p_.size());
+    for (size_t k = 0; k < order.size(); ++k) q[k] = p_[order[k]];
+    p_.swap(q);
+    build_cells();
+  }
   ev_.assign(p_.size(), Event{});
   pbest_.assign(p_.size(), Event{});
   single_.assign(p_.size(), SingleCache{0, 0, 0, 0, 0});
@@ -82,6 +93,36 @@ void Engine::init_common()
   blk_pw_.assign(size_t(s.blocks), 0.0);
   blk_pb_.assign(size_t(s.blocks), 0.0);
   next_sample_ = s.equilibrate;
+  reorder_every = 16 * uint64_t(std::max<long long>(s.particles, 64));
+}
+
+void Engine::reorder()
+{
+  const int n = int(p_.size());
+  std::vector<int> order(n), newof(n);
+  for (int k = 0; k < n; ++k) order[k] = k;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return p_[a].cell < p_[b].cell; });
+  for (int k = 0; k < n; ++k) newof[order[k]] = k;
+  std::vector<Particle> q(n);
+  std::vector<Event> e(n), pb(n);
+  std::vector<SingleCache> sc(n);
+  for (int k = 0; k < n; ++k) {
+    const int o = order[k];
+    q[k] = p_[o];
+    e[k] = ev_[o];
+    if (e[k].type == kPair) e[k].partner = newof[e[k].partner];
+    pb[k] = pbest_[o];
+    if (pb[k].type == kPair) pb[k].partner = newof[pb[k].partner];
+    sc[k] = single_[o];
+  }
+  p_.swap(q);
+  ev_.swap(e);
+  pbest_.swap(pb);
+  single_.swap(sc);
+  std::fill(head_.begin(), head_.end(), -1);
+  for (int k = n - 1; k >= 0; --k) cell_insert(k, p_[k].cell);
+  tree_build();
 }
 
 void Engine::grow_z(int iz)
@@ -795,6 +836,7 @@ int Engine::step(double t_stop)
   case kCell: apply_cell(i, e.partner); break;
   default: predict(i); break;
   }
+  if (reorder_every && events_ % reorder_every == 0) reorder();
   if (tc_ == 0.0 && (events_ & 0xFFFFF) == 0) {
     if (stuck_t_ >= 0.0 && now_ - stuck_t_ <= 1e-12 * std::max(1.0, now_))
       throw CollapseError("inelastic collapse: simulated time stopped advancing at t = " +

@@ -151,6 +151,9 @@ public:
   double wall_before = 0.0;
   uint64_t events_before = 0;
 
+  // renumber particles in cell order every this many events (memory locality; 0 = never).
+  // Deterministic, so checkpoints and resumes are unaffected. Default 16 N.
+  uint64_t reorder_every = 0;
   // called every 4096 events by run_until; returning true interrupts the run
   bool (*poll)(void *) = nullptr;
   void *poll_ctx = nullptr;
@@ -160,6 +163,7 @@ private:
   void init_common();
   void random_start();
   void build_cells();
+  void reorder();
   void grow_z(int iz);
   void cell_insert(int i, int c);
   void cell_remove(int i);

@@ -39,6 +39,7 @@ TEST(Scheduler, FastMatchesBruteForceReference)
 {
   const Scene s = scene50();
   Engine fast(s);
+  fast.reorder_every = 0;    // keep the particle numbering fixed for the comparison
   const std::vector<Particle> init = fast.particles();
   std::vector<Rec> flog;
   fast.on_collision = logger;
