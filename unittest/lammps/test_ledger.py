@@ -139,3 +139,18 @@ def test_chunk_maps_add_up(tmp_path, lmp_exists):
     assert sum_perp == pytest.approx(float(tot[2]), rel=1e-4)
     eta = sum(r[6] * w for r, w in zip(rows, vol))
     assert eta == pytest.approx(200 * math.pi / 6.0, rel=1e-4)
+
+
+@pytest.mark.parametrize("newton", ["on", "off"])
+def test_peratom_power_sums_to_global_mpi(tmp_path, lmp_exists, newton):
+    """Per-atom powers (ghost contributions summed back) add up to the global totals."""
+    text = (f"include {SMALL}\ncompute sp all reduce sum c_pow[1] c_pow[2]\n"
+            "thermo_style custom step c_pow[1] c_pow[2] c_sp[1] c_sp[2]\nthermo_modify norm no\n"
+            "run 200\n"
+            'print "POW $(c_pow[1]:%.15g) $(c_pow[2]:%.15g) $(c_sp[1]:%.15g) $(c_sp[2]:%.15g)"\n')
+    v = {"potdir": POTENTIALS, "nequil": 2000, "nsteps": 1000, "newton": newton}
+    _, out = run_lmp(text, tmp_path, np=2, variables=v)
+    gpar, gperp, spar, sperp = tagged(out, "POW")
+    assert abs(gpar) > 1.0
+    assert spar == pytest.approx(gpar, rel=1e-10)
+    assert sperp == pytest.approx(gperp, rel=1e-10)
