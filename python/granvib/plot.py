@@ -117,6 +117,15 @@ def plot_run(run_dir, out=None) -> list[Path]:
     return files
 
 
+SYMBOLS = {"system.particles": "N", "base.frequency": "nu", "particle.restitution": "c",
+           "wall.restitution": "c_w", "base.restitution": "c_b", "base.amplitude": "A",
+           "system.radius": "R", "soft.tc": "t_c"}
+
+
+def symbol(key: str) -> str:
+    return SYMBOLS.get(key, key.split(".")[-1])
+
+
 def _line(ax, zp, q, color, label, **kw):
     if q not in zp:
         return
@@ -152,7 +161,8 @@ def beta_figure(rows: list[dict], x: str, series: str | None, path: Path, xlabel
         ys = [res.num(r.get("beta")) for r in rs]
         es = [res.num(r.get("beta_err"), 0.0) for r in rs]
         es = [0.0 if math.isnan(e) else e for e in es]
-        lab = f"{series.split('.')[-1] if series else ''} = {k}" if series else None
+        lab = f"{symbol(series)} = {k:g}" if series and isinstance(k, (int, float)) else \
+            (f"{symbol(series)} = {k}" if series else None)
         ax.errorbar(xs, ys, yerr=es, marker="o", capsize=3, label=lab)
     ax.set_xlabel(xlabel or x)
     ax.set_ylabel(r"$\beta = -D^{\perp}_{pp}/D^{\parallel}_{pp}$")

@@ -130,7 +130,9 @@ def merge(dirs, out: str | Path) -> dict:
     averaged, beta = -sum D_pp_perp / sum D_pp_par with its error from the spread over the runs
     (standard error of the mean; for one run its own beta_err), profiles averaged with *_err
     columns = standard error over the runs."""
-    import shutil  # noqa: F401
+    import warnings
+    warnings.filterwarnings("ignore", message="Mean of empty slice")
+    warnings.filterwarnings("ignore", message="Degrees of freedom")
     runs = [load_run(d) for d in dirs]
     if not runs:
         raise ValueError("merge: no run folders")

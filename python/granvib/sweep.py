@@ -330,7 +330,9 @@ def make_figure(sw: dict, pts: list[dict], rows: list[dict], out: Path) -> list[
     fpath = base / fig.get("file", f"figures/{sw['name']}.png")
     fpath.parent.mkdir(parents=True, exist_ok=True)
     overrides = " ".join(f"{k}={_val(v)}" for k, v in sw["set"].items())
-    title = fig.get("title", sw["name"]) + (f"\n[{overrides}]" if overrides else "")
+    title = fig.get("title", sw["name"]) + (f"\n[reduced run: {overrides}]" if overrides else "")
+    if sw.get("seeds", 1) > 1:
+        title += f" (mean of {sw['seeds']} seeds per point, bands +- 1 s.e.)"
     made = []
     data = base / fig["data"] if fig.get("data") else None
     if data is not None and data.suffix == "":
@@ -350,7 +352,10 @@ def make_figure(sw: dict, pts: list[dict], rows: list[dict], out: Path) -> list[
         runs = []
         for p in pts:
             if (out / p["name"] / "summary.json").exists():
-                lab = f"{series.split('.')[-1]} = {_val(p['values'].get(series))}"
+                lab = f"{plot.symbol(series)} = {_val(p['values'].get(series))}"
+                if series == "base.frequency":
+                    v = sc.base_speed(sc.load(sw["scene"], p["sets"]))
+                    lab += f" (v_b = {v:.3g})"
                 runs.append((lab, out / p["name"]))
         made.append(plot.profile_figure(runs, fpath, title=title, zmax=fig.get("zmax")))
         if fig.get("data"):

@@ -97,6 +97,10 @@ def analyse(hard_dir: Path, soft_dirs: list[tuple[dict, Path]], target: float) -
     if math.isfinite(b1) and b1 != 0 and hb:
         tc_max = target * abs(hb) / abs(b1)
         answer["fit_tc_max"] = tc_max
+        answer["slope_resolved"] = bool(abs(b1) > 2 * b1e) if math.isfinite(b1e) else False
+        if math.isfinite(b1e):
+            # with the slope at its 2-sigma upper bound: a safe bound when it is not resolved
+            answer["fit_tc_max_2sigma"] = target * abs(hb) / (abs(b1) + 2 * b1e)
         ref = next((r for r in rows if r["wall_seconds"]), None)
         if ref:
             answer["fit_predicted_wall_seconds"] = ref["wall_seconds"] * ref["tc"] / tc_max
@@ -143,6 +147,9 @@ def table(a: dict) -> str:
         L.append(f"from the fit: t_c <= {an['fit_tc_max']:.3g} keeps the systematic beta error "
                  f"below {100 * X:g} %" + (f", predicted wall time {an['fit_predicted_wall_seconds']:.3g} s"
                                           if "fit_predicted_wall_seconds" in an else ""))
+        if not an.get("slope_resolved", True):
+            L.append(f"  the t_c dependence is not resolved (slope within 2 sigma of 0); with the "
+                     f"slope at its 2-sigma bound: t_c <= {an['fit_tc_max_2sigma']:.3g}")
     if math.isfinite(an.get("smallest_relative_stat_error", math.nan)):
         L.append(f"(smallest statistical error of a soft beta: "
                  f"{100 * an['smallest_relative_stat_error']:.2f} % of beta; a target below it "
