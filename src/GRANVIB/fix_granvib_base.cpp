@@ -16,6 +16,7 @@
 #include "domain.h"
 #include "error.h"
 #include "force.h"
+#include "group.h"
 #include "granvib_compat.h"
 #include "granvib_contact.h"
 #include "memory.h"
@@ -133,6 +134,18 @@ void FixGranvibBase::init()
     error->all(FLERR, "Fix granvib/base does not support run_style respa");
   if (domain->zperiodic)
     error->all(FLERR, "Fix granvib/base requires a non-periodic z boundary");
+
+  // every particle in the group must have a radius
+  {
+    int bad = 0;
+    for (int i = 0; i < atom->nlocal; i++)
+      if ((atom->mask[i] & groupbit) && atom->radius[i] <= 0.0) bad = 1;
+    int badall = 0;
+    MPI_Allreduce(&bad, &badall, 1, MPI_INT, MPI_MAX, world);
+    if (badall)
+      error->all(FLERR, "Fix granvib/base: atoms in group {} have radius 0 (set diameter)",
+                 group->names[igroup]);
+  }
 
   // timestep against the contact time of the lightest particle in the group
 

@@ -15,6 +15,7 @@
 #include "domain.h"
 #include "error.h"
 #include "force.h"
+#include "group.h"
 #include "granvib_compat.h"
 #include "granvib_contact.h"
 #include "memory.h"
@@ -106,6 +107,18 @@ void FixGranvibWall::init()
 {
   if (utils::strmatch(update->integrate_style, "^respa"))
     error->all(FLERR, "Fix granvib/wall does not support run_style respa");
+
+  // every particle in the group must have a radius
+  {
+    int bad = 0;
+    for (int i = 0; i < atom->nlocal; i++)
+      if ((atom->mask[i] & groupbit) && atom->radius[i] <= 0.0) bad = 1;
+    int badall = 0;
+    MPI_Allreduce(&bad, &badall, 1, MPI_INT, MPI_MAX, world);
+    if (badall)
+      error->all(FLERR, "Fix granvib/wall: atoms in group {} have radius 0 (set diameter)",
+                 group->names[igroup]);
+  }
 
   double *rmass = atom->rmass;
   double *radius = atom->radius;

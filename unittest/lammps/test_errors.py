@@ -145,3 +145,13 @@ def test_timestep_warning(tmp_path, lmp_exists, div, style):
             + f"timestep $(v_gv_tc/{div})\nrun 0\n")
     rc, out = run_lmp(text, tmp_path)
     assert f"WARNING: Fix granvib/{style} timestep 0.001 exceeds t_c/20" in out
+
+
+@pytest.mark.parametrize("style,cmd", [("base", OK_BASE), ("wall", OK_WALL)])
+def test_error_zero_radius(tmp_path, lmp_exists, style, cmd):
+    text = (SETUP.format(pot=potential_file("1e-2"), style="sphere", bnd="f f f")
+            + "set group all diameter 0.0\nset group all density 1.0\n"
+            + "fix integ all nve\ntimestep ${gv_dt}\n" + cmd + "run 0\n")
+    rc, out = run_lmp(text, tmp_path, check=False)
+    assert rc != 0
+    assert f"Fix granvib/{style}: atoms in group all have radius 0 (set diameter)" in out, out[-1500:]
