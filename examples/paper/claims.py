@@ -77,7 +77,7 @@ def fmt(x, e=None, d=3):
     return f"{x:.{d}f} +- {e:.{d}f}"
 
 
-def beta_claims(name, xkey, xlabel):
+def beta_claims(name, xkey, xlabel, expect="rises"):
     rs = rows(name)
     if not rs:
         print(f"\n({name}: no data yet)")
@@ -106,8 +106,9 @@ def beta_claims(name, xkey, xlabel):
     for N in Ns:
         b = [next(r["beta"] for r in rs if r["system.particles"] == N and r[xkey] == x)
              for x in xs if any(r["system.particles"] == N and r[xkey] == x for r in rs)]
-        up.append(all(b2 > b1 for b1, b2 in zip(b, b[1:])))
-    print(f"- beta rises monotonically with {xlabel} at fixed N for {sum(up)} of {len(Ns)} N values")
+        up.append(all((b2 > b1) == (expect == "rises") for b1, b2 in zip(b, b[1:])))
+    print(f"- beta {expect} monotonically with {xlabel} at fixed N for {sum(up)} of {len(Ns)} "
+          "N values")
     dn = []
     for x in xs:
         b = [next(r["beta"] for r in rs if r["system.particles"] == N and r[xkey] == x)
@@ -148,6 +149,17 @@ def maps_claims():
     print("\n**maps (N = 2100, v_b = 1.57)**\n")
     print(f"- D_par(r,z) > 0 in {int(np.sum(par[ok] > 0))} of {int(ok.sum())} non-empty bins "
           f"(largest positive {np.nanmax(par):.3g} vs minimum {np.nanmin(par):.3g})")
+    if "D_pp_par_err" in m:
+        e = m["D_pp_par_err"]
+        sig = ok & (par > 2 * e) & (e > 0)
+        sig3 = ok & (par > 3 * e) & (e > 0)
+        print(f"- with the seed-to-seed errors: D_par(r,z) > 2 s.e. in {int(sig.sum())} bins, "
+              f"> 3 s.e. in {int(sig3.sum())} bins (of {int(ok.sum())}; expected by chance at "
+              f"2 s.e. if D_par = 0 there: about 2.3 % of the bins tested)")
+        if sig3.any():
+            k = np.where(sig3)[0]
+            print(f"  (r, z) of the > 3 s.e. bins: " + ", ".join(f"({r[i]:.2f}, {z[i]:.2f})"
+                                                              for i in k[:8]))
     print(f"- max D_perp(r,z) = {perp[ip]:.3g} at (r, z) = ({r[ip]:.2f}, {z[ip]:.2f}); "
           f"min D_par(r,z) = {par[jp]:.3g} at ({r[jp]:.2f}, {z[jp]:.2f}); max eta = {eta[ke]:.3f} "
           f"at ({r[ke]:.2f}, {z[ke]:.2f})")
@@ -168,7 +180,7 @@ def maps_claims():
 if __name__ == "__main__":
     beta_claims("fig03_beta_vs_vb", "v_b", "v_b")
     beta_claims("fig04_beta_vs_c", "particle.restitution", "c")
-    beta_claims("fig05_beta_vs_cw", "wall.restitution", "c_w")
+    beta_claims("fig05_beta_vs_cw", "wall.restitution", "c_w", expect="falls")
     maps_claims()
     profile_claims("fig07_profiles_vs_N", "v_b = 1.57, N varied")
     profile_claims("fig08_profiles_vs_vb", "N = 2100, v_b varied (nu in the name)")

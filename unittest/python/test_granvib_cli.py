@@ -303,3 +303,11 @@ def test_sweep_with_seeds_merges_runs(tmp_path, fake_engine):
     assert "D_pp_par_err" in res.read_profile(out / "p000_particles-700" / "profiles_z.csv")
     assert cli.main(["sweep", str(swf), "--quiet"]) == 0
     assert len(fake_engine.read_text().split()) == 6
+
+
+def test_launcher_script_runs_with_debian_python():
+    from granvib import repo_root
+    r = subprocess.run([str(repo_root() / "tools" / "granvib"), "keys"], capture_output=True,
+                       text=True, env={k: v for k, v in os.environ.items() if k != "PYTHONPATH"})
+    assert r.returncode == 0, r.stderr
+    assert "[soft]" in r.stdout and "particles" in r.stdout
