@@ -58,6 +58,9 @@ FixGranvibBase::FixGranvibBase(LAMMPS *lmp_, int narg, char **arg) :
   motion.phase = 0.0;
   int iarg = 7;
   while (iarg < narg) {
+    if (strcmp(arg[iarg], "waveform") != 0 && strcmp(arg[iarg], "z0") != 0 &&
+        strcmp(arg[iarg], "phase") != 0)
+      error->all(FLERR, "Unknown fix granvib/base keyword '{}'", arg[iarg]);
     if (iarg + 1 >= narg)
       error->all(FLERR, "Fix granvib/base keyword {} needs a value", arg[iarg]);
     if (strcmp(arg[iarg], "waveform") == 0) {
@@ -75,8 +78,7 @@ FixGranvibBase::FixGranvibBase(LAMMPS *lmp_, int narg, char **arg) :
       if (p < 0.0 || p >= 1.0)
         error->all(FLERR, "Fix granvib/base phase must be in [0,1) periods, got {}", p);
       motion.phase = p;
-    } else
-      error->all(FLERR, "Unknown fix granvib/base keyword '{}'", arg[iarg]);
+    }
     iarg += 2;
   }
 

@@ -46,16 +46,17 @@ FixGranvibLedger::FixGranvibLedger(LAMMPS *lmp_, int narg, char **arg) :
 {
   int iarg = 3;
   while (iarg < narg) {
+    if (strcmp(arg[iarg], "base") != 0 && strcmp(arg[iarg], "wall") != 0 &&
+        strcmp(arg[iarg], "power") != 0)
+      error->all(FLERR, "Unknown fix granvib/ledger keyword '{}'", arg[iarg]);
     if (iarg + 1 >= narg)
       error->all(FLERR, "Fix granvib/ledger keyword {} needs a value", arg[iarg]);
     if (strcmp(arg[iarg], "base") == 0)
       id_base = arg[iarg + 1];
     else if (strcmp(arg[iarg], "wall") == 0)
       id_wall = arg[iarg + 1];
-    else if (strcmp(arg[iarg], "power") == 0)
-      id_power = arg[iarg + 1];
     else
-      error->all(FLERR, "Unknown fix granvib/ledger keyword '{}'", arg[iarg]);
+      id_power = arg[iarg + 1];
     iarg += 2;
   }
   if (id_base.empty()) error->all(FLERR, "Fix granvib/ledger requires keyword base BASE-ID");

@@ -31,6 +31,13 @@ CASES = [
      "Fix granvib/base requires 4 arguments (A nu c_b kn), got 3"),
     ("base_unknown_kw", "fix b all granvib/base 0.3 1.1 0.88 1e5 foo 1\n",
      "Unknown fix granvib/base keyword 'foo'"),
+    ("base_extra_number", "fix b all granvib/base 0.3 1.1 0.88 1e5 7\n",
+     "Unknown fix granvib/base keyword '7'"),
+    ("wall_extra_number", "fix w all granvib/wall 5 0.68 1e5 2\n",
+     "Unknown fix granvib/wall keyword '2'"),
+    ("ledger_kw_no_value", OK_BASE + OK_WALL + OK_POW
+     + "fix l all granvib/ledger base base wall wall power\n",
+     "Fix granvib/ledger keyword power needs a value"),
     ("base_kw_no_value", "fix b all granvib/base 0.3 1.1 0.88 1e5 z0\n",
      "Fix granvib/base keyword z0 needs a value"),
     ("base_nonnumeric", "fix b all granvib/base 0.3 abc 0.88 1e5\n",
