@@ -1,7 +1,7 @@
 """Validation (long): the paper's bed in steady state. Label "validation".
 
 Checks the properties Krouskop and Talbot derive from the energy balances, on the soft-sphere
-model at t_c = 1e-2 sqrt(d/g): D_pp_par < 0 < D_pp_perp, 0 < beta < 1, beta = beta_wall in the
+model at t_c = 1e-2 sqrt(d/g) after 30 time units of fluidization: D_pp_par < 0 < D_pp_perp, 0 < beta < 1, beta = beta_wall in the
 steady state (to the statistical accuracy of the run), ledger residuals at round-off, and
 (N = 700, R = 14.5) the chunk maps adding up to the ledger's rates.
 """
@@ -18,7 +18,7 @@ T, EB, EW, EPAR, EPERP, DPHI, DKPAR, DKPERP, DEL, RPAR, RPERP, BETA, BETAW = ran
 
 @pytest.mark.parametrize("n", [700, 2100])
 def test_steady_state_balances(tmp_path, lmp_exists, n):
-    v = {"potdir": POTENTIALS, "N": n, "nequil": 100000, "nsteps": 400000, "nthermo": 100000}
+    v = {"potdir": POTENTIALS, "N": n, "nequil": 300000, "nsteps": 600000, "nthermo": 100000}
     _, out = run_lmp(f"include {HEADLINE}\n" + LEDGER_PRINT, tmp_path, np=2, variables=v,
                      timeout=3000)
     led = tagged(out, "LEDGER")
@@ -26,7 +26,7 @@ def test_steady_state_balances(tmp_path, lmp_exists, n):
     assert led[EPAR] < 0.0 < led[EPERP]
     assert 0.0 < led[BETA] < 1.0
     assert abs(led[RPAR]) < 1e-9 * led[EB] and abs(led[RPERP]) < 1e-9 * led[EB]
-    # bounded terms are small against the flows after 40 time units
+    # bounded terms are small against the flows after 60 time units
     assert abs(led[DKPAR] + led[DKPERP] + led[DPHI]) < 0.1 * led[EB]
     # steady state: beta = beta_wall
     assert led[BETA] == pytest.approx(led[BETAW], rel=0.15)
@@ -41,7 +41,7 @@ LEDGER_PRINT = ('print "LEDGER $(f_ledger[1]:%.17g) $(f_ledger[2]:%.17g) $(f_led
 
 def test_chunk_maps_headline(tmp_path, lmp_exists):
     from test_ledger import read_profile
-    v = {"potdir": POTENTIALS, "N": 700, "nequil": 100000, "nsteps": 200000, "nevery": 1,
+    v = {"potdir": POTENTIALS, "N": 700, "nequil": 300000, "nsteps": 200000, "nevery": 1,
          "nthermo": 100000, "out": "prof"}
     _, out = run_lmp(f"include {os.path.join(EXAMPLES, 'in.vibrobed_chunk')}\n", tmp_path, np=2,
                      variables=v, timeout=3000)
