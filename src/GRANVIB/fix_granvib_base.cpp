@@ -88,8 +88,8 @@ FixGranvibBase::FixGranvibBase(LAMMPS *lmp_, int narg, char **arg) :
   if (domain->zperiodic)
     error->all(FLERR, "Fix granvib/base requires a non-periodic z boundary");
 
-  const double le = std::log(cb);
-  gfac = -2.0 * le / std::sqrt(granvib::kPi * granvib::kPi + le * le);
+  // damping rate for unit mass; gamma scales as 1/sqrt(m) at fixed kn and e
+  gamma1 = granvib::SpringDashpot::from_e_kn(cb, kn, 1.0).gamma_n;
 
   vector_flag = 1;
   size_vector = 4;
@@ -224,7 +224,6 @@ void FixGranvibBase::contact_forces()
   const double t = current_time();
   const double zb = motion.z(t);
   const double vb = motion.v(t);
-  const double sqkn = std::sqrt(kn);
 
   const double dt = update->dt;
   ncontact = 0;
@@ -235,7 +234,7 @@ void FixGranvibBase::contact_forces()
     const double u = vb - v[i][2];    // d(delta)/dt
     if (delta <= -0.5 * dt * std::fabs(u)) continue;    // no overlap within the window
     const double m = rmass[i];
-    const double gam = gfac * sqkn / std::sqrt(m);
+    const double gam = gamma1 / std::sqrt(m);
     bool touch = false;
     const double fz = granvib_contact::window_force(delta, u, dt, kn, m * gam, &touch);
     if (!touch) continue;

@@ -42,7 +42,7 @@ class FixGranvibBase : public Fix {
 
  private:
   granvib::BaseMotion motion;
-  double kn, cb, gfac;    // damping rate = gfac * sqrt(kn / m)
+  double kn, cb, gamma1;    // damping rate of a unit mass (gamma = gamma1 / sqrt(m))
   double t_ref, dt_ref;
   bigint step_ref;
 

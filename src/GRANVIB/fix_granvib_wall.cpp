@@ -65,8 +65,8 @@ FixGranvibWall::FixGranvibWall(LAMMPS *lmp_, int narg, char **arg) :
     error->all(FLERR, "Fix granvib/wall requires atom attributes radius and rmass "
                       "(atom_style sphere)");
 
-  const double le = std::log(cw);
-  gfac = -2.0 * le / std::sqrt(granvib::kPi * granvib::kPi + le * le);
+  // damping rate for unit mass; gamma scales as 1/sqrt(m) at fixed kn and e
+  gamma1 = granvib::SpringDashpot::from_e_kn(cw, kn, 1.0).gamma_n;
 
   vector_flag = 1;
   size_vector = 2;
@@ -181,7 +181,6 @@ void FixGranvibWall::contact_forces()
     memory->create(cforce, nmax, 2, "granvib/wall:cforce");
   }
 
-  const double sqkn = std::sqrt(kn);
   const double dt = update->dt;
   ncontact = 0;
   double eel = 0.0;
@@ -203,7 +202,7 @@ void FixGranvibWall::contact_forces()
     const double delta = rho - lim;
     const double nx = dx / rho, ny = dy / rho;
     const double m = rmass[i];
-    const double gam = gfac * sqkn / std::sqrt(m);
+    const double gam = gamma1 / std::sqrt(m);
     const double vn = v[i][0] * nx + v[i][1] * ny;    // d(delta)/dt
     bool touch = false;
     const double fn = -granvib_contact::window_force(delta, vn, dt, kn, m * gam, &touch);

@@ -40,7 +40,7 @@ class FixGranvibWall : public Fix {
 
  private:
   double radius_wall, xc, yc;
-  double kn, cw, gfac;    // damping rate = gfac * sqrt(kn / m)
+  double kn, cw, gamma1;    // damping rate of a unit mass (gamma = gamma1 / sqrt(m))
 
   int nmax, ncontact;
   int *clist;         // local indices of atoms touching the wall (post_force -> end_of_step)
