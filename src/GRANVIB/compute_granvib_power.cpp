@@ -26,6 +26,7 @@
 #include "error.h"
 #include "force.h"
 #include "granvib_compat.h"
+#include "granvib_physics.h"
 #include "memory.h"
 #include "neigh_list.h"
 #include "neighbor.h"
@@ -39,7 +40,6 @@
 using namespace LAMMPS_NS;
 
 static constexpr double BIG = 1.0e300;
-static constexpr double MY_PI = 3.14159265358979323846;
 
 /* ---------------------------------------------------------------------- */
 
@@ -131,7 +131,7 @@ void ComputeGranvibPower::init()
                  "Compute granvib/power: pair contact is overdamped (kn = {}, gamma_n = {}, "
                  "m_eff = {}); no rebound",
                  kn, gamman, meff);
-    const double tc = MY_PI / std::sqrt(w2);
+    const double tc = granvib::kPi / std::sqrt(w2);
     const double dt = update->dt;
     if (dt > tc / 5.0)
       error->all(FLERR,

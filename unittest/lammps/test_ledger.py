@@ -97,6 +97,9 @@ def test_restart_continuation(tmp_path, lmp_exists, np):
     for i in range(1, 9):
         # atoms are re-sorted by read_restart: sums in a different order, round-off only
         assert abs(got[i] - ref[i]) <= 1e-7 * scale, f"ledger[{i + 1}] {got[i]} vs {ref[i]}"
+    # two runs in one process: two segments of the ledger, still closed
+    assert abs(ref[RPAR]) < 1e-9 * abs(ref[EB]) + 1e-9
+    assert abs(ref[RPERP]) < 1e-9 * abs(ref[EB]) + 1e-9
     assert abs(got[RPAR]) < 1e-9 * abs(got[EB]) + 1e-9
     assert abs(got[RPERP]) < 1e-9 * abs(got[EB]) + 1e-9
     assert gotb[0] == pytest.approx(refb[0], rel=1e-7)
