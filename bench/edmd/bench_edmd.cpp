@@ -1,7 +1,8 @@
 // GRANVIB EDMD benchmark (not a test): events/s and collisions/s for the paper's N = 2100 scene
 // at v_b = 1.57 and 15.7, and the cost per event for N = 700 ... 210000 (wider cylinders at the
 // headline areal density, so the bed height stays the same).
-//   granvib-edmd-bench [--repeat K] [--sizes 700,2100,21000,210000] [--measure T]
+//   granvib-edmd-bench [--repeat K] [--sizes 700,2100,21000,210000] [--measure T] [--warm T]
+//                      [--no-headline]
 // Each case: equilibrate, then time run_until over `measure` simulated time units (includes the
 // averaging bookkeeping: ledger, binning, sampling). Process CPU time; medians over K repeats
 // (different seeds).
@@ -66,7 +67,8 @@ void report(const char *name, long long n, double vb, const std::vector<Sample> 
 int main(int argc, char **argv)
 {
   int repeat = 3;
-  double measure = 20.0;
+  double measure = 20.0, warm = 30.0;
+  bool headline = true;
   std::vector<long long> sizes = {700, 2100, 21000, 210000};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -74,13 +76,20 @@ int main(int argc, char **argv)
       repeat = std::atoi(argv[++i]);
     else if (a == "--measure" && i + 1 < argc)
       measure = std::atof(argv[++i]);
+    else if (a == "--warm" && i + 1 < argc)
+      warm = std::atof(argv[++i]);
+    else if (a == "--no-headline")
+      headline = false;
     else if (a == "--sizes" && i + 1 < argc) {
       sizes.clear();
       std::stringstream ss(argv[++i]);
       std::string tok;
       while (std::getline(ss, tok, ',')) sizes.push_back(std::atoll(tok.c_str()));
     } else {
-      std::fprintf(stderr, "usage: %s [--repeat K] [--measure T] [--sizes a,b,c]\n", argv[0]);
+      std::fprintf(stderr,
+                   "usage: %s [--repeat K] [--measure T] [--warm T] [--sizes a,b,c] "
+                   "[--no-headline]\n",
+                   argv[0]);
       return 2;
     }
   }
@@ -88,7 +97,7 @@ int main(int argc, char **argv)
   head.tc = 1e-4;
   std::printf("# GRANVIB EDMD benchmark: headline scene (N=2100 R=14.5 A=0.348 c=0.91 c_w=0.68 "
               "c_b=0.88, [hard] tc=1e-4), one core\n");
-  {
+  if (headline) {
     std::vector<Sample> ss;
     for (int k = 0; k < repeat; ++k) {
       Scene s = head;
@@ -97,7 +106,7 @@ int main(int argc, char **argv)
     }
     report("headline", 2100, 1.57, ss);
   }
-  {
+  if (headline) {
     std::vector<Sample> ss;
     for (int k = 0; k < repeat; ++k) {
       Scene s = head;
@@ -110,14 +119,13 @@ int main(int argc, char **argv)
   }
   for (long long n : sizes) {
     std::vector<Sample> ss;
-    const int rep = n > 50000 ? 1 : repeat;
+    const int rep = n > 50000 ? 1 : repeat;    // one repeat for the largest (minutes each)
     for (int k = 0; k < rep; ++k) {
       Scene s = head;
       s.seed = 1 + k;
       s.particles = n;
       s.radius = 14.5 * std::sqrt(double(n) / 2100.0);    // same particles per base area
-      const double scale = n > 50000 ? 0.25 : 1.0;
-      ss.push_back(run_case(s, 30.0 * scale, measure * scale));
+      ss.push_back(run_case(s, warm, measure));
     }
     report("width scaling", n, 1.57, ss);
   }

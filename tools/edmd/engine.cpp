@@ -462,32 +462,75 @@ double Engine::predict_cell(int i, int *face) const
   return f < 0 ? kInf : now_ + best;
 }
 
-static inline void pair_scan(const Engine &e, const std::vector<int32_t> &head,
-                             const std::vector<int32_t> &next, const std::vector<Particle> &p,
-                             int i, int row0, int x1, int x2, Event *best)
+// Pair prediction with an upper bound: returns kInf when the collision time is certainly not
+// below `bound` (cheap test before the square root: tau >= (r^2-1)/(-2 b)); otherwise exactly
+// predict_pair's value.
+inline double Engine::pair_time_bounded(int i, int j, double bound) const
+{
+  const Particle &a = p_[i], &b = p_[j];
+  const double hg = 0.5 * g_;
+  double tr, dx, dy, dz, dvz;
+  if (a.t >= b.t) {
+    // common case (a just collided): a moves by exactly 0; bit-identical to predict_pair
+    tr = a.t;
+    const double db = tr - b.t;
+    dx = (b.x + b.vx * db) - a.x;
+    dy = (b.y + b.vy * db) - a.y;
+    dz = (b.z + b.vz * db - hg * db * db) - a.z;
+    dvz = (b.vz - g_ * db) - a.vz;
+  } else {
+    tr = b.t;
+    const double da = tr - a.t;
+    dx = b.x - (a.x + a.vx * da);
+    dy = b.y - (a.y + a.vy * da);
+    dz = b.z - (a.z + a.vz * da - hg * da * da);
+    dvz = b.vz - (a.vz - g_ * da);
+  }
+  const double dvx = b.vx - a.vx;
+  const double dvy = b.vy - a.vy;
+  const double bb = dx * dvx + dy * dvy + dz * dvz;
+  if (bb >= 0.0) return kInf;
+  const double cc = dx * dx + dy * dy + dz * dz - 1.0;
+  if (cc <= 0.0) return tr;
+  if (cc > 2.000001 * (bound - tr) * (-bb)) return kInf;    // false for bound = inf
+  const double v2 = dvx * dvx + dvy * dvy + dvz * dvz;
+  const double disc = bb * bb - v2 * cc;
+  if (disc <= 0.0) return kInf;
+  return tr + cc / (-bb + std::sqrt(disc));
+}
+
+inline void Engine::pair_scan(int i, int row0, int x1, int x2, Event *best) const
 {
   for (int cx = x1; cx <= x2; ++cx)
-    for (int k = head[row0 + cx]; k >= 0; k = next[k]) {
+    for (int k = head_[row0 + cx]; k >= 0; k = next_[k]) {
       if (k == i) continue;
-      const double t = e.predict_pair(i, k);
+      const double t = pair_time_bounded(i, k, best->t);
       if (t < best->t) {
         best->t = t;
         best->type = kPair;
         best->partner = k;
-        best->pcount = p[k].count;
+        best->pcount = p_[k].count;
       }
     }
 }
 
-void Engine::finish_predict(int i, Event best)
+// wall and base predictions (cached until the particle's next collision)
+inline const Engine::SingleCache &Engine::singles(int i)
 {
-  pbest_[i] = best;
   SingleCache &sc = single_[i];
   if (!sc.valid) {
     sc.tw = predict_wall(i);
     sc.tb = predict_base(i, &sc.vb);
     sc.valid = 1;
   }
+  return sc;
+}
+
+// `best` holds the best pair event found below min(wall, base) (or none)
+void Engine::finish_predict(int i, Event best)
+{
+  pbest_[i] = best;
+  const SingleCache &sc = single_[i];
   if (sc.tw < best.t) {
     best.t = sc.tw;
     best.type = kWall;
@@ -511,14 +554,18 @@ void Engine::finish_predict(int i, Event best)
 
 void Engine::predict(int i)
 {
+  const SingleCache &sc = singles(i);
   Event best;
+  // pair events later than the wall/base event need not be known: that event stays valid
+  // until the particle's next collision, which triggers a full rescan
+  best.t = std::min(sc.tw, sc.tb);
   const Particle &a = p_[i];
   const int z1 = std::max(0, a.iz - 1), z2 = std::min(nz_ - 1, a.iz + 1);
   const int y1 = std::max(0, a.iy - 1), y2 = std::min(ny_ - 1, a.iy + 1);
   const int x1 = std::max(0, a.ix - 1), x2 = std::min(nx_ - 1, a.ix + 1);
   for (int cz = z1; cz <= z2; ++cz)
-    for (int cy = y1; cy <= y2; ++cy)
-      pair_scan(*this, head_, next_, p_, i, (cz * ny_ + cy) * nx_, x1, x2, &best);
+    for (int cy = y1; cy <= y2; ++cy) pair_scan(i, (cz * ny_ + cy) * nx_, x1, x2, &best);
+  if (best.type != kPair) best = Event{};
   finish_predict(i, best);
 }
 
@@ -532,6 +579,9 @@ void Engine::predict_after_cross(int i, int face)
     predict(i);
     return;
   }
+  const SingleCache &sc = singles(i);
+  const Event keep = best;
+  if (best.type != kPair) best.t = std::min(sc.tw, sc.tb);
   const Particle &a = p_[i];
   int z1 = std::max(0, a.iz - 1), z2 = std::min(nz_ - 1, a.iz + 1);
   int y1 = std::max(0, a.iy - 1), y2 = std::min(ny_ - 1, a.iy + 1);
@@ -547,8 +597,8 @@ void Engine::predict_after_cross(int i, int face)
   }
   if (x1 >= 0 && y1 >= 0 && z1 >= 0 && x2 < nx_ && y2 < ny_ && z2 < nz_)
     for (int cz = z1; cz <= z2; ++cz)
-      for (int cy = y1; cy <= y2; ++cy)
-        pair_scan(*this, head_, next_, p_, i, (cz * ny_ + cy) * nx_, x1, x2, &best);
+      for (int cy = y1; cy <= y2; ++cy) pair_scan(i, (cz * ny_ + cy) * nx_, x1, x2, &best);
+  if (best.type != kPair) best = keep;
   finish_predict(i, best);
 }
 

@@ -169,6 +169,8 @@ private:
   void cell_remove(int i);
   void predict(int i);
   void predict_after_cross(int i, int face);
+  inline double pair_time_bounded(int i, int j, double bound) const;
+  inline void pair_scan(int i, int row0, int x1, int x2, Event *best) const;
   void finish_predict(int i, Event best);
   double predict_cell(int i, int *face) const;
   void tree_update(int i);
@@ -196,6 +198,7 @@ private:
     uint32_t valid, pad_;
   };
   std::vector<SingleCache> single_;
+  inline const SingleCache &singles(int i);
   struct Node {
     double t;
     int32_t i, pad_;
