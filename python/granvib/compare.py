@@ -48,30 +48,37 @@ def smoothed(p: dict | None, width: float) -> dict | None:
     k = int(round(width / dz))
     if k <= 1:
         return p
-    ker = np.ones(k) / k
+    ker = np.ones(k)
     out = {"z": p["z"]}
     for c, v in p.items():
         if c == "z":
             continue
-        if c.endswith("_err"):
-            out[c] = np.sqrt(np.convolve(np.nan_to_num(v) ** 2, ker, mode="same") / k)
-        else:
-            out[c] = np.convolve(np.nan_to_num(v), ker, mode="same")
+        ok = np.isfinite(v)
+        n = np.convolve(ok.astype(float), ker, mode="same")
+        with np.errstate(invalid="ignore", divide="ignore"):
+            if c.endswith("_err"):
+                out[c] = np.sqrt(np.convolve(np.where(ok, v, 0.0) ** 2, ker, mode="same")) / n
+            else:
+                out[c] = np.convolve(np.where(ok, v, 0.0), ker, mode="same") / n
+        out[c] = np.where(ok, out[c], np.nan)
     return out
 
 
 def profile_diff(a: dict, b: dict, q: str, smooth: float = 0.0) -> dict:
     """b - a for column q of two profiles_z tables on a's z grid (b interpolated), over the
-    common z range where both are finite. rms_rel: RMS difference / max |a|;
+    common z range where both are finite (temperatures: where a's eta > 1e-3). rms_rel: RMS difference / max |a|;
     chi2: mean of (diff / combined error)^2 where both have q_err; within2: fraction within
     2 sigma."""
     if a is None or b is None or q not in a or q not in b:
         return {}
-    a, b = smoothed(a, smooth), smoothed(b, smooth)
+    if q.startswith("D_"):      # only the contact power is attributed differently
+        a, b = smoothed(a, smooth), smoothed(b, smooth)
     za, ya = a["z"], a[q]
     zb, yb = b["z"], b[q]
     lo, hi = max(za.min(), zb.min()), min(za.max(), zb.max())
     m = (za >= lo) & (za <= hi) & np.isfinite(ya)
+    if "eta" in a and q.startswith("T_"):
+        m &= np.nan_to_num(a["eta"]) > 1e-3     # temperatures only where there is a bed
     okb = np.isfinite(yb)
     if m.sum() < 2 or okb.sum() < 2:
         return {}
