@@ -8,6 +8,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -119,8 +120,13 @@ int main(int argc, char **argv)
         resume = need("--resume");
       else if (s == "--quiet" || s == "-q")
         quiet = true;
-      else if (s == "--stop-at")
-        stop_at = std::stod(need("--stop-at"));
+      else if (s == "--stop-at") {
+        const std::string v = need("--stop-at");
+        char *end = nullptr;
+        stop_at = std::strtod(v.c_str(), &end);
+        if (v.empty() || *end != '\0' || !(stop_at >= 0.0))
+          return usage(("--stop-at " + v + ": must be a simulated time >= 0").c_str());
+      }
       else if (s == "--help" || s == "-h") {
         usage(nullptr);
         return 0;

@@ -67,7 +67,27 @@ std::string literal(const toml::value &v)
 {
   std::ostringstream os;
   if (v.is_string()) {
-    os << '"' << v.as_string().str << '"';
+    os << '"';
+    for (const unsigned char ch : v.as_string().str) {
+      switch (ch) {
+      case '"': os << "\\\""; break;
+      case '\\': os << "\\\\"; break;
+      case '\b': os << "\\b"; break;
+      case '\t': os << "\\t"; break;
+      case '\n': os << "\\n"; break;
+      case '\f': os << "\\f"; break;
+      case '\r': os << "\\r"; break;
+      default:
+        if (ch < 0x20 || ch == 0x7f) {
+          char b[8];
+          std::snprintf(b, sizeof b, "\\u%04x", unsigned(ch));
+          os << b;
+        } else {
+          os << char(ch);
+        }
+      }
+    }
+    os << '"';
   } else if (v.is_integer()) {
     os << v.as_integer();
   } else if (v.is_floating()) {
@@ -276,8 +296,11 @@ std::string Scene::to_toml() const
 
 std::string Scene::to_json() const
 {
-  auto js = [](const std::string &v) {
-    // TOML literal -> JSON literal (strings keep their quotes; numbers as they are)
+  auto js = [](const std::string &v) -> std::string {
+    // TOML literal -> JSON literal: escaped strings, integers, booleans and finite floats are
+    // valid JSON as they are; inf and nan are not
+    if (v.find("inf") != std::string::npos && v[0] != '"') return "null";
+    if (v.find("nan") != std::string::npos && v[0] != '"') return "null";
     return v;
   };
   std::ostringstream o;

@@ -127,3 +127,12 @@ TEST(Scene, OverridesUseTheSameValidation)
   EXPECT_NE(err("nodot=1").find("section.key=value"), std::string::npos);
   EXPECT_NE(err("system.radius=0.2").find("[system] radius"), std::string::npos);
 }
+
+TEST(Scene, SoftStringsAreEscapedInTheDump)
+{
+  const Scene s = parse_scene("[soft]\nlevel = \"a\\\"b\\\\c\\td\"\ntc = inf\n", "q.toml");
+  EXPECT_EQ(s.soft.at("level"), "\"a\\\"b\\\\c\\td\"");
+  const Scene t = parse_scene(s.to_toml(), "roundtrip");    // must parse back
+  EXPECT_EQ(t.soft.at("level"), s.soft.at("level"));
+  EXPECT_NE(s.to_json().find("\"tc\": null"), std::string::npos);    // JSON has no inf
+}
