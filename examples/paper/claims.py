@@ -94,11 +94,19 @@ def beta_claims(name, xkey, xlabel, expect="rises"):
     table(f"{name}: beta +- err (rows N, columns {xlabel})", ["N"] + [f"{x:g}" for x in xs], body)
     # integrated signs, beta vs beta_wall
     sgn = sum(1 for r in rs if r["D_pp_par"] < 0 < r["D_pp_perp"])
-    dev = [abs(r["beta"] - r["beta_wall"]) / r["beta_err"] for r in rs
+    steady = [r for r in rs if not (isinstance(r.get("unsteady"), float)
+                                    and abs(r["unsteady"]) > 0.02)]
+    dev = [abs(r["beta"] - r["beta_wall"]) / r["beta_err"] for r in steady
            if isinstance(r.get("beta_err"), float) and r["beta_err"] > 0]
     print(f"\n- D_pp_par < 0 < D_pp_perp at {sgn} of {len(rs)} points; 0 < beta < 1 at "
-          f"{sum(1 for r in rs if 0 < r['beta'] < 1)} of {len(rs)}; |beta - beta_wall| / beta_err: "
+          f"{sum(1 for r in rs if 0 < r['beta'] < 1)} of {len(rs)}; over the {len(steady)} steady "
+          "points |beta - beta_wall| / beta_err: "
           f"median {np.median(dev):.2f}, max {max(dev):.2f}")
+    uns = [r for r in rs if isinstance(r.get("unsteady"), float) and abs(r["unsteady"]) > 0.02]
+    if uns:
+        print("- not steady (stored energy change > 2 % of the base's input over the window): "
+              + ", ".join(f"{r['point']} ({100 * r['unsteady']:.0f} %, beta {r['beta']:.3f} vs "
+                          f"beta_wall {r['beta_wall']:.3f})" for r in uns))
     tz = sum(1 for r in rs if r["T_z"] > r["T_x"])
     print(f"- T_z > T_x (bed averages) at {tz} of {len(rs)} points")
     # trends

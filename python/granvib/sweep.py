@@ -295,8 +295,14 @@ def collect(sw: dict, pts: list[dict], out: Path) -> list[dict]:
         scene = sc.load(sw["scene"], p["sets"])
         row = {"point": p["name"], **p["values"], "v_b": sc.base_speed(scene)}
         for k in ("beta", "beta_err", "beta_wall", "P_b", "D_pp", "D_pp_par", "D_pp_perp",
-                  "D_pw", "time"):
+                  "D_pw", "time", "delta_Phi", "delta_K_par", "delta_K_perp"):
             row[k] = s.get(k)
+        # how far from a steady state the window is: stored energy change / energy input
+        try:
+            row["unsteady"] = (s["delta_Phi"] + s["delta_K_par"] + s["delta_K_perp"]) / (
+                s["P_b"] * s["time"])
+        except (KeyError, TypeError, ZeroDivisionError):
+            row["unsteady"] = None
         row["T_x"] = (s.get("T") or {}).get("x")
         row["T_z"] = (s.get("T") or {}).get("z")
         row["wall_seconds"] = (s.get("performance") or {}).get("wall_seconds")
