@@ -155,7 +155,7 @@ def beta_figure(rows: list[dict], x: str, series: str | None, path: Path, xlabel
     groups = {}
     for r in rows:
         groups.setdefault(r.get(series) if series else None, []).append(r)
-    for k, rs in sorted(groups.items(), key=lambda kv: (kv[0] is None, kv[0])):
+    for i, (k, rs) in enumerate(sorted(groups.items(), key=lambda kv: (kv[0] is None, kv[0]))):
         rs = sorted(rs, key=lambda r: r[x])
         xs = [r[x] for r in rs]
         ys = [res.num(r.get("beta")) for r in rs]
@@ -163,11 +163,18 @@ def beta_figure(rows: list[dict], x: str, series: str | None, path: Path, xlabel
         es = [0.0 if math.isnan(e) else e for e in es]
         lab = f"{symbol(series)} = {k:g}" if series and isinstance(k, (int, float)) else \
             (f"{symbol(series)} = {k}" if series else None)
-        ax.errorbar(xs, ys, yerr=es, marker="o", capsize=3, label=lab)
+        line = ax.errorbar(xs, ys, yerr=es, marker="o", capsize=3, label=lab, color=f"C{i % 10}")
+        bad = [(r[x], res.num(r.get("beta"))) for r in rs
+               if abs(res.num(r.get("unsteady"), 0.0)) > 0.02]
+        if bad:
+            ax.plot(*zip(*bad), "o", mfc="white", mec=line[0].get_color(), ms=9, zorder=5)
+    if any(abs(res.num(r.get("unsteady"), 0.0)) > 0.02 for r in rows):
+        ax.plot([], [], "o", mfc="white", mec="k",
+                label="open: not steady (stored energy > 2 % of input)")
     ax.set_xlabel(xlabel or x)
     ax.set_ylabel(r"$\beta = -D^{\perp}_{pp}/D^{\parallel}_{pp}$")
     ax.set_xscale(xscale)
-    if series:
+    if series or ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=8)
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
