@@ -60,7 +60,10 @@ def extrema(p):
     return {"perp_max": perp[i_max], "z_perp_max": z[i_max], "perp_min": perp[i_min],
             "z_perp_min": z[i_min], "par_min": par[j_min], "z_par_min": z[j_min],
             "par_pos_frac": float(np.mean(par[np.isfinite(par)] > 0)),
-            "par_max": float(np.nanmax(par)), "noise": noise}
+            "par_max": float(np.nanmax(par)), "noise": noise,
+            "se_perp_min": float(p["D_pp_perp_err"][i_min]) if "D_pp_perp_err" in p else math.nan,
+            "se_perp_max": float(p["D_pp_perp_err"][i_max]) if "D_pp_perp_err" in p else math.nan,
+            "se_par_min": float(p["D_pp_par_err"][j_min]) if "D_pp_par_err" in p else math.nan}
 
 
 def table(title, header, body):
@@ -135,11 +138,13 @@ def profile_claims(name, label):
     for k, p in ps.items():
         e = extrema(p)
         ex[k] = e
-        body.append([k, f"{e['perp_max']:.1f} at z={e['z_perp_max']:.2f}",
-                     f"{e['perp_min']:.1f} at z={e['z_perp_min']:.2f}",
-                     f"{e['par_min']:.1f} at z={e['z_par_min']:.2f}",
+        se = (lambda x: f" +- {x:.1f}" if math.isfinite(x) else "")
+        body.append([k, f"{e['perp_max']:.1f}{se(e['se_perp_max'])} at z={e['z_perp_max']:.2f}",
+                     f"{e['perp_min']:.1f}{se(e['se_perp_min'])} at z={e['z_perp_min']:.2f}",
+                     f"{e['par_min']:.1f}{se(e['se_par_min'])} at z={e['z_par_min']:.2f}",
                      f"{e['par_max']:.2f}", f"{e['noise']:.1f}"])
-    table(f"{name}: extrema of the reduced profiles ({label})",
+    table(f"{name}: extrema of the reduced profiles ({label}; +- = s.e. over seeds where "
+          "there are several)",
           ["point", "max D_perp(z)", "min D_perp(z)", "min D_par(z)", "max D_par(z)",
            "bin noise of D_perp(z)"], body)
     return ex
