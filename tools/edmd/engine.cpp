@@ -668,17 +668,25 @@ void Engine::note_collision(int i, double t)
   a.t_last = t;
   ++a.count;
   single_[i].valid = 0;
-  if (tc_ > 0.0) return;
+  // collapse detector, also with the TC model on (e.g. c_b = 0 leaves a particle bouncing on
+  // the base with the round-off rebound speed, which TC cannot lift)
   if (t - a.burst_t > kBurstWindow) {
     a.burst_t = t;
     a.burst_n = 1;
   } else if (++a.burst_n > kBurstMax) {
-    char msg[512];
-    std::snprintf(msg, sizeof msg,
-                  "inelastic collapse at t = %.9g: particle %d had %u collisions within %.1e "
-                  "time units (z = %.4g, r = %.4g); remedy: enable the TC model, set [hard] tc = "
-                  "1e-4 (e.g. --set hard.tc=1e-4)",
-                  t, i, a.burst_n, kBurstWindow, a.z, std::hypot(a.x, a.y));
+    char msg[640];
+    if (tc_ == 0.0)
+      std::snprintf(msg, sizeof msg,
+                    "inelastic collapse at t = %.9g: particle %d had %u collisions within %.1e "
+                    "time units (z = %.4g, r = %.4g); remedy: enable the TC model, set [hard] "
+                    "tc = 1e-4 (e.g. --set hard.tc=1e-4)",
+                    t, i, a.burst_n, kBurstWindow, a.z, std::hypot(a.x, a.y));
+    else
+      std::snprintf(msg, sizeof msg,
+                    "inelastic collapse at t = %.9g despite the TC model ([hard] tc = %g): "
+                    "particle %d had %u collisions within %.1e time units (z = %.4g, r = %.4g); "
+                    "remedy: use restitution coefficients > 0 or set a larger [hard] tc",
+                    t, tc_, i, a.burst_n, kBurstWindow, a.z, std::hypot(a.x, a.y));
     throw CollapseError(msg);
   }
 }
@@ -887,7 +895,7 @@ int Engine::step(double t_stop)
   default: predict(i); break;
   }
   if (reorder_every && events_ % reorder_every == 0) reorder();
-  if (tc_ == 0.0 && (events_ & 0xFFFFF) == 0) {
+  if ((events_ & 0xFFFFF) == 0) {
     if (stuck_t_ >= 0.0 && now_ - stuck_t_ <= 1e-12 * std::max(1.0, now_))
       throw CollapseError("inelastic collapse: simulated time stopped advancing at t = " +
                           std::to_string(now_) +

@@ -97,6 +97,14 @@ TEST(Physics, CollapseStopsRunWithoutTC)
   }
 }
 
+TEST(Physics, FullyInelasticStopsEvenWithTC)
+{
+  Scene s = small_scene();    // tc = 1e-4
+  s.restitution = s.wall_restitution = s.base_restitution = 0.0;
+  Engine e(s);
+  EXPECT_THROW(e.run_until(kInf), CollapseError);
+}
+
 TEST(Physics, ProfilesIntegrateToLedger)
 {
   Scene s = small_scene();
