@@ -79,8 +79,13 @@ bool poll(void *ctx)
     const double simrate = el > 0 ? (e.now() - d.sim0) / el : 0.0;
     const double eta = simrate > 0 ? (e.t_end() - e.now()) / simrate : 0.0;
     const Results r = e.results();
-    std::fprintf(stderr, "t = %.4g / %.4g (%.1f%%)  %.3g events/s  ETA %.0f s  beta = %.4f\n",
-                 e.now(), e.t_end(), 100.0 * e.now() / e.t_end(), rate, eta, r.beta);
+    char beta[64];
+    if (e.now() < e.scene().equilibrate)
+      std::snprintf(beta, sizeof beta, "equilibrating");
+    else
+      std::snprintf(beta, sizeof beta, "beta = %.4f", r.beta);
+    std::fprintf(stderr, "t = %.4g / %.4g (%.1f%%)  %.3g events/s  ETA %.0f s  %s\n", e.now(),
+                 e.t_end(), 100.0 * e.now() / e.t_end(), rate, eta, beta);
   }
   if (d.ckpt_interval > 0 && seconds(d.last_ckpt, now) >= d.ckpt_interval) checkpoint(d);
   return false;
