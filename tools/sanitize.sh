@@ -21,11 +21,10 @@ lsrc=$here/build/lammps-src/tree
 if [ ! -f "$lsrc/src/lammps.h" ]; then
   "$here/tools/setup.sh" "$here/build"
 fi
-if [ ! -f "$build/CMakeCache.txt" ]; then
-  cmake -S "$here" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-        "-DGRANVIB_SANITIZE=address;undefined" -DGRANVIB_WITH_BENCH=OFF \
-        -DGRANVIB_LAMMPS_SOURCE="$lsrc" >/dev/null
-fi
+# configure every time (cheap): test folders added since the last run are picked up
+cmake -S "$here" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+      "-DGRANVIB_SANITIZE=address;undefined" -DGRANVIB_WITH_BENCH=OFF \
+      -DGRANVIB_LAMMPS_SOURCE="$lsrc" >/dev/null
 cmake --build "$build" -j "$(nproc)" 2>&1 | grep -Ev '^\[ *[0-9]+%\] (Built target|Building|Linking)' || true
 test "${PIPESTATUS[0]}" -eq 0
 asan=$(gcc -print-file-name=libasan.so)

@@ -20,6 +20,15 @@ endfunction()
 
 granvib_extremes_pytest(bad_input test_bad_input.py "unit" 300)
 granvib_extremes_pytest(faults test_faults.py "validation" 900)
+granvib_extremes_pytest(physics test_extremes.py "validation" 3600)
+
+# hard-engine extremes in process (energy over 1e7 events, long-run invariants, equilibrium gas)
+add_executable(granvib_extremes_hard test_extremes_hard.cpp)
+target_link_libraries(granvib_extremes_hard PRIVATE granvib_edmd_core granvib_options
+                                                    GTest::gtest_main)
+gtest_discover_tests(granvib_extremes_hard TEST_PREFIX "extremes." PROPERTIES
+                     LABELS "validation" TIMEOUT 3600 DISCOVERY_TIMEOUT 60)
+
 # libFuzzer on the scene parser: own build folder (clang), bounded time (tools/fuzz.sh)
 add_test(NAME extremes.fuzz_scene_parser
          COMMAND ${PROJECT_SOURCE_DIR}/tools/fuzz.sh)

@@ -76,10 +76,8 @@ HARD = [
     ("set_unknown_section", None, ["--set", "basis.amplitude=1"], 2,
      "unknown section [basis]"),
     ("two_scene_files", None, ["@" + SMALL], 2, "more than one scene file"),
-    pytest.param("stop_at_non_numeric", None, ["--stop-at", "soon"], 2,
-                 "--stop-at soon", marks=pytest.mark.xfail(
-                     strict=True, reason="BUG tools/edmd/main.cpp: std::stod's exception text "
-                     "is printed as is: 'granvib-edmd: stod' names neither option nor value")),
+    ("stop_at_non_numeric", None, ["--stop-at", "soon"], 2,
+     "--stop-at soon: must be a simulated time >= 0"),
     ("resume_missing_dir", None, ["--resume", "@nonexistent_dir"], 1,
      "nonexistent_dir/checkpoint.bin: cannot open checkpoint"),
     ("resume_with_set", None, ["--resume", "@.", "--set", "run.seed=3"], 2,
@@ -312,11 +310,9 @@ def test_lammps_zero_amplitude_is_valid(tmp_path):
     assert p.returncode == 0, p.out[-2000:]
 
 
-@pytest.mark.xfail(strict=True, reason="BUG tools/edmd/scene.cpp literal(): [soft] strings are "
-                   "written back without TOML escaping, so a value with a quote (or backslash, "
-                   "control character) makes DIR/scene.toml and the checkpoint's embedded scene "
-                   "invalid: the run cannot be resumed (found by fuzz/scene_fuzzer.cpp)")
 def test_hard_engine_scene_with_quoted_soft_string_resumes(tmp_path):
+    """A [soft] string with a quote survives DIR/scene.toml and the checkpoint (was a bug in
+    scene.cpp literal(), found by fuzz/scene_fuzzer.cpp, fixed in a92ba08)."""
     need(EDMD)
     scene = tmp_path / "q.toml"
     scene.write_text('[system]\nparticles = 20\nradius = 3.0\n[run]\nequilibrate = 1.0\n'
