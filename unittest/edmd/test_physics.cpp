@@ -136,3 +136,41 @@ TEST(Physics, ProfilesIntegrateToLedger)
   // Int eta dz * pi R^2 / (pi/6) = N (particles within zmax)
   EXPECT_NEAR(seta * 3.14159265358979 * 25.0 * 6.0 / 3.14159265358979, 200.0, 2.0);
 }
+
+// No missed collisions in driven inelastic runs: at many instants nobody overlaps another
+// particle, the wall or the base by more than round-off (sawtooth and sine bases).
+TEST(Physics, NoOverlapsDuringDrivenRuns)
+{
+  for (const char *wave : {"sawtooth", "sine"}) {
+    Scene s = small_scene();
+    s.waveform = wave;
+    s.frequency = 2.26;    // v_b = 3.14: vigorous driving, many base hits while descending
+    Engine e(s);
+    granvib::BaseMotion bm;
+    bm.waveform = s.waveform == "sine" ? granvib::Waveform::Sine : granvib::Waveform::Sawtooth;
+    bm.amplitude = s.amplitude;
+    bm.frequency = s.frequency;
+    int checks = 0;
+    for (double t = 0.5; t < 30.0; t += 0.731) {
+      e.run_until(t);
+      const double tn = e.now();
+      const int n = int(e.particles().size());
+      std::vector<Particle> st(n);
+      for (int i = 0; i < n; ++i) st[i] = e.state_at(i, tn);
+      const double zb = bm.z(tn);
+      for (int i = 0; i < n; ++i) {
+        ASSERT_LE(std::hypot(st[i].x, st[i].y), s.radius - 0.5 + 1e-9) << wave << " t " << tn;
+        ASSERT_GE(st[i].z - 0.5 - zb, -1e-9) << wave << " t " << tn << " i " << i;
+        for (int j = i + 1; j < n; ++j) {
+          const double d2 = (st[i].x - st[j].x) * (st[i].x - st[j].x) +
+                            (st[i].y - st[j].y) * (st[i].y - st[j].y) +
+                            (st[i].z - st[j].z) * (st[i].z - st[j].z);
+          ASSERT_GE(d2, 1.0 - 1e-9) << wave << " t " << tn << " pair " << i << " " << j;
+        }
+      }
+      ++checks;
+    }
+    EXPECT_GT(checks, 30);
+    EXPECT_GT(e.ledger().n_base, 100u) << wave;
+  }
+}
