@@ -19,6 +19,7 @@ function(granvib_extremes_pytest name file labels timeout)
 endfunction()
 
 granvib_extremes_pytest(bad_input test_bad_input.py "unit" 300)
+granvib_extremes_pytest(generated_input test_generated_input.py "unit" 60)
 granvib_extremes_pytest(faults test_faults.py "validation" 900)
 granvib_extremes_pytest(physics test_extremes.py "validation" 3600)
 

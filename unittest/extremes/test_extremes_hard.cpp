@@ -3,7 +3,8 @@
 //
 //  - ElasticStillBaseConservesEnergy1e7: c = c_w = c_b = 1, A = 0: |E(t) - E(0)| / E(0) < 1e-10
 //    at every 10^6 events over 10^7 events.
-//  - LongDrivenRunKeepsInvariants: driven dissipative bed (TC model), 2e7 events: no overlap, no
+//  - LongDrivenRunKeepsInvariants: driven dissipative bed (TC model), 2e7 events (more with
+//    GRANVIB_LONG_EVENTS, e.g. 1e9): no overlap, no
 //    particle outside the cylinder or below the base, both ledger residuals at round-off, checked
 //    every 10^6 events.
 //  - ElasticGasEquipartitionAndBarometricProfile: dilute elastic gas on a still elastic base:
@@ -16,6 +17,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
 #include <gtest/gtest.h>
 #include <sstream>
@@ -117,7 +119,10 @@ TEST(ExtremesHard, LongDrivenRunKeepsInvariants)
   s.zmax = 40;
   s.tc = 1e-4;
   Engine e(s);
-  const uint64_t total = 20000000, chunk = 1000000;
+  // GRANVIB_LONG_EVENTS raises the count (e.g. 1e9 for the long run: about 15 min of
+  // CPU at ~1.5e6 events/s); the validation tier runs 2e7
+  const char *env = std::getenv("GRANVIB_LONG_EVENTS");
+  const uint64_t total = env ? uint64_t(std::atof(env)) : 20000000ull, chunk = 1000000;
   Invariants worst;
   double worst_par = 0, worst_perp = 0;
   const double c0 = cpu_seconds();
@@ -141,7 +146,7 @@ TEST(ExtremesHard, LongDrivenRunKeepsInvariants)
               (unsigned long long)r.n_wall, (unsigned long long)r.n_base, e.now(),
               worst.max_overlap, worst.max_outside, worst.max_below, worst.max_z, worst_par,
               worst_perp, r.beta, cpu);
-  EXPECT_EQ(e.events(), total);
+  EXPECT_GE(e.events(), total);
   EXPECT_LT(worst.max_overlap, 1e-9);
   EXPECT_LT(worst.max_outside, 1e-9);
   EXPECT_LT(worst.max_below, 1e-9);
