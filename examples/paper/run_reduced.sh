@@ -18,3 +18,6 @@ $G sweep examples/paper/fig04_beta_vs_c.toml      --quiet --out $out/fig04_beta_
 $G sweep examples/paper/fig05_beta_vs_cw.toml     --quiet --out $out/fig05_beta_vs_cw --vary $Ns "${short[@]}"
 $G sweep examples/paper/fig03_beta_vs_vb.toml     --quiet --out $out/fig03_beta_vs_vb --vary $Ns "${short[@]}"
 $G sweep examples/paper/fig08_profiles_vs_vb.toml --quiet --out $out/fig08_profiles_vs_vb "${short[@]}"
+# hard against soft (issue 5), at v_b = 1.57; tables/plots in runs/tradeoff-N*/ (copied to tradeoff/)
+$G tradeoff examples/scenes/headline.toml --set system.particles=700 "${short[@]}" --levels 1e-2 3e-3 1e-3 --out runs/tradeoff-N700
+$G tradeoff examples/scenes/headline.toml "${short[@]}" --levels 1e-2 3e-3 1e-3 --out runs/tradeoff-N2100

@@ -337,6 +337,7 @@ def input_script(scene: dict, p: dict) -> str:
         a("# no maps asked for ([soft] maps = false): no chunk binning")
     a("")
     a("thermo_style    custom step time atoms ke f_ledger[2] f_ledger[12] f_ledger[13]")
+    a("thermo_modify   lost error norm no flush yes   # (thermo_style resets these)")
     a(f"run             {p['navg']}")
     a("")
     return "\n".join(L)
