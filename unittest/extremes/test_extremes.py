@@ -11,7 +11,7 @@ import os
 import numpy as np
 import pytest
 
-from conftest import EDMD, LMP, POTENTIALS, PY, SCENES, clean_env, need, run
+from conftest import EDMD, LMP, POTENTIALS, PY, SCENES, clean_env, mpirun, need, run
 
 SMALL = os.path.join(SCENES, "small.toml")
 
@@ -188,13 +188,17 @@ def test_soft_elastic_gas_equipartition_and_barometric(tmp_path):
 # ------------------------------------------------------------------------------------------
 # strong driving: v_b = 15.7 (A = 0.348, nu = 11.3)
 # ------------------------------------------------------------------------------------------
-def test_soft_strong_driving_loses_no_atoms(tmp_path):
+@pytest.mark.parametrize("np_", [1, 2])
+def test_soft_strong_driving_loses_no_atoms(tmp_path, np_):
+    """Thrown high, atoms cross between the two ranks' sub-domains of the shrink-wrapped z."""
     need(LMP)
+    if np_ > 1 and not mpirun():
+        pytest.skip("no mpirun")
     text = scene(N=200, R=5.0, nu=11.3, eq=5.0, av=5.0, tc=3e-3, dtf=0.02)
-    s, out = granvib(tmp_path, text, "soft", timeout=1800)
+    s, out = granvib(tmp_path, text, "soft", timeout=1800, sets=[f"soft.np={np_}"])
     log = open(out / "log.lammps").read()
     atoms = [int(t[2]) for t in thermo_rows(log)]
-    report(f"soft v_b = 15.7, N = 200, t_c = 3e-3: atoms {min(atoms)}..{max(atoms)} over "
+    report(f"soft v_b = 15.7, N = 200, t_c = 3e-3, {np_} rank(s): atoms {min(atoms)}..{max(atoms)} over "
            f"{len(atoms)} thermo lines, beta = {s['beta']:.4f} +- {s['beta_err']:.2g}, "
            f"P_b = {s['P_b']:.4g}, wall {s['performance']['wall_seconds']:.0f} s")
     assert atoms and min(atoms) == max(atoms) == 200
