@@ -411,7 +411,23 @@ double Engine::predict_base(int i, double *vb) const
 
 double Engine::predict_cell(int i, int *face) const
 {
-  const Particle a = state_at(i, now_);
+  struct {
+    double x, y, z, vx, vy, vz;
+    int ix, iy, iz;
+  } a;
+  {
+    const Particle &q = p_[i];
+    const double d = now_ - q.t;
+    a.x = q.x + q.vx * d;
+    a.y = q.y + q.vy * d;
+    a.z = q.z + q.vz * d - 0.5 * g_ * d * d;
+    a.vx = q.vx;
+    a.vy = q.vy;
+    a.vz = q.vz - g_ * d;
+    a.ix = q.ix;
+    a.iy = q.iy;
+    a.iz = q.iz;
+  }
   double best = kInf;
   int f = -1;
   if (a.vx > 0.0 && a.ix < nx_ - 1) {
