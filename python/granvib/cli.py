@@ -136,7 +136,8 @@ def cmd_show(a) -> int:
 
 def cmd_compare(a) -> int:
     from . import compare
-    print(compare.compare(a.dirs, out=a.out, plots=not a.no_plots, smooth=a.smooth))
+    print(compare.compare(a.dirs, out=a.out, plots=not a.no_plots, smooth=a.smooth,
+                          zmin=a.zmin))
     return 0
 
 
@@ -197,6 +198,8 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--smooth", type=float, default=0.0, metavar="W",
                    help="compare profiles after a running mean over W (d) in z; 1.0 matches "
                    "the soft engine's per-atom attribution of contact power")
+    c.add_argument("--zmin", type=float, default=0.0, metavar="Z",
+                   help="bin-by-bin statistics only for z >= Z (e.g. 2: above the base layer)")
     c.set_defaults(func=cmd_compare)
 
     w = sub.add_parser("sweep", help="run a parameter sweep (parallel, resumable)")

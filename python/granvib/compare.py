@@ -64,7 +64,7 @@ def smoothed(p: dict | None, width: float) -> dict | None:
     return out
 
 
-def profile_diff(a: dict, b: dict, q: str, smooth: float = 0.0) -> dict:
+def profile_diff(a: dict, b: dict, q: str, smooth: float = 0.0, zmin: float = 0.0) -> dict:
     """b - a for column q of two profiles_z tables on a's z grid (b interpolated), over the
     common z range where both are finite (temperatures: where a's eta > 1e-3). rms_rel: RMS difference / max |a|;
     chi2: mean of (diff / combined error)^2 where both have q_err; within2: fraction within
@@ -76,7 +76,7 @@ def profile_diff(a: dict, b: dict, q: str, smooth: float = 0.0) -> dict:
     za, ya = a["z"], a[q]
     zb, yb = b["z"], b[q]
     lo, hi = max(za.min(), zb.min()), min(za.max(), zb.max())
-    m = (za >= lo) & (za <= hi) & np.isfinite(ya)
+    m = (za >= max(lo, zmin)) & (za <= hi) & np.isfinite(ya)
     if "eta" in a and q.startswith("T_"):
         m &= np.nan_to_num(a["eta"]) > 1e-3     # temperatures only where there is a bed
     okb = np.isfinite(yb)
@@ -102,7 +102,14 @@ def profile_diff(a: dict, b: dict, q: str, smooth: float = 0.0) -> dict:
     return out
 
 
-def compare(dirs, out=None, plots=True, smooth=0.0) -> str:
+def slab_integrals(p: dict, q: str, split: float = 2.0) -> tuple[float, float]:
+    """Int D(z) dz below and above z = split (the split is at a bin edge for dz | split)."""
+    z, y = p["z"], np.nan_to_num(p[q])
+    dz = float(np.median(np.diff(z))) if len(z) > 1 else 1.0
+    return float(y[z < split].sum() * dz), float(y[z >= split].sum() * dz)
+
+
+def compare(dirs, out=None, plots=True, smooth=0.0, zmin=0.0) -> str:
     runs = [res.load_run(d) for d in dirs]
     names = [Path(d).name for d in dirs]
     w = max(14, *(len(n) for n in names)) + 2
@@ -119,7 +126,8 @@ def compare(dirs, out=None, plots=True, smooth=0.0) -> str:
     a = runs[0]["summary"]
     L.append("")
     L.append(f"against {names[0]}" + (f" (profiles smoothed over {smooth:g} d in z)" if smooth
-                                       else "") + ":")
+                                       else "") + (f", bins with z >= {zmin:g}" if zmin else "")
+             + ":")
     for r, n in zip(runs[1:], names[1:]):
         s = r["summary"]
         ba, bb = res.num(a.get("beta")), res.num(s.get("beta"))
@@ -129,7 +137,7 @@ def compare(dirs, out=None, plots=True, smooth=0.0) -> str:
         L.append(f"  {n}: beta {bb - ba:+.4f} ({100 * rel:+.2f} %"
                  + (f", {(bb - ba) / sig:+.2f} sigma" if sig > 0 else "") + ")")
         for q in ("D_pp_par", "D_pp_perp", "T_x", "T_z", "eta"):
-            d = profile_diff(runs[0]["z"], r["z"], q, smooth=smooth)
+            d = profile_diff(runs[0]["z"], r["z"], q, smooth=smooth, zmin=zmin)
             if not d:
                 continue
             txt = f"    {q + '(z)':12s} max|diff| {d['max_abs']:.4g}  rms/max|A| {d['rms_rel']:.3f}"
@@ -142,6 +150,14 @@ def compare(dirs, out=None, plots=True, smooth=0.0) -> str:
                        f"  chi2/bin {d['chi2']:.2f}  within 2 sigma {100 * d['within2']:.0f} % " \
                        f"of {d['nbins']} bins"
             L.append(txt)
+        if runs[0]["z"] is not None and r["z"] is not None:
+            for q in ("D_pp_par", "D_pp_perp"):
+                if q in runs[0]["z"] and q in r["z"]:
+                    (a1, a2), (b1, b2) = slab_integrals(runs[0]["z"], q), slab_integrals(r["z"], q)
+                    L.append(f"    Int {q}(z) dz over z < 2: {a1:.5g} vs {b1:.5g}"
+                             f" ({100 * (b1 - a1) / abs(a1) if a1 else math.nan:+.1f} %), z >= 2: "
+                             f"{a2:.5g} vs {b2:.5g} "
+                             f"({100 * (b2 - a2) / abs(a2) if a2 else math.nan:+.1f} %)")
     if plots:
         files = overlay(runs, names, out or Path(dirs[0]) / "compare")
         L.append("")

@@ -311,3 +311,11 @@ def test_launcher_script_runs_with_debian_python():
                        text=True, env={k: v for k, v in os.environ.items() if k != "PYTHONPATH"})
     assert r.returncode == 0, r.stderr
     assert "[soft]" in r.stdout and "particles" in r.stdout
+
+
+def test_compare_zmin_and_slab_integrals(tmp_path):
+    a = fake_run(tmp_path / "a", beta=0.2)
+    b = fake_run(tmp_path / "b", beta=0.2, shift=0.1)
+    text = compare.compare([a, b], plots=False, smooth=1.0, zmin=2.0)
+    assert "bins with z >= 2" in text and "Int D_pp_par(z) dz over z < 2" in text
+    assert "(-10.0 %)" in text.replace("+-", "")
