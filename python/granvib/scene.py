@@ -237,6 +237,8 @@ def apply_overrides(raw: dict, overrides, where: str = "<scene>") -> dict:
         if name not in SCHEMA[section]:
             raise SceneError(f"{where}: --set {text}: unknown key {section}.{name} "
                              f"(known in [{section}]: " + ", ".join(SCHEMA[section]) + ")")
+        if SCHEMA[section][name].type is str and not isinstance(value, str):
+            value = text.split("=", 1)[1].strip()   # e.g. --set soft.level=1e-3 -> "1e-3"
         raw.setdefault(section, {})[name] = value
     return raw
 

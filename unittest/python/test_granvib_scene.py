@@ -81,6 +81,7 @@ def test_overrides(tmp_path):
     assert s["system"]["particles"] == 700
     assert s["base"]["waveform"] == "sine"
     assert s["soft"]["level"] == "1e-3"
+    assert sc.load(p, ["soft.level=3e-4"])["soft"]["level"] == "3e-4"   # bare: kept as text
     assert s["soft"]["maps"] is False
     assert s["particle"]["restitution"] == 0.8
     assert s["_meta"]["overrides"][0] == "system.particles=700"
