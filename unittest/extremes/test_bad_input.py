@@ -78,6 +78,18 @@ HARD = [
     ("two_scene_files", None, ["@" + SMALL], 2, "more than one scene file"),
     ("stop_at_non_numeric", None, ["--stop-at", "soon"], 2,
      "--stop-at soon: must be a simulated time >= 0"),
+    pytest.param("base_frequency_extreme", None, ["--set", "base.frequency=1e9"] + SHORT, 2,
+                 "[base] frequency", marks=pytest.mark.xfail(
+                     strict=True, reason="BUG tools/edmd/engine.cpp: an accepted but extreme base "
+                     "(nu = 1e9; also A = 1e6, or T = 1e12) stops with the internal 'error: "
+                     "predict_base: no base contact found (sawtooth)' (exit 1) instead of a "
+                     "scene error naming the key")),
+    pytest.param("fill_height_extreme", None, ["--set", "run.init_height=1e9"] + SHORT, 2,
+                 "[run] init_height", marks=pytest.mark.xfail(
+                     strict=True, reason="BUG tools/edmd/engine.cpp: the cell grid is allocated "
+                     "densely over [-R, R]^2 x the fill height: init_height = 1e9 (or R = 1e5) "
+                     "ends in 'error: std::bad_alloc', naming no key; R = 3000 with N = 200 "
+                     "takes 2.4 GB and 28 s; under ASan init_height = 1e9 asks for 324 GB")),
     ("resume_missing_dir", None, ["--resume", "@nonexistent_dir"], 1,
      "nonexistent_dir/checkpoint.bin: cannot open checkpoint"),
     ("resume_with_set", None, ["--resume", "@.", "--set", "run.seed=3"], 2,
@@ -225,6 +237,10 @@ POW = "compute pow all granvib/power\n"
 LAMMPS = [
     ("base_extra_arg", "fix b all granvib/base 0.3 1.1 0.88 1e5 7\n",
      "Unknown fix granvib/base keyword '7'"),
+    ("base_amplitude_nan", "fix b all granvib/base nan 1.1 0.88 1e5\n",
+     "Fix granvib/base amplitude must be a number, got 'nan'"),
+    ("wall_kn_inf", "fix w all granvib/wall 5 0.68 inf\n",
+     "Fix granvib/wall kn must be a number, got 'inf'"),
     ("base_frequency_negative", "fix b all granvib/base 0.3 -1.1 0.88 1e5\n",
      "Fix granvib/base frequency must be > 0, got -1.1"),
     ("base_kn_negative", "fix b all granvib/base 0.3 1.1 0.88 -1e5\n",
