@@ -16,7 +16,10 @@ $G sweep examples/paper/fig09_profiles_vs_c.toml  --quiet --out $out/fig09_profi
 $G sweep examples/paper/fig10_profiles_vs_cw.toml --quiet --out $out/fig10_profiles_vs_cw
 $G sweep examples/paper/fig04_beta_vs_c.toml      --quiet --out $out/fig04_beta_vs_c  --vary $Ns "${short[@]}"
 $G sweep examples/paper/fig05_beta_vs_cw.toml     --quiet --out $out/fig05_beta_vs_cw --vary $Ns "${short[@]}"
-$G sweep examples/paper/fig03_beta_vs_vb.toml     --quiet --out $out/fig03_beta_vs_vb --vary $Ns "${short[@]}"
+$G sweep examples/paper/fig03_beta_vs_vb.toml     --quiet --out $out/fig03_all --vary system.particles=700,1400,2100,4200 "${short[@]}"
+# (in this session the N = 1400 row was run afterwards into $out/fig03_N1400 and the finished
+#  point folders copied under their new names into $out/fig03_all; the command above gives the
+#  same points and figure)
 $G sweep examples/paper/fig08_profiles_vs_vb.toml --quiet --out $out/fig08_profiles_vs_vb "${short[@]}"
 # hard against soft (issue 5), at v_b = 1.57; tables/plots in runs/tradeoff-N*/ (copied to tradeoff/)
 $G tradeoff examples/scenes/headline.toml --set system.particles=700 "${short[@]}" --levels 1e-2 3e-3 1e-3 --out runs/tradeoff-N700
