@@ -248,8 +248,20 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+class Terminated(Exception):
+    pass
+
+
+def _terminate(signum, frame):
+    raise Terminated(signum)
+
+
 def main(argv=None) -> int:
+    import signal
+    import threading
     a = parser().parse_args(argv)
+    if a.cmd != "sweep" and threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _terminate)   # stop the engine child, then exit 143
     try:
         return a.func(a) or 0
     except sc.SceneError as e:
@@ -261,3 +273,6 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("granvib: interrupted", file=sys.stderr)
         return 130
+    except Terminated:
+        print("granvib: terminated (SIGTERM); the engine was stopped", file=sys.stderr)
+        return 143

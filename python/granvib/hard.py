@@ -46,13 +46,22 @@ def run(scene: dict, out: Path, quiet: bool = False, resume: bool = False) -> di
     (out / "command.txt").write_text(" ".join(shlex.quote(c) for c in cmd) + "\n")
     t0 = time.perf_counter()
     # stderr (progress, at most once a second) goes straight to the terminal
-    proc = subprocess.run(cmd, stdout=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True)
+    try:
+        stdout, _ = proc.communicate()
+    except BaseException:          # SIGTERM/SIGINT (see cli.main): the engine checkpoints and stops
+        proc.terminate()
+        try:
+            proc.wait(timeout=60)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+        raise
     wall = time.perf_counter() - t0
-    if proc.stdout:
-        (out / "stdout.txt").write_text(proc.stdout)
+    if stdout:
+        (out / "stdout.txt").write_text(stdout)
     if proc.returncode != 0:
         raise HardError(f"granvib-edmd failed (exit {proc.returncode}) for {scene_path}"
-                        + (f":\n{proc.stdout.strip()[-2000:]}" if proc.stdout.strip() else ""))
+                        + (f":\n{stdout.strip()[-2000:]}" if stdout.strip() else ""))
     summary = res.read_summary(out)
     perf = summary.setdefault("performance", {})
     perf.setdefault("wall_seconds", wall)

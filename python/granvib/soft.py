@@ -399,25 +399,33 @@ def run(scene: dict, out: Path, np_: int | None = None, progress: bool = True) -
     with open(out / "screen.txt", "w") as screen:
         proc = subprocess.Popen(cmd, cwd=out, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                 text=True, bufsize=1)
-        last = 0
-        for line in proc.stdout:
-            screen.write(line)
-            tail.append(line)
-            if len(tail) > 40:
-                tail.pop(0)
-            tok = line.split()
-            if bar is not None and tok and tok[0].isdigit() and len(tok) >= 3:
-                try:
-                    step = int(tok[0])
-                    float(tok[1])
-                except ValueError:
-                    continue
-                if step > last:
-                    bar.update(step - last)
-                    last = step
-                    if len(tok) >= 7:
-                        bar.set_postfix_str(f"beta {tok[5]}", refresh=False)
-        rc = proc.wait()
+        try:
+            last = 0
+            for line in proc.stdout:
+                screen.write(line)
+                tail.append(line)
+                if len(tail) > 40:
+                    tail.pop(0)
+                tok = line.split()
+                if bar is not None and tok and tok[0].isdigit() and len(tok) >= 3:
+                    try:
+                        step = int(tok[0])
+                        float(tok[1])
+                    except ValueError:
+                        continue
+                    if step > last:
+                        bar.update(step - last)
+                        last = step
+                        if len(tok) >= 7:
+                            bar.set_postfix_str(f"beta {tok[5]}", refresh=False)
+            rc = proc.wait()
+        except BaseException:      # SIGTERM/SIGINT (see cli.main): stop LAMMPS (mpirun) too
+            proc.terminate()
+            try:
+                proc.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+            raise
     wall = time.perf_counter() - t0
     if bar is not None:
         bar.close()

@@ -51,6 +51,32 @@ class SweepError(ValueError):
     pass
 
 
+import signal  # noqa: E402
+import threading  # noqa: E402
+
+_ACTIVE: set = set()          # running point processes (each the leader of its own session)
+_LOCK = threading.Lock()
+
+
+def stop_points(sig=signal.SIGTERM) -> None:
+    """Send sig to every running point's process group (granvib run and its engine)."""
+    with _LOCK:
+        procs = list(_ACTIVE)
+    for proc in procs:
+        try:
+            os.killpg(proc.pid, sig)
+        except (ProcessLookupError, PermissionError):
+            pass
+    for proc in procs:
+        try:
+            proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            try:
+                os.killpg(proc.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+
+
 SWEEP_KEYS = {"name", "scene", "engine", "mode", "out", "np", "jobs", "description", "seeds"}
 FIGURE_KEYS = {"kind", "x", "series", "file", "data", "xlabel", "title", "xscale", "select",
                "zmax"}
@@ -231,7 +257,15 @@ def run_point(sw: dict, p: dict, out: Path) -> tuple[str, int, str]:
     with open(out / (p["name"] + ".log"), "w") as log:
         log.write(" ".join(shlex.quote(c) for c in cmd) + "\n")
         log.flush()
-        rc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, env=env).returncode
+        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env,
+                                start_new_session=True)
+        with _LOCK:
+            _ACTIVE.add(proc)
+        try:
+            rc = proc.wait()
+        finally:
+            with _LOCK:
+                _ACTIVE.discard(proc)
     if rc == 0 and (tmp / "summary.json").exists():
         os.replace(tmp, final)
         return p["name"], 0, "ran"
@@ -391,7 +425,15 @@ def make_figure(sw: dict, pts: list[dict], rows: list[dict], out: Path) -> list[
     return made
 
 
+def _on_signal(signum, frame):
+    stop_points(signal.SIGTERM)
+    raise SystemExit(128 + signum)
+
+
 def main(a) -> int:
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _on_signal)
+        signal.signal(signal.SIGINT, _on_signal)
     sw = load(a.sweep, extra_set=a.set or [], vary_override=getattr(a, "vary", None) or [])
     if a.out:
         sw["out"] = Path(a.out)
