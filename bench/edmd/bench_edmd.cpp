@@ -5,8 +5,15 @@
 //                      [--no-headline]
 // Each case: equilibrate, then time run_until over `measure` simulated time units (includes the
 // averaging bookkeeping: ledger, binning, sampling). Process CPU time; medians over K repeats
-// (different seeds).
+// (different seeds). Under `valgrind --tool=callgrind --collect-atstart=no` only the timed
+// run_until calls are collected (instructions/event = Ir / the printed event count).
 #include "engine.h"
+
+#if __has_include(<valgrind/callgrind.h>)
+#include <valgrind/callgrind.h>
+#else
+#define CALLGRIND_TOGGLE_COLLECT
+#endif
 
 #include <algorithm>
 #include <chrono>
@@ -22,7 +29,7 @@ using namespace granvib::edmd;
 
 namespace {
 struct Sample {
-  double eps, cps, ns_per_event, ns_per_coll, sim_per_s;
+  double eps, cps, ns_per_event, ns_per_coll, sim_per_s, events;
 };
 
 Sample run_case(Scene s, double warm, double measure)
@@ -35,10 +42,12 @@ Sample run_case(Scene s, double warm, double measure)
   const uint64_t ev0 = e.events(), co0 = e.collisions();
   // process CPU time: less sensitive than wall time to the other jobs on this shared machine
   const std::clock_t c0 = std::clock();
+  CALLGRIND_TOGGLE_COLLECT;
   e.run_until(warm + 1.25 * measure);
+  CALLGRIND_TOGGLE_COLLECT;
   const double dt = double(std::clock() - c0) / CLOCKS_PER_SEC;
   const double ev = double(e.events() - ev0), co = double(e.collisions() - co0);
-  return {ev / dt, co / dt, 1e9 * dt / ev, 1e9 * dt / co, measure / dt};
+  return {ev / dt, co / dt, 1e9 * dt / ev, 1e9 * dt / co, measure / dt, ev};
 }
 
 double median(std::vector<double> v)
@@ -50,16 +59,18 @@ double median(std::vector<double> v)
 void report(const char *name, long long n, double vb, const std::vector<Sample> &ss)
 {
   std::vector<double> a, b, c, d;
+  double events = 0;
   for (const auto &x : ss) {
     a.push_back(x.eps);
     b.push_back(x.cps);
     c.push_back(x.ns_per_event);
     d.push_back(x.ns_per_coll);
+    events += x.events;
   }
   std::printf("%-18s N=%-7lld v_b=%-5.3g events/s=%9.3e collisions/s=%9.3e ns/event=%7.1f "
-              "ns/collision=%7.1f (median of %zu; best %.3e coll/s)\n",
+              "ns/collision=%7.1f (median of %zu; best %.3e coll/s; %.0f events timed)\n",
               name, n, vb, median(a), median(b), median(c), median(d), ss.size(),
-              *std::max_element(b.begin(), b.end()));
+              *std::max_element(b.begin(), b.end()), events);
   std::fflush(stdout);
 }
 }    // namespace
