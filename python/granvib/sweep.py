@@ -244,17 +244,21 @@ def run_point(sw: dict, p: dict, out: Path) -> tuple[str, int, str]:
     tmp = out / (p["name"] + ".partial")
     if is_done(out, p):
         return p["name"], 0, "done before"
-    if tmp.exists():
+    # an interrupted hard point whose engine left a checkpoint (SIGTERM/SIGINT) is continued
+    # (granvib-edmd --resume: bit for bit the uninterrupted trajectory); anything else restarts
+    resume = (sw["engine"] == "hard" and (tmp / "checkpoint.bin").exists()
+              and (tmp / "scene.toml").exists() and not (tmp / "summary.json").exists())
+    if tmp.exists() and not resume:
         shutil.rmtree(tmp)
     if final.exists():          # a folder without summary.json: an unfinished earlier run
         shutil.rmtree(final)
-    tmp.mkdir(parents=True)
-    cmd = point_command(sw, p, str(tmp))
+    tmp.mkdir(parents=True, exist_ok=True)
+    cmd = point_command(sw, p, str(tmp)) + (["--resume"] if resume else [])
     env = dict(os.environ)
     from . import repo_root
     env["PYTHONPATH"] = str(repo_root() / "python") + (
         os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
-    with open(out / (p["name"] + ".log"), "w") as log:
+    with open(out / (p["name"] + ".log"), "a" if resume else "w") as log:
         log.write(" ".join(shlex.quote(c) for c in cmd) + "\n")
         log.flush()
         proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env,
@@ -268,7 +272,7 @@ def run_point(sw: dict, p: dict, out: Path) -> tuple[str, int, str]:
                 _ACTIVE.discard(proc)
     if rc == 0 and (tmp / "summary.json").exists():
         os.replace(tmp, final)
-        return p["name"], 0, "ran"
+        return p["name"], 0, "resumed" if resume else "ran"
     return p["name"], rc or 1, f"failed (see {out / (p['name'] + '.log')})"
 
 

@@ -23,7 +23,7 @@ FAKE_ENGINE = textwrap.dedent('''\
     import json, os, sys, tomllib
     scene, out = sys.argv[1], sys.argv[sys.argv.index("--out") + 1]
     with open(os.environ["FAKE_COUNTER"], "a") as f:
-        f.write(out + "\\n")
+        f.write(out + ("+resume" if "--resume" in sys.argv else "") + "\\n")
     s = tomllib.load(open(scene, "rb"))
     N = s.get("system", {}).get("particles", 2100)
     if N == 13:
@@ -319,3 +319,15 @@ def test_compare_zmin_and_slab_integrals(tmp_path):
     text = compare.compare([a, b], plots=False, smooth=1.0, zmin=2.0)
     assert "bins with z >= 2" in text and "Int D_pp_par(z) dz over z < 2" in text
     assert "(-10.0 %)" in text.replace("+-", "")
+
+
+def test_sweep_resumes_an_interrupted_hard_point_from_its_checkpoint(tmp_path, fake_engine):
+    swf = write_sweep(tmp_path, '"system.particles" = [700]')
+    part = tmp_path / "out" / "p000_particles-700.partial"
+    part.mkdir(parents=True)
+    (part / "checkpoint.bin").write_bytes(b"x")
+    (part / "scene.toml").write_text("[system]\nparticles = 700\n")
+    assert cli.main(["sweep", str(swf), "--quiet"]) == 0
+    calls = fake_engine.read_text().split()
+    assert len(calls) == 1 and calls[0].endswith("+resume")
+    assert (tmp_path / "out" / "p000_particles-700" / "summary.json").exists()
