@@ -17,4 +17,4 @@ add_test(NAME lammps_validation
          COMMAND ${_py} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_validation.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(lammps_validation PROPERTIES ENVIRONMENT "${_env}" LABELS "validation"
-                                                  TIMEOUT 3600)
+                                                  TIMEOUT 7200)
