@@ -8,7 +8,6 @@
 #include <fstream>
 #include <random>
 #include <sstream>
-
 namespace granvib::edmd {
 
 namespace {
@@ -18,6 +17,8 @@ constexpr uint32_t kBurstMax = 100000;        // collisions of one particle with
 // Minimum rebound speed after a wall/base collision (round-off guard): a normal speed below
 // round-off cannot advance time; the (tiny, exactly booked) energy change is in the ledger.
 constexpr double kMinRebound = 1e-11;
+// event calendar: mean number of events popped per bucket (callgrind, N = 2100: 1 - 2 best)
+constexpr double kQueuePerBucket = 2.0;
 }    // namespace
 
 // ------------------------------------------------------------------------------------------
@@ -619,41 +620,182 @@ void Engine::predict_after_cross(int i, int face)
 }
 
 // ------------------------------------------------------------------------------------------
-// tournament tree
+// event calendar
 // ------------------------------------------------------------------------------------------
-static inline bool node_less(double ta, int ia, double tb, int ib)
+static inline bool qless(double ta, int ia, double tb, int ib)
 {
   return ta < tb || (ta == tb && ia < ib);
+}
+
+inline void Engine::heap_up(int k)
+{
+  const HeapEntry e = heap_[k];
+  while (k > 0) {
+    const int p = (k - 1) >> 1;
+    if (!qless(e.t, e.i, heap_[p].t, heap_[p].i)) break;
+    heap_[k] = heap_[p];
+    hpos_[heap_[k].i] = k;
+    k = p;
+  }
+  heap_[k] = e;
+  hpos_[e.i] = k;
+}
+
+inline void Engine::heap_down(int k)
+{
+  const HeapEntry e = heap_[k];
+  const int n = int(heap_.size());
+  for (;;) {
+    int c = 2 * k + 1;
+    if (c >= n) break;
+    if (c + 1 < n && qless(heap_[c + 1].t, heap_[c + 1].i, heap_[c].t, heap_[c].i)) ++c;
+    if (!qless(heap_[c].t, heap_[c].i, e.t, e.i)) break;
+    heap_[k] = heap_[c];
+    hpos_[heap_[k].i] = k;
+    k = c;
+  }
+  heap_[k] = e;
+  hpos_[e.i] = k;
+}
+
+inline void Engine::q_insert(int i)
+{
+  const double t = ev_[i].t;
+  const double x = t * qinv_w_;    // bucket floor(x), monotonic in t
+  if (x < double(qcur_ + 1)) {
+    qloc_[i] = -2;
+    heap_.push_back(HeapEntry{t, i, 0});
+    heap_up(int(heap_.size()) - 1);
+    return;
+  }
+  int s;
+  if (x < double(qcur_ + qnb_)) {
+    s = int(int64_t(x) & (qnb_ - 1));
+    ++qinlists_;
+  } else {
+    s = qnb_;    // overflow
+  }
+  const int h = bhead_[s];
+  qnext_[i] = h;
+  qprev_[i] = -1;
+  if (h >= 0) qprev_[h] = i;
+  bhead_[s] = i;
+  qloc_[i] = s;
+}
+
+inline void Engine::q_remove(int i)
+{
+  const int s = qloc_[i];
+  if (s == -2) {
+    const int k = hpos_[i];
+    const HeapEntry last = heap_.back();
+    heap_.pop_back();
+    if (k < int(heap_.size())) {
+      heap_[k] = last;
+      hpos_[last.i] = k;
+      heap_up(k);
+      heap_down(hpos_[last.i]);
+    }
+  } else if (s >= 0) {
+    if (qprev_[i] >= 0)
+      qnext_[qprev_[i]] = qnext_[i];
+    else
+      bhead_[s] = qnext_[i];
+    if (qnext_[i] >= 0) qprev_[qnext_[i]] = qprev_[i];
+    if (s < qnb_) --qinlists_;
+  }
+  qloc_[i] = -1;
+}
+
+// move the overflow list back into the calendar (every nb buckets, or when only it is left)
+void Engine::q_spill()
+{
+  std::vector<int32_t> l;
+  for (int k = bhead_[qnb_]; k >= 0; k = qnext_[k]) l.push_back(k);
+  bhead_[qnb_] = -1;
+  for (int k : l) q_insert(k);
+}
+
+inline int Engine::queue_top()
+{
+  while (heap_.empty()) {
+    if (qinlists_ == 0) {
+      // only the overflow list (far future) is left: jump to its earliest bucket
+      int k = bhead_[qnb_];
+      if (k < 0) return -1;
+      double tmin = kInf;
+      for (; k >= 0; k = qnext_[k]) tmin = std::min(tmin, ev_[k].t);
+      const double x = tmin * qinv_w_;
+      if (x < 4e15)
+        qcur_ = std::max(qcur_, int64_t(x));
+      else    // events at infinity only: take them all into the heap
+        qcur_ = int64_t(4e15);
+      if (!(x < 4e15)) {
+        for (k = bhead_[qnb_]; k >= 0;) {
+          const int nx = qnext_[k];
+          qloc_[k] = -2;
+          heap_.push_back(HeapEntry{ev_[k].t, k, 0});
+          heap_up(int(heap_.size()) - 1);
+          k = nx;
+        }
+        bhead_[qnb_] = -1;
+        break;
+      }
+      q_spill();
+      continue;
+    }
+    ++qcur_;
+    if ((qcur_ & (qnb_ - 1)) == 0) q_spill();
+    const int s = int(qcur_ & (qnb_ - 1));
+    for (int k = bhead_[s]; k >= 0;) {
+      const int nx = qnext_[k];
+      --qinlists_;
+      qloc_[k] = -2;
+      heap_.push_back(HeapEntry{ev_[k].t, k, 0});
+      heap_up(int(heap_.size()) - 1);
+      k = nx;
+    }
+    bhead_[s] = -1;
+  }
+  return heap_[0].i;
 }
 
 void Engine::tree_build()
 {
   const int n = int(p_.size());
-  leaves_ = 1;
-  while (leaves_ < n) leaves_ *= 2;
-  tree_.assign(2 * size_t(leaves_), Node{kInf, std::numeric_limits<int32_t>::max(), 0});
-  for (int i = 0; i < n; ++i) tree_[leaves_ + i] = Node{ev_[i].t, i, 0};
-  for (int k = leaves_ - 1; k >= 1; --k) {
-    const Node &l = tree_[2 * k], &r = tree_[2 * k + 1];
-    tree_[k] = node_less(r.t, r.i, l.t, l.i) ? r : l;
+  // bucket width: about kQueuePerBucket events popped per bucket, from the event rate since the
+  // last build (first build: N / mean time to the next event)
+  double rate = 0.0;
+  if (events_ > q_events0_ && now_ > q_t0_) rate = double(events_ - q_events0_) / (now_ - q_t0_);
+  if (!(rate > 0.0)) {
+    double sum = 0.0;
+    int cnt = 0;
+    for (int i = 0; i < n; ++i)
+      if (ev_[i].t < kInf) sum += ev_[i].t - now_, ++cnt;
+    rate = (cnt > 0 && sum > 0.0) ? double(cnt) * cnt / sum : 1.0;
   }
+  q_events0_ = events_;
+  q_t0_ = now_;
+  qinv_w_ = rate / kQueuePerBucket;
+  qnb_ = 1;
+  while (qnb_ < n) qnb_ *= 2;
+  qcur_ = int64_t(std::floor(now_ * qinv_w_));
+  bhead_.assign(size_t(qnb_) + 1, -1);
+  qnext_.assign(n, -1);
+  qprev_.assign(n, -1);
+  qloc_.assign(n, -1);
+  hpos_.assign(n, -1);
+  heap_.clear();
+  qinlists_ = 0;
+  qbuilt_ = true;
+  for (int i = 0; i < n; ++i) q_insert(i);
 }
 
 void Engine::tree_update(int i)
 {
-  if (tree_.empty()) return;    // during construction
-  int k = leaves_ + i;
-  double t = ev_[i].t;
-  int w = i;
-  tree_[k].t = t;
-  for (; k > 1; k >>= 1) {
-    const Node &sib = tree_[k ^ 1];
-    const bool take = (sib.t < t) | ((sib.t == t) & (sib.i < w));
-    t = take ? sib.t : t;
-    w = take ? sib.i : w;
-    tree_[k >> 1].t = t;
-    tree_[k >> 1].i = w;
-  }
+  if (!qbuilt_) return;    // during construction
+  q_remove(i);
+  q_insert(i);
 }
 
 // ------------------------------------------------------------------------------------------
@@ -871,8 +1013,8 @@ void Engine::sample(double t)
 int Engine::step(double t_stop)
 {
   if (ended_) return 0;
-  const int i = tree_[1].i;
-  const double te = tree_[1].t;
+  const int i = queue_top();
+  const double te = i >= 0 ? ev_[i].t : kInf;
   const double tg = next_global();
   if (tg <= te) {
     if (tg >= t_stop) return 0;

@@ -5,7 +5,7 @@
 // centre is at z_b + 1/2, and touches the wall when its centre is at r = R - 1/2.
 //
 // Scheduling: every particle stores its state at its own time t_i (lazy update) and its single
-// earliest predicted event; a tournament tree over particles gives the global minimum. An event
+// earliest predicted event; an event calendar (buckets + a small heap) gives the global minimum. An event
 // with a partner is stale when the partner's collision counter changed since the prediction.
 // All predictions are computed from canonical reference times (a pair from max(t_i, t_j), a
 // single particle from t_i), never from "now", so any correct scheduler produces bit-identical
@@ -173,8 +173,15 @@ private:
   inline void pair_scan(int i, int row0, int x1, int x2, Event *best) const;
   void finish_predict(int i, Event best);
   double predict_cell(int i, int *face) const;
-  void tree_update(int i);
-  void tree_build();
+  // event calendar
+  void tree_update(int i);    // (re)queue particle i's event ev_[i]
+  void tree_build();          // rebuild the calendar from ev_ (bucket width from the event rate)
+  inline int queue_top();     // particle with the earliest (time, index) event
+  inline void q_insert(int i);
+  inline void q_remove(int i);
+  inline void heap_up(int k);
+  inline void heap_down(int k);
+  void q_spill();
   void apply_cell(int i, int face);
   void note_collision(int i, double t);
   void handle_global(double t);
@@ -199,12 +206,23 @@ private:
   };
   std::vector<SingleCache> single_;
   inline const SingleCache &singles(int i);
-  struct Node {
+  // Event calendar (as in Smallenburg's EDMD): bucket b = floor(t / w) of width w; events in
+  // buckets cur+1 .. cur+nb-1 sit in doubly linked lists (slot b mod nb), later ones in an
+  // overflow list (slot nb, re-spilled every nb buckets); events with b <= cur are in a binary
+  // heap ordered by (time, index). Pop order = (time, index) order, the same as any exact
+  // priority queue, so the structure (and w) is not part of the state (not checkpointed).
+  struct HeapEntry {
     double t;
     int32_t i, pad_;
   };
-  std::vector<Node> tree_;    // tournament tree of (time, particle), min at tree_[1]
-  int leaves_ = 1;
+  std::vector<HeapEntry> heap_;
+  std::vector<int32_t> hpos_, qnext_, qprev_, qloc_, bhead_;    // qloc_: slot, -2 heap, -1 none
+  int64_t qcur_ = 0, qinlists_ = 0;
+  int qnb_ = 1;
+  double qinv_w_ = 1.0;
+  bool qbuilt_ = false;
+  uint64_t q_events0_ = 0;
+  double q_t0_ = 0.0;
   // cells
   int nx_ = 1, ny_ = 1, nz_ = 1;
   double cx_ = 1, cy_ = 1, cz_ = 1, x0_ = 0, y0_ = 0, z0_ = 0;
