@@ -4,8 +4,9 @@ rerunning finished points and without corrupt partial outputs.
 - hard engine: SIGTERM and SIGINT mid-run (the engine checkpoints and exits 130), and SIGKILL
   after a periodic checkpoint; `--resume DIR` then gives the same summary.json (all but the
   performance block) and the same profile CSVs as an uninterrupted run, bit for bit.
-- `granvib sweep` with the real hard engine: Ctrl-C (SIGINT to the process group) and SIGKILL
-  of the group midway, then the same command again.
+- `granvib sweep` with the real hard engine: Ctrl-C (SIGINT to the process group), SIGTERM to
+  the sweep process, and SIGKILL of the group midway, then the same command again; the
+  interrupted point's result equals an uninterrupted run of it.
 - LAMMPS write_restart / read_restart continuation of the ledger is already covered by
   unittest/lammps/test_ledger.py::test_restart_continuation (1 and 2 ranks): not repeated.
 """
@@ -20,8 +21,9 @@ import pytest
 from conftest import EDMD, PY, ROOT, SCENES, clean_env, need, run
 
 SMALL = os.path.join(SCENES, "small.toml")
-# about 2-4 s on a shared 2-core machine, long enough to be hit mid-run
-LONG = ["--set", "run.equilibrate=5", "--set", "run.average=400"]
+# about 1.5e6 events per second of wall time: ~2e6 events per 400 time units, so this is 5 s
+# or more, long enough to be hit after the first progress line (1 s)
+LONG = ["--set", "run.equilibrate=5", "--set", "run.average=2000"]
 
 
 def _summary(d):
@@ -127,7 +129,7 @@ def test_hard_repeated_interrupts(tmp_path, reference):
 # ------------------------------------------------------------------------------------------
 # granvib sweep
 # ------------------------------------------------------------------------------------------
-def _sweep_file(tmp_path, out, average=250.0):
+def _sweep_file(tmp_path, out, average=1000.0):
     f = tmp_path / "faults.toml"
     f.write_text(f"""[sweep]
 name = "faults"
@@ -188,8 +190,29 @@ def _finished(out):
     return d
 
 
-@pytest.mark.parametrize("how", ["SIGINT-group", "SIGKILL-group"])
+def _kill_leftovers(out):
+    for pid in _descendants_alive(f"--out {out}/"):
+        try:
+            os.kill(int(pid), signal.SIGKILL)
+        except (ProcessLookupError, ValueError):
+            pass
+
+
+def _reference_point(tmp_path, seed, average):
+    """The same point run uninterrupted by `granvib run` (what the sweep runs for it)."""
+    d = tmp_path / f"ref_seed{seed}"
+    p = run([PY, "-m", "granvib", "run", SMALL, "--engine", "hard", "--out", str(d), "--quiet",
+             "--set", "run.equilibrate=5.0", "--set", f"run.average={average}", "--set",
+             f"run.seed={seed}"], timeout=300, env=clean_env({"GRANVIB_EDMD": EDMD}))
+    assert p.returncode == 0, p.out
+    return str(d)
+
+
+@pytest.mark.parametrize("how", ["SIGINT-group", "SIGTERM-parent", "SIGKILL-group"])
 def test_sweep_interrupted_resumes_without_rerunning(tmp_path, how):
+    """Interrupted after its first point, then run again: finished points are not rerun, no
+    .partial folder is left, every summary is valid, and the interrupted point (continued from
+    its checkpoint or rerun) gives the same result as an uninterrupted run of it."""
     need(EDMD)
     out = str(tmp_path / "out")
     f = _sweep_file(tmp_path, out)
@@ -198,42 +221,52 @@ def test_sweep_interrupted_resumes_without_rerunning(tmp_path, how):
         p.kill()
         pytest.fail("first point never finished:\n" + p.communicate()[0])
     time.sleep(0.5)
-    os.killpg(p.pid, signal.SIGINT if how.startswith("SIGINT") else signal.SIGKILL)
+    if how == "SIGTERM-parent":
+        p.send_signal(signal.SIGTERM)    # `kill PID`: the sweep stops its points itself
+    else:
+        os.killpg(p.pid, signal.SIGINT if how.startswith("SIGINT") else signal.SIGKILL)
     text, _ = p.communicate(timeout=60)
     assert "Traceback" not in text, text
     time.sleep(0.5)
-    assert not _descendants_alive(f"--out {out}/"), "point runs survived the interrupt"
+    if how == "SIGKILL-group":
+        # a SIGKILL cannot be forwarded: the points run in sessions of their own (8a50b93) and
+        # survive it (test_sweep_sigkill_leaves_no_orphans); stop them as a user would
+        _kill_leftovers(out)
+    else:
+        assert not _descendants_alive(f"--out {out}/"), "point runs survived the interrupt"
     before = _finished(out)
+    interrupted = [n[:-8] for n in os.listdir(out) if n.endswith(".partial")]
     assert before and len(before) < 4, before
+    assert interrupted, os.listdir(out)    # the point that was running when interrupted
     p = _sweep(f)
-    text, _ = p.communicate(timeout=300)
+    text, _ = p.communicate(timeout=600)
     assert p.returncode == 0, text
     assert f"({len(before)} done)" in text, text
     _check_resumed(out, before)
+    for n in interrupted:
+        ref = _reference_point(tmp_path, int(n[-1]), 1000.0)
+        _same_result(ref, os.path.join(out, n))
 
 
-@pytest.mark.xfail(strict=True, reason="BUG python/granvib/sweep.py: SIGTERM to the `granvib "
-                   "sweep` process (kill PID, not the group) leaves its running point (granvib "
-                   "run + granvib-edmd) orphaned and computing into <point>.partial; a resumed "
-                   "sweep then reruns that point while the orphan still writes into the same "
-                   "folder")
-def test_sweep_sigterm_to_parent_stops_point_runs(tmp_path):
+@pytest.mark.xfail(strict=True, reason="BUG python/granvib/sweep.py (since 8a50b93): each point "
+                   "runs in a session of its own, so a SIGKILL of the sweep's process group "
+                   "(kill -9 -PGID, a terminal or job killer) leaves the running point (granvib "
+                   "run + granvib-edmd) orphaned, computing into <point>.partial while a resumed "
+                   "sweep continues the same folder; e.g. prctl(PR_SET_PDEATHSIG) in the child "
+                   "would stop them")
+def test_sweep_sigkill_leaves_no_orphans(tmp_path):
     need(EDMD)
     out = str(tmp_path / "out")
-    f = _sweep_file(tmp_path, out, average=1500.0)
+    f = _sweep_file(tmp_path, out, average=4000.0)
     p = _sweep(f)
     try:
         if not _wait_first_point(out, p):
             pytest.fail("first point never finished")
         time.sleep(0.5)
-        p.send_signal(signal.SIGTERM)
+        os.killpg(p.pid, signal.SIGKILL)
         p.communicate(timeout=60)
         time.sleep(0.3)
         alive = _descendants_alive(f"--out {out}/")
         assert not alive, f"orphaned point processes still running: {alive}"
     finally:
-        for pid in _descendants_alive(f"--out {out}/"):
-            try:
-                os.kill(int(pid), signal.SIGKILL)
-            except (ProcessLookupError, ValueError):
-                pass
+        _kill_leftovers(out)
