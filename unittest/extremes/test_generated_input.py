@@ -29,10 +29,10 @@ def _runs_and_settings(text):
 
 
 def test_thermo_modify_survives_the_second_thermo_style():
-    """BUG python/granvib/soft.py input_script(): `thermo_modify lost error norm no flush yes`
-    comes before the averaging run's new thermo_style, which resets it (LAMMPS prints "WARNING:
-    New thermo_style command, previous thermo_modify settings will be lost"): in the averaging
-    run the thermo ke is per atom (norm yes in lj units) and flush is off."""
+    """Was a bug in python/granvib/soft.py input_script() (fixed in 7c58c79): `thermo_modify
+    lost error norm no flush yes` came before the averaging run's new thermo_style, which resets
+    it (LAMMPS: "WARNING: New thermo_style command, previous thermo_modify settings will be
+    lost"): in the averaging run the thermo ke was per atom (norm yes in lj units), flush off."""
     scene = sc.load(os.path.join(SCENES, "small.toml"), ["soft.maps=false"])
     text = soft.input_script(scene, soft.plan(scene))
     runs = _runs_and_settings(text)
