@@ -7,6 +7,7 @@ and the LAMMPS messages of unittest/lammps/test_errors.py are not repeated here:
 the ones those files do not cover, and they go through main(), exit codes and the CLI.
 """
 import os
+import sys
 import textwrap
 
 import pytest
@@ -212,27 +213,8 @@ def test_granvib_run_bad_input(tmp_path, name, text, extra, code, msg):
 # --------------------------------------------------------------------------------------------
 # LAMMPS commands in lmp_granvib (cases not in unittest/lammps/test_errors.py)
 # --------------------------------------------------------------------------------------------
-SETUP = """
-include {pot}
-units lj
-atom_style {style}
-boundary {bnd}
-comm_modify vel yes
-region box block -6 6 -6 6 -1 10 units box
-create_box 1 box
-create_atoms 1 single 0 0 2 units box
-"""
-SPHERE = """
-set group all diameter 1.0
-set group all density 1.909859317102744
-pair_style gran/hooke ${gv_kn_pp} 0.0 ${gv_gamma_pp} 0.0 0.0 0
-pair_coeff * *
-fix integ all nve/sphere
-timestep ${gv_dt}
-"""
-BASE = "fix base all granvib/base 0.348 1.13 ${gv_c_base} ${gv_kn_base}\n"
-WALL = "fix wall all granvib/wall 5.0 ${gv_c_wall} ${gv_kn_wall}\n"
-POW = "compute pow all granvib/power\n"
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "lammps"))
+from lmp_snippets import BASE, POW, SETUP, SPHERE, WALL  # noqa: E402
 
 LAMMPS = [
     ("base_extra_arg", "fix b all granvib/base 0.3 1.1 0.88 1e5 7\n",

@@ -3,27 +3,7 @@ import pytest
 
 from conftest import potential_file, run_lmp
 
-SETUP = """
-include {pot}
-units lj
-atom_style {style}
-boundary {bnd}
-comm_modify vel yes
-region box block -6 6 -6 6 -1 10 units box
-create_box 1 box
-create_atoms 1 single 0 0 2 units box
-"""
-SPHERE = """
-set group all diameter 1.0
-set group all density 1.909859317102744
-pair_style gran/hooke ${gv_kn_pp} 0.0 ${gv_gamma_pp} 0.0 0.0 0
-pair_coeff * *
-fix integ all nve/sphere
-timestep ${gv_dt}
-"""
-OK_BASE = "fix base all granvib/base 0.348 1.13 ${gv_c_base} ${gv_kn_base}\n"
-OK_WALL = "fix wall all granvib/wall 5.0 ${gv_c_wall} ${gv_kn_wall}\n"
-OK_POW = "compute pow all granvib/power\n"
+from lmp_snippets import BASE as OK_BASE, POW as OK_POW, SETUP, SPHERE, WALL as OK_WALL
 
 CASES = [
     # fix granvib/base
