@@ -159,19 +159,8 @@ void FixGranvibBase::init()
   double mall;
   MPI_Allreduce(&mmin, &mall, 1, MPI_DOUBLE, MPI_MIN, world);
   if (mall < BIG) {
-    if (mall <= 0.0) error->all(FLERR, "Fix granvib/base: a particle has mass {} <= 0", mall);
-    auto sd = granvib::SpringDashpot::from_e_kn(cb, kn, mall);
-    const double dt = update->dt;
-    if (dt > sd.tc / 5.0)
-      error->all(FLERR,
-                 "Fix granvib/base timestep {} exceeds t_c/5 = {} (contact time t_c = {} "
-                 "for kn = {}, c_b = {}, mass {})",
-                 dt, sd.tc / 5.0, sd.tc, kn, cb, mall);
-    else if (dt > sd.tc / 20.0 && comm->me == 0)
-      error->warning(FLERR,
-                     "Fix granvib/base timestep {} exceeds t_c/20 = {} (contact time t_c = {} "
-                     "for kn = {}, c_b = {}, mass {})",
-                     dt, sd.tc / 20.0, sd.tc, kn, cb, mall);
+    granvib_contact::check_timestep(error, comm->me, "Fix granvib/base", "c_b", cb, kn, mall,
+                                    update->dt);
   }
 }
 

@@ -136,19 +136,8 @@ void FixGranvibWall::init()
     error->all(FLERR, "Fix granvib/wall radius R = {} is not larger than the particle radius {}",
                radius_wall, rmax);
   if (mall < BIG) {
-    if (mall <= 0.0) error->all(FLERR, "Fix granvib/wall: a particle has mass {} <= 0", mall);
-    auto sd = granvib::SpringDashpot::from_e_kn(cw, kn, mall);
-    const double dt = update->dt;
-    if (dt > sd.tc / 5.0)
-      error->all(FLERR,
-                 "Fix granvib/wall timestep {} exceeds t_c/5 = {} (contact time t_c = {} "
-                 "for kn = {}, c_w = {}, mass {})",
-                 dt, sd.tc / 5.0, sd.tc, kn, cw, mall);
-    else if (dt > sd.tc / 20.0 && comm->me == 0)
-      error->warning(FLERR,
-                     "Fix granvib/wall timestep {} exceeds t_c/20 = {} (contact time t_c = {} "
-                     "for kn = {}, c_w = {}, mass {})",
-                     dt, sd.tc / 20.0, sd.tc, kn, cw, mall);
+    granvib_contact::check_timestep(error, comm->me, "Fix granvib/wall", "c_w", cw, kn, mall,
+                                    update->dt);
   }
 }
 

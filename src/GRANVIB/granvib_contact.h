@@ -17,6 +17,9 @@
 #ifndef LMP_GRANVIB_CONTACT_H
 #define LMP_GRANVIB_CONTACT_H
 
+#include "error.h"
+#include "granvib_physics.h"
+
 namespace LAMMPS_NS {
 namespace granvib_contact {
 
@@ -45,6 +48,26 @@ namespace granvib_contact {
     const double len = b - a;
     const double integral = delta * len + 0.5 * u * (b * b - a * a);
     return (kn * integral + mgam * u * len) / dt;
+  }
+
+  // The timestep against the contact time that kn, the restitution e and the lightest mass
+  // imply: an error above t_c/5, a warning (rank 0) above t_c/20. style: "Fix granvib/base",
+  // ename: the restitution's name in the message ("c_b").
+  inline void check_timestep(Error *error, int me, const char *style, const char *ename,
+                             double e, double kn, double mass, double dt)
+  {
+    if (mass <= 0.0) error->all(FLERR, "{}: a particle has mass {} <= 0", style, mass);
+    const auto sd = granvib::SpringDashpot::from_e_kn(e, kn, mass);
+    if (dt > sd.tc / 5.0)
+      error->all(FLERR,
+                 "{} timestep {} exceeds t_c/5 = {} (contact time t_c = {} for kn = {}, {} = {}, "
+                 "mass {})",
+                 style, dt, sd.tc / 5.0, sd.tc, kn, ename, e, mass);
+    else if (dt > sd.tc / 20.0 && me == 0)
+      error->warning(FLERR,
+                     "{} timestep {} exceeds t_c/20 = {} (contact time t_c = {} for kn = {}, "
+                     "{} = {}, mass {})",
+                     style, dt, sd.tc / 20.0, sd.tc, kn, ename, e, mass);
   }
 
 }    // namespace granvib_contact
