@@ -75,7 +75,11 @@ void Engine::init_common()
   cb_ = s.base_restitution;
   tc_ = s.tc;
   // cells over the square [-R, R]^2 and z from below the lowest base position
+  // (at most max(1024, 8 N) columns: a wide dilute cylinder gets wider cells, not a grid that
+  // outgrows memory; any cell edge >= d is exact, and the paper's systems are far below the cap)
   nx_ = ny_ = std::max(1, int(std::floor(2.0 * s.radius / kCellMargin)));
+  const double max_columns = std::max(1024.0, 8.0 * double(s.particles));
+  if (double(nx_) * double(ny_) > max_columns) nx_ = ny_ = int(std::floor(std::sqrt(max_columns)));
   cx_ = cy_ = 2.0 * s.radius / nx_;
   x0_ = y0_ = -s.radius;
   cz_ = kCellMargin;

@@ -215,9 +215,10 @@ int main(int argc, char **argv)
   const double wall = seconds(d.t0, Clock::now());
   const uint64_t events = e.events() - d.ev0, colls = e.collisions() - d.coll0;
   try {
-    write_atomic(out + "/summary.json", e.summary_json(wall, events, colls));
+    // summary.json marks a finished run: it is written last, after the profiles
     write_atomic(out + "/profiles_rz.csv", e.profiles_rz_csv());
     write_atomic(out + "/profiles_z.csv", e.profiles_z_csv());
+    write_atomic(out + "/summary.json", e.summary_json(wall, events, colls));
   } catch (const std::exception &ex) {
     std::fprintf(stderr, "granvib-edmd: error: %s\n", ex.what());
     return 1;

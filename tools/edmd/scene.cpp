@@ -256,6 +256,9 @@ void validate(const Scene &s)
     bad(s, "run", "checkpoint_interval", s.checkpoint_interval, "must be >= 0 (seconds)");
   if (!(s.init_height >= 0.0) || !std::isfinite(s.init_height))
     bad(s, "run", "init_height", s.init_height, "must be >= 0 (0 = automatic)");
+  if (s.init_height > 1e5)
+    bad(s, "run", "init_height", s.init_height,
+        "must be <= 1e5 (the cell grid keeps a layer of cells per particle diameter of height)");
   if (s.init_height > 0.0) {
     // random sequential placement jams near packing 0.38; allow up to 0.3 of the fill volume
     const double rw = s.radius - 0.5;

@@ -7,6 +7,7 @@ and the LAMMPS messages of unittest/lammps/test_errors.py are not repeated here:
 the ones those files do not cover, and they go through main(), exit codes and the CLI.
 """
 import os
+import subprocess
 import sys
 import textwrap
 
@@ -86,11 +87,7 @@ HARD = [
                      "predict_base: no base contact found (sawtooth)' (exit 1) instead of a "
                      "scene error naming the key")),
     pytest.param("fill_height_extreme", None, ["--set", "run.init_height=1e9"] + SHORT, 2,
-                 "[run] init_height", marks=pytest.mark.xfail(
-                     strict=True, reason="BUG tools/edmd/engine.cpp: the cell grid is allocated "
-                     "densely over [-R, R]^2 x the fill height: init_height = 1e9 (or R = 1e5) "
-                     "ends in 'error: std::bad_alloc', naming no key; R = 3000 with N = 200 "
-                     "takes 2.4 GB and 28 s; under ASan init_height = 1e9 asks for 324 GB")),
+                 "[run] init_height = 1000000000.0: must be <= 1e5"),
     ("resume_missing_dir", None, ["--resume", "@nonexistent_dir"], 1,
      "nonexistent_dir/checkpoint.bin: cannot open checkpoint"),
     ("resume_with_set", None, ["--resume", "@.", "--set", "run.seed=3"], 2,
@@ -320,3 +317,18 @@ def test_hard_engine_scene_with_quoted_soft_string_resumes(tmp_path):
     assert p.returncode == 0, p.out
     p = run([EDMD, "--resume", str(out), "--quiet"], timeout=60)
     assert p.returncode == 0, p.out
+
+
+def test_hard_engine_wide_dilute_cylinder_stays_small(tmp_path):
+    """R = 3000 with N = 200 once allocated a 2.4 GB cell grid (dense over [-R, R]^2): the
+    cross-section now has at most max(1024, 8 N) cell columns."""
+    import resource
+    need(EDMD)
+    scene = tmp_path / "wide.toml"
+    scene.write_text("[system]\nparticles = 200\nradius = 3000.0\n"
+                     "[run]\nequilibrate = 1.0\naverage = 2.0\n")
+    p = subprocess.run([EDMD, str(scene), "--quiet", "--out", str(tmp_path / "out")],
+                       capture_output=True, text=True, timeout=120, env=clean_env())
+    assert p.returncode == 0, p.stderr
+    assert (tmp_path / "out" / "summary.json").exists()
+    assert resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss < 600_000    # KiB
