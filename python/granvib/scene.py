@@ -81,6 +81,10 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "dz": Key(float, 0.25, "d", "height bin width of the (r, z) maps", lo=0.0, lo_open=True),
         "zmax": Key(float, 30.0, "d", "top of the maps, z from the mean base height",
                     lo=0.0, lo_open=True),
+        "attribution": Key(str, "contact", "-",
+                           "hard engine: pair energy binned at the contact point ('contact') or "
+                           "half at each centre ('particles', as the soft engine's per-atom power)",
+                           choices=("contact", "particles")),
     },
     "hard": {
         "tc": Key(float, 0.0, "sqrt(d/g)", "TC model duration (Luding & McNamara), 0 = off",

@@ -74,6 +74,7 @@ void Engine::init_common()
   cw_ = s.wall_restitution;
   cb_ = s.base_restitution;
   tc_ = s.tc;
+  attribute_particles_ = s.attribution == "particles";
   // cells over the square [-R, R]^2 and z from below the lowest base position
   // (at most max(1024, 8 N) columns: a wide dilute cylinder gets wider cells, not a grid that
   // outgrows memory; any cell edge >= d is exact, and the paper's systems are far below the cap)
@@ -896,7 +897,13 @@ void Engine::apply_pair(int i, int j, double t)
       const int k = block_of(t, scene_.equilibrate, scene_.average, int(blk_par_.size()));
       blk_par_[k] += de.par;
       blk_perp_[k] += de.perp;
-      bin_pp(0.5 * (a.x + b.x), 0.5 * (a.y + b.y), 0.5 * (a.z + b.z), de);
+      if (attribute_particles_) {    // as LAMMPS' per-atom power: half at each centre
+        const EnergySplit half{0.5 * de.par, 0.5 * de.perp};
+        bin_pp(a.x, a.y, a.z, half);
+        bin_pp(b.x, b.y, b.z, half);
+      } else {
+        bin_pp(0.5 * (a.x + b.x), 0.5 * (a.y + b.y), 0.5 * (a.z + b.z), de);
+      }
     }
   }
   if (on_collision) on_collision(on_collision_ctx, kPair, i, j, t);

@@ -195,6 +195,7 @@ private:
   BaseMotion base_;
   bool sine_ = false;
   double g_ = 1.0, rw_ = 0.0, c_ = 1.0, cw_ = 1.0, cb_ = 1.0, tc_ = 0.0;
+  bool attribute_particles_ = false;    // [bins] attribution = "particles"
   std::vector<Particle> p_;
   std::vector<Event> ev_;
   std::vector<Event> pbest_;    // best pair event of the last neighbour scan

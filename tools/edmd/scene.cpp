@@ -46,6 +46,7 @@ const std::vector<KeyDef> &keys()
       {"bins", "dr", Kind::Float, nullptr, &Scene::dr, nullptr},
       {"bins", "dz", Kind::Float, nullptr, &Scene::dz, nullptr},
       {"bins", "zmax", Kind::Float, nullptr, &Scene::zmax, nullptr},
+      {"bins", "attribution", Kind::String, nullptr, nullptr, &Scene::attribution},
       {"hard", "tc", Kind::Float, nullptr, &Scene::tc, nullptr},
   };
   return k;
@@ -234,6 +235,9 @@ void validate(const Scene &s)
   if (s.waveform != "sawtooth" && s.waveform != "sine")
     throw SceneError(where(s.source, "base", "waveform") + " = \"" + s.waveform +
                      "\": must be \"sawtooth\" or \"sine\"");
+  if (s.attribution != "contact" && s.attribution != "particles")
+    throw SceneError(where(s.source, "bins", "attribution") + " = \"" + s.attribution +
+                     "\": must be \"contact\" or \"particles\"");
   if (!(s.amplitude >= 0.0) || !std::isfinite(s.amplitude))
     bad(s, "base", "amplitude", s.amplitude, "must be >= 0");
   if (!(s.frequency > 0.0) || !std::isfinite(s.frequency))
@@ -288,7 +292,8 @@ std::string Scene::to_toml() const
     << "\nsample_interval = " << fmt(sample_interval) << "\nblocks = " << blocks
     << "\ncheckpoint_interval = " << fmt(checkpoint_interval)
     << "\ninit_height = " << fmt(init_height) << "\n\n[bins]\ndr = " << fmt(dr)
-    << "\ndz = " << fmt(dz) << "\nzmax = " << fmt(zmax) << "\n\n[hard]\ntc = " << fmt(tc)
+    << "\ndz = " << fmt(dz) << "\nzmax = " << fmt(zmax) << "\nattribution = \"" << attribution
+    << "\"\n\n[hard]\ntc = " << fmt(tc)
     << "\n";
   if (!soft.empty()) {
     o << "\n[soft]\n";
@@ -317,7 +322,8 @@ std::string Scene::to_json() const
     << ", \"sample_interval\": " << fmt(sample_interval) << ", \"blocks\": " << blocks
     << ", \"checkpoint_interval\": " << fmt(checkpoint_interval)
     << ", \"init_height\": " << fmt(init_height) << "}, \"bins\": {\"dr\": " << fmt(dr)
-    << ", \"dz\": " << fmt(dz) << ", \"zmax\": " << fmt(zmax) << "}, \"hard\": {\"tc\": "
+    << ", \"dz\": " << fmt(dz) << ", \"zmax\": " << fmt(zmax) << ", \"attribution\": \""
+    << attribution << "\"}, \"hard\": {\"tc\": "
     << fmt(tc) << "}, \"soft\": {";
   bool first = true;
   for (const auto &[k, v] : soft) {

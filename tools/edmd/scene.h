@@ -42,6 +42,8 @@ struct Scene {
   double dr = 0.5;      // radial bin width (d)
   double dz = 0.25;     // vertical bin height (d)
   double zmax = 30.0;   // top of the binned region (d), z measured from the mean base height
+  std::string attribution = "contact";    // pair energy binned at the contact point, or
+                                          // "particles": half at each centre (as LAMMPS)
   // [hard]
   double tc = 0.0;    // TC model time (sqrt(d/g)), 0 = off (collapse stops the run)
   // [soft] (not used by the hard engine; kept verbatim for the dump), key -> TOML literal

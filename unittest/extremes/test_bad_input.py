@@ -88,6 +88,8 @@ HARD = [
                      "scene error naming the key")),
     pytest.param("fill_height_extreme", None, ["--set", "run.init_height=1e9"] + SHORT, 2,
                  "[run] init_height = 1000000000.0: must be <= 1e5"),
+    ("bins_attribution_unknown", None, ["--set", "bins.attribution=centre"], 2,
+     '[bins] attribution = "centre": must be "contact" or "particles"'),
     ("resume_missing_dir", None, ["--resume", "@nonexistent_dir"], 1,
      "nonexistent_dir/checkpoint.bin: cannot open checkpoint"),
     ("resume_with_set", None, ["--resume", "@.", "--set", "run.seed=3"], 2,
