@@ -5,6 +5,8 @@ beta(t_c) = beta_inf + b1 t_c extrapolates to infinite stiffness; and the answer
 stiffness reaches a beta error below X at the least cost" (measured levels, and the fit's
 largest admissible t_c with its predicted cost, since cost ~ 1/t_c).
 
+The hard reference bins pair energy as the soft engine does (half at each centre:
+[bins] attribution = "particles", unless --set gives it), so that the profiles compare bin by bin.
 The hard reference is the mean of --hard-seeds independent runs (seeds run.seed, +1, ...;
 default 4), so its profiles carry errors too (hard/ is their merge, see results.merge).
 Folder (default runs/tradeoff-<scene>): hard/ (hard-s<seed>/), soft-<level>/ (resumable: finished runs are
@@ -203,6 +205,8 @@ def main(a) -> int:
     hard_names = ["hard"] if K == 1 else [f"hard-s{seed0 + k}" for k in range(K)]
     for k, name in enumerate(hard_names):
         sets = fixed + ([f"run.seed={seed0 + k}"] if K > 1 else [])
+        if not any(x.startswith("bins.attribution=") for x in fixed):
+            sets.append("bins.attribution=particles")    # bin as the soft engine does
         jobs.append((hard_sw, {"name": name, "sets": sets, "values": {}}))
     soft_sw = dict(base, engine="soft")
     for lv in levels:
