@@ -8,7 +8,8 @@ import ctypes
 import os
 from pathlib import Path
 
-__all__ = ["lammps", "register", "styles", "library_path", "repo_root", "build_dir"]
+__all__ = ["lammps", "register", "styles", "library_path", "repo_root", "build_dir",
+           "die_with_parent"]
 __version__ = "0.1.0"
 
 _lib = None
@@ -68,3 +69,15 @@ def lammps(*args, **kwargs):
     from lammps import lammps as _lammps
     _library()
     return register(_lammps(*args, **kwargs))
+
+
+def die_with_parent():
+    """preexec_fn for engine subprocesses: the child gets SIGTERM when its parent dies, even by
+    SIGKILL (Linux prctl PR_SET_PDEATHSIG), so a killed sweep or `granvib run` leaves no
+    orphaned engine computing into its run folder (the hard engine checkpoints on SIGTERM)."""
+    import signal
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGTERM), 0, 0, 0)    # PR_SET_PDEATHSIG = 1
+    except (OSError, AttributeError):
+        pass

@@ -13,6 +13,7 @@ import subprocess
 import time
 from pathlib import Path
 
+from . import die_with_parent
 from . import results as res
 from . import scene as sc
 
@@ -46,7 +47,8 @@ def run(scene: dict, out: Path, quiet: bool = False, resume: bool = False) -> di
     (out / "command.txt").write_text(" ".join(shlex.quote(c) for c in cmd) + "\n")
     t0 = time.perf_counter()
     # stderr (progress, at most once a second) goes straight to the terminal
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True,
+                            preexec_fn=die_with_parent)
     try:
         stdout, _ = proc.communicate()
     except BaseException:          # SIGTERM/SIGINT (see cli.main): the engine checkpoints and stops

@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import die_with_parent
 from . import results as res
 from . import scene as sc
 
@@ -398,7 +399,7 @@ def run(scene: dict, out: Path, np_: int | None = None, progress: bool = True) -
     tail: list[str] = []
     with open(out / "screen.txt", "w") as screen:
         proc = subprocess.Popen(cmd, cwd=out, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                text=True, bufsize=1)
+                                text=True, bufsize=1, preexec_fn=die_with_parent)
         try:
             last = 0
             for line in proc.stdout:

@@ -43,6 +43,7 @@ import tomllib
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 
+from . import die_with_parent
 from . import results as res
 from . import scene as sc
 
@@ -262,7 +263,7 @@ def run_point(sw: dict, p: dict, out: Path) -> tuple[str, int, str]:
         log.write(" ".join(shlex.quote(c) for c in cmd) + "\n")
         log.flush()
         proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env,
-                                start_new_session=True)
+                                start_new_session=True, preexec_fn=die_with_parent)
         with _LOCK:
             _ACTIVE.add(proc)
         try:

@@ -235,6 +235,18 @@ void validate(const Scene &s)
   if (s.waveform != "sawtooth" && s.waveform != "sine")
     throw SceneError(where(s.source, "base", "waveform") + " = \"" + s.waveform +
                      "\": must be \"sawtooth\" or \"sine\"");
+  {
+    // the base predictor resolves base segments in time; beyond this speed (the paper's largest
+    // is 15.7) round-off in the base phase exceeds the collision tolerance
+    const double vb = (s.waveform == "sine" ? 2.0 * M_PI : 4.0) * s.amplitude * s.frequency;
+    if (vb > 1e4 && std::isfinite(s.frequency) && std::isfinite(s.amplitude)) {
+      char why[200];
+      std::snprintf(why, sizeof why,
+                    "the base speed (4 or 2 pi) A nu = %.6g (with [base] amplitude = %.6g) must be "
+                    "<= 1e4 sqrt(g d)", vb, s.amplitude);
+      bad(s, "base", "frequency", s.frequency, why);
+    }
+  }
   if (s.attribution != "contact" && s.attribution != "particles")
     throw SceneError(where(s.source, "bins", "attribution") + " = \"" + s.attribution +
                      "\": must be \"contact\" or \"particles\"");

@@ -81,11 +81,9 @@ HARD = [
     ("stop_at_non_numeric", None, ["--stop-at", "soon"], 2,
      "--stop-at soon: must be a simulated time >= 0"),
     pytest.param("base_frequency_extreme", None, ["--set", "base.frequency=1e9"] + SHORT, 2,
-                 "[base] frequency", marks=pytest.mark.xfail(
-                     strict=True, reason="BUG tools/edmd/engine.cpp: an accepted but extreme base "
-                     "(nu = 1e9; also A = 1e6, or T = 1e12) stops with the internal 'error: "
-                     "predict_base: no base contact found (sawtooth)' (exit 1) instead of a "
-                     "scene error naming the key")),
+                 "[base] frequency = 1000000000.0: the base speed"),
+    ("base_amplitude_extreme", None, ["--set", "base.amplitude=1e6"] + SHORT, 2,
+     "(with [base] amplitude = 1e+06) must be <= 1e4"),
     pytest.param("fill_height_extreme", None, ["--set", "run.init_height=1e9"] + SHORT, 2,
                  "[run] init_height = 1000000000.0: must be <= 1e5"),
     ("bins_attribution_unknown", None, ["--set", "bins.attribution=centre"], 2,

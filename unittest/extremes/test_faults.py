@@ -248,12 +248,6 @@ def test_sweep_interrupted_resumes_without_rerunning(tmp_path, how):
         _same_result(ref, os.path.join(out, n))
 
 
-@pytest.mark.xfail(strict=True, reason="BUG python/granvib/sweep.py (since 8a50b93): each point "
-                   "runs in a session of its own, so a SIGKILL of the sweep's process group "
-                   "(kill -9 -PGID, a terminal or job killer) leaves the running point (granvib "
-                   "run + granvib-edmd) orphaned, computing into <point>.partial while a resumed "
-                   "sweep continues the same folder; e.g. prctl(PR_SET_PDEATHSIG) in the child "
-                   "would stop them")
 def test_sweep_sigkill_leaves_no_orphans(tmp_path):
     need(EDMD)
     out = str(tmp_path / "out")
