@@ -1222,8 +1222,10 @@ std::string Engine::profiles_rz_csv() const
        "base height\n"
        "# eta = packing fraction <n> pi d^3 / (6 V); T_a = m <v_a^2> (m g d); nan if the bin was "
        "never occupied\n"
-       "# D_pp_par and D_pp_perp = sum of pair-collision energy changes with the contact point in "
-       "the bin / (t V)  (m g d / (d^3 sqrt(d/g)))\n"
+       "# D_pp_par and D_pp_perp = sum of pair-collision energy changes binned (attribution = "
+    << scene_.attribution
+    << ": contact = at the contact point, particles = half at each centre) / (t V)  (m g d / "
+       "(d^3 sqrt(d/g)))\n"
        "# t = "
     << num(R.time) << "; samples = " << nsamples_ << "; dr = " << scene_.dr
     << "; dz = " << scene_.dz << "; R = " << scene_.radius << "\n";
