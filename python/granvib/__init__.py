@@ -9,7 +9,7 @@ import os
 from pathlib import Path
 
 __all__ = ["lammps", "register", "styles", "library_path", "repo_root", "build_dir",
-           "die_with_parent"]
+           "die_with_parent", "stop_process"]
 __version__ = "0.1.0"
 
 _lib = None
@@ -81,3 +81,14 @@ def die_with_parent():
         libc.prctl(1, int(signal.SIGTERM), 0, 0, 0)    # PR_SET_PDEATHSIG = 1
     except (OSError, AttributeError):
         pass
+
+
+def stop_process(proc, timeout):
+    """Ask an engine subprocess to stop (SIGTERM: the hard engine checkpoints, mpirun stops its
+    ranks); kill it if it has not exited after `timeout` seconds."""
+    import subprocess
+    proc.terminate()
+    try:
+        proc.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()

@@ -13,7 +13,7 @@ import subprocess
 import time
 from pathlib import Path
 
-from . import die_with_parent
+from . import die_with_parent, stop_process
 from . import results as res
 from . import scene as sc
 
@@ -52,11 +52,7 @@ def run(scene: dict, out: Path, quiet: bool = False, resume: bool = False) -> di
     try:
         stdout, _ = proc.communicate()
     except BaseException:          # SIGTERM/SIGINT (see cli.main): the engine checkpoints and stops
-        proc.terminate()
-        try:
-            proc.wait(timeout=60)
-        except subprocess.TimeoutExpired:
-            proc.kill()
+        stop_process(proc, timeout=60)
         raise
     wall = time.perf_counter() - t0
     if stdout:

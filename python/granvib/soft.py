@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import die_with_parent
+from . import die_with_parent, stop_process
 from . import results as res
 from . import scene as sc
 
@@ -421,11 +421,7 @@ def run(scene: dict, out: Path, np_: int | None = None, progress: bool = True) -
                             bar.set_postfix_str(f"beta {tok[5]}", refresh=False)
             rc = proc.wait()
         except BaseException:      # SIGTERM/SIGINT (see cli.main): stop LAMMPS (mpirun) too
-            proc.terminate()
-            try:
-                proc.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                proc.kill()
+            stop_process(proc, timeout=30)
             raise
     wall = time.perf_counter() - t0
     if bar is not None:
