@@ -214,17 +214,22 @@ def _check_scene(s: dict, where: str) -> None:
         raise SceneError(f"{where}: key soft.level = '': empty level name")
 
 
+def read_toml(path: Path, what: str, error: type) -> dict:
+    """A TOML file as a dict; a missing file or bad TOML raises `error` naming the file."""
+    try:
+        with open(path, "rb") as f:
+            return tomllib.load(f)
+    except FileNotFoundError:
+        raise error(f"{path}: no such {what} file") from None
+    except tomllib.TOMLDecodeError as e:
+        raise error(f"{path}: not valid TOML: {e}") from None
+
+
 def load(path: str | Path, overrides: list[str] | tuple = ()) -> dict:
     """Read and validate a scene file, applying 'section.key=value' overrides in order."""
     path = Path(path)
     where = str(path)
-    try:
-        with open(path, "rb") as f:
-            raw = tomllib.load(f)
-    except FileNotFoundError:
-        raise SceneError(f"{where}: no such scene file") from None
-    except tomllib.TOMLDecodeError as e:
-        raise SceneError(f"{where}: not valid TOML: {e}") from None
+    raw = read_toml(path, "scene", SceneError)
     raw = apply_overrides(raw, overrides, where)
     scene = validate(raw, where)
     scene["_meta"] = {"file": str(path.resolve()), "overrides": list(overrides),

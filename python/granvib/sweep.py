@@ -39,7 +39,6 @@ import shlex
 import shutil
 import subprocess
 import sys
-import tomllib
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 
@@ -95,13 +94,7 @@ def _flatten(d: dict, prefix="") -> dict:
 
 def load(path, extra_set=(), vary_override=()) -> dict:
     path = Path(path)
-    try:
-        with open(path, "rb") as f:
-            raw = tomllib.load(f)
-    except FileNotFoundError:
-        raise SweepError(f"{path}: no such sweep file") from None
-    except tomllib.TOMLDecodeError as e:
-        raise SweepError(f"{path}: not valid TOML: {e}") from None
+    raw = sc.read_toml(path, "sweep", SweepError)
     for sec in raw:
         if sec not in ("sweep", "set", "vary", "figure"):
             raise SweepError(f"{path}: unknown section [{sec}] (sweep, set, vary, figure)")
