@@ -206,15 +206,39 @@ void FixGranvibLedger::gravity_force(int i, double *fg) const
 
 void FixGranvibLedger::pp_power_local(double *p) const
 {
+  // every step: the usual case (one fix gravity, along z, checked in init()) without a call
+  // per atom; the same operations as gravity_force() + the general loop
   double **v = atom->v;
   double **f = atom->f;
+  double *rmass = atom->rmass;
   int *mask = atom->mask;
-  double ppar = 0.0, pperp = 0.0, fg[3];
-  for (int i = 0; i < atom->nlocal; i++) {
-    if (!(mask[i] & groupbit)) continue;
-    gravity_force(i, fg);
-    ppar += (f[i][2] - fg[2]) * v[i][2];
-    pperp += f[i][0] * v[i][0] + f[i][1] * v[i][1];
+  const int nlocal = atom->nlocal;
+  double ppar = 0.0, pperp = 0.0;
+  if (gravity.size() == 1 && igroup == 0 && gravity[0]->igroup == 0) {
+    // group all for both: no mask tests (the same arithmetic, about half the instructions)
+    const double gz = gvec[0][2];
+    for (int i = 0; i < nlocal; i++) {
+      ppar += (f[i][2] - rmass[i] * gz) * v[i][2];
+      pperp += f[i][0] * v[i][0] + f[i][1] * v[i][1];
+    }
+  } else if (gravity.size() == 1) {
+    const int gbit = gravity[0]->groupbit;
+    const double gz = gvec[0][2];
+    for (int i = 0; i < nlocal; i++) {
+      const int mi = mask[i];
+      if (!(mi & groupbit)) continue;
+      const double fgz = ((mi & gbit) ? rmass[i] : 0.0) * gz;
+      ppar += (f[i][2] - fgz) * v[i][2];
+      pperp += f[i][0] * v[i][0] + f[i][1] * v[i][1];
+    }
+  } else {
+    double fg[3];
+    for (int i = 0; i < nlocal; i++) {
+      if (!(mask[i] & groupbit)) continue;
+      gravity_force(i, fg);
+      ppar += (f[i][2] - fg[2]) * v[i][2];
+      pperp += f[i][0] * v[i][0] + f[i][1] * v[i][1];
+    }
   }
   p[0] = ppar - base->power_local();
   p[1] = pperp - wall->power_local();
