@@ -86,6 +86,7 @@ void Engine::init_common()
   cz_ = kCellMargin;
   z0_ = -s.amplitude - 1.0;
   nz_ = 1;
+  set_cell_slots(8);
   // bins
   nr_ = std::max(1, int(std::ceil(s.radius / s.dr - 1e-12)));
   nzb_ = std::max(1, int(std::ceil(s.zmax / s.dz - 1e-12)));
@@ -126,8 +127,8 @@ void Engine::reorder()
   ev_.swap(e);
   pbest_.swap(pb);
   single_.swap(sc);
-  std::fill(head_.begin(), head_.end(), -1);
-  for (int k = n - 1; k >= 0; --k) cell_insert(k, p_[k].cell);
+  for (size_t c = 0; c < cells_.size(); c += size_t(cslots_) + 1) cells_[c] = 0;
+  for (int k = 0; k < n; ++k) cell_insert(k, p_[k].cell);
   tree_build();
 }
 
@@ -135,35 +136,57 @@ void Engine::grow_z(int iz)
 {
   if (iz < nz_) return;
   int nn = std::max(iz + 1, nz_ + nz_ / 4 + 4);
-  head_.resize(size_t(nx_) * ny_ * nn, -1);
+  cells_.resize(size_t(nx_) * ny_ * nn * (size_t(cslots_) + 1), 0);
   nz_ = nn;
+}
+
+// Cell records: cells_[c * (K + 1)] = count, then up to K = cslots_ members in insertion order.
+// K = 8 holds any cell of edge < 2/sqrt(3) (9 points at mutual distance >= 1 need a cube of
+// edge 2/sqrt(3)); the paper's geometries have edges <= 1.04. A fuller cell (wide cells of a
+// capped grid) doubles K for all cells, keeping every cell's order.
+void Engine::set_cell_slots(int k)
+{
+  const size_t ncell = size_t(nx_) * ny_ * nz_, s0 = size_t(cslots_) + 1, s1 = size_t(k) + 1;
+  std::vector<int32_t> c(ncell * s1, 0);
+  for (size_t q = 0; q < ncell && !cells_.empty(); ++q)
+    std::copy_n(&cells_[q * s0], size_t(cells_[q * s0]) + 1, &c[q * s1]);
+  cells_.swap(c);
+  cslots_ = k;
+  size_scan();
+}
+
+void Engine::size_scan()
+{
+  // 27 cells, each copied with all K slots: at most 27 K entries
+  const size_t cap = 27 * size_t(cslots_);
+  scan_idx_.resize(cap);
+  scan_sel_.resize(cap);
+  for (auto &v : scan_) v.resize(cap);
 }
 
 void Engine::cell_insert(int i, int c)
 {
-  Particle &a = p_[i];
-  a.cell = c;
-  prev_[i] = -1;
-  next_[i] = head_[c];
-  if (head_[c] >= 0) prev_[head_[c]] = i;
-  head_[c] = i;
+  p_[i].cell = c;
+  int32_t *rec = &cells_[size_t(c) * (cslots_ + 1)];
+  if (rec[0] == cslots_) {
+    set_cell_slots(2 * cslots_);
+    rec = &cells_[size_t(c) * (cslots_ + 1)];
+  }
+  rec[1 + rec[0]++] = i;
 }
 
 void Engine::cell_remove(int i)
 {
-  const int c = p_[i].cell;
-  if (prev_[i] >= 0)
-    next_[prev_[i]] = next_[i];
-  else
-    head_[c] = next_[i];
-  if (next_[i] >= 0) prev_[next_[i]] = prev_[i];
+  int32_t *rec = &cells_[size_t(p_[i].cell) * (cslots_ + 1)];
+  int k = 1;
+  while (rec[k] != i) ++k;
+  for (const int n = rec[0]; k < n; ++k) rec[k] = rec[k + 1];
+  --rec[0];
 }
 
 void Engine::build_cells()
 {
   const int n = int(p_.size());
-  next_.assign(n, -1);
-  prev_.assign(n, -1);
   int izmax = 0;
   for (auto &a : p_) {
     a.ix = std::clamp(int(std::floor((a.x - x0_) / cx_)), 0, nx_ - 1);
@@ -172,7 +195,7 @@ void Engine::build_cells()
     izmax = std::max(izmax, a.iz);
   }
   nz_ = 0;
-  head_.clear();
+  cells_.clear();
   grow_z(izmax + 2);
   for (int i = 0; i < n; ++i) {
     const Particle &a = p_[i];
@@ -194,10 +217,8 @@ void Engine::random_start()
     zhi = zlo + n * (kPi / 6.0) / (0.2 * area) + 1.0;
   }
   p_.assign(n, Particle{});
-  next_.assign(n, -1);
-  prev_.assign(n, -1);
   nz_ = 0;
-  head_.clear();
+  cells_.clear();
   grow_z(int(std::floor((zhi - z0_) / cz_)) + 2);
   const double rmax = std::max(rw_, 0.0);
   for (int i = 0; i < n; ++i) {
@@ -214,7 +235,9 @@ void Engine::random_start()
           for (int dx = -1; dx <= 1 && ok; ++dx) {
             const int jx = ix + dx, jy = iy + dy, jz = iz + dz;
             if (jx < 0 || jy < 0 || jz < 0 || jx >= nx_ || jy >= ny_ || jz >= nz_) continue;
-            for (int k = head_[(jz * ny_ + jy) * nx_ + jx]; k >= 0; k = next_[k]) {
+            const int32_t *rec = &cells_[size_t((jz * ny_ + jy) * nx_ + jx) * (cslots_ + 1)];
+            for (int q = 1; q <= rec[0]; ++q) {
+              const int k = rec[q];
               const double ddx = p_[k].x - x, ddy = p_[k].y - y, ddz = p_[k].z - z;
               if (ddx * ddx + ddy * ddy + ddz * ddz < 1.0 + 1e-9) {
                 ok = false;
@@ -484,56 +507,74 @@ double Engine::predict_cell(int i, int *face) const
   return f < 0 ? kInf : now_ + best;
 }
 
-// Pair prediction with an upper bound: returns kInf when the collision time is certainly not
-// below `bound` (cheap test before the square root: tau >= (r^2-1)/(-2 b)); otherwise exactly
-// predict_pair's value.
-inline double Engine::pair_time_bounded(int i, int j, double bound) const
+// Neighbour scan: the member lists of the cells are copied whole (all K slots, branch-free;
+// the count advances the end) into a candidate list; the candidates are screened without
+// branches (approaching, real root, cheap lower bound tau >= (r^2-1)/(-2 b) against the bound),
+// and only the survivors get the square root. The result is exactly that of evaluating
+// predict_pair for every candidate in scan order and keeping the first strict minimum: the pair
+// is advanced to max(t_i, t_j), where one of the two moves by exactly 0, which leaves it
+// bit-identical. The particle itself is a candidate too: its relative velocity is 0, so b = 0,
+// never approaching.
+inline int Engine::gather_row(int row0, int x1, int x2, int n)
 {
-  const Particle &a = p_[i], &b = p_[j];
-  const double hg = 0.5 * g_;
-  double tr, dx, dy, dz, dvz;
-  if (a.t >= b.t) {
-    // common case (a just collided): a moves by exactly 0; bit-identical to predict_pair
-    tr = a.t;
-    const double db = tr - b.t;
-    dx = (b.x + b.vx * db) - a.x;
-    dy = (b.y + b.vy * db) - a.y;
-    dz = (b.z + b.vz * db - hg * db * db) - a.z;
-    dvz = (b.vz - g_ * db) - a.vz;
-  } else {
-    tr = b.t;
-    const double da = tr - a.t;
-    dx = b.x - (a.x + a.vx * da);
-    dy = b.y - (a.y + a.vy * da);
-    dz = b.z - (a.z + a.vz * da - hg * da * da);
-    dvz = b.vz - (a.vz - g_ * da);
+  const int K = cslots_;
+  for (int cx = x1; cx <= x2; ++cx) {
+    const int32_t *rec = &cells_[size_t(row0 + cx) * (K + 1)];
+    if (K == 8)    // the usual case: two 16-byte moves
+      std::memcpy(&scan_idx_[size_t(n)], rec + 1, 8 * sizeof(int32_t));
+    else
+      std::memcpy(&scan_idx_[size_t(n)], rec + 1, size_t(K) * sizeof(int32_t));
+    n += rec[0];
   }
-  const double dvx = b.vx - a.vx;
-  const double dvy = b.vy - a.vy;
-  const double bb = dx * dvx + dy * dvy + dz * dvz;
-  if (bb >= 0.0) return kInf;
-  const double cc = dx * dx + dy * dy + dz * dz - 1.0;
-  if (cc <= 0.0) return tr;
-  if (cc > 2.000001 * (bound - tr) * (-bb)) return kInf;    // false for bound = inf
-  const double v2 = dvx * dvx + dvy * dvy + dvz * dvz;
-  const double disc = bb * bb - v2 * cc;
-  if (disc <= 0.0) return kInf;
-  return tr + cc / (-bb + std::sqrt(disc));
+  return n;
 }
 
-inline void Engine::pair_scan(int i, int row0, int x1, int x2, Event *best) const
+void Engine::scan_pairs(int i, int n, Event *best)
 {
-  for (int cx = x1; cx <= x2; ++cx)
-    for (int k = head_[row0 + cx]; k >= 0; k = next_[k]) {
-      if (k == i) continue;
-      const double t = pair_time_bounded(i, k, best->t);
-      if (t < best->t) {
-        best->t = t;
-        best->type = kPair;
-        best->partner = k;
-        best->pcount = p_[k].count;
-      }
+  const Particle &a = p_[i];
+  const double ax = a.x, ay = a.y, az = a.z, avx = a.vx, avy = a.vy, avz = a.vz, at = a.t;
+  const double hg = 0.5 * g_, g = g_, bound = best->t;
+  double *__restrict str = scan_[0].data(), *__restrict sbb = scan_[1].data();
+  double *__restrict scc = scan_[2].data(), *__restrict sds = scan_[3].data();
+  int32_t *__restrict sel = scan_sel_.data();
+  const int32_t *__restrict idx = scan_idx_.data();
+  int ns = 0;
+  for (int m = 0; m < n; ++m) {
+    const int k = idx[m];
+    const Particle &b = p_[k];
+    const double tb = b.t;
+    const double tr = at >= tb ? at : tb;
+    const double da = tr - at, db = tr - tb;
+    const double dx = (b.x + b.vx * db) - (ax + avx * da);
+    const double dy = (b.y + b.vy * db) - (ay + avy * da);
+    const double dz = (b.z + b.vz * db - hg * db * db) - (az + avz * da - hg * da * da);
+    const double dvx = b.vx - avx;
+    const double dvy = b.vy - avy;
+    const double dvz = (b.vz - g * db) - (avz - g * da);
+    const double bb = dx * dvx + dy * dvy + dz * dvz;
+    const double cc = dx * dx + dy * dy + dz * dz - 1.0;
+    const double v2 = dvx * dvx + dvy * dvy + dvz * dvz;
+    const double disc = bb * bb - v2 * cc;
+    // approaching, and touching by round-off or a real root not certainly beyond the bound
+    // (2.000001 (bound - tr)(-b) is inf, never exceeded, for bound = inf); no branches: the
+    // values are written, the survivor count advances only for a hit
+    const bool hit =
+        (bb < 0.0) & ((cc <= 0.0) | ((disc > 0.0) & (cc <= 2.000001 * (bound - tr) * (-bb))));
+    str[ns] = tr;
+    sbb[ns] = bb;
+    scc[ns] = cc;
+    sds[ns] = disc;
+    sel[ns] = k;
+    ns += hit;
+  }
+  for (int q = 0; q < ns; ++q) {
+    const double t = scc[q] <= 0.0 ? str[q] : str[q] + scc[q] / (-sbb[q] + std::sqrt(sds[q]));
+    if (t < best->t) {
+      best->t = t;
+      best->type = kPair;
+      best->partner = sel[q];
     }
+  }
 }
 
 // wall and base predictions (cached until the particle's next collision)
@@ -585,9 +626,14 @@ void Engine::predict(int i)
   const int z1 = std::max(0, a.iz - 1), z2 = std::min(nz_ - 1, a.iz + 1);
   const int y1 = std::max(0, a.iy - 1), y2 = std::min(ny_ - 1, a.iy + 1);
   const int x1 = std::max(0, a.ix - 1), x2 = std::min(nx_ - 1, a.ix + 1);
+  int n = 0;
   for (int cz = z1; cz <= z2; ++cz)
-    for (int cy = y1; cy <= y2; ++cy) pair_scan(i, (cz * ny_ + cy) * nx_, x1, x2, &best);
-  if (best.type != kPair) best = Event{};
+    for (int cy = y1; cy <= y2; ++cy) n = gather_row((cz * ny_ + cy) * nx_, x1, x2, n);
+  scan_pairs(i, n, &best);
+  if (best.type != kPair)
+    best = Event{};
+  else
+    best.pcount = p_[best.partner].count;
   finish_predict(i, best);
 }
 
@@ -617,10 +663,16 @@ void Engine::predict_after_cross(int i, int face)
   case 5: z1 = z2 = a.iz + 1; break;
   default: break;
   }
-  if (x1 >= 0 && y1 >= 0 && z1 >= 0 && x2 < nx_ && y2 < ny_ && z2 < nz_)
+  if (x1 >= 0 && y1 >= 0 && z1 >= 0 && x2 < nx_ && y2 < ny_ && z2 < nz_) {
+    int n = 0;
     for (int cz = z1; cz <= z2; ++cz)
-      for (int cy = y1; cy <= y2; ++cy) pair_scan(i, (cz * ny_ + cy) * nx_, x1, x2, &best);
-  if (best.type != kPair) best = keep;
+      for (int cy = y1; cy <= y2; ++cy) n = gather_row((cz * ny_ + cy) * nx_, x1, x2, n);
+    scan_pairs(i, n, &best);
+  }
+  if (best.type != kPair)
+    best = keep;
+  else    // a kept pbest_ partner has not collided since: same counter
+    best.pcount = p_[best.partner].count;
   finish_predict(i, best);
 }
 
@@ -1287,7 +1339,7 @@ std::string Engine::profiles_z_csv() const
 // ------------------------------------------------------------------------------------------
 namespace {
 constexpr char kMagic[8] = {'G', 'V', 'E', 'D', 'M', 'D', 'C', 'K'};
-constexpr uint32_t kVersion = 2;
+constexpr uint32_t kVersion = 3;
 
 struct Writer {
   std::ofstream &f;
@@ -1363,9 +1415,8 @@ void Engine::save(const std::string &path) const
     w.vec(p_);
     w.vec(ev_);
     w.vec(pbest_);
-    w.vec(head_);
-    w.vec(next_);
-    w.vec(prev_);
+    w.pod(cslots_);
+    w.vec(cells_);
     w.vec(blk_par_);
     w.vec(blk_perp_);
     w.vec(blk_pw_);
@@ -1420,9 +1471,12 @@ Engine Engine::load(const std::string &path)
   r.vec(e.ev_);
   r.vec(e.pbest_);
   e.single_.assign(e.p_.size(), SingleCache{0, 0, 0, 0, 0});
-  r.vec(e.head_);
-  r.vec(e.next_);
-  r.vec(e.prev_);
+  r.pod(e.cslots_);
+  r.vec(e.cells_);
+  if (e.cslots_ < 1 || e.nz_ < 1 ||
+      e.cells_.size() != size_t(e.nx_) * e.ny_ * e.nz_ * (size_t(e.cslots_) + 1))
+    throw std::runtime_error(path + ": inconsistent checkpoint (cells)");
+  e.size_scan();
   r.vec(e.blk_par_);
   r.vec(e.blk_perp_);
   r.vec(e.blk_pw_);

@@ -5,8 +5,9 @@
 // centre is at z_b + 1/2, and touches the wall when its centre is at r = R - 1/2.
 //
 // Scheduling: every particle stores its state at its own time t_i (lazy update) and its single
-// earliest predicted event; an event calendar (buckets + a small heap) gives the global minimum. An event
-// with a partner is stale when the partner's collision counter changed since the prediction.
+// earliest predicted event; an event calendar (buckets + a small heap) gives the global minimum.
+// An event with a partner is stale when the partner's collision counter changed since the
+// prediction.
 // All predictions are computed from canonical reference times (a pair from max(t_i, t_j), a
 // single particle from t_i), never from "now", so any correct scheduler produces bit-identical
 // event times (the reference scheduler in the tests relies on it).
@@ -117,6 +118,7 @@ public:
   Energies energies_at(double t) const;
   double total_energy_at(double t) const;
   const std::vector<Particle> &particles() const { return p_; }
+  int cell_slots() const { return cslots_; }    // member slots per cell record (8 unless grown)
 
   // --- building blocks shared with the reference scheduler in the tests ---
   // earliest collision time of pair (i, j) (kInf if none), canonical reference time
@@ -169,8 +171,10 @@ private:
   void cell_remove(int i);
   void predict(int i);
   void predict_after_cross(int i, int face);
-  inline double pair_time_bounded(int i, int j, double bound) const;
-  inline void pair_scan(int i, int row0, int x1, int x2, Event *best) const;
+  void set_cell_slots(int k);
+  void size_scan();
+  inline int gather_row(int row0, int x1, int x2, int n);
+  void scan_pairs(int i, int n, Event *best);
   void finish_predict(int i, Event best);
   double predict_cell(int i, int *face) const;
   // event calendar
@@ -227,7 +231,10 @@ private:
   // cells
   int nx_ = 1, ny_ = 1, nz_ = 1;
   double cx_ = 1, cy_ = 1, cz_ = 1, x0_ = 0, y0_ = 0, z0_ = 0;
-  std::vector<int32_t> head_, next_, prev_;
+  int cslots_ = 0;                   // K: member slots per cell record
+  std::vector<int32_t> cells_;       // per cell: count, then K member slots
+  std::vector<int32_t> scan_idx_, scan_sel_;    // neighbour scan: candidates, survivors
+  std::vector<double> scan_[4];      // neighbour scan survivors: t_ref, b, r^2 - 1, discriminant
   // time & phases
   double now_ = 0.0;
   bool started_ = false, ended_ = false;

@@ -1,8 +1,11 @@
-// The fast scheduler (cells, tournament tree, lazy invalidation) against a brute-force O(N^2)
+// The fast scheduler (cells, event calendar, lazy invalidation) against a brute-force O(N^2)
 // reference scheduler built from the same predictors and collision rules: same trajectory.
 #include "test_util.h"
 
+#include <cstdio>
 #include <gtest/gtest.h>
+#include <string>
+#include <unistd.h>
 #include <vector>
 
 using namespace granvib::edmd;
@@ -33,19 +36,18 @@ Scene scene50()
   s.zmax = 5;
   return s;
 }
-}    // namespace
-
-TEST(Scheduler, FastMatchesBruteForceReference)
+// Runs the fast engine from `init` until `target` collisions, then the brute-force reference
+// from the same state; expects the same collision log and final states bit for bit. Returns the
+// log.
+std::vector<Rec> expect_matches_reference(Engine &fast, const Scene &s,
+                                          const std::vector<Particle> &init, size_t target)
 {
-  const Scene s = scene50();
-  Engine fast(s);
   fast.reorder_every = 0;    // keep the particle numbering fixed for the comparison
-  const std::vector<Particle> init = fast.particles();
   std::vector<Rec> flog;
   fast.on_collision = logger;
   fast.on_collision_ctx = &flog;
-  const size_t target = 10000;
   while (flog.size() < target) fast.run_events(100);
+  fast.on_collision = nullptr;
 
   Engine ref(s, init);    // used only for its predictors and collision rules
   std::vector<Rec> rlog;
@@ -67,7 +69,8 @@ TEST(Scheduler, FastMatchesBruteForceReference)
         if (tp < best) best = tp, type = kPair, bi = i, bj = j;
       }
     }
-    ASSERT_LT(best, kInf);
+    EXPECT_LT(best, kInf);
+    if (!(best < kInf)) break;
     if (best < now) best = now;
     now = best;
     if (type == kPair)
@@ -78,24 +81,64 @@ TEST(Scheduler, FastMatchesBruteForceReference)
       ref.apply_base(bi, now, vb_best);
   }
   size_t same = 0;
-  for (; same < flog.size(); ++same) {
+  for (; same < flog.size() && same < rlog.size(); ++same) {
     const Rec &a = flog[same], &b = rlog[same];
     if (a.type != b.type || a.i != b.i || a.j != b.j || a.t != b.t) break;
   }
-  EXPECT_EQ(same, flog.size()) << "first difference at collision " << same << ": fast ("
-                               << flog[same].type << "," << flog[same].i << "," << flog[same].j
-                               << "," << flog[same].t << ") ref (" << rlog[same].type << ","
-                               << rlog[same].i << "," << rlog[same].j << "," << rlog[same].t
-                               << ")";
-  int kinds[5] = {0, 0, 0, 0, 0};
-  for (const Rec &r : flog) kinds[r.type]++;
-  EXPECT_GT(kinds[kPair], 1000);
-  EXPECT_GT(kinds[kWall], 100);
-  EXPECT_GT(kinds[kBase], 100);
+  EXPECT_EQ(same, flog.size()) << "first difference at collision " << same;
   // final states identical bit for bit
   for (int i = 0; i < n; ++i) {
     const Particle a = fast.state_at(i, now), b = ref.state_at(i, now);
     EXPECT_EQ(a.x, b.x);
     EXPECT_EQ(a.vz, b.vz);
+  }
+  return flog;
+}
+}    // namespace
+
+TEST(Scheduler, FastMatchesBruteForceReference)
+{
+  const Scene s = scene50();
+  Engine fast(s);
+  const std::vector<Particle> init = fast.particles();
+  const std::vector<Rec> flog = expect_matches_reference(fast, s, init, 10000);
+  int kinds[5] = {0, 0, 0, 0, 0};
+  for (const Rec &r : flog) kinds[r.type]++;
+  EXPECT_GT(kinds[kPair], 1000);
+  EXPECT_GT(kinds[kWall], 100);
+  EXPECT_GT(kinds[kBase], 100);
+}
+
+// Wide cells (a wide dilute cylinder caps the grid at 1024 columns: edge 2.5 d here) can hold
+// more than the 8 member slots of a cell record: the records grow (all cells, order kept) and the
+// trajectory is still the reference one; a checkpoint keeps the grown records.
+TEST(Scheduler, CellRecordsGrowForWideCells)
+{
+  Scene s = scene50();
+  s.radius = 40.0;
+  std::vector<Particle> init;
+  const double z0 = -s.amplitude - 1.0 + 3.0 * (1.0 + 1e-9) + 0.1;    // all in cell layer 3
+  for (int i = 0; i < 3; ++i)    // 9 + 4 centres in the cell x, y in [0, 2.5), mutual distance > 1
+    for (int j = 0; j < 3; ++j)
+      init.push_back(make_particle(0.05 + 1.2 * i, 0.05 + 1.2 * j, z0, 0.3 * (j - 1), 0.2 * i,
+                                   0.1 * (i + j)));
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j)
+      init.push_back(
+          make_particle(0.65 + 1.2 * i, 0.65 + 1.2 * j, z0 + 0.6, 0.1 * i, -0.2 * j, 0.5));
+  Engine fast(s, init);
+  EXPECT_GE(fast.cell_slots(), 13);
+  expect_matches_reference(fast, s, init, 2000);
+  const std::string path = "edmd_cells_test_" + std::to_string(::getpid()) + ".bin";
+  fast.save(path);
+  Engine back = Engine::load(path);
+  std::remove(path.c_str());
+  EXPECT_EQ(back.cell_slots(), fast.cell_slots());
+  back.reorder_every = 0;    // as `fast` (renumbering is not part of the checkpoint)
+  fast.run_events(5000);
+  back.run_events(5000);
+  for (int i = 0; i < int(init.size()); ++i) {
+    EXPECT_EQ(fast.particles()[i].x, back.particles()[i].x);
+    EXPECT_EQ(fast.particles()[i].vz, back.particles()[i].vz);
   }
 }
