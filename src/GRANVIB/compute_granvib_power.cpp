@@ -12,6 +12,10 @@
    values on ghosts are summed back (newton on). Pairs of the list are counted
    once on each side with newton off.
 
+   Within one step of a run the pair loop runs once when the per-atom array
+   is requested first: the global vector then reduces the totals of that
+   evaluation (the same sums); only the global vector is reduced over ranks.
+
    Pair styles: gran/hooke and gran/hooke/history whose tangential force
    vanishes (xmu = 0, or gamma_t = 0 for gran/hooke, or kt = gamma_t = 0 for
    gran/hooke/history); anything else is refused: its tangential force is
@@ -64,6 +68,9 @@ ComputeGranvibPower::ComputeGranvibPower(LAMMPS *lmp_, int narg, char **arg) :
   limit_damping = 0;
   freeze_group_bit = 0;
   nmax = 0;
+  tot_local[0] = tot_local[1] = 0.0;
+  eval_step = -1;
+  eval_setup = eval_peratom = 0;
   vector = new double[2];
   vector[0] = vector[1] = 0.0;
 }
@@ -146,6 +153,7 @@ void ComputeGranvibPower::init()
   }
 
   granvib_compat::request_size_list(lmp, this, instance_me);
+  eval_step = -1;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -157,10 +165,20 @@ void ComputeGranvibPower::init_list(int /*id*/, NeighList *ptr)
 
 /* ---------------------------------------------------------------------- */
 
+// an evaluation of this step (per atom if asked) inside a run, not yet invalidated by init()
+bool ComputeGranvibPower::evaluated(int peratom) const
+{
+  return update->whichflag != 0 && eval_step == update->ntimestep &&
+      eval_setup == update->setupflag && (eval_peratom || !peratom);
+}
+
+/* ---------------------------------------------------------------------- */
+
 void ComputeGranvibPower::compute_vector()
 {
   invoked_vector = update->ntimestep;
-  evaluate(0);
+  if (!evaluated(0)) evaluate(0);
+  MPI_Allreduce(tot_local, vector, 2, MPI_DOUBLE, MPI_SUM, world);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -168,7 +186,7 @@ void ComputeGranvibPower::compute_vector()
 void ComputeGranvibPower::compute_peratom()
 {
   invoked_peratom = update->ntimestep;
-  evaluate(1);
+  if (!evaluated(1)) evaluate(1);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -270,7 +288,11 @@ void ComputeGranvibPower::evaluate(int peratom)
   }
 
   if (peratom && newton_pair) granvib_compat::reverse_comm(lmp, this);
-  MPI_Allreduce(tot, vector, 2, MPI_DOUBLE, MPI_SUM, world);
+  tot_local[0] = tot[0];
+  tot_local[1] = tot[1];
+  eval_step = update->ntimestep;
+  eval_setup = update->setupflag;
+  eval_peratom = peratom;
 }
 
 /* ----------------------------------------------------------------------

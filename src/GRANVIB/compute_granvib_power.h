@@ -42,7 +42,13 @@ class ComputeGranvibPower : public Compute {
   double **power;    // per-atom (par, perp)
   double **vel;      // per owned+ghost atom: full-step v (0..2) and force-step v (3..5)
 
+  // the last evaluation: this rank's totals, its step, whether in setup, whether per atom
+  double tot_local[2];
+  bigint eval_step;
+  int eval_setup, eval_peratom;
+
   void check_pair();
+  bool evaluated(int peratom) const;
   void evaluate(int peratom);
 };
 

@@ -157,3 +157,26 @@ def test_peratom_power_sums_to_global_mpi(tmp_path, lmp_exists, newton):
     assert abs(gpar) > 1.0
     assert spar == pytest.approx(gpar, rel=1e-10)
     assert sperp == pytest.approx(gperp, rel=1e-10)
+
+
+def test_power_vector_after_peratom_same_step(tmp_path, lmp_exists):
+    """The global vector requested after the per-atom array in the same step (one pair loop)
+    equals the global vector evaluated alone, bit for bit, on 1 and 2 ranks."""
+    after = (f"include {SMALL}\ncompute sp all reduce sum c_pow[1] c_pow[2]\n"
+             "fix fa all ave/time 1 1 1 c_sp[1] c_sp[2]\n"
+             "fix fb all ave/time 1 1 1 c_pow[1] c_pow[2]\nrun 50\n"
+             'print "A $(f_fa[1]:%.17g) $(f_fb[1]:%.17g) $(f_fb[2]:%.17g)"\n'
+             'print "P $(c_pow[1]:%.17g)"\n')
+    alone = (f"include {SMALL}\nfix fb all ave/time 1 1 1 c_pow[1] c_pow[2]\nrun 50\n"
+             'print "A $(f_fb[1]:%.17g) $(f_fb[2]:%.17g)"\n')
+    v = {"potdir": POTENTIALS, "nequil": 1000, "nsteps": 200}
+    for np in (1, 2):
+        _, out = run_lmp(after, tmp_path, np=np, variables=v)
+        sa, ba1, ba2 = tagged(out, "A")
+        p = tagged(out, "P")[0]
+        _, out = run_lmp(alone, tmp_path, np=np, variables=v, name="in.alone")
+        b1, b2 = tagged(out, "A")
+        assert abs(b1) > 1.0
+        assert (ba1, ba2) == (b1, b2), f"{np} ranks: after per-atom {ba1} {ba2}, alone {b1} {b2}"
+        assert sa == pytest.approx(b1, rel=1e-10)
+        assert p == b1
