@@ -5,37 +5,28 @@
      F_z = kn delta - m_i gamma_i (v_z - v_b),
    gamma_i from granvib::SpringDashpot::from_e_kn(c_b, kn, m_i), so that the
    restitution against the base is exactly c_b. The work done by the base is
-   tallied with full-step velocities (granvib_tally.h), see
-   doc/src/fix_granvib_base.rst.
+   tallied with full-step velocities (granvib_tally.h, FixGranvibContact),
+   see doc/src/fix_granvib_base.rst.
 ------------------------------------------------------------------------- */
 
 #include "fix_granvib_base.h"
 
 #include "atom.h"
-#include "comm.h"
 #include "domain.h"
 #include "error.h"
-#include "force.h"
-#include "group.h"
 #include "granvib_compat.h"
 #include "granvib_contact.h"
-#include "memory.h"
-#include "respa.h"
 #include "update.h"
-#include "utils.h"
 
 #include <cmath>
 #include <cstring>
 
 using namespace LAMMPS_NS;
-using namespace FixConst;
-
-static constexpr double BIG = 1.0e300;
 
 /* ---------------------------------------------------------------------- */
 
 FixGranvibBase::FixGranvibBase(LAMMPS *lmp_, int narg, char **arg) :
-    Fix(lmp_, narg, arg), clist(nullptr), cforce(nullptr)
+    FixGranvibContact(lmp_, narg, arg)
 {
   const char *sty = "Fix granvib/base";
   if (narg < 7)
@@ -43,15 +34,15 @@ FixGranvibBase::FixGranvibBase(LAMMPS *lmp_, int narg, char **arg) :
 
   motion.amplitude = granvib_compat::numeric(lmp, sty, "amplitude", arg[3]);
   motion.frequency = granvib_compat::numeric(lmp, sty, "frequency", arg[4]);
-  cb = granvib_compat::numeric(lmp, sty, "restitution c_b", arg[5]);
-  kn = granvib_compat::numeric(lmp, sty, "kn", arg[6]);
+  const double cb = granvib_compat::numeric(lmp, sty, "restitution c_b", arg[5]);
+  const double knb = granvib_compat::numeric(lmp, sty, "kn", arg[6]);
   if (motion.amplitude < 0.0)
     error->all(FLERR, "Fix granvib/base amplitude must be >= 0, got {}", motion.amplitude);
   if (motion.frequency <= 0.0)
     error->all(FLERR, "Fix granvib/base frequency must be > 0, got {}", motion.frequency);
   if (cb <= 0.0 || cb > 1.0)
     error->all(FLERR, "Fix granvib/base restitution c_b must be in (0,1], got {}", cb);
-  if (kn <= 0.0) error->all(FLERR, "Fix granvib/base kn must be > 0, got {}", kn);
+  if (knb <= 0.0) error->all(FLERR, "Fix granvib/base kn must be > 0, got {}", knb);
 
   motion.waveform = granvib::Waveform::Sawtooth;
   motion.z0 = 0.0;
@@ -82,86 +73,27 @@ FixGranvibBase::FixGranvibBase(LAMMPS *lmp_, int narg, char **arg) :
     iarg += 2;
   }
 
-  if (!atom->radius_flag || !atom->rmass_flag)
-    error->all(FLERR, "Fix granvib/base requires atom attributes radius and rmass "
-                      "(atom_style sphere)");
+  check_sphere();
   if (domain->zperiodic)
     error->all(FLERR, "Fix granvib/base requires a non-periodic z boundary");
 
-  // damping rate for unit mass; gamma scales as 1/sqrt(m) at fixed kn and e
-  gamma1 = granvib::SpringDashpot::from_e_kn(cb, kn, 1.0).gamma_n;
-
-  vector_flag = 1;
+  ename = "c_b";
+  ncomp = 1;    // f_z
+  set_contact(cb, knb);
   size_vector = 4;
-  global_freq = 1;
-  extvector = 0;
-  restart_global = 1;
   time_depend = 1;
-  nevery = 1;
 
   t_ref = 0.0;
   dt_ref = update->dt;
   step_ref = update->ntimestep;
-  nmax = 0;
-  ncontact = 0;
-  power_now = elastic_now = 0.0;
-  reduced_step = -1;
-  for (double &v : vector_all) v = 0.0;
 }
 
 /* ---------------------------------------------------------------------- */
 
-FixGranvibBase::~FixGranvibBase()
+void FixGranvibBase::init_geometry()
 {
-  memory->destroy(clist);
-  memory->destroy(cforce);
-}
-
-/* ---------------------------------------------------------------------- */
-
-int FixGranvibBase::setmask()
-{
-  int mask = 0;
-  mask |= POST_FORCE;
-  mask |= END_OF_STEP;
-  mask |= POST_RUN;
-  return mask;
-}
-
-/* ---------------------------------------------------------------------- */
-
-void FixGranvibBase::init()
-{
-  if (utils::strmatch(update->integrate_style, "^respa"))
-    error->all(FLERR, "Fix granvib/base does not support run_style respa");
   if (domain->zperiodic)
     error->all(FLERR, "Fix granvib/base requires a non-periodic z boundary");
-
-  // every particle in the group must have a radius
-  {
-    int bad = 0;
-    for (int i = 0; i < atom->nlocal; i++)
-      if ((atom->mask[i] & groupbit) && atom->radius[i] <= 0.0) bad = 1;
-    int badall = 0;
-    MPI_Allreduce(&bad, &badall, 1, MPI_INT, MPI_MAX, world);
-    if (badall)
-      error->all(FLERR, "Fix granvib/base: atoms in group {} have radius 0 (set diameter)",
-                 group->names[igroup]);
-  }
-
-  // timestep against the contact time of the lightest particle in the group
-
-  double *rmass = atom->rmass;
-  int *mask = atom->mask;
-  double mmin = BIG;
-  for (int i = 0; i < atom->nlocal; i++)
-    if ((mask[i] & groupbit) && rmass[i] < mmin) mmin = rmass[i];
-  double mall;
-  MPI_Allreduce(&mmin, &mall, 1, MPI_DOUBLE, MPI_MIN, world);
-  if (mall < BIG) {
-    granvib_contact::check_timestep(error, comm->me, "Fix granvib/base", "c_b", cb, kn, mall,
-                                    update->dt);
-  }
 }
 
 /* ---------------------------------------------------------------------- */
@@ -185,9 +117,7 @@ void FixGranvibBase::reset_dt()
 void FixGranvibBase::setup(int vflag)
 {
   dt_ref = update->dt;    // unchanged unless the timestep command ran (reset_dt)
-  post_force(vflag);
-  power_now = local_power();
-  tally.start(power_now, update->dt);
+  FixGranvibContact::setup(vflag);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -202,13 +132,7 @@ void FixGranvibBase::contact_forces()
   int *mask = atom->mask;
   const int nlocal = atom->nlocal;
 
-  if (atom->nmax > nmax) {
-    memory->destroy(clist);
-    memory->destroy(cforce);
-    nmax = atom->nmax;
-    memory->create(clist, nmax, "granvib/base:clist");
-    memory->create(cforce, nmax, "granvib/base:cforce");
-  }
+  grow_contacts();
 
   const double t = current_time();
   const double zb = motion.z(t);
@@ -229,7 +153,7 @@ void FixGranvibBase::contact_forces()
     if (!touch) continue;
     f[i][2] += fz;
     clist[ncontact] = i;
-    cforce[ncontact] = fz;
+    cforce[ncontact][0] = fz;
     ncontact++;
     if (delta > 0.0) eel += 0.5 * kn * delta * delta;
   }
@@ -238,84 +162,41 @@ void FixGranvibBase::contact_forces()
 
 /* ---------------------------------------------------------------------- */
 
-void FixGranvibBase::post_force(int /*vflag*/)
-{
-  contact_forces();
-}
-
-/* ---------------------------------------------------------------------- */
-
 double FixGranvibBase::local_power() const
 {
   double **v = atom->v;
   double p = 0.0;
-  for (int k = 0; k < ncontact; k++) p += cforce[k] * v[clist[k]][2];
+  for (int k = 0; k < ncontact; k++) p += cforce[k][0] * v[clist[k]][2];
   return p;
 }
 
-/* ---------------------------------------------------------------------- */
+/* ----------------------------------------------------------------------
+   global vector: work, base position, base velocity, contacts
+------------------------------------------------------------------------- */
 
-void FixGranvibBase::end_of_step()
+void FixGranvibBase::vector_values(const double *sum, double *out)
 {
-  power_now = local_power();
-  tally.add(power_now);
-}
-
-/* ---------------------------------------------------------------------- */
-
-void FixGranvibBase::post_run()
-{
-  tally.close();
-}
-
-/* ---------------------------------------------------------------------- */
-
-double FixGranvibBase::compute_vector(int n)
-{
-  if (reduced_step != update->ntimestep) {
-    double loc[2] = {tally.value(), (double) ncontact};
-    double all[2];
-    MPI_Allreduce(loc, all, 2, MPI_DOUBLE, MPI_SUM, world);
-    const double t = current_time();
-    vector_all[0] = all[0];
-    vector_all[1] = motion.z(t);
-    vector_all[2] = motion.v(t);
-    vector_all[3] = all[1];
-    reduced_step = update->ntimestep;
-  }
-  return vector_all[n];
+  const double t = current_time();
+  out[0] = sum[0];
+  out[1] = motion.z(t);
+  out[2] = motion.v(t);
+  out[3] = sum[1];
 }
 
 /* ----------------------------------------------------------------------
-   global state: time of the base clock (its phase) and the cumulative work
+   restart: the time of the base clock (its phase) before the work
 ------------------------------------------------------------------------- */
 
-void FixGranvibBase::write_restart(FILE *fp)
+int FixGranvibBase::pack_restart_head(double *list)
 {
-  double loc = tally.value(), all = 0.0;
-  MPI_Allreduce(&loc, &all, 1, MPI_DOUBLE, MPI_SUM, world);
-  double list[2] = {current_time(), all};
-  if (comm->me == 0) {
-    int size = 2 * sizeof(double);
-    fwrite(&size, sizeof(int), 1, fp);
-    fwrite(list, sizeof(double), 2, fp);
-  }
+  list[0] = current_time();
+  return 1;
 }
 
-/* ---------------------------------------------------------------------- */
-
-void FixGranvibBase::restart(char *buf)
+int FixGranvibBase::unpack_restart_head(const double *list)
 {
-  auto *list = (double *) buf;
   t_ref = list[0];
   step_ref = update->ntimestep;
   dt_ref = update->dt;
-  tally.set(comm->me == 0 ? list[1] : 0.0);
-}
-
-/* ---------------------------------------------------------------------- */
-
-double FixGranvibBase::memory_usage()
-{
-  return (double) nmax * (sizeof(int) + sizeof(double));
+  return 1;
 }
