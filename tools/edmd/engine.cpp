@@ -86,7 +86,6 @@ void Engine::init_common()
   cz_ = kCellMargin;
   z0_ = -s.amplitude - 1.0;
   nz_ = 1;
-  set_cell_slots(8);
   // bins
   nr_ = std::max(1, int(std::ceil(s.radius / s.dr - 1e-12)));
   nzb_ = std::max(1, int(std::ceil(s.zmax / s.dz - 1e-12)));
@@ -127,8 +126,8 @@ void Engine::reorder()
   ev_.swap(e);
   pbest_.swap(pb);
   single_.swap(sc);
-  for (size_t c = 0; c < cells_.size(); c += size_t(cslots_) + 1) cells_[c] = 0;
-  for (int k = 0; k < n; ++k) cell_insert(k, p_[k].cell);
+  std::fill(head_.begin(), head_.end(), -1);
+  for (int k = n - 1; k >= 0; --k) cell_insert(k, p_[k].cell);
   tree_build();
 }
 
@@ -136,29 +135,14 @@ void Engine::grow_z(int iz)
 {
   if (iz < nz_) return;
   int nn = std::max(iz + 1, nz_ + nz_ / 4 + 4);
-  cells_.resize(size_t(nx_) * ny_ * nn * (size_t(cslots_) + 1), 0);
   nz_ = nn;
-}
-
-// Cell records: cells_[c * (K + 1)] = count, then up to K = cslots_ members in insertion order.
-// K = 8 holds any cell of edge < 2/sqrt(3) (9 points at mutual distance >= 1 need a cube of
-// edge 2/sqrt(3)); the paper's geometries have edges <= 1.04. A fuller cell (wide cells of a
-// capped grid) doubles K for all cells, keeping every cell's order.
-void Engine::set_cell_slots(int k)
-{
-  const size_t ncell = size_t(nx_) * ny_ * nz_, s0 = size_t(cslots_) + 1, s1 = size_t(k) + 1;
-  std::vector<int32_t> c(ncell * s1, 0);
-  for (size_t q = 0; q < ncell && !cells_.empty(); ++q)
-    std::copy_n(&cells_[q * s0], size_t(cells_[q * s0]) + 1, &c[q * s1]);
-  cells_.swap(c);
-  cslots_ = k;
-  size_scan();
+  head_.resize(ncells(), -1);
 }
 
 void Engine::size_scan()
 {
-  // 27 cells, each copied with all K slots: at most 27 K entries
-  const size_t cap = 27 * size_t(cslots_);
+  // a scan lists each particle at most once (+ 1: gather_cells writes one entry ahead)
+  const size_t cap = p_.size() + 1;
   scan_idx_.resize(cap);
   scan_sel_.resize(cap);
   for (auto &v : scan_) v.resize(cap);
@@ -166,27 +150,30 @@ void Engine::size_scan()
 
 void Engine::cell_insert(int i, int c)
 {
-  p_[i].cell = c;
-  int32_t *rec = &cells_[size_t(c) * (cslots_ + 1)];
-  if (rec[0] == cslots_) {
-    set_cell_slots(2 * cslots_);
-    rec = &cells_[size_t(c) * (cslots_ + 1)];
-  }
-  rec[1 + rec[0]++] = i;
+  Particle &a = p_[i];
+  a.cell = c;
+  prev_[i] = -1;
+  next_[i] = head_[c];
+  if (head_[c] >= 0) prev_[head_[c]] = i;
+  head_[c] = i;
 }
 
 void Engine::cell_remove(int i)
 {
-  int32_t *rec = &cells_[size_t(p_[i].cell) * (cslots_ + 1)];
-  int k = 1;
-  while (rec[k] != i) ++k;
-  for (const int n = rec[0]; k < n; ++k) rec[k] = rec[k + 1];
-  --rec[0];
+  const int c = p_[i].cell;
+  if (prev_[i] >= 0)
+    next_[prev_[i]] = next_[i];
+  else
+    head_[c] = next_[i];
+  if (next_[i] >= 0) prev_[next_[i]] = prev_[i];
 }
 
 void Engine::build_cells()
 {
   const int n = int(p_.size());
+  next_.assign(n, -1);
+  prev_.assign(n, -1);
+  size_scan();
   int izmax = 0;
   for (auto &a : p_) {
     a.ix = std::clamp(int(std::floor((a.x - x0_) / cx_)), 0, nx_ - 1);
@@ -195,11 +182,11 @@ void Engine::build_cells()
     izmax = std::max(izmax, a.iz);
   }
   nz_ = 0;
-  cells_.clear();
+  head_.clear();
   grow_z(izmax + 2);
   for (int i = 0; i < n; ++i) {
     const Particle &a = p_[i];
-    cell_insert(i, (a.iz * ny_ + a.iy) * nx_ + a.ix);
+    cell_insert(i, cell_of(a.ix, a.iy, a.iz));
   }
 }
 
@@ -217,8 +204,10 @@ void Engine::random_start()
     zhi = zlo + n * (kPi / 6.0) / (0.2 * area) + 1.0;
   }
   p_.assign(n, Particle{});
+  next_.assign(n, -1);
+  prev_.assign(n, -1);
   nz_ = 0;
-  cells_.clear();
+  head_.clear();
   grow_z(int(std::floor((zhi - z0_) / cz_)) + 2);
   const double rmax = std::max(rw_, 0.0);
   for (int i = 0; i < n; ++i) {
@@ -235,9 +224,7 @@ void Engine::random_start()
           for (int dx = -1; dx <= 1 && ok; ++dx) {
             const int jx = ix + dx, jy = iy + dy, jz = iz + dz;
             if (jx < 0 || jy < 0 || jz < 0 || jx >= nx_ || jy >= ny_ || jz >= nz_) continue;
-            const int32_t *rec = &cells_[size_t((jz * ny_ + jy) * nx_ + jx) * (cslots_ + 1)];
-            for (int q = 1; q <= rec[0]; ++q) {
-              const int k = rec[q];
+            for (int k = head_[cell_of(jx, jy, jz)]; k >= 0; k = next_[k]) {
               const double ddx = p_[k].x - x, ddy = p_[k].y - y, ddz = p_[k].z - z;
               if (ddx * ddx + ddy * ddy + ddz * ddz < 1.0 + 1e-9) {
                 ok = false;
@@ -253,7 +240,7 @@ void Engine::random_start()
       a.ix = ix;
       a.iy = iy;
       a.iz = iz;
-      cell_insert(i, (iz * ny_ + iy) * nx_ + ix);
+      cell_insert(i, cell_of(ix, iy, iz));
       placed = true;
     }
     if (!placed)
@@ -507,24 +494,24 @@ double Engine::predict_cell(int i, int *face) const
   return f < 0 ? kInf : now_ + best;
 }
 
-// Neighbour scan: the member lists of the cells are copied whole (all K slots, branch-free;
-// the count advances the end) into a candidate list; the candidates are screened without
-// branches (approaching, real root, cheap lower bound tau >= (r^2-1)/(-2 b) against the bound),
-// and only the survivors get the square root. The result is exactly that of evaluating
-// predict_pair for every candidate in scan order and keeping the first strict minimum: the pair
-// is advanced to max(t_i, t_j), where one of the two moves by exactly 0, which leaves it
-// bit-identical. The particle itself is a candidate too: its relative velocity is 0, so b = 0,
-// never approaching.
-inline int Engine::gather_row(int row0, int x1, int x2, int n)
+// Neighbour scan: the members of the cells are listed (scan order: z, y, x, then the cell's
+// list), then screened without branches (approaching, real root, cheap lower bound
+// tau >= (r^2-1)/(-2 b) against the bound); only the survivors get the square root. The result
+// is exactly that of evaluating predict_pair for every candidate in scan order and keeping the
+// first strict minimum: the pair is advanced to max(t_i, t_j), where one of the two moves by
+// exactly 0, which leaves it bit-identical. The particle itself is a candidate too: its relative
+// velocity is 0, so b = 0, never approaching.
+inline int Engine::gather_cells(int c0, int m, int n)
 {
-  const int K = cslots_;
-  for (int cx = x1; cx <= x2; ++cx) {
-    const int32_t *rec = &cells_[size_t(row0 + cx) * (K + 1)];
-    if (K == 8)    // the usual case: two 16-byte moves
-      std::memcpy(&scan_idx_[size_t(n)], rec + 1, 8 * sizeof(int32_t));
-    else
-      std::memcpy(&scan_idx_[size_t(n)], rec + 1, size_t(K) * sizeof(int32_t));
-    n += rec[0];
+  int32_t *idx = scan_idx_.data();
+  for (int c = c0; c < c0 + m; ++c) {
+    // the first member without a branch (most cells hold 0 or 1 particle): written always,
+    // counted if present; the loop runs only for the second and further members
+    // (sign masks, so that the compiler does not turn the selections into branches)
+    const int h = head_[c], none = h >> 31;    // -1 for an empty cell, else 0
+    idx[n] = h;
+    n += 1 + none;
+    for (int k = next_[h & ~none] | none; k >= 0; k = next_[k]) idx[n++] = k;
   }
   return n;
 }
@@ -611,6 +598,7 @@ void Engine::finish_predict(int i, Event best)
     best.partner = face;
   }
   if (best.t < now_) best.t = now_;
+  best.cell = p_[i].cell;
   ev_[i] = best;
   tree_update(i);
 }
@@ -622,13 +610,10 @@ void Engine::predict(int i)
   // pair events later than the wall/base event need not be known: that event stays valid
   // until the particle's next collision, which triggers a full rescan
   best.t = std::min(sc.tw, sc.tb);
-  const Particle &a = p_[i];
-  const int z1 = std::max(0, a.iz - 1), z2 = std::min(nz_ - 1, a.iz + 1);
-  const int y1 = std::max(0, a.iy - 1), y2 = std::min(ny_ - 1, a.iy + 1);
-  const int x1 = std::max(0, a.ix - 1), x2 = std::min(nx_ - 1, a.ix + 1);
+  const int sy = nx_ + 2, sz = sy * (ny_ + 2), c = p_[i].cell;
   int n = 0;
-  for (int cz = z1; cz <= z2; ++cz)
-    for (int cy = y1; cy <= y2; ++cy) n = gather_row((cz * ny_ + cy) * nx_, x1, x2, n);
+  for (int dz = -sz; dz <= sz; dz += sz)
+    for (int dy = -sy; dy <= sy; dy += sy) n = gather_cells(c + dz + dy - 1, 3, n);
   scan_pairs(i, n, &best);
   if (best.type != kPair)
     best = Event{};
@@ -650,25 +635,18 @@ void Engine::predict_after_cross(int i, int face)
   const SingleCache &sc = singles(i);
   const Event keep = best;
   if (best.type != kPair) best.t = std::min(sc.tw, sc.tb);
-  const Particle &a = p_[i];
-  int z1 = std::max(0, a.iz - 1), z2 = std::min(nz_ - 1, a.iz + 1);
-  int y1 = std::max(0, a.iy - 1), y2 = std::min(ny_ - 1, a.iy + 1);
-  int x1 = std::max(0, a.ix - 1), x2 = std::min(nx_ - 1, a.ix + 1);
-  switch (face) {
-  case 0: x1 = x2 = a.ix - 1; break;
-  case 1: x1 = x2 = a.ix + 1; break;
-  case 2: y1 = y2 = a.iy - 1; break;
-  case 3: y1 = y2 = a.iy + 1; break;
-  case 4: z1 = z2 = a.iz - 1; break;
-  case 5: z1 = z2 = a.iz + 1; break;
-  default: break;
+  // the plane of 9 cells beyond the crossed face (padding cells are empty), in scan order
+  const int sy = nx_ + 2, sz = sy * (ny_ + 2), c = p_[i].cell;
+  int n = 0;
+  const int off[6] = {-1, 1, -sy, sy, -sz, sz}, c1 = c + off[face];
+  if (face < 2) {    // x face: 9 single cells
+    for (int dz = -sz; dz <= sz; dz += sz)
+      for (int dy = -sy; dy <= sy; dy += sy) n = gather_cells(c1 + dz + dy, 1, n);
+  } else {    // y face: 3 rows along x at dz; z face: 3 rows along x at dy
+    const int d = face < 4 ? sz : sy;
+    for (int o = -d; o <= d; o += d) n = gather_cells(c1 + o - 1, 3, n);
   }
-  if (x1 >= 0 && y1 >= 0 && z1 >= 0 && x2 < nx_ && y2 < ny_ && z2 < nz_) {
-    int n = 0;
-    for (int cz = z1; cz <= z2; ++cz)
-      for (int cy = y1; cy <= y2; ++cy) n = gather_row((cz * ny_ + cy) * nx_, x1, x2, n);
-    scan_pairs(i, n, &best);
-  }
+  scan_pairs(i, n, &best);
   if (best.type != kPair)
     best = keep;
   else    // a kept pbest_ partner has not collided since: same counter
@@ -721,7 +699,7 @@ inline void Engine::q_insert(int i)
   const double x = t * qinv_w_;    // bucket floor(x), monotonic in t
   if (x < double(qcur_ + 1)) {
     qloc_[i] = -2;
-    heap_.push_back(HeapEntry{t, i, 0});
+    heap_.push_back(HeapEntry{t, i, ev_[i].cell});
     heap_up(int(heap_.size()) - 1);
     return;
   }
@@ -791,7 +769,7 @@ inline int Engine::queue_top()
         for (k = bhead_[qnb_]; k >= 0;) {
           const int nx = qnext_[k];
           qloc_[k] = -2;
-          heap_.push_back(HeapEntry{ev_[k].t, k, 0});
+          heap_.push_back(HeapEntry{ev_[k].t, k, ev_[k].cell});
           heap_up(int(heap_.size()) - 1);
           k = nx;
         }
@@ -808,13 +786,45 @@ inline int Engine::queue_top()
       const int nx = qnext_[k];
       --qinlists_;
       qloc_[k] = -2;
-      heap_.push_back(HeapEntry{ev_[k].t, k, 0});
+      heap_.push_back(HeapEntry{ev_[k].t, k, ev_[k].cell});
       heap_up(int(heap_.size()) - 1);
       k = nx;
     }
     bhead_[s] = -1;
   }
   return heap_[0].i;
+}
+
+// Memory latency (large N): while an event is processed, the data of the next ones (the other
+// entries of the small heap, else the head of the next bucket's list) are prefetched: their
+// particle, event and calendar entries and, when the cell is known, their 9 cell rows.
+inline void Engine::prefetch_next() const
+{
+  auto particle = [this](int j) {
+    __builtin_prefetch(&p_[size_t(j)]);
+    __builtin_prefetch(reinterpret_cast<const char *>(&p_[size_t(j)]) + 64);
+    __builtin_prefetch(&ev_[size_t(j)]);
+    __builtin_prefetch(&pbest_[size_t(j)]);
+    __builtin_prefetch(&single_[size_t(j)]);
+    __builtin_prefetch(&qnext_[size_t(j)]);
+    __builtin_prefetch(&qprev_[size_t(j)]);
+    __builtin_prefetch(&qloc_[size_t(j)]);
+    __builtin_prefetch(&hpos_[size_t(j)]);
+  };
+  const size_t hs = heap_.size();
+  for (size_t k = 1; k < hs && k < 3; ++k) {
+    particle(heap_[k].i);
+    const int c = heap_[k].cell, sy = nx_ + 2, sz = sy * (ny_ + 2);
+    for (int dz = -sz; dz <= sz; dz += sz)
+      for (int dy = -sy; dy <= sy; dy += sy) {
+        __builtin_prefetch(&head_[size_t(c + dz + dy - 1)]);
+        __builtin_prefetch(&head_[size_t(c + dz + dy + 1)]);
+      }
+  }
+  if (hs < 3) {
+    const int h = bhead_[size_t((qcur_ + 1) & (qnb_ - 1))];
+    if (h >= 0) particle(h);
+  }
 }
 
 void Engine::tree_build()
@@ -1021,8 +1031,8 @@ void Engine::apply_cell(int i, int face)
   default: break;
   }
   cell_remove(i);
-  if (a.iz >= nz_) grow_z(a.iz + 1);
-  cell_insert(i, (a.iz * ny_ + a.iy) * nx_ + a.ix);
+  if (a.iz + 1 >= nz_) grow_z(a.iz + 1);    // the layer above must exist (scans)
+  cell_insert(i, cell_of(a.ix, a.iy, a.iz));
   if (started_ && !ended_) ++led_.n_cell;
   predict_after_cross(i, face);
 }
@@ -1085,6 +1095,7 @@ int Engine::step(double t_stop)
     return 1;
   }
   if (te >= t_stop) return 0;
+  prefetch_next();
   const Event e = ev_[i];
   if (e.t > now_) now_ = e.t;
   ++events_;
@@ -1339,7 +1350,7 @@ std::string Engine::profiles_z_csv() const
 // ------------------------------------------------------------------------------------------
 namespace {
 constexpr char kMagic[8] = {'G', 'V', 'E', 'D', 'M', 'D', 'C', 'K'};
-constexpr uint32_t kVersion = 3;
+constexpr uint32_t kVersion = 4;
 
 struct Writer {
   std::ofstream &f;
@@ -1415,8 +1426,9 @@ void Engine::save(const std::string &path) const
     w.vec(p_);
     w.vec(ev_);
     w.vec(pbest_);
-    w.pod(cslots_);
-    w.vec(cells_);
+    w.vec(head_);
+    w.vec(next_);
+    w.vec(prev_);
     w.vec(blk_par_);
     w.vec(blk_perp_);
     w.vec(blk_pw_);
@@ -1471,10 +1483,11 @@ Engine Engine::load(const std::string &path)
   r.vec(e.ev_);
   r.vec(e.pbest_);
   e.single_.assign(e.p_.size(), SingleCache{0, 0, 0, 0, 0});
-  r.pod(e.cslots_);
-  r.vec(e.cells_);
-  if (e.cslots_ < 1 || e.nz_ < 1 ||
-      e.cells_.size() != size_t(e.nx_) * e.ny_ * e.nz_ * (size_t(e.cslots_) + 1))
+  r.vec(e.head_);
+  r.vec(e.next_);
+  r.vec(e.prev_);
+  if (e.nz_ < 1 || e.head_.size() != e.ncells() || e.next_.size() != e.p_.size() ||
+      e.prev_.size() != e.p_.size())
     throw std::runtime_error(path + ": inconsistent checkpoint (cells)");
   e.size_scan();
   r.vec(e.blk_par_);

@@ -49,7 +49,7 @@ struct Event {
   int32_t type = kNone;
   int32_t partner = -1;       // pair partner or cell face (0..5)
   uint32_t pcount = 0;        // partner's counter at prediction
-  uint32_t pad_ = 0;
+  int32_t cell = -1;          // the particle's cell at prediction (prefetching only)
   double aux = 0.0;           // base velocity for base events
 };
 
@@ -118,7 +118,6 @@ public:
   Energies energies_at(double t) const;
   double total_energy_at(double t) const;
   const std::vector<Particle> &particles() const { return p_; }
-  int cell_slots() const { return cslots_; }    // member slots per cell record (8 unless grown)
 
   // --- building blocks shared with the reference scheduler in the tests ---
   // earliest collision time of pair (i, j) (kInf if none), canonical reference time
@@ -171,9 +170,15 @@ private:
   void cell_remove(int i);
   void predict(int i);
   void predict_after_cross(int i, int face);
-  void set_cell_slots(int k);
   void size_scan();
-  inline int gather_row(int row0, int x1, int x2, int n);
+  inline int gather_cells(int c0, int m, int n);
+  // padded grid: columns -1 .. nx, rows -1 .. ny, layers -1 .. nz - 1 (the padding is empty, and
+  // the top layer nz - 1 is kept empty), so every 27-cell neighbourhood exists
+  int cell_of(int ix, int iy, int iz) const
+  {
+    return ((iz + 1) * (ny_ + 2) + iy + 1) * (nx_ + 2) + ix + 1;
+  }
+  size_t ncells() const { return size_t(nx_ + 2) * size_t(ny_ + 2) * size_t(nz_ + 1); }
   void scan_pairs(int i, int n, Event *best);
   void finish_predict(int i, Event best);
   double predict_cell(int i, int *face) const;
@@ -182,6 +187,7 @@ private:
   void tree_build();          // rebuild the calendar from ev_ (bucket width from the event rate)
   inline int queue_top();     // particle with the earliest (time, index) event
   inline void q_insert(int i);
+  inline void prefetch_next() const;
   inline void q_remove(int i);
   inline void heap_up(int k);
   inline void heap_down(int k);
@@ -218,7 +224,7 @@ private:
   // priority queue, so the structure (and w) is not part of the state (not checkpointed).
   struct HeapEntry {
     double t;
-    int32_t i, pad_;
+    int32_t i, cell;    // particle, its cell at prediction (prefetching)
   };
   std::vector<HeapEntry> heap_;
   std::vector<int32_t> hpos_, qnext_, qprev_, qloc_, bhead_;    // qloc_: slot, -2 heap, -1 none
@@ -231,8 +237,7 @@ private:
   // cells
   int nx_ = 1, ny_ = 1, nz_ = 1;
   double cx_ = 1, cy_ = 1, cz_ = 1, x0_ = 0, y0_ = 0, z0_ = 0;
-  int cslots_ = 0;                   // K: member slots per cell record
-  std::vector<int32_t> cells_;       // per cell: count, then K member slots
+  std::vector<int32_t> head_, next_, prev_;    // cell lists (head_ over the padded grid)
   std::vector<int32_t> scan_idx_, scan_sel_;    // neighbour scan: candidates, survivors
   std::vector<double> scan_[4];      // neighbour scan survivors: t_ref, b, r^2 - 1, discriminant
   // time & phases

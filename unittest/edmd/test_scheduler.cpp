@@ -109,10 +109,9 @@ TEST(Scheduler, FastMatchesBruteForceReference)
   EXPECT_GT(kinds[kBase], 100);
 }
 
-// Wide cells (a wide dilute cylinder caps the grid at 1024 columns: edge 2.5 d here) can hold
-// more than the 8 member slots of a cell record: the records grow (all cells, order kept) and the
-// trajectory is still the reference one; a checkpoint keeps the grown records.
-TEST(Scheduler, CellRecordsGrowForWideCells)
+// Wide cells (a wide dilute cylinder caps the grid at 1024 columns: edge 2.5 d here) holding 13
+// particles: still the reference trajectory, and a checkpoint continues it bit for bit.
+TEST(Scheduler, CrowdedWideCellsMatchReference)
 {
   Scene s = scene50();
   s.radius = 40.0;
@@ -127,13 +126,11 @@ TEST(Scheduler, CellRecordsGrowForWideCells)
       init.push_back(
           make_particle(0.65 + 1.2 * i, 0.65 + 1.2 * j, z0 + 0.6, 0.1 * i, -0.2 * j, 0.5));
   Engine fast(s, init);
-  EXPECT_GE(fast.cell_slots(), 13);
   expect_matches_reference(fast, s, init, 2000);
   const std::string path = "edmd_cells_test_" + std::to_string(::getpid()) + ".bin";
   fast.save(path);
   Engine back = Engine::load(path);
   std::remove(path.c_str());
-  EXPECT_EQ(back.cell_slots(), fast.cell_slots());
   back.reorder_every = 0;    // as `fast` (renumbering is not part of the checkpoint)
   fast.run_events(5000);
   back.run_events(5000);
