@@ -303,6 +303,29 @@ def get(scene: dict, dotted: str) -> Any:
     return scene[section][name]
 
 
+def averaging_window(scene: dict) -> dict:
+    """The averaging window both engines use: whole base periods.
+
+    The energy flows are locked to the base phase (the pair transfer par -> perp happens mostly
+    while the base drives the bed, and reverses higher up in free flight), so a window or block
+    that ends mid-period biases beta and aliases the block errors. The window is `blocks' blocks
+    of kb = round(average nu / blocks') whole periods (blocks' = min(blocks, round(average nu)),
+    at least 1 period each), starting at the first block boundary (a multiple of the block length
+    from t = 0) not before `equilibrate`. The same rule is in tools/edmd/scene.cpp
+    (Scene::window); the hard engine's summary.json reports t_start, t_end and block.
+    """
+    nu = scene["base"]["frequency"]
+    run = scene["run"]
+    n = run["average"] * nu
+    half_up = lambda x: math.floor(x + 0.5)    # as C++ llround for x >= 0 (not round-half-even)
+    blocks = min(run["blocks"], max(1, half_up(n)))
+    kb = max(1, half_up(n / blocks))
+    block = kb / nu
+    j0 = math.ceil(run["equilibrate"] / block - 1e-9)
+    return {"start": j0 * block, "end": (j0 + blocks) * block, "block": block, "blocks": blocks,
+            "periods_per_block": kb, "start_blocks": j0, "period": 1.0 / nu}
+
+
 def base_speed(scene: dict) -> float:
     """|v_b| = 4 A nu for the sawtooth, 2 pi A nu (peak) for the sine."""
     b = scene["base"]

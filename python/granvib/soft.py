@@ -8,7 +8,9 @@ granvib/wall), gravity. Every contact (pair, wall, base) has the same contact ti
 [soft] tc or [soft] level; with the exact linear spring-dashpot relations for the restitution c
 and the effective mass m_eff (m/2 for a pair, m for the wall and the base):
     gamma_n = -2 ln(c) / t_c,    k_n = m_eff ((pi / t_c)^2 + (ln(c) / t_c)^2),
-and the timestep is dt = dt_fraction * t_c.
+and the timestep is dt = dt_fraction * t_c, shortened slightly so that a base period is a whole
+number of steps (the averaging window and its blocks are whole base periods, as in the hard
+engine: scene.averaging_window).
 
 Run layout: init.data (random non-overlapping positions in the cylinder, Maxwell velocities,
 both from [run] seed), in.granvib (the input), log.lammps, ledger.dat (the ledger fix and
@@ -228,21 +230,48 @@ def write_data(path: Path, scene: dict, pos, vel, box) -> None:
 # ------------------------------------------------------------------------------------------
 # the input script
 # ------------------------------------------------------------------------------------------
+def _divisors(n: int) -> list[int]:
+    small = [d for d in range(1, math.isqrt(n) + 1) if n % d == 0]
+    return small + [n // d for d in reversed(small)]
+
+
 def plan(scene: dict) -> dict:
-    """Steps and sampling cadences (all integer steps; block boundaries aligned)."""
+    """Steps and sampling cadences, all integer steps and aligned with the base period.
+
+    The averaging window is the hard engine's (sc.averaging_window: blocks of whole base
+    periods). The timestep is shortened (by at most 1 %) so that a base period is exactly P
+    steps, P a multiple of the power cadence pe; the sample cadence is the divisor of the block
+    length closest to [run] sample_interval (the first P, from the largest, whose block has one
+    within 10 %). Blocks, samples and map outputs then
+    fall on whole periods, and LAMMPS' fixes, which output on multiples of their Nfreq, line up
+    with the window.
+    """
     cp = contact_parameters(scene)
-    dt = cp["dt"]
-    run = scene["run"]
-    B = run["blocks"]
-    ns = max(1, round(run["sample_interval"] / dt))
-    pe = scene["soft"]["power_every"] or max(1, round(0.1 * cp["tc"] / dt))
-    L = math.lcm(ns, pe)
-    nfreq = max(L, math.ceil(run["average"] / dt / B / L) * L)
+    w = sc.averaging_window(scene)
+    T, kb = w["period"], w["periods_per_block"]
+    pe = scene["soft"]["power_every"] or max(1, round(0.1 * cp["tc"] / cp["dt"]))
+    c0 = math.ceil(T / cp["dt"] / pe)
+    best = None
+    for c in range(c0, max(c0 + 1, math.floor(1.01 * c0) + 1)):
+        P = pe * c                            # steps per base period (dt shortened, never longer)
+        nfreq = kb * P
+        target = scene["run"]["sample_interval"] / (T / P)
+        ns = min(_divisors(nfreq), key=lambda d: (abs(math.log(d / target)), d))
+        miss = abs(math.log(ns / target))
+        if best is None or miss < best[0] - 1e-12:
+            best = (miss, P, ns)
+        if miss <= math.log(1.1):
+            break
+    _, P, ns = best
+    dt = T / P
+    nfreq = kb * P
+    B = w["blocks"]
     navg = B * nfreq
-    neq = math.ceil(run["equilibrate"] / dt / nfreq) * nfreq
+    neq = w["start_blocks"] * nfreq
     thermo = max(1, min(navg, neq or navg) // 100)
+    cp = dict(cp, dt=dt, dt_requested=cp["dt"])
     return dict(cp, blocks=B, sample_every=ns, power_every=pe, nfreq=nfreq, navg=navg, neq=neq,
-                thermo=thermo)
+                thermo=thermo, period_steps=P, window=w)
 
 
 def bins(scene: dict) -> dict:
@@ -270,8 +299,8 @@ def input_script(scene: dict, p: dict) -> str:
     a(f"# N = {s['system']['particles']}, R = {R}, A = {b['amplitude']}, nu = {b['frequency']} "
       f"({b['waveform']}), c = {s['particle']['restitution']}, c_w = "
       f"{s['wall']['restitution']}, c_b = {b['restitution']}; units d = m = g = 1 (lj)")
-    a(f"# contact time t_c = {p['tc']:.6g} (all contacts), dt = {p['dt']:.6g} = "
-      f"{s['soft']['dt_fraction']} t_c")
+    a(f"# contact time t_c = {p['tc']:.6g} (all contacts), dt = {p['dt']:.6g} "
+      f"(<= {s['soft']['dt_fraction']} t_c: a base period is {p['period_steps']} steps)")
     if p["level"]:
         a(f"# stiffness level {p['level']}: {p['level_file']}")
     a("")
@@ -289,7 +318,7 @@ def input_script(scene: dict, p: dict) -> str:
     a("pair_coeff      * *")
     a(f"neighbor        {s['soft']['skin']} bin")
     a("neigh_modify    delay 0 every 1 check yes")
-    a(f"timestep        {p['dt']:.10g}")
+    a(f"timestep        {p['dt']:.17g}")
     a("")
     if g > 0:
         a(f"fix             grav all gravity {g} vector 0 0 -1")
@@ -515,6 +544,9 @@ def collect(scene: dict, out: Path, p: dict, wall: float, np_: int) -> dict:
         "scene_file": scene.get("_meta", {}).get("file"),
         "overrides": scene.get("_meta", {}).get("overrides", []),
         "time": t,
+        "t_start": p["neq"] * p["dt"],
+        "t_end": (p["neq"] + p["navg"]) * p["dt"],
+        "window": p["window"],
         "counts": {"steps_equilibrate": p["neq"], "steps_average": p["navg"],
                    "samples": int(len(series)), "blocks": p["blocks"]},
         "P_b": Eb / t,

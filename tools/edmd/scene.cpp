@@ -291,6 +291,19 @@ void validate(const Scene &s)
   if (!(s.tc >= 0.0) || !std::isfinite(s.tc)) bad(s, "hard", "tc", s.tc, "must be a time >= 0");
 }
 
+Window Scene::window() const
+{
+  Window w;
+  const double n = average * frequency;    // periods asked for
+  w.blocks = std::min(blocks, std::max(1LL, std::llround(n)));
+  w.periods_per_block = std::max(1LL, std::llround(n / double(w.blocks)));
+  w.block = double(w.periods_per_block) / frequency;
+  w.start_blocks = (long long) std::ceil(equilibrate / w.block - 1e-9);
+  w.start = double(w.start_blocks) * w.block;
+  w.end = double(w.start_blocks + w.blocks) * w.block;
+  return w;
+}
+
 std::string Scene::to_toml() const
 {
   std::ostringstream o;

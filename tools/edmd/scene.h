@@ -15,6 +15,16 @@ struct SceneError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The averaging window, in whole base periods: the energy flows are locked to the base phase, so
+// a window or block that ends mid-period biases beta and aliases the block errors. `blocks`
+// blocks of round(average nu / blocks) periods (at least one; fewer blocks when average nu <
+// blocks), starting at the first block boundary (a multiple of the block length from t = 0) not
+// before equilibrate. The same rule is python/granvib/scene.py: averaging_window().
+struct Window {
+  double start = 0.0, end = 0.0, block = 0.0;
+  long long blocks = 1, periods_per_block = 1, start_blocks = 0;
+};
+
 struct Scene {
   // [system]
   long long particles = 2100;    // N
@@ -50,6 +60,8 @@ struct Scene {
   std::map<std::string, std::string> soft;
 
   std::string source = "<defaults>";    // file name, for messages
+
+  Window window() const;
 
   // serialised resolved scene (TOML), read back by from_toml_string
   std::string to_toml() const;

@@ -103,9 +103,9 @@ def test_input_has_the_model_and_ledger_after_equilibration(scene):
     assert any(ln.split()[:3] == ["neighbor", "0.3", "bin"] for ln in L)
     assert any("chunk/atom bin/cylinder" in ln for ln in L)
     assert sum("ave/chunk" in ln for ln in L) == 2
-    # timestep = dt_fraction * t_c
+    # timestep = dt_fraction * t_c, shortened by at most 1 % to fit a base period
     ts = float(next(ln for ln in L if ln.startswith("timestep")).split()[1])
-    assert math.isclose(ts, 0.02 * 0.02, rel_tol=1e-9)
+    assert ts == p["dt"] and 0.99 * 0.02 * 0.02 <= ts <= 0.02 * 0.02
 
 
 def test_no_chunks_when_maps_are_off_and_skin_follows_scene(scene):
@@ -122,6 +122,37 @@ def test_plan_aligns_blocks(scene):
     assert p["nfreq"] % p["sample_every"] == 0 and p["nfreq"] % p["power_every"] == 0
     assert p["neq"] % p["nfreq"] == 0
     assert abs(p["navg"] * p["dt"] - scene["run"]["average"]) <= p["nfreq"] * p["dt"]
+
+
+@pytest.mark.parametrize("eq, avg, nu, blocks, si", [
+    (100.0, 400.0, 1.13, 10, 0.1), (30.0, 40.0, 1.13, 10, 0.1), (0.0, 5.0, 1.13, 10, 0.1),
+    (2.0, 3.0, 11.3, 4, 0.1), (10.0, 50.0, 0.565, 10, 2.5), (1.0, 0.5, 1.13, 10, 0.1)])
+def test_window_and_blocks_are_whole_base_periods(scene, eq, avg, nu, blocks, si):
+    # the energy flows are phase-locked to the base: every block holds whole periods
+    scene["run"].update(equilibrate=eq, average=avg, blocks=blocks, sample_interval=si)
+    scene["base"]["frequency"] = nu
+    w = sc.averaging_window(scene)
+    kb, T = w["periods_per_block"], 1.0 / nu
+    assert kb >= 1 and 1 <= w["blocks"] <= blocks
+    assert w["block"] == pytest.approx(kb * T, rel=1e-12)
+    assert w["start"] >= eq - 1e-9 and w["start"] - eq < w["block"] + 1e-9
+    assert w["end"] - w["start"] == pytest.approx(w["blocks"] * w["block"], rel=1e-12)
+    assert abs((w["end"] - w["start"]) - avg) <= 0.5 * max(avg, w["blocks"] * T) + T
+    p = soft.plan(scene)
+    P = p["period_steps"]
+    assert P * p["dt"] == pytest.approx(T, rel=1e-12)
+    assert p["dt"] <= p["dt_requested"] * (1 + 1e-12)
+    assert p["nfreq"] == kb * P and p["neq"] * p["dt"] == pytest.approx(w["start"], rel=1e-12)
+    assert p["nfreq"] % p["sample_every"] == 0 and p["nfreq"] % p["power_every"] == 0
+    assert p["navg"] * p["dt"] == pytest.approx(w["end"] - w["start"], rel=1e-12)
+
+
+def test_headline_window():
+    # 100 + 400 at nu = 1.13: 10 blocks of 45 periods from the 3rd block boundary
+    w = sc.averaging_window(sc.validate({}) | {"run": sc.validate({})["run"] | {
+        "equilibrate": 100.0, "average": 400.0}})
+    assert w["periods_per_block"] == 45 and w["blocks"] == 10 and w["start_blocks"] == 3
+    assert w["start"] == pytest.approx(3 * 45 / 1.13) and w["end"] == pytest.approx(13 * 45 / 1.13)
 
 
 def test_level_from_potentials(scene):
@@ -171,7 +202,9 @@ def fake_outputs(scene, out, p):
 def test_collect_writes_the_hard_engine_contract(scene, tmp_path):
     out = tmp_path / "run"
     out.mkdir()
+    scene["base"]["frequency"] = 20.0    # 4 blocks of one base period in average = 0.2
     p = soft.plan(scene)
+    assert p["blocks"] == 4
     fake_outputs(scene, out, p)
     s = soft.collect(scene, out, p, wall=1.5, np_=1)
     for k in ("engine", "scene", "time", "counts", "P_b", "D_pp", "D_pp_par", "D_pp_perp", "D_pw",
