@@ -233,6 +233,35 @@ def is_done(out: Path, p: dict) -> bool:
     return (out / p["name"] / "summary.json").exists()
 
 
+def _incompatible_checkpoint(log: Path) -> bool:
+    try:
+        tail = log.read_text(errors="replace")[-4000:]
+    except OSError:
+        return False
+    return "checkpoint version" in tail and "not supported" in tail
+
+
+def _run_engine(sw: dict, p: dict, out: Path, tmp: Path, resume: bool, append: bool) -> int:
+    tmp.mkdir(parents=True, exist_ok=True)
+    cmd = point_command(sw, p, str(tmp)) + (["--resume"] if resume else [])
+    env = dict(os.environ)
+    from . import repo_root
+    env["PYTHONPATH"] = str(repo_root() / "python") + (
+        os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+    with open(out / (p["name"] + ".log"), "a" if append else "w") as log:
+        log.write(" ".join(shlex.quote(c) for c in cmd) + "\n")
+        log.flush()
+        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env,
+                                start_new_session=True, preexec_fn=die_with_parent)
+        with _LOCK:
+            _ACTIVE.add(proc)
+        try:
+            return proc.wait()
+        finally:
+            with _LOCK:
+                _ACTIVE.discard(proc)
+
+
 def run_point(sw: dict, p: dict, out: Path) -> tuple[str, int, str]:
     final = out / p["name"]
     tmp = out / (p["name"] + ".partial")
@@ -246,24 +275,15 @@ def run_point(sw: dict, p: dict, out: Path) -> tuple[str, int, str]:
         shutil.rmtree(tmp)
     if final.exists():          # a folder without summary.json: an unfinished earlier run
         shutil.rmtree(final)
-    tmp.mkdir(parents=True, exist_ok=True)
-    cmd = point_command(sw, p, str(tmp)) + (["--resume"] if resume else [])
-    env = dict(os.environ)
-    from . import repo_root
-    env["PYTHONPATH"] = str(repo_root() / "python") + (
-        os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
-    with open(out / (p["name"] + ".log"), "a" if resume else "w") as log:
-        log.write(" ".join(shlex.quote(c) for c in cmd) + "\n")
-        log.flush()
-        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env,
-                                start_new_session=True, preexec_fn=die_with_parent)
-        with _LOCK:
-            _ACTIVE.add(proc)
-        try:
-            rc = proc.wait()
-        finally:
-            with _LOCK:
-                _ACTIVE.discard(proc)
+    rc = _run_engine(sw, p, out, tmp, resume, append=resume)
+    if rc != 0 and resume and _incompatible_checkpoint(out / (p["name"] + ".log")):
+        # a checkpoint written by another engine build cannot be continued: start the point over
+        with open(out / (p["name"] + ".log"), "a") as log:
+            log.write("granvib sweep: the checkpoint is from another engine version; "
+                      "restarting the point from t = 0\n")
+        shutil.rmtree(tmp)
+        resume = False
+        rc = _run_engine(sw, p, out, tmp, resume, append=True)
     if rc == 0 and (tmp / "summary.json").exists():
         os.replace(tmp, final)
         return p["name"], 0, "resumed" if resume else "ran"

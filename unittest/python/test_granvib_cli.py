@@ -28,6 +28,9 @@ FAKE_ENGINE = textwrap.dedent('''\
     N = s.get("system", {}).get("particles", 2100)
     if N == 13:
         sys.exit(3)
+    if "--resume" in sys.argv and open(os.path.join(out, "checkpoint.bin"), "rb").read() == b"v1":
+        print(out + "/checkpoint.bin: checkpoint version 1 not supported (expected 3)")
+        sys.exit(1)
     nu = s.get("base", {}).get("frequency", 1.13)
     beta = 0.3 * 700 / N * (1 + 0.1 * nu)
     json.dump({"engine": "hard", "scene": s, "time": 10.0, "P_b": 1.0, "D_pp": beta - 1,
@@ -331,3 +334,17 @@ def test_sweep_resumes_an_interrupted_hard_point_from_its_checkpoint(tmp_path, f
     calls = fake_engine.read_text().split()
     assert len(calls) == 1 and calls[0].endswith("+resume")
     assert (tmp_path / "out" / "p000_particles-700" / "summary.json").exists()
+
+
+def test_sweep_restarts_a_point_whose_checkpoint_is_from_another_engine_version(tmp_path,
+                                                                                fake_engine):
+    swf = write_sweep(tmp_path, '"system.particles" = [700]')
+    part = tmp_path / "out" / "p000_particles-700.partial"
+    part.mkdir(parents=True)
+    (part / "checkpoint.bin").write_bytes(b"v1")
+    (part / "scene.toml").write_text("[system]\nparticles = 700\n")
+    assert cli.main(["sweep", str(swf), "--quiet"]) == 0
+    calls = fake_engine.read_text().split()
+    assert len(calls) == 2 and calls[0].endswith("+resume") and not calls[1].endswith("+resume")
+    assert (tmp_path / "out" / "p000_particles-700" / "summary.json").exists()
+    assert "restarting the point" in (tmp_path / "out" / "p000_particles-700.log").read_text()
