@@ -100,10 +100,6 @@ void Engine::init_common()
   blk_pb_.assign(size_t(s.blocks), 0.0);
   next_sample_ = s.equilibrate;
   reorder_every = 16 * uint64_t(std::max<long long>(s.particles, 64));
-  // the branch-free gather saves mispredictions while the cell lists are in cache (N = 2100,
-  // 21000: -15 - 35 % time per event); at N = 210000 the branchy walk lets the processor run
-  // ahead into the next cells' cache misses and is faster (same candidates in the same order)
-  nobranch_gather_ = s.particles <= 50000;
 }
 
 void Engine::reorder()
@@ -448,21 +444,22 @@ double Engine::predict_cell(int i, int *face) const
     a.iy = q.iy;
     a.iz = q.iz;
   }
-  // x and y faces without branches (the signs of vx, vy are random): the face ahead, its time
-  // or inf when there is none (velocity 0, or the last column / row)
-  auto ahead = [](double p, double v, int ic, int nc, double lo, double w, int f0, int *fa) {
-    const bool up = v > 0.0;
-    const double t = std::max(0.0, (lo + (ic + int(up)) * w - p) / v);
-    const bool ok = up ? ic < nc - 1 : (v < 0.0) & (ic > 0);
-    *fa = f0 + int(up);
-    return ok ? t : kInf;
-  };
-  int fx, fy;
-  const double tx = ahead(a.x, a.vx, a.ix, nx_, x0_, cx_, 0, &fx);
-  const double ty = ahead(a.y, a.vy, a.iy, ny_, y0_, cy_, 2, &fy);
-  double best = tx < kInf ? tx : kInf;
-  int f = tx < kInf ? fx : -1;
-  if (ty < best) best = ty, f = fy;
+  double best = kInf;
+  int f = -1;
+  if (a.vx > 0.0 && a.ix < nx_ - 1) {
+    const double t = std::max(0.0, (x0_ + (a.ix + 1) * cx_ - a.x) / a.vx);
+    if (t < best) best = t, f = 1;
+  } else if (a.vx < 0.0 && a.ix > 0) {
+    const double t = std::max(0.0, (x0_ + a.ix * cx_ - a.x) / a.vx);
+    if (t < best) best = t, f = 0;
+  }
+  if (a.vy > 0.0 && a.iy < ny_ - 1) {
+    const double t = std::max(0.0, (y0_ + (a.iy + 1) * cy_ - a.y) / a.vy);
+    if (t < best) best = t, f = 3;
+  } else if (a.vy < 0.0 && a.iy > 0) {
+    const double t = std::max(0.0, (y0_ + a.iy * cy_ - a.y) / a.vy);
+    if (t < best) best = t, f = 2;
+  }
   {
     const double zl = z0_ + a.iz * cz_, zh = zl + cz_;
     double t = kInf;
@@ -502,25 +499,19 @@ double Engine::predict_cell(int i, int *face) const
 // tau >= (r^2-1)/(-2 b) against the bound); only the survivors get the square root. The result
 // is exactly that of evaluating predict_pair for every candidate in scan order and keeping the
 // first strict minimum: the pair is advanced to max(t_i, t_j), where one of the two moves by
-// exactly 0, which leaves it bit-identical. The particle itself (`self`) is left out.
-inline int Engine::gather_cells(int c0, int m, int n, int self)
+// exactly 0, which leaves it bit-identical. The particle itself is a candidate too: its relative
+// velocity is 0, so b = 0, never approaching (leaving it out in the gather cost more).
+inline int Engine::gather_cells(int c0, int m, int n)
 {
   int32_t *idx = scan_idx_.data();
   for (int c = c0; c < c0 + m; ++c) {
-    // small systems: the first member without a branch (most cells hold 0 or 1 particle):
-    // written always, counted if present (sign masks, so that the compiler does not turn the
-    // selections into branches); the loop runs only for the second and further members
-    int k = head_[c];
-    if (nobranch_gather_) {
-      const int none = k >> 31;    // -1 for an empty cell, else 0
-      idx[n] = k;
-      n += int(k >= 0) & int(k != self);
-      k = next_[k & ~none] | none;
-    }
-    for (; k >= 0; k = next_[k]) {
-      idx[n] = k;
-      n += k != self;
-    }
+    // the first member without a branch (most cells hold 0 or 1 particle): written always,
+    // counted if present (sign masks, so that the compiler does not turn the selections into
+    // branches); the loop runs only for the second and further members
+    const int h = head_[c], none = h >> 31;    // -1 for an empty cell, else 0
+    idx[n] = h;
+    n += 1 + none;
+    for (int k = next_[h & ~none] | none; k >= 0; k = next_[k]) idx[n++] = k;
   }
   return n;
 }
@@ -622,7 +613,7 @@ void Engine::predict(int i)
   const int sy = nx_ + 2, sz = sy * (ny_ + 2), c = p_[i].cell;
   int n = 0;
   for (int dz = -sz; dz <= sz; dz += sz)
-    for (int dy = -sy; dy <= sy; dy += sy) n = gather_cells(c + dz + dy - 1, 3, n, i);
+    for (int dy = -sy; dy <= sy; dy += sy) n = gather_cells(c + dz + dy - 1, 3, n);
   scan_pairs(i, n, &best);
   if (best.type != kPair)
     best = Event{};
@@ -650,10 +641,10 @@ void Engine::predict_after_cross(int i, int face)
   const int off[6] = {-1, 1, -sy, sy, -sz, sz}, c1 = c + off[face];
   if (face < 2) {    // x face: 9 single cells
     for (int dz = -sz; dz <= sz; dz += sz)
-      for (int dy = -sy; dy <= sy; dy += sy) n = gather_cells(c1 + dz + dy, 1, n, i);
+      for (int dy = -sy; dy <= sy; dy += sy) n = gather_cells(c1 + dz + dy, 1, n);
   } else {    // y face: 3 rows along x at dz; z face: 3 rows along x at dy
     const int d = face < 4 ? sz : sy;
-    for (int o = -d; o <= d; o += d) n = gather_cells(c1 + o - 1, 3, n, i);
+    for (int o = -d; o <= d; o += d) n = gather_cells(c1 + o - 1, 3, n);
   }
   scan_pairs(i, n, &best);
   if (best.type != kPair)

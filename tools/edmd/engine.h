@@ -171,7 +171,7 @@ private:
   void predict(int i);
   void predict_after_cross(int i, int face);
   void size_scan();
-  inline int gather_cells(int c0, int m, int n, int self);
+  inline int gather_cells(int c0, int m, int n);
   // padded grid: columns -1 .. nx, rows -1 .. ny, layers -1 .. nz - 1 (the padding is empty, and
   // the top layer nz - 1 is kept empty), so every 27-cell neighbourhood exists
   int cell_of(int ix, int iy, int iz) const
@@ -238,7 +238,6 @@ private:
   int nx_ = 1, ny_ = 1, nz_ = 1;
   double cx_ = 1, cy_ = 1, cz_ = 1, x0_ = 0, y0_ = 0, z0_ = 0;
   std::vector<int32_t> head_, next_, prev_;    // cell lists (head_ over the padded grid)
-  bool nobranch_gather_ = true;                 // see init_common
   std::vector<int32_t> scan_idx_, scan_sel_;    // neighbour scan: candidates, survivors
   std::vector<double> scan_[4];      // neighbour scan survivors: t_ref, b, r^2 - 1, discriminant
   // time & phases
