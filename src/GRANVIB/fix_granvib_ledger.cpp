@@ -246,17 +246,24 @@ void FixGranvibLedger::pp_power_local(double *p) const
 
 /* ---------------------------------------------------------------------- */
 
-void FixGranvibLedger::kinetic(double *k) const
+// this rank's sum_i m_i v_z^2 and m_i (v_x^2 + v_y^2)
+void FixGranvibLedger::kinetic_local(double *loc) const
 {
   double **v = atom->v;
   double *rmass = atom->rmass;
   int *mask = atom->mask;
-  double loc[2] = {0.0, 0.0};
+  loc[0] = loc[1] = 0.0;
   for (int i = 0; i < atom->nlocal; i++)
     if (mask[i] & groupbit) {
       loc[0] += rmass[i] * v[i][2] * v[i][2];
       loc[1] += rmass[i] * (v[i][0] * v[i][0] + v[i][1] * v[i][1]);
     }
+}
+
+void FixGranvibLedger::kinetic(double *k) const
+{
+  double loc[2];
+  kinetic_local(loc);
   MPI_Allreduce(loc, k, 2, MPI_DOUBLE, MPI_SUM, world);
   k[0] *= 0.5 * force->mvv2e;
   k[1] *= 0.5 * force->mvv2e;
@@ -265,25 +272,36 @@ void FixGranvibLedger::kinetic(double *k) const
 /* ---------------------------------------------------------------------- */
 
 // sum_i f_g,i . x_i (gravity along z): Delta Phi = -(G - G0)
-double FixGranvibLedger::gravity_sum() const
+double FixGranvibLedger::gravity_local() const
 {
   double **x = atom->x;
   int *mask = atom->mask;
-  double loc = 0.0, all = 0.0, fg[3];
+  double loc = 0.0, fg[3];
   for (int i = 0; i < atom->nlocal; i++)
     if (mask[i] & groupbit) {
       gravity_force(i, fg);
       loc += fg[2] * x[i][2];
     }
+  return loc;
+}
+
+double FixGranvibLedger::gravity_sum() const
+{
+  double loc = gravity_local(), all = 0.0;
   MPI_Allreduce(&loc, &all, 1, MPI_DOUBLE, MPI_SUM, world);
   return all;
 }
 
 /* ---------------------------------------------------------------------- */
 
+double FixGranvibLedger::elastic_here() const
+{
+  return base->elastic_local() + wall->elastic_local() + power->elastic_local();
+}
+
 double FixGranvibLedger::elastic_all() const
 {
-  double loc = base->elastic_local() + wall->elastic_local() + power->elastic_local();
+  double loc = elastic_here();
   double all = 0.0;
   MPI_Allreduce(&loc, &all, 1, MPI_DOUBLE, MPI_SUM, world);
   return all;
@@ -291,13 +309,14 @@ double FixGranvibLedger::elastic_all() const
 
 /* ---------------------------------------------------------------------- */
 
-void FixGranvibLedger::correction_now(double *c) const
+void FixGranvibLedger::correction_local(double *loc) const
 {
   double **f = atom->f;
   double *rmass = atom->rmass;
   int *mask = atom->mask;
   const double s = force->ftm2v * dt_seg * dt_seg;
-  double loc[2] = {0.0, 0.0}, fg[3];
+  double fg[3];
+  loc[0] = loc[1] = 0.0;
   for (int i = 0; i < atom->nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
     gravity_force(i, fg);
@@ -307,6 +326,12 @@ void FixGranvibLedger::correction_now(double *c) const
     const double fx = f[i][0], fy = f[i][1];
     loc[1] += w * (0.125 * (fx * fx + fy * fy) - 0.25 * (fx * (fx - fg[0]) + fy * (fy - fg[1])));
   }
+}
+
+void FixGranvibLedger::correction_now(double *c) const
+{
+  double loc[2];
+  correction_local(loc);
   MPI_Allreduce(loc, c, 2, MPI_DOUBLE, MPI_SUM, world);
 }
 
@@ -368,14 +393,22 @@ double FixGranvibLedger::compute_vector(int n)
 {
   if (!started) return 0.0;
   if (reduced_step != update->ntimestep) {
-    double loc[4] = {base->energy_local(), wall->energy_local(), epp[0].value(), epp[1].value()};
-    double all[4];
-    MPI_Allreduce(loc, all, 4, MPI_DOUBLE, MPI_SUM, world);
-    double k[2], c[2] = {0.0, 0.0};
-    kinetic(k);
-    if (segment_open) correction_now(c);
+    // one reduction: base, wall and pair work, kinetic energies, end-point terms, gravity,
+    // elastic energy
+    double loc[10] = {base->energy_local(), wall->energy_local(), epp[0].value(), epp[1].value()};
+    kinetic_local(loc + 4);
+    if (segment_open)
+      correction_local(loc + 6);
+    else
+      loc[6] = loc[7] = 0.0;
+    loc[8] = gravity_local();
+    loc[9] = elastic_here();
+    double all[10];
+    MPI_Allreduce(loc, all, 10, MPI_DOUBLE, MPI_SUM, world);
+    const double k[2] = {all[4] * (0.5 * force->mvv2e), all[5] * (0.5 * force->mvv2e)};
+    const double *c = all + 6;
     const double eb = all[0] - eb0, ew = all[1] - ew0;
-    const double dphi = -(gravity_sum() - g0);
+    const double dphi = -(all[8] - g0);
     const double corr_par = corr_closed[0] + (segment_open ? c[0] - c_start[0] : 0.0);
     const double corr_perp = corr_closed[1] + (segment_open ? c[1] - c_start[1] : 0.0);
     double *r = vector_all;
@@ -387,7 +420,7 @@ double FixGranvibLedger::compute_vector(int n)
     r[DPHI] = dphi;
     r[DK_PAR] = k[0] - k0[0];
     r[DK_PERP] = k[1] - k0[1];
-    r[DELASTIC] = elastic_all() - u0;
+    r[DELASTIC] = all[9] - u0;
     r[RES_PAR] = r[DK_PAR] + dphi - eb - all[2] - corr_par;
     r[RES_PERP] = r[DK_PERP] - ew - all[3] - corr_perp;
     r[BETA] = (all[2] != 0.0) ? -all[3] / all[2] : 0.0;

@@ -64,10 +64,15 @@ class FixGranvibLedger : public Fix {
   void resolve(bool strict);
   double elapsed() const;
   void pp_power_local(double *p) const;
+  // global values (one MPI_Allreduce each, for setup, post_run, restart) and their local parts
   void kinetic(double *k) const;
+  void kinetic_local(double *loc) const;
   double gravity_sum() const;
+  double gravity_local() const;
   double elastic_all() const;
+  double elastic_here() const;
   void correction_now(double *c) const;
+  void correction_local(double *loc) const;
   void gravity_force(int i, double *fg) const;
 };
 
