@@ -1,17 +1,28 @@
 #!/usr/bin/python3
 """GRANVIB vs stock LAMMPS on the same settled bed: same atoms, timestep and steps.
 
-  /usr/bin/python3 bench/lammps/run_bench.py [--lmp build/bin/lmp_granvib] [--repeat 3] [--quick]
+  /usr/bin/python3 bench/lammps/run_bench.py [--lmp build/bin/lmp_granvib] [--repeat 5]
+      [--steps-small 10000] [--steps-large 10000] [--ranks 1,2] [--no-control] [--quick]
 
 Stage 1 (in.bench_setup) settles a bed with GRANVIB styles and writes a restart file; stage 2
-(in.bench_run) reads it in each mode, runs nsteps and reports LAMMPS' loop time. Every mode is
-run --repeat times, interleaved; the table shows the minimum. Writes results.md next to this file.
+(in.bench_run) reads it in each mode, runs nsteps and reports LAMMPS' loop time. The modes are
+run --repeat times, interleaved (stock, granvib_off, granvib_on, granvib_pow, then again); the
+table shows the median and the minimum. On 2 ranks it also keeps LAMMPS' own breakdown (Pair,
+Comm, Modify %, CPU use, Nlocal min/max) of the median run.
+
+Control for the MPI speed-up (on unless --no-control): two independent 1-rank stock runs started
+together, interleaved with the rest. 2 T_1 / T_together is the parallelism the machine offered
+at the time (2.0 on two idle cores): a 2-rank run cannot beat it.
+Writes results.md next to this file.
 """
 import argparse
+import datetime
 import os
 import re
 import shutil
+import statistics
 import subprocess
+import sys
 import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -19,61 +30,143 @@ ROOT = os.path.abspath(os.path.join(HERE, "..", ".."))
 MODES = ["stock", "granvib_off", "granvib_on", "granvib_pow"]
 
 
-def lmp(args, exe, np=1, cwd=None):
+def clean_env():
+    """The environment without the OMPI_*/PMIX_* variables an in-process LAMMPS leaves behind
+    (they break a child mpirun)."""
+    return {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_", "PMIX_"))}
+
+
+def command(args, exe, np=1):
     cmd = [exe] + args + ["-log", "none"]
     if np > 1:
         cmd = [shutil.which("mpirun"), "--allow-run-as-root", "--oversubscribe", "-np", str(np)] + cmd
-    p = subprocess.run(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                       universal_newlines=True)
+    return cmd
+
+
+def parse(out):
+    m = re.findall(r"Loop time of ([0-9.eE+-]+) on", out)
+    r = {"loop": float(m[-1])}
+    for sec in ("Pair", "Neigh", "Comm", "Modify"):
+        s = re.findall(rf"^{sec}\s+\|.*\|\s*([0-9.]+)\s*$", out, re.M)
+        if s:
+            r[sec] = float(s[-1])
+    c = re.findall(r"([0-9.]+)% CPU use", out)
+    if c:
+        r["cpu"] = float(c[-1])
+    n = re.findall(r"^Nlocal:\s+([0-9.]+) ave\s+([0-9.]+) max\s+([0-9.]+) min", out, re.M)
+    if n:
+        r["nlocal"] = (int(float(n[-1][2])), int(float(n[-1][1])))
+    return r
+
+
+def lmp(args, exe, np=1, cwd=None):
+    p = subprocess.run(command(args, exe, np), cwd=cwd, stdout=subprocess.PIPE,
+                       stderr=subprocess.STDOUT, universal_newlines=True, env=clean_env())
     if p.returncode != 0:
         raise RuntimeError(p.stdout[-3000:])
-    m = re.findall(r"Loop time of ([0-9.eE+-]+) on", p.stdout)
-    return float(m[-1])
+    return parse(p.stdout)
+
+
+def together(args, exe, cwd):
+    """Two 1-rank runs started at once; their loop times."""
+    ps = [subprocess.Popen(command(args, exe), cwd=cwd, stdout=subprocess.PIPE,
+                           stderr=subprocess.STDOUT, universal_newlines=True, env=clean_env())
+          for _ in range(2)]
+    outs = [p.communicate()[0] for p in ps]
+    for p, o in zip(ps, outs):
+        if p.returncode != 0:
+            raise RuntimeError(o[-3000:])
+    return [parse(o)["loop"] for o in outs]
+
+
+def load():
+    with open("/proc/loadavg") as f:
+        return float(f.read().split()[0])
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--lmp", default=os.path.join(ROOT, "build", "bin", "lmp_granvib"))
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--steps-small", type=int, default=10000, help="steps at N = 2100")
+    ap.add_argument("--steps-large", type=int, default=10000, help="steps at N = 20000")
+    ap.add_argument("--ranks", default="1,2", help="MPI ranks at N = 20000 (comma-separated)")
+    ap.add_argument("--no-control", action="store_true", help="skip the two-process control")
     ap.add_argument("--quick", action="store_true", help="small runs (smoke test)")
     a = ap.parse_args()
     pot = os.path.join(ROOT, "potentials")
     tmp = tempfile.mkdtemp(prefix="granvib_bench_")
-    systems = [("2100", "14.5", 20000, 10000, [1]), ("20000", "30.0", 20000, 2000, [1, 2])]
+    systems = [("2100", "14.5", 20000, a.steps_small, [1]),
+               ("20000", "30.0", 20000, a.steps_large, [int(x) for x in a.ranks.split(",")])]
     if a.quick:
         systems = [("2100", "14.5", 2000, 500, [1]), ("20000", "30.0", 500, 100, [1, 2])]
-    rows = []
+    started = datetime.datetime.utcnow().strftime("%d %b %Y %H:%M UTC")
+    rows, notes, loads = [], [], []
     for n, r, nsettle, nsteps, nps in systems:
         rst = os.path.join(tmp, f"bed{n}.rst")
         lmp(["-in", os.path.join(HERE, "in.bench_setup"), "-var", "N", n, "-var", "R", r,
              "-var", "nsettle", str(nsettle), "-var", "out", rst, "-var", "potdir", pot],
-            a.lmp, np=2, cwd=tmp)
-        for np in nps:
-            best = {m: float("inf") for m in MODES}
-            for _ in range(a.repeat):
+            a.lmp, np=1, cwd=tmp)
+        run = ["-in", os.path.join(HERE, "in.bench_run"), "-var", "R", r, "-var", "nsteps",
+               str(nsteps), "-var", "in", rst, "-var", "potdir", pot]
+        res = {(np, m): [] for np in nps for m in MODES}
+        ctrl = []
+        for _ in range(a.repeat):
+            for np in nps:
                 for m in MODES:
-                    t = lmp(["-in", os.path.join(HERE, "in.bench_run"), "-var", "mode", m,
-                             "-var", "R", r, "-var", "nsteps", str(nsteps), "-var", "in", rst,
-                             "-var", "potdir", pot], a.lmp, np=np, cwd=tmp)
-                    best[m] = min(best[m], t)
-            rows.append((n, np, nsteps, best))
-    lines = ["| N | ranks | steps | stock (s) | granvib off (s) | ratio | granvib on (s) | ratio |"
-             " granvib on + power every step (s) | ratio |",
+                    loads.append(load())
+                    res[(np, m)].append(lmp(run + ["-var", "mode", m], a.lmp, np=np, cwd=tmp))
+            if len(nps) > 1 and not a.no_control:
+                loads.append(load())
+                ctrl.append(max(together(run + ["-var", "mode", "stock"], a.lmp, tmp)))
+        for np in nps:
+            med = {m: statistics.median(x["loop"] for x in res[(np, m)]) for m in MODES}
+            low = {m: min(x["loop"] for x in res[(np, m)]) for m in MODES}
+            rows.append((n, np, nsteps, med, low, res))
+        if ctrl:
+            t1 = statistics.median(x["loop"] for x in res[(1, "stock")])
+            tc = statistics.median(ctrl)
+            notes.append(f"Control, N = {n}: two 1-rank stock runs together take {tc:.3f} s "
+                         f"(median), one alone {t1:.3f} s: the machine offered "
+                         f"{2 * t1 / tc:.2f}x parallelism (2.00 on two idle cores).")
+    cmdline = " ".join(["bench/lammps/run_bench.py"] + sys.argv[1:])
+    lines = [f"{started}, `{cmdline}`, load average "
+             f"(1 min) during the runs {min(loads):.2f} - {max(loads):.2f} "
+             f"(median {statistics.median(loads):.2f}); times: median (minimum) of "
+             f"{a.repeat} interleaved runs, LAMMPS loop time in s; ratio = median / median of "
+             "stock.", "",
+             "| N | ranks | steps | stock | granvib off | ratio | granvib on | ratio |"
+             " granvib on + power every step | ratio |",
              "|---|---|---|---|---|---|---|---|---|---|"]
-    for n, np, nsteps, b in rows:
-        s = b["stock"]
-        lines.append(f"| {n} | {np} | {nsteps} | {s:.3f} | {b['granvib_off']:.3f} | "
-                     f"{b['granvib_off'] / s:.3f} | {b['granvib_on']:.3f} | "
-                     f"{b['granvib_on'] / s:.3f} | {b['granvib_pow']:.3f} | "
-                     f"{b['granvib_pow'] / s:.3f} |")
-    speed = {}
-    for n, np, _, b in rows:
-        speed.setdefault(n, {})[np] = b
-    for n, d in speed.items():
+    for n, np, nsteps, med, low, _ in rows:
+        s = med["stock"]
+        cells = [f"{med[m]:.3f} ({low[m]:.3f})" + ("" if m == "stock" else f" | {med[m] / s:.3f}")
+                 for m in MODES]
+        lines.append(f"| {n} | {np} | {nsteps} | " + " | ".join(cells) + " |")
+    by_n = {}
+    for n, np, _, med, low, res in rows:
+        by_n.setdefault(n, {})[np] = (med, low, res)
+    for n, d in by_n.items():
         if 1 in d and 2 in d:
             lines.append("")
-            lines.append(f"MPI speed-up 1 -> 2 ranks, N = {n}: " + ", ".join(
-                f"{m} {d[1][m] / d[2][m]:.2f}" for m in MODES))
+            lines.append(f"MPI speed-up 1 -> 2 ranks, N = {n} (median / minimum): " + ", ".join(
+                f"{m} {d[1][0][m] / d[2][0][m]:.2f} / {d[1][1][m] / d[2][1][m]:.2f}"
+                for m in MODES))
+            lines.append("")
+            lines.append(f"2 ranks, N = {n}, LAMMPS breakdown of the median run "
+                         "(% of loop time; CPU use; Nlocal min/max):")
+            lines.append("")
+            lines.append("| mode | Pair | Neigh | Comm | Modify | CPU use | Nlocal min/max |")
+            lines.append("|---|---|---|---|---|---|---|")
+            for m in MODES:
+                runs = sorted(d[2][2][(2, m)], key=lambda x: x["loop"])
+                x = runs[len(runs) // 2]
+                lines.append(f"| {m} | {x.get('Pair', 0):.1f} | {x.get('Neigh', 0):.1f} | "
+                             f"{x.get('Comm', 0):.1f} | {x.get('Modify', 0):.1f} | "
+                             f"{x.get('cpu', 0):.0f} % | {x['nlocal'][0]} / {x['nlocal'][1]} |")
+    if notes:
+        lines.append("")
+        lines += notes
     text = "\n".join(lines) + "\n"
     print(text)
     with open(os.path.join(HERE, "results.md"), "w") as f:
