@@ -25,9 +25,9 @@ static constexpr double BIG = 1.0e300;
 /* ---------------------------------------------------------------------- */
 
 FixGranvibContact::FixGranvibContact(LAMMPS *lmp_, int narg, char **arg) :
-    Fix(lmp_, narg, arg), name(std::string("Fix ") + style), ename(""), kn(0.0),
-    restitution(1.0), gamma1(0.0), ncomp(1), nmax(0), ncontact(0), clist(nullptr),
-    cforce(nullptr), power_now(0.0), elastic_now(0.0), reduced_step(-1)
+    Fix(lmp_, narg, arg), name(std::string("Fix ") + style), ename(""), kn(0.0), restitution(1.0),
+    gamma1(0.0), ncomp(1), nmax(0), ncontact(0), clist(nullptr), cforce(nullptr), power_now(0.0),
+    elastic_now(0.0), reduced_step(-1)
 {
   vector_flag = 1;
   global_freq = 1;

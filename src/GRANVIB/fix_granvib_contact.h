@@ -42,12 +42,12 @@ class FixGranvibContact : public Fix {
   std::string name;     // "Fix granvib/base", the start of every message
   const char *ename;    // the restitution's name in messages ("c_b")
   double kn, restitution;
-  double gamma1;        // damping rate of a unit mass (gamma = gamma1 / sqrt(m))
-  int ncomp;            // force components stored per contact
+  double gamma1;    // damping rate of a unit mass (gamma = gamma1 / sqrt(m))
+  int ncomp;        // force components stored per contact
 
   int nmax, ncontact;
-  int *clist;           // local indices of atoms in contact (post_force -> end_of_step)
-  double **cforce;      // their force (ncomp components)
+  int *clist;         // local indices of atoms in contact (post_force -> end_of_step)
+  double **cforce;    // their force (ncomp components)
   double power_now, elastic_now;
   granvib_tally::Trapezoid tally;
 
@@ -62,10 +62,10 @@ class FixGranvibContact : public Fix {
   void grow_contacts();
 
   // the geometry
-  virtual void contact_forces() = 0;       // adds to f; sets clist, cforce, ncontact, elastic_now
-  virtual double local_power() const = 0;  // sum over contacts of cforce . v
-  virtual void init_geometry() {}          // init(): checks before the atom radius check
-  virtual void init_sizes() {}             // init(): checks before the timestep check
+  virtual void contact_forces() = 0;         // adds to f; sets clist, cforce, ncontact, elastic_now
+  virtual double local_power() const = 0;    // sum over contacts of cforce . v
+  virtual void init_geometry() {}            // init(): checks before the atom radius check
+  virtual void init_sizes() {}               // init(): checks before the timestep check
   // the global vector from the sums over ranks of (work, contacts)
   virtual void vector_values(const double *sum, double *out);
   // restart: values stored before the work (returns how many)
