@@ -32,7 +32,7 @@ struct Driver {
   std::string out;
   Clock::time_point t0, last_progress, last_ckpt;
   double ckpt_interval = 0;
-  uint64_t ev0 = 0, coll0 = 0;
+  uint64_t ev0 = 0;
   double sim0 = 0;
   bool ckpt_failed = false;
 };
@@ -184,7 +184,6 @@ int main(int argc, char **argv)
   d.t0 = d.last_progress = d.last_ckpt = Clock::now();
   d.ckpt_interval = engine->scene().checkpoint_interval;
   d.ev0 = engine->events();
-  d.coll0 = engine->collisions();
   d.sim0 = engine->now();
   engine->poll = poll;
   engine->poll_ctx = &d;
@@ -212,8 +211,11 @@ int main(int argc, char **argv)
     std::fprintf(stderr, "granvib-edmd: error: %s\n", ex.what());
     return 1;
   }
-  const double wall = seconds(d.t0, Clock::now());
-  const uint64_t events = e.events() - d.ev0, colls = e.collisions() - d.coll0;
+  // whole-run figures: every segment of a resumed run and every stretch between periodic
+  // checkpoints (checkpoint() moves the elapsed time into wall_before); the engine's event and
+  // collision counters are totals since t = 0 (checkpointed)
+  const double wall = e.wall_before + seconds(d.t0, Clock::now());
+  const uint64_t events = e.events(), colls = e.collisions();
   try {
     // summary.json marks a finished run: it is written last, after the profiles
     write_atomic(out + "/profiles_rz.csv", e.profiles_rz_csv());
