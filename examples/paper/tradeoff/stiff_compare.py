@@ -51,7 +51,8 @@ def main(dirs):
             beta, err, B, tb = period_blocks(s / "ledger.dat", nu)
             diff = beta / h["beta"] - 1
             sig = (beta - h["beta"]) / math.hypot(err, h["beta_err"])
-            led = np.loadtxt(s / "ledger.dat", max_rows=1)
+            first = next(ln for ln in open(s / "ledger.dat") if not ln.startswith("#"))
+            led = [float(x) for x in first.split()]
             pf = j["performance"]
             print(f"| {j['scene']['system']['particles']} | t_c = {j['soft']['tc']:g} | "
                   f"[{led[0] * j['soft']['dt']:.2f}, {led[0] * j['soft']['dt'] + j['time']:.2f}] | "
