@@ -94,11 +94,12 @@ void Engine::init_common()
   for (auto &v : bin_v2_) v.assign(nb, 0.0);
   bin_dpar_.assign(nb, 0.0);
   bin_dperp_.assign(nb, 0.0);
-  blk_par_.assign(size_t(s.blocks), 0.0);
-  blk_perp_.assign(size_t(s.blocks), 0.0);
-  blk_pw_.assign(size_t(s.blocks), 0.0);
-  blk_pb_.assign(size_t(s.blocks), 0.0);
-  next_sample_ = s.equilibrate;
+  win_ = s.window();
+  blk_par_.assign(size_t(win_.blocks), 0.0);
+  blk_perp_.assign(size_t(win_.blocks), 0.0);
+  blk_pw_.assign(size_t(win_.blocks), 0.0);
+  blk_pb_.assign(size_t(win_.blocks), 0.0);
+  next_sample_ = win_.start;
   reorder_every = 16 * uint64_t(std::max<long long>(s.particles, 64));
 }
 
@@ -956,7 +957,7 @@ void Engine::apply_pair(int i, int j, double t)
     if (ok) {
       led_.pp_par.add(de.par);
       led_.pp_perp.add(de.perp);
-      const int k = block_of(t, scene_.equilibrate, scene_.average, int(blk_par_.size()));
+      const int k = block_of(t, win_.start, win_.end - win_.start, int(blk_par_.size()));
       blk_par_[k] += de.par;
       blk_perp_[k] += de.perp;
       if (attribute_particles_) {    // as LAMMPS' per-atom power: half at each centre
@@ -991,7 +992,7 @@ void Engine::apply_wall(int i, double t)
   if (started_ && !ended_) {
     ++led_.n_wall;
     led_.pw.add(de);
-    blk_pw_[block_of(t, scene_.equilibrate, scene_.average, int(blk_pw_.size()))] += de;
+    blk_pw_[block_of(t, win_.start, win_.end - win_.start, int(blk_pw_.size()))] += de;
   }
   if (on_collision) on_collision(on_collision_ctx, kWall, i, -1, t);
 }
@@ -1013,7 +1014,7 @@ void Engine::apply_base(int i, double t, double vb)
     ++led_.n_base;
     led_.pb.add(de);
     led_.base_impulse.add(a.vz - vz0);
-    blk_pb_[block_of(t, scene_.equilibrate, scene_.average, int(blk_pb_.size()))] += de;
+    blk_pb_[block_of(t, win_.start, win_.end - win_.start, int(blk_pb_.size()))] += de;
   }
   if (on_collision) on_collision(on_collision_ctx, kBase, i, -1, t);
 }
@@ -1042,7 +1043,7 @@ void Engine::apply_cell(int i, int face)
 // ------------------------------------------------------------------------------------------
 double Engine::next_global() const
 {
-  if (!started_) return scene_.equilibrate;
+  if (!started_) return win_.start;
   if (ended_) return kInf;
   return next_sample_ < t_end() ? next_sample_ : t_end();
 }
@@ -1057,7 +1058,7 @@ void Engine::handle_global(double t)
   }
   if (next_sample_ < t_end()) {
     sample(t);
-    next_sample_ = scene_.equilibrate + double(nsamples_) * scene_.sample_interval;
+    next_sample_ = win_.start + double(nsamples_) * scene_.sample_interval;
     return;
   }
   e_end_ = energies_at(t);
@@ -1185,7 +1186,7 @@ static void block_ratio(const std::vector<double> &num, const std::vector<double
 Results Engine::results() const
 {
   Results R;
-  const double T = ended_ ? scene_.average : std::max(0.0, now_ - scene_.equilibrate);
+  const double T = ended_ ? win_.end - win_.start : std::max(0.0, now_ - win_.start);
   R.time = T;
   R.n_pp = led_.n_pp;
   R.n_wall = led_.n_wall;
@@ -1249,8 +1250,8 @@ std::string Engine::summary_json(double wall_seconds, uint64_t events, uint64_t 
   const uint64_t coll = R.n_pp + R.n_wall + R.n_base;
   std::ostringstream o;
   o << "{\n  \"engine\": \"hard\",\n  \"version\": 1,\n  \"scene\": " << scene_.to_json()
-    << ",\n  \"time\": " << num(R.time) << ",\n  \"t_start\": " << num(scene_.equilibrate)
-    << ",\n  \"t_end\": " << num(t_end()) << ",\n  \"finished\": " << (ended_ ? "true" : "false")
+    << ",\n  \"time\": " << num(R.time) << ",\n  \"t_start\": " << num(win_.start)
+    << ",\n  \"t_end\": " << num(t_end()) << ",\n  \"window\": {\"start\": " << num(win_.start) << ", \"end\": " << num(win_.end) << ", \"block\": " << num(win_.block) << ", \"blocks\": " << win_.blocks << ", \"periods_per_block\": " << win_.periods_per_block << ", \"period\": " << num(1.0 / scene_.frequency) << "}" << ",\n  \"finished\": " << (ended_ ? "true" : "false")
     << ",\n  \"counts\": {\"pp\": " << R.n_pp << ", \"wall\": " << R.n_wall
     << ", \"base\": " << R.n_base << ", \"cell\": " << R.n_cell << ", \"stale\": " << R.n_stale
     << ", \"total\": " << (coll + R.n_cell) << "},\n  \"P_b\": " << num(R.P_b)

@@ -102,7 +102,10 @@ public:
 
   const Scene &scene() const { return scene_; }
   double now() const { return now_; }
-  double t_end() const { return scene_.equilibrate + scene_.average; }
+  // averaging window [t_start, t_end): whole base periods (Scene::window)
+  double t_start() const { return win_.start; }
+  double t_end() const { return win_.end; }
+  const Window &window() const { return win_; }
   bool finished() const { return ended_; }
   uint64_t events() const { return events_; }
   uint64_t collisions() const { return collisions_; }
@@ -202,6 +205,7 @@ private:
   double restitution_tc(int i, int j, double c, double t) const;
 
   Scene scene_;
+  Window win_;    // scene_.window(), fixed at construction
   BaseMotion base_;
   bool sine_ = false;
   double g_ = 1.0, rw_ = 0.0, c_ = 1.0, cw_ = 1.0, cb_ = 1.0, tc_ = 0.0;

@@ -77,9 +77,39 @@ TEST(Physics, LedgerBalancesAtRoundOffAndBetaInRange)
   EXPECT_NEAR(r.beta, r.beta_wall, 4 * std::hypot(r.beta_err, r.beta_wall_err) + 0.01);
   EXPECT_GT(r.beta_err, 0.0);
   EXPECT_GT(r.n_pp, 10000u);
-  EXPECT_EQ(r.samples, 400u);
+  // uniform samples over the whole-period window [start, end)
+  const Window w = small_scene().window();
+  EXPECT_EQ(r.samples, uint64_t(std::ceil((w.end - w.start) / 0.1 - 1e-9)));
+  EXPECT_NEAR(r.time, w.end - w.start, 1e-12);
   // D(z) integrates to D_pp (collisions within zmax)
   EXPECT_GT(r.T[2], r.T[0]);    // anisotropy: T_z > T_x
+}
+
+// The averaging window is whole base periods, as python/granvib/scene.py averaging_window()
+TEST(Physics, AveragingWindowIsWholeBasePeriods)
+{
+  Scene s;    // headline: 100 + 400 at nu = 1.13, 10 blocks
+  s.equilibrate = 100.0;
+  s.average = 400.0;
+  Window w = s.window();
+  EXPECT_EQ(w.blocks, 10);
+  EXPECT_EQ(w.periods_per_block, 45);    // round(452 / 10)
+  EXPECT_EQ(w.start_blocks, 3);          // 3 * 45 / 1.13 = 119.47 >= 100
+  EXPECT_NEAR(w.start, 135.0 / 1.13, 1e-12);
+  EXPECT_NEAR(w.end, 585.0 / 1.13, 1e-12);
+  s.average = 5.0;    // 5.65 periods < 10 blocks: 6 blocks of one period
+  s.equilibrate = 0.0;
+  w = s.window();
+  EXPECT_EQ(w.blocks, 6);
+  EXPECT_EQ(w.periods_per_block, 1);
+  EXPECT_EQ(w.start, 0.0);
+  // engine: blocks, samples and the reported window follow it
+  Scene t = small_scene();
+  Engine e(t);
+  ASSERT_TRUE(e.run_until(kInf));
+  EXPECT_DOUBLE_EQ(e.t_start(), t.window().start);
+  EXPECT_DOUBLE_EQ(e.t_end(), t.window().end);
+  EXPECT_NE(e.summary_json(1.0, 1, 1).find("\"periods_per_block\": 6"), std::string::npos);
 }
 
 TEST(Physics, CollapseStopsRunWithoutTC)
@@ -171,6 +201,6 @@ TEST(Physics, NoOverlapsDuringDrivenRuns)
       ++checks;
     }
     EXPECT_GT(checks, 30);
-    EXPECT_GT(e.ledger().n_base, 100u) << wave;
+    EXPECT_GT(e.ledger().n_base, 50u) << wave;    // averaging from t = 24.3 (whole periods)
   }
 }
