@@ -324,27 +324,25 @@ def test_compare_zmin_and_slab_integrals(tmp_path):
     assert "(-10.0 %)" in text.replace("+-", "")
 
 
-def test_sweep_resumes_an_interrupted_hard_point_from_its_checkpoint(tmp_path, fake_engine):
+def interrupted_point(tmp_path, fake_engine, checkpoint: bytes) -> list[str]:
+    """A one-point sweep whose point was interrupted with `checkpoint`; run it, return the calls."""
     swf = write_sweep(tmp_path, '"system.particles" = [700]')
     part = tmp_path / "out" / "p000_particles-700.partial"
     part.mkdir(parents=True)
-    (part / "checkpoint.bin").write_bytes(b"x")
+    (part / "checkpoint.bin").write_bytes(checkpoint)
     (part / "scene.toml").write_text("[system]\nparticles = 700\n")
     assert cli.main(["sweep", str(swf), "--quiet"]) == 0
-    calls = fake_engine.read_text().split()
-    assert len(calls) == 1 and calls[0].endswith("+resume")
     assert (tmp_path / "out" / "p000_particles-700" / "summary.json").exists()
+    return fake_engine.read_text().split()
+
+
+def test_sweep_resumes_an_interrupted_hard_point_from_its_checkpoint(tmp_path, fake_engine):
+    calls = interrupted_point(tmp_path, fake_engine, b"x")
+    assert len(calls) == 1 and calls[0].endswith("+resume")
 
 
 def test_sweep_restarts_a_point_whose_checkpoint_is_from_another_engine_version(tmp_path,
                                                                                 fake_engine):
-    swf = write_sweep(tmp_path, '"system.particles" = [700]')
-    part = tmp_path / "out" / "p000_particles-700.partial"
-    part.mkdir(parents=True)
-    (part / "checkpoint.bin").write_bytes(b"v1")
-    (part / "scene.toml").write_text("[system]\nparticles = 700\n")
-    assert cli.main(["sweep", str(swf), "--quiet"]) == 0
-    calls = fake_engine.read_text().split()
+    calls = interrupted_point(tmp_path, fake_engine, b"v1")
     assert len(calls) == 2 and calls[0].endswith("+resume") and not calls[1].endswith("+resume")
-    assert (tmp_path / "out" / "p000_particles-700" / "summary.json").exists()
     assert "restarting the point" in (tmp_path / "out" / "p000_particles-700.log").read_text()
