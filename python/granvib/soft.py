@@ -241,10 +241,9 @@ def plan(scene: dict) -> dict:
     The averaging window is the hard engine's (sc.averaging_window: blocks of whole base
     periods). The timestep is shortened (by at most 1 %) so that a base period is exactly P
     steps, P a multiple of the power cadence pe; the sample cadence is the divisor of the block
-    length closest to [run] sample_interval (the first P, from the largest, whose block has one
-    within 10 %). Blocks, samples and map outputs then
-    fall on whole periods, and LAMMPS' fixes, which output on multiples of their Nfreq, line up
-    with the window.
+    length closest to [run] sample_interval (trying at most 50 P, from the longest timestep, for
+    one within 10 %). Blocks, samples and map outputs then fall on whole periods, and LAMMPS'
+    fixes, which output on multiples of their Nfreq, line up with the window.
     """
     cp = contact_parameters(scene)
     w = sc.averaging_window(scene)
@@ -252,7 +251,7 @@ def plan(scene: dict) -> dict:
     pe = scene["soft"]["power_every"] or max(1, round(0.1 * cp["tc"] / cp["dt"]))
     c0 = math.ceil(T / cp["dt"] / pe)
     best = None
-    for c in range(c0, max(c0 + 1, math.floor(1.01 * c0) + 1)):
+    for c in range(c0, max(c0 + 1, min(c0 + 50, math.floor(1.01 * c0) + 1))):
         P = pe * c                            # steps per base period (dt shortened, never longer)
         nfreq = kb * P
         target = scene["run"]["sample_interval"] / (T / P)
