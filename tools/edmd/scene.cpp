@@ -165,12 +165,55 @@ void apply_table(Scene &s, const toml::value &root, const std::string &file)
   throw SceneError(where(s.source, sec, key) + " = " + fmt(v) + ": " + why);
 }
 
+// Offset of the first byte where `t` is not valid UTF-8 (overlong forms, surrogates and code
+// points above U+10FFFF included), or npos. TOML documents must be UTF-8, and toml11 3.7 reads
+// out of bounds when it reports invalid UTF-8 inside a literal string (found by the fuzzer:
+// fuzz/regressions/invalid_utf8_in_literal_string.toml), so the scene is checked before parsing.
+size_t invalid_utf8(const std::string &t)
+{
+  const auto *u = reinterpret_cast<const unsigned char *>(t.data());
+  const size_t n = t.size();
+  for (size_t i = 0; i < n;) {
+    const unsigned c = u[i];
+    size_t len = 1;
+    unsigned lo = 0x80, hi = 0xBF;    // allowed range of the second byte
+    if (c < 0x80) {
+      ++i;
+      continue;
+    } else if (c >= 0xC2 && c <= 0xDF) {
+      len = 2;
+    } else if (c >= 0xE0 && c <= 0xEF) {
+      len = 3;
+      if (c == 0xE0) lo = 0xA0;
+      if (c == 0xED) hi = 0x9F;
+    } else if (c >= 0xF0 && c <= 0xF4) {
+      len = 4;
+      if (c == 0xF0) lo = 0x90;
+      if (c == 0xF4) hi = 0x8F;
+    } else {
+      return i;
+    }
+    if (i + len > n || u[i + 1] < lo || u[i + 1] > hi) return i;
+    for (size_t k = 2; k < len; ++k)
+      if (u[i + k] < 0x80 || u[i + k] > 0xBF) return i;
+    i += len;
+  }
+  return std::string::npos;
+}
+
 }    // namespace
 
 Scene parse_scene(const std::string &text, const std::string &name)
 {
   Scene s;
   s.source = name;
+  if (const size_t bad = invalid_utf8(text); bad != std::string::npos) {
+    const auto line = 1 + std::count(text.begin(), text.begin() + long(bad), '\n');
+    char hex[8];
+    std::snprintf(hex, sizeof hex, "0x%02x", unsigned((unsigned char) text[bad]));
+    throw SceneError(name + ": line " + std::to_string(line) + ": not valid UTF-8 (byte " +
+                     hex + " at offset " + std::to_string(bad) + "); a scene file is UTF-8 TOML");
+  }
   std::istringstream is(text);
   toml::value root;
   try {

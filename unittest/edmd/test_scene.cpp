@@ -128,6 +128,27 @@ TEST(Scene, OverridesUseTheSameValidation)
   EXPECT_NE(err("system.radius=0.2").find("[system] radius"), std::string::npos);
 }
 
+// toml11 3.7 reads out of bounds reporting invalid UTF-8 in a literal string (fuzzer find):
+// the scene is checked first, with a message naming the file, line and byte
+TEST(Scene, InvalidUtf8IsASceneErrorBeforeTomlParses)
+{
+  const std::string bad = "[system]\nparticles = 100\n'\xdb' = 1\n";
+  try {
+    parse_scene(bad, "bad.toml");
+    FAIL() << "no error";
+  } catch (const SceneError &e) {
+    EXPECT_NE(std::string(e.what()).find("bad.toml: line 3: not valid UTF-8 (byte 0xdb"),
+              std::string::npos)
+        << e.what();
+  }
+  // valid multi-byte UTF-8 (a comment with a Greek beta and an emoji) still parses
+  EXPECT_NO_THROW(
+      parse_scene("# \xce\xb2 \xf0\x9f\x99\x82\n[system]\nparticles = 100\n", "ok.toml"));
+  // overlong, surrogate and > U+10FFFF forms are rejected
+  for (const char *s : {"# \xc0\xaf\n", "# \xed\xa0\x80\n", "# \xf4\x90\x80\x80\n", "# \xe2\x82\n"})
+    EXPECT_THROW(parse_scene(s, "x.toml"), SceneError) << s;
+}
+
 TEST(Scene, SoftStringsAreEscapedInTheDump)
 {
   const Scene s = parse_scene("[soft]\nlevel = \"a\\\"b\\\\c\\td\"\ntc = inf\n", "q.toml");
