@@ -211,8 +211,9 @@ Scene parse_scene(const std::string &text, const std::string &name)
     const auto line = 1 + std::count(text.begin(), text.begin() + long(bad), '\n');
     char hex[8];
     std::snprintf(hex, sizeof hex, "0x%02x", unsigned((unsigned char) text[bad]));
-    throw SceneError(name + ": line " + std::to_string(line) + ": not valid UTF-8 (byte " +
-                     hex + " at offset " + std::to_string(bad) + "); a scene file is UTF-8 TOML");
+    throw SceneError(name + ": TOML syntax error: line " + std::to_string(line) +
+                     ": not valid UTF-8 (byte " + hex + " at offset " + std::to_string(bad) +
+                     "); a scene file is UTF-8 TOML");
   }
   std::istringstream is(text);
   toml::value root;

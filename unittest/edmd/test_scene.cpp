@@ -137,7 +137,7 @@ TEST(Scene, InvalidUtf8IsASceneErrorBeforeTomlParses)
     parse_scene(bad, "bad.toml");
     FAIL() << "no error";
   } catch (const SceneError &e) {
-    EXPECT_NE(std::string(e.what()).find("bad.toml: line 3: not valid UTF-8 (byte 0xdb"),
+    EXPECT_NE(std::string(e.what()).find("bad.toml: TOML syntax error: line 3: not valid UTF-8 (byte 0xdb"),
               std::string::npos)
         << e.what();
   }
