@@ -137,9 +137,10 @@ TEST(Scene, InvalidUtf8IsASceneErrorBeforeTomlParses)
     parse_scene(bad, "bad.toml");
     FAIL() << "no error";
   } catch (const SceneError &e) {
-    EXPECT_NE(std::string(e.what()).find("bad.toml: TOML syntax error: line 3: not valid UTF-8 (byte 0xdb"),
+    const std::string m = e.what();
+    EXPECT_NE(m.find("bad.toml: TOML syntax error: line 3: not valid UTF-8 (byte 0xdb"),
               std::string::npos)
-        << e.what();
+        << m;
   }
   // valid multi-byte UTF-8 (a comment with a Greek beta and an emoji) still parses
   EXPECT_NO_THROW(
