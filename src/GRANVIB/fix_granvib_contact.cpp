@@ -186,11 +186,7 @@ void FixGranvibContact::write_restart(FILE *fp)
   double list[4];
   int n = pack_restart_head(list);
   list[n++] = all;
-  if (comm->me == 0) {
-    int size = n * sizeof(double);
-    fwrite(&size, sizeof(int), 1, fp);
-    fwrite(list, sizeof(double), n, fp);
-  }
+  granvib_tally::write_restart_record(fp, list, n, comm->me);
 }
 
 /* ---------------------------------------------------------------------- */

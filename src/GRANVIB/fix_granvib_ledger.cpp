@@ -454,11 +454,7 @@ void FixGranvibLedger::write_restart(FILE *fp)
   list[n++] = corr_closed[1] + (segment_open ? c[1] - c_start[1] : 0.0);
   list[n++] = all[0];
   list[n++] = all[1];
-  if (comm->me == 0) {
-    int size = n * sizeof(double);
-    fwrite(&size, sizeof(int), 1, fp);
-    fwrite(list, sizeof(double), n, fp);
-  }
+  granvib_tally::write_restart_record(fp, list, n, comm->me);
 }
 
 /* ---------------------------------------------------------------------- */

@@ -15,6 +15,8 @@
 #ifndef LMP_GRANVIB_TALLY_H
 #define LMP_GRANVIB_TALLY_H
 
+#include <cstdio>
+
 namespace LAMMPS_NS {
 namespace granvib_tally {
 
@@ -53,6 +55,16 @@ namespace granvib_tally {
       open = false;
     }
   };
+
+  // A fix's global restart record as LAMMPS reads it back (Modify::read_restart): the size in
+  // bytes, then n doubles; written by rank 0 only, the values already summed over ranks.
+  inline void write_restart_record(FILE *fp, const double *list, int n, int me)
+  {
+    if (me != 0) return;
+    const int size = n * (int) sizeof(double);
+    fwrite(&size, sizeof(int), 1, fp);
+    fwrite(list, sizeof(double), n, fp);
+  }
 
 }    // namespace granvib_tally
 }    // namespace LAMMPS_NS
