@@ -2,7 +2,7 @@
 """GRANVIB vs stock LAMMPS on the same settled bed: same atoms, timestep and steps.
 
   /usr/bin/python3 bench/lammps/run_bench.py [--lmp build/bin/lmp_granvib] [--repeat 5]
-      [--steps-small 10000] [--steps-large 10000] [--ranks 1,2] [--no-control] [--quick]
+      [--steps-small 10000] [--steps-large 10000] [--ranks 1,2,2:nocma] [--no-control] [--quick]
 
 Stage 1 (in.bench_setup) settles a bed with GRANVIB styles and writes a restart file; stage 2
 (in.bench_run) reads it in each mode, runs nsteps and reports LAMMPS' loop time. The modes are
@@ -27,7 +27,12 @@ import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.abspath(os.path.join(HERE, "..", ".."))
-MODES = ["stock", "granvib_off", "granvib_on", "granvib_pow"]
+ALL_MODES = ["stock", "granvib_off", "granvib_on", "granvib_pow"]
+MODES = list(ALL_MODES)
+
+
+LABELS = {"stock": "stock", "granvib_off": "granvib off", "granvib_on": "granvib on",
+          "granvib_pow": "granvib on + power every step"}
 
 
 def clean_env():
@@ -36,10 +41,19 @@ def clean_env():
     return {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_", "PMIX_"))}
 
 
-def command(args, exe, np=1):
+# Open MPI's shared-memory transport copies messages above its eager limit (4 KB) with one
+# process_vm_readv system call (CMA "single copy"); on this VM that costs more than it saves: the
+# ghost exchange of N = 20000 (~500 atoms, 36 KB per message) spends 20 % of the 2-rank loop in
+# Comm with it and 11 % without. The "nocma" variant switches it off for the run (the same as
+# exporting OMPI_MCA_btl_vader_single_copy_mechanism=none).
+MPI_VARIANTS = {"default": [], "nocma": ["--mca", "btl_vader_single_copy_mechanism", "none"]}
+
+
+def command(args, exe, np=1, mpi="default"):
     cmd = [exe] + args + ["-log", "none"]
     if np > 1:
-        cmd = [shutil.which("mpirun"), "--allow-run-as-root", "--oversubscribe", "-np", str(np)] + cmd
+        cmd = ([shutil.which("mpirun"), "--allow-run-as-root", "--oversubscribe", "-np", str(np)]
+               + MPI_VARIANTS[mpi] + cmd)
     return cmd
 
 
@@ -59,8 +73,8 @@ def parse(out):
     return r
 
 
-def lmp(args, exe, np=1, cwd=None):
-    p = subprocess.run(command(args, exe, np), cwd=cwd, stdout=subprocess.PIPE,
+def lmp(args, exe, np=1, cwd=None, mpi="default"):
+    p = subprocess.run(command(args, exe, np, mpi), cwd=cwd, stdout=subprocess.PIPE,
                        stderr=subprocess.STDOUT, universal_newlines=True, env=clean_env())
     if p.returncode != 0:
         raise RuntimeError(p.stdout[-3000:])
@@ -90,41 +104,61 @@ def main():
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--steps-small", type=int, default=10000, help="steps at N = 2100")
     ap.add_argument("--steps-large", type=int, default=10000, help="steps at N = 20000")
-    ap.add_argument("--ranks", default="1,2", help="MPI ranks at N = 20000 (comma-separated)")
+    ap.add_argument("--ranks", default="1,2,2:nocma",
+                    help="MPI runs at N = 20000 (comma-separated ranks[:variant]; variants: "
+                    + ", ".join(MPI_VARIANTS) + ")")
+    ap.add_argument("--modes", default=",".join(ALL_MODES),
+                    help="modes to run (comma-separated, stock first for the ratios)")
+    ap.add_argument("--sizes", default="2100,20000", help="systems to run (2100, 20000)")
     ap.add_argument("--no-control", action="store_true", help="skip the two-process control")
     ap.add_argument("--quick", action="store_true", help="small runs (smoke test)")
     a = ap.parse_args()
+    global MODES
+    MODES = [m.strip() for m in a.modes.split(",")]
+    if "stock" not in MODES or any(m not in ALL_MODES for m in MODES):
+        ap.error("--modes: a comma-separated subset of " + ", ".join(ALL_MODES)
+                 + " that includes stock")
     pot = os.path.join(ROOT, "potentials")
     tmp = tempfile.mkdtemp(prefix="granvib_bench_")
-    systems = [("2100", "14.5", 20000, a.steps_small, [1]),
-               ("20000", "30.0", 20000, a.steps_large, [int(x) for x in a.ranks.split(",")])]
+    configs = [x.strip() for x in a.ranks.split(",")]
+    for c in configs:
+        np_, _, v = c.partition(":")
+        if not np_.isdigit() or (v and v not in MPI_VARIANTS):
+            ap.error(f"--ranks: {c!r} is not RANKS[:VARIANT] with a variant in "
+                     + ", ".join(MPI_VARIANTS))
+    systems = [("2100", "14.5", 20000, a.steps_small, ["1"]),
+               ("20000", "30.0", 20000, a.steps_large, configs)]
     if a.quick:
-        systems = [("2100", "14.5", 2000, 500, [1]), ("20000", "30.0", 500, 100, [1, 2])]
+        systems = [("2100", "14.5", 2000, 500, ["1"]),
+                   ("20000", "30.0", 500, 100, ["1", "2", "2:nocma"])]
+    systems = [x for x in systems if x[0] in a.sizes.split(",")]
     started = datetime.datetime.utcnow().strftime("%d %b %Y %H:%M UTC")
     rows, notes, loads = [], [], []
-    for n, r, nsettle, nsteps, nps in systems:
+    for n, r, nsettle, nsteps, cfgs in systems:
         rst = os.path.join(tmp, f"bed{n}.rst")
         lmp(["-in", os.path.join(HERE, "in.bench_setup"), "-var", "N", n, "-var", "R", r,
              "-var", "nsettle", str(nsettle), "-var", "out", rst, "-var", "potdir", pot],
             a.lmp, np=1, cwd=tmp)
         run = ["-in", os.path.join(HERE, "in.bench_run"), "-var", "R", r, "-var", "nsteps",
                str(nsteps), "-var", "in", rst, "-var", "potdir", pot]
-        res = {(np, m): [] for np in nps for m in MODES}
+        res = {(c, m): [] for c in cfgs for m in MODES}
         ctrl = []
         for _ in range(a.repeat):
-            for np in nps:
+            for c in cfgs:
+                np_, _, v = c.partition(":")
                 for m in MODES:
                     loads.append(load())
-                    res[(np, m)].append(lmp(run + ["-var", "mode", m], a.lmp, np=np, cwd=tmp))
-            if len(nps) > 1 and not a.no_control:
+                    res[(c, m)].append(lmp(run + ["-var", "mode", m], a.lmp, np=int(np_),
+                                           cwd=tmp, mpi=v or "default"))
+            if len(cfgs) > 1 and not a.no_control:
                 loads.append(load())
                 ctrl.append(max(together(run + ["-var", "mode", "stock"], a.lmp, tmp)))
-        for np in nps:
-            med = {m: statistics.median(x["loop"] for x in res[(np, m)]) for m in MODES}
-            low = {m: min(x["loop"] for x in res[(np, m)]) for m in MODES}
-            rows.append((n, np, nsteps, med, low, res))
-        if ctrl:
-            t1 = statistics.median(x["loop"] for x in res[(1, "stock")])
+        for c in cfgs:
+            med = {m: statistics.median(x["loop"] for x in res[(c, m)]) for m in MODES}
+            low = {m: min(x["loop"] for x in res[(c, m)]) for m in MODES}
+            rows.append((n, c, nsteps, med, low, res))
+        if ctrl and "1" in cfgs:
+            t1 = statistics.median(x["loop"] for x in res[("1", "stock")])
             tc = statistics.median(ctrl)
             notes.append(f"Control, N = {n}: two 1-rank stock runs together take {tc:.3f} s "
                          f"(median), one alone {t1:.3f} s: the machine offered "
@@ -134,32 +168,43 @@ def main():
              f"(1 min) during the runs {min(loads):.2f} - {max(loads):.2f} "
              f"(median {statistics.median(loads):.2f}); times: median (minimum) of "
              f"{a.repeat} interleaved runs, LAMMPS loop time in s; ratio = median / median of "
-             "stock.", "",
-             "| N | ranks | steps | stock | granvib off | ratio | granvib on | ratio |"
-             " granvib on + power every step | ratio |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
-    for n, np, nsteps, med, low, _ in rows:
+             "stock. Ranks `2:nocma`: Open MPI's CMA single-copy transport off "
+             "(`--mca btl_vader_single_copy_mechanism none`).", "",
+             "| N | ranks | steps | " + " | ".join(
+                 LABELS[m] + ("" if m == "stock" else " | ratio") for m in MODES) + " |",
+             "|---|---|---|" + "---|" * (2 * len(MODES) - 1)]
+    for n, c, nsteps, med, low, _ in rows:
         s = med["stock"]
         cells = [f"{med[m]:.3f} ({low[m]:.3f})" + ("" if m == "stock" else f" | {med[m] / s:.3f}")
                  for m in MODES]
-        lines.append(f"| {n} | {np} | {nsteps} | " + " | ".join(cells) + " |")
+        lines.append(f"| {n} | {c} | {nsteps} | " + " | ".join(cells) + " |")
     by_n = {}
-    for n, np, _, med, low, res in rows:
-        by_n.setdefault(n, {})[np] = (med, low, res)
+    for n, c, _, med, low, res in rows:
+        by_n.setdefault(n, {})[c] = (med, low, res)
     for n, d in by_n.items():
-        if 1 in d and 2 in d:
+        if "1" not in d:
+            continue
+        for c in d:
+            if c == "1":
+                continue
             lines.append("")
-            lines.append(f"MPI speed-up 1 -> 2 ranks, N = {n} (median / minimum): " + ", ".join(
-                f"{m} {d[1][0][m] / d[2][0][m]:.2f} / {d[1][1][m] / d[2][1][m]:.2f}"
+            lines.append(f"MPI speed-up 1 -> {c} ranks, N = {n} (median / minimum): " + ", ".join(
+                f"{m} {d['1'][0][m] / d[c][0][m]:.2f} / {d['1'][1][m] / d[c][1][m]:.2f}"
                 for m in MODES))
+            paired = {m: statistics.median(x1["loop"] / x2["loop"] for x1, x2 in
+                                           zip(d["1"][2][("1", m)], d[c][2][(c, m)]))
+                      for m in MODES}
             lines.append("")
-            lines.append(f"2 ranks, N = {n}, LAMMPS breakdown of the median run "
+            lines.append(f"Paired (median over repetitions of T_1 / T_{c} in the same "
+                         "repetition): " + ", ".join(f"{m} {paired[m]:.2f}" for m in MODES))
+            lines.append("")
+            lines.append(f"{c} ranks, N = {n}, LAMMPS breakdown of the median run "
                          "(% of loop time; CPU use; Nlocal min/max):")
             lines.append("")
             lines.append("| mode | Pair | Neigh | Comm | Modify | CPU use | Nlocal min/max |")
             lines.append("|---|---|---|---|---|---|---|")
             for m in MODES:
-                runs = sorted(d[2][2][(2, m)], key=lambda x: x["loop"])
+                runs = sorted(d[c][2][(c, m)], key=lambda x: x["loop"])
                 x = runs[len(runs) // 2]
                 lines.append(f"| {m} | {x.get('Pair', 0):.1f} | {x.get('Neigh', 0):.1f} | "
                              f"{x.get('Comm', 0):.1f} | {x.get('Modify', 0):.1f} | "
