@@ -13,7 +13,7 @@ Comm, Modify %, CPU use, Nlocal min/max) of the median run.
 Control for the MPI speed-up (on unless --no-control): two independent 1-rank stock runs started
 together, interleaved with the rest. 2 T_1 / T_together is the parallelism the machine offered
 at the time (2.0 on two idle cores): a 2-rank run cannot beat it.
-Writes results.md next to this file.
+Writes results.md next to this file (or --out).
 """
 import argparse
 import datetime
@@ -112,6 +112,7 @@ def main():
     ap.add_argument("--sizes", default="2100,20000", help="systems to run (2100, 20000)")
     ap.add_argument("--no-control", action="store_true", help="skip the two-process control")
     ap.add_argument("--quick", action="store_true", help="small runs (smoke test)")
+    ap.add_argument("--out", default=os.path.join(HERE, "results.md"), help="the table (Markdown)")
     a = ap.parse_args()
     global MODES
     MODES = [m.strip() for m in a.modes.split(",")]
@@ -214,7 +215,7 @@ def main():
         lines += notes
     text = "\n".join(lines) + "\n"
     print(text)
-    with open(os.path.join(HERE, "results.md"), "w") as f:
+    with open(a.out, "w") as f:
         f.write(text)
     shutil.rmtree(tmp, ignore_errors=True)
 
