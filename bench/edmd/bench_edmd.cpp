@@ -2,7 +2,7 @@
 // at v_b = 1.57 and 15.7, and the cost per event for N = 700 ... 210000 (wider cylinders at the
 // headline areal density, so the bed height stays the same).
 //   granvib-edmd-bench [--repeat K] [--sizes 700,2100,21000,210000] [--measure T] [--warm T]
-//                      [--reorder K] [--no-headline]
+//                      [--reorder K] [--prefetch K] [--no-headline]
 // Each case: equilibrate, then time run_until over `measure` simulated time units (includes the
 // averaging bookkeeping: ledger, binning, sampling). Process CPU time; medians over K repeats
 // (different seeds). Under `valgrind --tool=callgrind --collect-atstart=no` only the timed
@@ -33,6 +33,7 @@ struct Sample {
 };
 
 double g_reorder = 0;    // --reorder K: renumber every K N events (0 = engine default)
+int g_prefetch = -1;     // --prefetch K: Engine::prefetch_depth (-1 = engine default)
 
 Sample run_case(Scene s, double warm, double measure)
 {
@@ -41,6 +42,7 @@ Sample run_case(Scene s, double warm, double measure)
   s.sample_interval = 0.1;
   Engine e(s);
   if (g_reorder > 0) e.reorder_every = uint64_t(g_reorder * double(s.particles));
+  if (g_prefetch >= 0) e.prefetch_depth = g_prefetch;
   e.run_until(warm + 0.25 * measure);
   const uint64_t ev0 = e.events(), co0 = e.collisions();
   // process CPU time: less sensitive than wall time to the other jobs on this shared machine
@@ -94,6 +96,8 @@ int main(int argc, char **argv)
       warm = std::atof(argv[++i]);
     else if (a == "--reorder" && i + 1 < argc)
       g_reorder = std::atof(argv[++i]);
+    else if (a == "--prefetch" && i + 1 < argc)
+      g_prefetch = std::atoi(argv[++i]);
     else if (a == "--no-headline")
       headline = false;
     else if (a == "--sizes" && i + 1 < argc) {
@@ -104,7 +108,7 @@ int main(int argc, char **argv)
     } else {
       std::fprintf(stderr,
                    "usage: %s [--repeat K] [--measure T] [--warm T] [--sizes a,b,c] "
-                   "[--reorder K] [--no-headline]\n",
+                   "[--reorder K] [--prefetch K] [--no-headline]\n",
                    argv[0]);
       return 2;
     }

@@ -19,6 +19,7 @@ constexpr uint32_t kBurstMax = 100000;        // collisions of one particle with
 constexpr double kMinRebound = 1e-11;
 // event calendar: mean number of events popped per bucket (callgrind, N = 2100: 1 - 2 best)
 constexpr double kQueuePerBucket = 2.0;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 }    // namespace
 
 // ------------------------------------------------------------------------------------------
@@ -41,7 +42,7 @@ Engine::Engine(const Scene &scene) : scene_(scene)
   }
   ev_.assign(p_.size(), Event{});
   pbest_.assign(p_.size(), Event{});
-  single_.assign(p_.size(), SingleCache{0, 0, 0, 0, 0});
+  single_.assign(p_.size(), SingleCache{kNaN, kInf, 0, 0});
   for (int i = 0; i < int(p_.size()); ++i) predict(i);
   tree_build();
 }
@@ -54,7 +55,7 @@ Engine::Engine(const Scene &scene, std::vector<Particle> init) : scene_(scene)
   build_cells();
   ev_.assign(p_.size(), Event{});
   pbest_.assign(p_.size(), Event{});
-  single_.assign(p_.size(), SingleCache{0, 0, 0, 0, 0});
+  single_.assign(p_.size(), SingleCache{kNaN, kInf, 0, 0});
   for (int i = 0; i < int(p_.size()); ++i) predict(i);
   tree_build();
 }
@@ -101,6 +102,7 @@ void Engine::init_common()
   blk_pb_.assign(size_t(win_.blocks), 0.0);
   next_sample_ = win_.start;
   reorder_every = 16 * uint64_t(std::max<long long>(s.particles, 64));
+  prefetch_depth = s.particles > 50000 ? 2 : 1;    // the particle data outgrow the caches
 }
 
 void Engine::reorder()
@@ -519,6 +521,16 @@ inline int Engine::gather_cells(int c0, int m, int n)
 
 void Engine::scan_pairs(int i, int n, Event *best)
 {
+  // right after its collision the particle's state is at now_, the latest reference time of all:
+  // tr = t_i for every candidate, and the terms advancing it (by exactly 0) can be left out
+  if (p_[i].t == now_)
+    scan_pairs_t<true>(i, n, best);
+  else
+    scan_pairs_t<false>(i, n, best);
+}
+
+template <bool kFresh> void Engine::scan_pairs_t(int i, int n, Event *best)
+{
   const Particle &a = p_[i];
   const double ax = a.x, ay = a.y, az = a.z, avx = a.vx, avy = a.vy, avz = a.vz, at = a.t;
   const double hg = 0.5 * g_, g = g_, bound = best->t;
@@ -531,14 +543,24 @@ void Engine::scan_pairs(int i, int n, Event *best)
     const int k = idx[m];
     const Particle &b = p_[k];
     const double tb = b.t;
-    const double tr = at >= tb ? at : tb;
-    const double da = tr - at, db = tr - tb;
-    const double dx = (b.x + b.vx * db) - (ax + avx * da);
-    const double dy = (b.y + b.vy * db) - (ay + avy * da);
-    const double dz = (b.z + b.vz * db - hg * db * db) - (az + avz * da - hg * da * da);
+    double tr, dx, dy, dz, dvz;
+    if constexpr (kFresh) {    // da = 0: a + v * 0 = a, the same values as below
+      tr = at;
+      const double db = at - tb;
+      dx = (b.x + b.vx * db) - ax;
+      dy = (b.y + b.vy * db) - ay;
+      dz = (b.z + b.vz * db - hg * db * db) - az;
+      dvz = (b.vz - g * db) - avz;
+    } else {
+      tr = at >= tb ? at : tb;
+      const double da = tr - at, db = tr - tb;
+      dx = (b.x + b.vx * db) - (ax + avx * da);
+      dy = (b.y + b.vy * db) - (ay + avy * da);
+      dz = (b.z + b.vz * db - hg * db * db) - (az + avz * da - hg * da * da);
+      dvz = (b.vz - g * db) - (avz - g * da);
+    }
     const double dvx = b.vx - avx;
     const double dvy = b.vy - avy;
-    const double dvz = (b.vz - g * db) - (avz - g * da);
     const double bb = dx * dvx + dy * dvy + dz * dvz;
     const double cc = dx * dx + dy * dy + dz * dz - 1.0;
     const double v2 = dvx * dvx + dvy * dvy + dvz * dvz;
@@ -569,10 +591,12 @@ void Engine::scan_pairs(int i, int n, Event *best)
 inline const Engine::SingleCache &Engine::singles(int i)
 {
   SingleCache &sc = single_[i];
-  if (!sc.valid) {
+  if (std::isnan(sc.tw)) {
     sc.tw = predict_wall(i);
-    sc.tb = predict_base(i, &sc.vb);
-    sc.valid = 1;
+    const Particle &a = p_[i];
+    const double h0 = a.z - 0.5 - base_.amplitude;
+    sc.ts = h0 > 0.0 ? a.t + first_descent(h0, a.vz, g_) : a.t;
+    sc.tb = kInf;    // not known yet (finish_predict)
   }
   return sc;
 }
@@ -581,18 +605,21 @@ inline const Engine::SingleCache &Engine::singles(int i)
 void Engine::finish_predict(int i, Event best)
 {
   pbest_[i] = best;
-  const SingleCache &sc = single_[i];
+  SingleCache &sc = single_[i];
   if (sc.tw < best.t) {
     best.t = sc.tw;
     best.type = kWall;
   }
+  int face = -1;
+  const double tcl = predict_cell(i, &face);
+  // the exact base contact only when its lower bound ts does not exceed the other candidates
+  // (ts > them means tb > them: the base event could not be chosen; <= keeps the tie order)
+  if (sc.tb == kInf && sc.ts <= std::min(best.t, tcl)) sc.tb = predict_base(i, &sc.vb);
   if (sc.tb < best.t) {
     best.t = sc.tb;
     best.type = kBase;
     best.aux = sc.vb;
   }
-  int face = -1;
-  const double tcl = predict_cell(i, &face);
   if (tcl < best.t) {
     best.t = tcl;
     best.type = kCell;
@@ -813,16 +840,32 @@ inline void Engine::prefetch_next() const
     __builtin_prefetch(&hpos_[size_t(j)]);
   };
   const size_t hs = heap_.size();
+  const bool deep = prefetch_depth >= 2;
   for (size_t k = 1; k < hs && k < 3; ++k) {
-    particle(heap_[k].i);
+    const int j = heap_[k].i;
+    particle(j);
     const int c = heap_[k].cell, sy = nx_ + 2, sz = sy * (ny_ + 2);
     for (int dz = -sz; dz <= sz; dz += sz)
       for (int dy = -sy; dy <= sy; dy += sy) {
         __builtin_prefetch(&head_[size_t(c + dz + dy - 1)]);
         __builtin_prefetch(&head_[size_t(c + dz + dy + 1)]);
       }
+    if (deep) {
+      // second stage: the cell heads were (usually) prefetched one event ago, when this entry
+      // was already next in line: the first member of each of the 27 cells (the candidates of
+      // the scan; an empty cell prefetches particle 0) and the pair partner
+      const int32_t *hd = head_.data();
+      for (int dz = -sz; dz <= sz; dz += sz)
+        for (int dy = -sy; dy <= sy; dy += sy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int h = hd[c + dz + dy + dx];
+            __builtin_prefetch(&p_[size_t(h & ~(h >> 31))]);
+          }
+      const Event &e = ev_[size_t(j)];
+      if (e.type == kPair) particle(e.partner);
+    }
   }
-  if (hs < 3) {
+  if (hs < 3 || deep) {
     const int h = bhead_[size_t((qcur_ + 1) & (qnb_ - 1))];
     if (h >= 0) particle(h);
   }
@@ -893,7 +936,7 @@ void Engine::note_collision(int i, double t)
   Particle &a = p_[i];
   a.t_last = t;
   ++a.count;
-  single_[i].valid = 0;
+  single_[i].tw = kNaN;    // invalid
   // collapse detector, also with the TC model on (e.g. c_b = 0 leaves a particle bouncing on
   // the base with the round-off rebound speed, which TC cannot lift)
   if (t - a.burst_t > kBurstWindow) {
@@ -1022,14 +1065,13 @@ void Engine::apply_base(int i, double t, double vb)
 void Engine::apply_cell(int i, int face)
 {
   Particle &a = p_[i];
-  switch (face) {
-  case 0: --a.ix; break;
-  case 1: ++a.ix; break;
-  case 2: --a.iy; break;
-  case 3: ++a.iy; break;
-  case 4: --a.iz; break;
-  case 5: ++a.iz; break;
-  default: break;
+  // face 0..5 = -x, +x, -y, +y, -z, +z (a table, not a switch: an indirect jump mispredicts)
+  static constexpr int8_t kStep[6][3] = {{-1, 0, 0}, {1, 0, 0}, {0, -1, 0},
+                                         {0, 1, 0},  {0, 0, -1}, {0, 0, 1}};
+  if (face >= 0 && face < 6) {
+    a.ix += kStep[face][0];
+    a.iy += kStep[face][1];
+    a.iz += kStep[face][2];
   }
   cell_remove(i);
   if (a.iz + 1 >= nz_) grow_z(a.iz + 1);    // the layer above must exist (scans)
@@ -1068,7 +1110,20 @@ void Engine::handle_global(double t)
 void Engine::sample(double t)
 {
   for (int i = 0; i < int(p_.size()); ++i) {
-    const Particle a = state_at(i, t);
+    // as state_at (same arithmetic), without copying the whole particle
+    struct {
+      double x, y, z, vx, vy, vz;
+    } a;
+    {
+      const Particle &q = p_[i];
+      const double d = t - q.t;
+      a.x = q.x + q.vx * d;
+      a.y = q.y + q.vy * d;
+      a.z = q.z + (q.vz * d - 0.5 * g_ * d * d);
+      a.vx = q.vx;
+      a.vy = q.vy;
+      a.vz = q.vz - g_ * d;
+    }
     tsum_[0] += a.vx * a.vx;
     tsum_[1] += a.vy * a.vy;
     tsum_[2] += a.vz * a.vz;
@@ -1483,7 +1538,7 @@ Engine Engine::load(const std::string &path)
   r.vec(e.p_);
   r.vec(e.ev_);
   r.vec(e.pbest_);
-  e.single_.assign(e.p_.size(), SingleCache{0, 0, 0, 0, 0});
+  e.single_.assign(e.p_.size(), SingleCache{kNaN, kInf, 0, 0});
   r.vec(e.head_);
   r.vec(e.next_);
   r.vec(e.prev_);

@@ -158,6 +158,10 @@ public:
   // renumber particles in cell order every this many events (memory locality; 0 = never).
   // Deterministic, so checkpoints and resumes are unaffected. Default 16 N.
   uint64_t reorder_every = 0;
+  // software prefetch of the next events' data: 1 = their particle, event, calendar entries and
+  // cell heads; 2 = also the first member of each of their 27 cells and their pair partner
+  // (for the large systems, whose particle data do not fit in cache; default 2 for N > 50000)
+  int prefetch_depth = 1;
   // called every 4096 events by run_until; returning true interrupts the run
   bool (*poll)(void *) = nullptr;
   void *poll_ctx = nullptr;
@@ -183,6 +187,7 @@ private:
   }
   size_t ncells() const { return size_t(nx_ + 2) * size_t(ny_ + 2) * size_t(nz_ + 1); }
   void scan_pairs(int i, int n, Event *best);
+  template <bool kFresh> void scan_pairs_t(int i, int n, Event *best);
   void finish_predict(int i, Event best);
   double predict_cell(int i, int *face) const;
   // event calendar
@@ -215,9 +220,12 @@ private:
   std::vector<Event> pbest_;    // best pair event of the last neighbour scan
   // wall and base predictions depend only on the particle's own trajectory: cached until its
   // next collision (recomputing them gives the same bits, so the cache is not checkpointed)
+  // The base contact is computed lazily: ts (when the particle first descends to the top of
+  // the base's range, z = A + 1/2, a lower bound of the contact) is cheap; the exact tb only when
+  // ts is not later than the particle's other candidate events (tb = inf until then). 32 bytes:
+  // tw = NaN marks an invalid entry.
   struct SingleCache {
-    double tw, tb, vb;
-    uint32_t valid, pad_;
+    double tw, tb, vb, ts;
   };
   std::vector<SingleCache> single_;
   inline const SingleCache &singles(int i);
