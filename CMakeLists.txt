@@ -12,6 +12,8 @@ endif()
 option(GRANVIB_WITH_LAMMPS "Build the LAMMPS package (libgranvib.so, lmp_granvib)" ON)
 option(GRANVIB_WITH_TESTS "Build the tests" ON)
 option(GRANVIB_WITH_BENCH "Build the benchmarks" ON)
+option(GRANVIB_NATIVE "Build the EDMD engine for this CPU only (-march=native, FMA; not portable)"
+       OFF)
 set(GRANVIB_SANITIZE "" CACHE STRING "Sanitizers, e.g. address;undefined (empty = off)")
 set(GRANVIB_LAMMPS_SOURCE "${CMAKE_BINARY_DIR}/lammps-src/tree" CACHE PATH
     "Unpacked Debian LAMMPS source tree (internal headers); tools/setup.sh fetches it")

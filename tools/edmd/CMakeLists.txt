@@ -6,6 +6,9 @@ target_include_directories(granvib_edmd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                                     ${GRANVIB_TOML11_INCLUDE})
 target_link_libraries(granvib_edmd_core PUBLIC granvib_physics PRIVATE granvib_options)
 target_compile_features(granvib_edmd_core PUBLIC cxx_std_17)
+if(GRANVIB_NATIVE)    # opt-in (top-level option): AVX/FMA of this machine, not portable
+  target_compile_options(granvib_edmd_core PRIVATE -march=native)
+endif()
 
 add_executable(granvib-edmd main.cpp)
 target_link_libraries(granvib-edmd PRIVATE granvib_edmd_core granvib_options)
