@@ -102,7 +102,9 @@ void Engine::init_common()
   blk_pb_.assign(size_t(win_.blocks), 0.0);
   next_sample_ = win_.start;
   reorder_every = 16 * uint64_t(std::max<long long>(s.particles, 64));
-  prefetch_depth = s.particles > 50000 ? 2 : 1;    // the particle data outgrow the caches
+  // prefetching only where the data outgrow the caches (N = 2100 fits in the 1 MB L2 here: the
+  // prefetches cost 6 % more instructions there, callgrind)
+  prefetch_depth = s.particles > 50000 ? 2 : 0;
 }
 
 void Engine::reorder()
@@ -826,18 +828,31 @@ inline int Engine::queue_top()
 // Memory latency (large N): while an event is processed, the data of the next ones (the other
 // entries of the small heap, else the head of the next bucket's list) are prefetched: their
 // particle, event and calendar entries and, when the cell is known, their 9 cell rows.
+// A prefetch the optimiser keeps: gcc 12 deletes __builtin_prefetch inside loops that have no
+// other effect (a loop of prefetches counts as side-effect free and is removed at -O2), so the
+// prefetching of the earlier rounds was never compiled in. A volatile asm is always emitted.
+static inline void prefetch(const void *p)
+{
+#if defined(__x86_64__) || defined(__i386__)
+  asm volatile("prefetcht0 %0" : : "m"(*static_cast<const char *>(p)));
+#else
+  __builtin_prefetch(p);
+#endif
+}
+
 inline void Engine::prefetch_next() const
 {
+  if (prefetch_depth <= 0) return;
   auto particle = [this](int j) {
-    __builtin_prefetch(&p_[size_t(j)]);
-    __builtin_prefetch(reinterpret_cast<const char *>(&p_[size_t(j)]) + 64);
-    __builtin_prefetch(&ev_[size_t(j)]);
-    __builtin_prefetch(&pbest_[size_t(j)]);
-    __builtin_prefetch(&single_[size_t(j)]);
-    __builtin_prefetch(&qnext_[size_t(j)]);
-    __builtin_prefetch(&qprev_[size_t(j)]);
-    __builtin_prefetch(&qloc_[size_t(j)]);
-    __builtin_prefetch(&hpos_[size_t(j)]);
+    prefetch(&p_[size_t(j)]);
+    prefetch(reinterpret_cast<const char *>(&p_[size_t(j)]) + 64);
+    prefetch(&ev_[size_t(j)]);
+    prefetch(&pbest_[size_t(j)]);
+    prefetch(&single_[size_t(j)]);
+    prefetch(&qnext_[size_t(j)]);
+    prefetch(&qprev_[size_t(j)]);
+    prefetch(&qloc_[size_t(j)]);
+    prefetch(&hpos_[size_t(j)]);
   };
   const size_t hs = heap_.size();
   const bool deep = prefetch_depth >= 2;
@@ -847,8 +862,8 @@ inline void Engine::prefetch_next() const
     const int c = heap_[k].cell, sy = nx_ + 2, sz = sy * (ny_ + 2);
     for (int dz = -sz; dz <= sz; dz += sz)
       for (int dy = -sy; dy <= sy; dy += sy) {
-        __builtin_prefetch(&head_[size_t(c + dz + dy - 1)]);
-        __builtin_prefetch(&head_[size_t(c + dz + dy + 1)]);
+        prefetch(&head_[size_t(c + dz + dy - 1)]);
+        prefetch(&head_[size_t(c + dz + dy + 1)]);
       }
     if (deep) {
       // second stage: the cell heads were (usually) prefetched one event ago, when this entry
@@ -858,8 +873,9 @@ inline void Engine::prefetch_next() const
       for (int dz = -sz; dz <= sz; dz += sz)
         for (int dy = -sy; dy <= sy; dy += sy)
           for (int dx = -1; dx <= 1; ++dx) {
-            const int h = hd[c + dz + dy + dx];
-            __builtin_prefetch(&p_[size_t(h & ~(h >> 31))]);
+            const int h = hd[c + dz + dy + dx], m = h & ~(h >> 31);
+            prefetch(&p_[size_t(m)]);
+            prefetch(&next_[size_t(m)]);
           }
       const Event &e = ev_[size_t(j)];
       if (e.type == kPair) particle(e.partner);
