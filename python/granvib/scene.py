@@ -89,6 +89,11 @@ SCHEMA: dict[str, dict[str, Key]] = {
     "hard": {
         "tc": Key(float, 0.0, "sqrt(d/g)", "TC model duration (Luding & McNamara), 0 = off",
                   lo=0.0),
+        "tc_clocks": Key(str, "per-kind", "-",
+                         "TC clocks: 'per-kind' (a pair collision is elastic after a recent pair "
+                         "collision, a wall/base one after a recent wall/base one) or 'shared' "
+                         "(any recent collision, the original model)",
+                         choices=("per-kind", "shared")),
     },
     # Soft-sphere (LAMMPS) engine only; the hard engine never sees this section.
     "soft": {

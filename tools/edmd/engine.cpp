@@ -75,6 +75,7 @@ void Engine::init_common()
   cw_ = s.wall_restitution;
   cb_ = s.base_restitution;
   tc_ = s.tc;
+  tc_shared_ = s.tc_clocks == "shared";
   attribute_particles_ = s.attribution == "particles";
   // cells over the square [-R, R]^2 and z from below the lowest base position
   // (at most max(1024, 8 N) columns: a wide dilute cylinder gets wider cells, not a grid that
@@ -255,7 +256,7 @@ void Engine::random_start()
     a.vy = G(rng);
     a.vz = G(rng);
     a.t = 0.0;
-    a.t_last = -kInf;
+    a.t_last = a.t_wall = a.t_base = -kInf;
     a.count = 0;
     a.burst_t = -kInf;
     a.burst_n = 0;
@@ -922,19 +923,33 @@ static inline void advance(Particle &a, double t, double g)
   a.t = t;
 }
 
-double Engine::restitution_tc(int i, int j, double c, double t) const
+// TC model (Luding & McNamara 1998): a collision is elastic if a partner collided less than tc
+// ago. Per-kind clocks (default): a pair collision looks at the partners' last pair collisions,
+// a wall (base) collision at the particle's last wall (base) collision, so that a particle
+// sliding along the wall (a wall hit every ~tc) still collides inelastically with others.
+// Shared clock ("shared"): any collision of either partner counts, as in the original model;
+// it turns the pair collisions of every wall-sliding particle elastic (doc/edmd.md).
+double Engine::restitution_tc(int i, int j, double c, double t, EventType kind) const
 {
   if (tc_ > 0.0) {
-    if (t - p_[i].t_last < tc_) return 1.0;
-    if (j >= 0 && t - p_[j].t_last < tc_) return 1.0;
+    const Particle &a = p_[i];
+    if (tc_shared_ || kind == kPair) {
+      if (t - a.t_last < tc_) return 1.0;
+      if (j >= 0 && t - p_[j].t_last < tc_) return 1.0;
+    } else if (t - (kind == kWall ? a.t_wall : a.t_base) < tc_) {
+      return 1.0;
+    }
   }
   return c;
 }
 
-void Engine::note_collision(int i, double t)
+void Engine::note_collision(int i, double t, EventType kind)
 {
   Particle &a = p_[i];
-  a.t_last = t;
+  if (tc_shared_ || kind == kPair)
+    a.t_last = t;
+  else
+    (kind == kWall ? a.t_wall : a.t_base) = t;
   ++a.count;
   single_[i].tw = kNaN;    // invalid
   // collapse detector, also with the TC model on (e.g. c_b = 0 leaves a particle bouncing on
@@ -985,7 +1000,7 @@ void Engine::apply_pair(int i, int j, double t)
   n[0] *= inv;
   n[1] *= inv;
   n[2] *= inv;
-  const double c = restitution_tc(i, j, c_, t);
+  const double c = restitution_tc(i, j, c_, t, kPair);
   double vi[3] = {a.vx, a.vy, a.vz}, vj[3] = {b.vx, b.vy, b.vz};
   EnergySplit de;
   const bool ok = collide_pp(1.0, c, n, vi, vj, &de);
@@ -993,8 +1008,8 @@ void Engine::apply_pair(int i, int j, double t)
     a.vx = vi[0], a.vy = vi[1], a.vz = vi[2];
     b.vx = vj[0], b.vy = vj[1], b.vz = vj[2];
   }
-  note_collision(i, t);
-  note_collision(j, t);
+  note_collision(i, t, kPair);
+  note_collision(j, t, kPair);
   if (started_ && !ended_) {
     ++led_.n_pp;
     if (ok) {
@@ -1022,7 +1037,7 @@ void Engine::apply_wall(int i, double t)
   const double r = std::sqrt(a.x * a.x + a.y * a.y);
   const double rhat[3] = {a.x / r, a.y / r, 0.0};
   double v[3] = {a.vx, a.vy, a.vz};
-  double de = collide_wall(1.0, restitution_tc(i, -1, cw_, t), rhat, v);
+  double de = collide_wall(1.0, restitution_tc(i, -1, cw_, t, kWall), rhat, v);
   const double vn = v[0] * rhat[0] + v[1] * rhat[1];
   if (vn > -kMinRebound) {
     v[0] -= (vn + kMinRebound) * rhat[0];
@@ -1031,7 +1046,7 @@ void Engine::apply_wall(int i, double t)
   }
   a.vx = v[0];
   a.vy = v[1];
-  note_collision(i, t);
+  note_collision(i, t, kWall);
   if (started_ && !ended_) {
     ++led_.n_wall;
     led_.pw.add(de);
@@ -1046,13 +1061,13 @@ void Engine::apply_base(int i, double t, double vb)
   advance(a, t, g_);
   double v[3] = {a.vx, a.vy, a.vz};
   const double vz0 = a.vz;
-  double de = collide_base(1.0, restitution_tc(i, -1, cb_, t), vb, v);
+  double de = collide_base(1.0, restitution_tc(i, -1, cb_, t, kBase), vb, v);
   if (v[2] - vb < kMinRebound) {
     v[2] = vb + kMinRebound;
     de = 0.5 * (v[2] * v[2] - vz0 * vz0);
   }
   a.vz = v[2];
-  note_collision(i, t);
+  note_collision(i, t, kBase);
   if (started_ && !ended_) {
     ++led_.n_base;
     led_.pb.add(de);
@@ -1406,7 +1421,7 @@ std::string Engine::profiles_z_csv() const
 // ------------------------------------------------------------------------------------------
 namespace {
 constexpr char kMagic[8] = {'G', 'V', 'E', 'D', 'M', 'D', 'C', 'K'};
-constexpr uint32_t kVersion = 4;
+constexpr uint32_t kVersion = 5;    // 5: per-kind TC clocks in Particle
 
 struct Writer {
   std::ofstream &f;

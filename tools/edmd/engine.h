@@ -36,7 +36,9 @@ struct alignas(64) Particle {
   uint32_t count;                // collision counter (invalidates partners' predictions)
   int32_t cell;                  // linear cell index
   // cold part
-  double t_last;                 // time of the last collision (TC model), -inf at start
+  double t_last;                 // TC model clock: time of the last pair collision (per-kind
+                                 // clocks) or of the last collision of any kind (shared)
+  double t_wall, t_base;         // per-kind TC clocks of wall and base collisions
   int32_t ix, iy, iz;            // cell coordinates
   // collapse detector: collisions in the current burst window
   double burst_t;
@@ -201,19 +203,20 @@ private:
   inline void heap_down(int k);
   void q_spill();
   void apply_cell(int i, int face);
-  void note_collision(int i, double t);
+  void note_collision(int i, double t, EventType kind);
   void handle_global(double t);
   int step(double t_stop);    // 0 = stop, 1 = global action, 2 = particle event
   double next_global() const;
   void sample(double t);
   void bin_pp(double x, double y, double z, const EnergySplit &de);
-  double restitution_tc(int i, int j, double c, double t) const;
+  double restitution_tc(int i, int j, double c, double t, EventType kind) const;
 
   Scene scene_;
   Window win_;    // scene_.window(), fixed at construction
   BaseMotion base_;
   bool sine_ = false;
   double g_ = 1.0, rw_ = 0.0, c_ = 1.0, cw_ = 1.0, cb_ = 1.0, tc_ = 0.0;
+  bool tc_shared_ = false;    // [hard] tc_clocks = "shared" (Luding & McNamara's one clock)
   bool attribute_particles_ = false;    // [bins] attribution = "particles"
   std::vector<Particle> p_;
   std::vector<Event> ev_;

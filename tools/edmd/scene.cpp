@@ -48,6 +48,7 @@ const std::vector<KeyDef> &keys()
       {"bins", "zmax", Kind::Float, nullptr, &Scene::zmax, nullptr},
       {"bins", "attribution", Kind::String, nullptr, nullptr, &Scene::attribution},
       {"hard", "tc", Kind::Float, nullptr, &Scene::tc, nullptr},
+      {"hard", "tc_clocks", Kind::String, nullptr, nullptr, &Scene::tc_clocks},
   };
   return k;
 }
@@ -294,6 +295,9 @@ void validate(const Scene &s)
   if (s.attribution != "contact" && s.attribution != "particles")
     throw SceneError(where(s.source, "bins", "attribution") + " = \"" + s.attribution +
                      "\": must be \"contact\" or \"particles\"");
+  if (s.tc_clocks != "per-kind" && s.tc_clocks != "shared")
+    throw SceneError(where(s.source, "hard", "tc_clocks") + " = \"" + s.tc_clocks +
+                     "\": must be \"per-kind\" or \"shared\"");
   if (!(s.amplitude >= 0.0) || !std::isfinite(s.amplitude))
     bad(s, "base", "amplitude", s.amplitude, "must be >= 0");
   if (!(s.frequency > 0.0) || !std::isfinite(s.frequency))
@@ -362,8 +366,7 @@ std::string Scene::to_toml() const
     << "\ncheckpoint_interval = " << fmt(checkpoint_interval)
     << "\ninit_height = " << fmt(init_height) << "\n\n[bins]\ndr = " << fmt(dr)
     << "\ndz = " << fmt(dz) << "\nzmax = " << fmt(zmax) << "\nattribution = \"" << attribution
-    << "\"\n\n[hard]\ntc = " << fmt(tc)
-    << "\n";
+    << "\"\n\n[hard]\ntc = " << fmt(tc) << "\ntc_clocks = \"" << tc_clocks << "\"\n";
   if (!soft.empty()) {
     o << "\n[soft]\n";
     for (const auto &[k, v] : soft) o << k << " = " << v << "\n";
@@ -393,7 +396,7 @@ std::string Scene::to_json() const
     << ", \"init_height\": " << fmt(init_height) << "}, \"bins\": {\"dr\": " << fmt(dr)
     << ", \"dz\": " << fmt(dz) << ", \"zmax\": " << fmt(zmax) << ", \"attribution\": \""
     << attribution << "\"}, \"hard\": {\"tc\": "
-    << fmt(tc) << "}, \"soft\": {";
+    << fmt(tc) << ", \"tc_clocks\": \"" << tc_clocks << "\"}, \"soft\": {";
   bool first = true;
   for (const auto &[k, v] : soft) {
     o << (first ? "" : ", ") << "\"" << k << "\": " << js(v);

@@ -56,6 +56,7 @@ struct Scene {
                                           // "particles": half at each centre (as LAMMPS)
   // [hard]
   double tc = 0.0;    // TC model time (sqrt(d/g)), 0 = off (collapse stops the run)
+  std::string tc_clocks = "per-kind";    // or "shared" (one clock for all collision kinds)
   // [soft] (not used by the hard engine; kept verbatim for the dump), key -> TOML literal
   std::map<std::string, std::string> soft;
 
