@@ -1012,6 +1012,7 @@ void Engine::apply_pair(int i, int j, double t)
   note_collision(j, t, kPair);
   if (started_ && !ended_) {
     ++led_.n_pp;
+    if (c != c_) ++led_.n_tc_pp;
     if (ok) {
       led_.pp_par.add(de.par);
       led_.pp_perp.add(de.perp);
@@ -1037,7 +1038,8 @@ void Engine::apply_wall(int i, double t)
   const double r = std::sqrt(a.x * a.x + a.y * a.y);
   const double rhat[3] = {a.x / r, a.y / r, 0.0};
   double v[3] = {a.vx, a.vy, a.vz};
-  double de = collide_wall(1.0, restitution_tc(i, -1, cw_, t, kWall), rhat, v);
+  const double cr = restitution_tc(i, -1, cw_, t, kWall);
+  double de = collide_wall(1.0, cr, rhat, v);
   const double vn = v[0] * rhat[0] + v[1] * rhat[1];
   if (vn > -kMinRebound) {
     v[0] -= (vn + kMinRebound) * rhat[0];
@@ -1049,6 +1051,7 @@ void Engine::apply_wall(int i, double t)
   note_collision(i, t, kWall);
   if (started_ && !ended_) {
     ++led_.n_wall;
+    if (cr != cw_) ++led_.n_tc_wall;
     led_.pw.add(de);
     blk_pw_[block_of(t, win_.start, win_.end - win_.start, int(blk_pw_.size()))] += de;
   }
@@ -1061,7 +1064,8 @@ void Engine::apply_base(int i, double t, double vb)
   advance(a, t, g_);
   double v[3] = {a.vx, a.vy, a.vz};
   const double vz0 = a.vz;
-  double de = collide_base(1.0, restitution_tc(i, -1, cb_, t, kBase), vb, v);
+  const double cr = restitution_tc(i, -1, cb_, t, kBase);
+  double de = collide_base(1.0, cr, vb, v);
   if (v[2] - vb < kMinRebound) {
     v[2] = vb + kMinRebound;
     de = 0.5 * (v[2] * v[2] - vz0 * vz0);
@@ -1070,6 +1074,7 @@ void Engine::apply_base(int i, double t, double vb)
   note_collision(i, t, kBase);
   if (started_ && !ended_) {
     ++led_.n_base;
+    if (cr != cb_) ++led_.n_tc_base;
     led_.pb.add(de);
     led_.base_impulse.add(a.vz - vz0);
     blk_pb_[block_of(t, win_.start, win_.end - win_.start, int(blk_pb_.size()))] += de;
@@ -1263,6 +1268,9 @@ Results Engine::results() const
   R.n_base = led_.n_base;
   R.n_cell = led_.n_cell;
   R.n_stale = led_.n_stale;
+  R.n_tc_pp = led_.n_tc_pp;
+  R.n_tc_wall = led_.n_tc_wall;
+  R.n_tc_base = led_.n_tc_base;
   const double spar = led_.pp_par.value(), sperp = led_.pp_perp.value();
   const double spw = led_.pw.value(), spb = led_.pb.value();
   if (T > 0) {
@@ -1324,7 +1332,9 @@ std::string Engine::summary_json(double wall_seconds, uint64_t events, uint64_t 
     << ",\n  \"t_end\": " << num(t_end()) << ",\n  \"window\": {\"start\": " << num(win_.start) << ", \"end\": " << num(win_.end) << ", \"block\": " << num(win_.block) << ", \"blocks\": " << win_.blocks << ", \"periods_per_block\": " << win_.periods_per_block << ", \"period\": " << num(1.0 / scene_.frequency) << "}" << ",\n  \"finished\": " << (ended_ ? "true" : "false")
     << ",\n  \"counts\": {\"pp\": " << R.n_pp << ", \"wall\": " << R.n_wall
     << ", \"base\": " << R.n_base << ", \"cell\": " << R.n_cell << ", \"stale\": " << R.n_stale
-    << ", \"total\": " << (coll + R.n_cell) << "},\n  \"P_b\": " << num(R.P_b)
+    << ", \"total\": " << (coll + R.n_cell) << ", \"tc_elastic_pp\": " << R.n_tc_pp
+    << ", \"tc_elastic_wall\": " << R.n_tc_wall << ", \"tc_elastic_base\": " << R.n_tc_base
+    << "},\n  \"P_b\": " << num(R.P_b)
     << ",\n  \"D_pp\": " << num(R.D_pp) << ",\n  \"D_pp_par\": " << num(R.D_pp_par)
     << ",\n  \"D_pp_perp\": " << num(R.D_pp_perp) << ",\n  \"D_pw\": " << num(R.D_pw)
     << ",\n  \"delta_Phi\": " << num(R.delta_Phi) << ",\n  \"delta_K_par\": " << num(R.delta_K_par)

@@ -78,6 +78,7 @@ struct KSum {
 struct Ledger {
   KSum pp_par, pp_perp, pw, pb, base_impulse;
   uint64_t n_pp = 0, n_wall = 0, n_base = 0, n_cell = 0, n_stale = 0;
+  uint64_t n_tc_pp = 0, n_tc_wall = 0, n_tc_base = 0;    // collisions the TC model made elastic
 };
 
 struct Energies {
@@ -87,6 +88,7 @@ struct Energies {
 struct Results {
   double time = 0;    // averaging window length
   uint64_t n_pp = 0, n_wall = 0, n_base = 0, n_cell = 0, n_stale = 0;
+  uint64_t n_tc_pp = 0, n_tc_wall = 0, n_tc_base = 0;
   double P_b = 0, D_pp = 0, D_pp_par = 0, D_pp_perp = 0, D_pw = 0;
   double delta_Phi = 0, delta_K_par = 0, delta_K_perp = 0;
   double beta = 0, beta_err = 0, beta_wall = 0, beta_wall_err = 0;

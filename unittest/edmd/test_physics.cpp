@@ -135,6 +135,74 @@ TEST(Physics, FullyInelasticStopsEvenWithTC)
   EXPECT_THROW(e.run_until(kInf), CollapseError);
 }
 
+// The TC model's clocks, counted independently through the collision hook: with per-kind
+// clocks (default) a pair collision is elastic iff a partner had a pair collision less than tc
+// ago, a wall (base) collision iff the particle had a wall (base) collision less than tc ago;
+// with the shared clock any earlier collision of either partner counts. Strong driving
+// (v_b = 7.86), where particles slide along the wall with a wall hit every ~tc: the shared
+// clock makes many more pair collisions elastic (a bias of D_pp, doc/edmd.md "TC clocks").
+namespace {
+struct TcCount {
+  const Engine *e = nullptr;
+  double tc = 0.0;
+  bool shared = false;
+  std::vector<double> pair, wall, base, any;
+  uint64_t pp = 0, pw = 0, pb = 0, n_pp = 0;
+  static void hook(void *ctx, int kind, int i, int j, double t)
+  {
+    auto &c = *static_cast<TcCount *>(ctx);
+    const bool in = t >= c.e->t_start() && t < c.e->t_end();
+    auto recent = [&](const std::vector<double> &clk, int k) { return t - clk[k] < c.tc; };
+    if (kind == kPair) {
+      const auto &clk = c.shared ? c.any : c.pair;
+      if (in) {
+        ++c.n_pp;
+        c.pp += recent(clk, i) || recent(clk, j);
+      }
+      c.pair[i] = c.pair[j] = c.any[i] = c.any[j] = t;
+    } else {
+      auto &own = kind == kWall ? c.wall : c.base;
+      if (in) (kind == kWall ? c.pw : c.pb) += recent(c.shared ? c.any : own, i);
+      own[i] = c.any[i] = t;
+    }
+  }
+};
+}    // namespace
+
+TEST(Physics, TCClocksPerKindAndShared)
+{
+  uint64_t elastic_pp[2] = {0, 0}, n_pp[2] = {0, 0};
+  for (int shared = 0; shared < 2; ++shared) {
+    Scene s = small_scene();
+    s.frequency = 5.65;    // v_b = 7.86
+    s.equilibrate = 10;
+    s.average = 20;
+    s.tc = 1e-3;
+    s.tc_clocks = shared ? "shared" : "per-kind";
+    Engine e(s);
+    e.reorder_every = 0;    // the hook's clocks are indexed by particle number
+    TcCount c;
+    c.e = &e;
+    c.tc = s.tc;
+    c.shared = shared;
+    for (auto *v : {&c.pair, &c.wall, &c.base, &c.any}) v->assign(s.particles, -kInf);
+    e.on_collision = &TcCount::hook;
+    e.on_collision_ctx = &c;
+    e.run_until(kInf);
+    const Results r = e.results();
+    EXPECT_EQ(r.n_pp, c.n_pp) << s.tc_clocks;
+    EXPECT_EQ(r.n_tc_pp, c.pp) << s.tc_clocks;
+    EXPECT_EQ(r.n_tc_wall, c.pw) << s.tc_clocks;
+    EXPECT_EQ(r.n_tc_base, c.pb) << s.tc_clocks;
+    EXPECT_GT(r.n_tc_wall, r.n_wall / 2) << s.tc_clocks;    // sliding: most wall hits elastic
+    elastic_pp[shared] = r.n_tc_pp;
+    n_pp[shared] = r.n_pp;
+  }
+  // (with reordering, as in production runs: shared 163 of 2871 pair collisions elastic,
+  // per-kind 26 of 3112; small.toml, same settings)
+  EXPECT_GT(double(elastic_pp[1]) / n_pp[1], 3.0 * double(elastic_pp[0]) / n_pp[0]);
+}
+
 TEST(Physics, ProfilesIntegrateToLedger)
 {
   Scene s = small_scene();

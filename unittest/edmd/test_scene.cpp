@@ -37,6 +37,7 @@ TEST(Scene, DefaultsAreTheHeadlineSystem)
   EXPECT_EQ(s.base_restitution, 0.88);
   EXPECT_EQ(s.waveform, "sawtooth");
   EXPECT_EQ(s.tc, 0.0);
+  EXPECT_EQ(s.tc_clocks, "per-kind");
 }
 
 TEST(Scene, ParsesAllSectionsAndRoundTrips)
@@ -58,6 +59,7 @@ average = 10.5
 dz = 0.5
 [hard]
 tc = 1e-5
+tc_clocks = "shared"
 [soft]
 tc = 0.002
 dt_fraction = 0.05
@@ -70,6 +72,7 @@ level = 2
   EXPECT_EQ(s.wall_restitution, 1.0);
   EXPECT_EQ(s.seed, 42);
   EXPECT_EQ(s.tc, 1e-5);
+  EXPECT_EQ(s.tc_clocks, "shared");
   EXPECT_EQ(s.soft.at("dt_fraction"), "0.05");
   EXPECT_NE(s.to_json().find("\"level\": 2"), std::string::npos);
   const Scene t = parse_scene(s.to_toml(), "roundtrip");
@@ -94,6 +97,7 @@ TEST(Scene, ErrorsNameKeyAndValue)
   expect_error("[base]\nwaveform = \"square\"\n", {"[base] waveform", "square"});
   expect_error("[base]\nfrequency = 0\n", {"[base] frequency"});
   expect_error("[hard]\ntc = -1\n", {"[hard] tc", "-1"});
+  expect_error("[hard]\ntc_clocks = \"one\"\n", {"[hard] tc_clocks", "one", "per-kind"});
   expect_error("[soft]\nfoo = 1\n", {"[soft] foo", "unknown key"});
   expect_error("[nonsense]\nx = 1\n", {"[nonsense]", "unknown section"});
   expect_error("[system\nparticles = 1\n", {"syntax"});
