@@ -63,7 +63,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
     "run": {
         "seed": Key(int, 1, "-", "random seed (positions and Maxwell velocities)", lo=0),
         "temperature": Key(float, 1.0, "m g d", "temperature of the initial Maxwell velocities",
-                           lo=0.0),
+                           lo=0.0, hi=1e8),
         "equilibrate": Key(float, 100.0, "sqrt(d/g)", "transient before averaging starts", lo=0.0),
         "average": Key(float, 200.0, "sqrt(d/g)", "averaging window t", lo=0.0, lo_open=True),
         "sample_interval": Key(float, 0.1, "sqrt(d/g)",

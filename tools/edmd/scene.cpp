@@ -307,6 +307,11 @@ void validate(const Scene &s)
   unit("wall", "restitution", s.wall_restitution);
   if (!(s.temperature >= 0.0) || !std::isfinite(s.temperature))
     bad(s, "run", "temperature", s.temperature, "must be >= 0");
+  // initial speeds up to ~1e4 sqrt(g d), the base speed bound (the predictors resolve base
+  // segments and cell crossings in time; 1e12 ended in an internal predict_base error)
+  if (s.temperature > 1e8)
+    bad(s, "run", "temperature", s.temperature, "must be <= 1e8 m g d");
+  if (s.seed < 0) bad(s, "run", "seed", double(s.seed), "must be >= 0 (as granvib requires)");
   if (!(s.equilibrate >= 0.0) || !std::isfinite(s.equilibrate))
     bad(s, "run", "equilibrate", s.equilibrate, "must be a time >= 0");
   if (!(s.average > 0.0) || !std::isfinite(s.average))

@@ -31,4 +31,8 @@ assert r.returncode == 2 and "[wall] restitution" in r.stderr, r.stderr
 r = subprocess.run([exe, scene, "--set", "hard.tc=0", "--set", "run.equilibrate=50", "--quiet",
                     "--out", work + "/collapse"], capture_output=True, text=True, timeout=120)
 assert r.returncode == 3 and "[hard] tc" in r.stderr, (r.returncode, r.stderr)
+for v in ("-5", "nan", "soon"):
+    r = subprocess.run([exe, scene, "--stop-at", v, "--out", work + "/bad"], capture_output=True,
+                       text=True)
+    assert r.returncode == 2 and "--stop-at " + v in r.stderr and ">= 0" in r.stderr, r.stderr
 print("cli ok")

@@ -88,6 +88,8 @@ TEST(Scene, ErrorsNameKeyAndValue)
   expect_error("[wall]\nrestitution = -0.1\n", {"[wall] restitution", "-0.1"});
   expect_error("[base]\nrestitution = 2\n", {"[base] restitution", "2"});
   expect_error("[run]\naverage = -1\n", {"[run] average", "-1"});
+  expect_error("[run]\nseed = -1\n", {"[run] seed", "-1", ">= 0"});
+  expect_error("[run]\ntemperature = 1e12\n", {"[run] temperature", "1000000000000", "1e8"});
   expect_error("[run]\nequilibrate = -5\n", {"[run] equilibrate", "-5"});
   expect_error("[run]\nsample_interval = 0\n", {"[run] sample_interval"});
   expect_error("[system]\nradius = 0.3\n", {"[system] radius", "0.3"});
