@@ -1,10 +1,12 @@
-"""Validation tier: the hard engine's block-average error bars are honest. Eight seeds of the
+"""Validation tier: the hard engine's block-average error bars are honest. Sixteen seeds of the
 headline scene (examples/scenes/headline.toml, the paper's N = 2100, v_b = 1.57 system, 100 + 400
-time units, about 30 s on one core): the scatter of beta (and beta_wall) between seeds must match
-the block error of one run. With blocks that were not whole base periods (before f110214) the
-block errors were 3 - 5x the scatter (the energy flows are locked to the base phase and the
-blocks aliased it); with whole-period blocks (third session): sd 0.00028 against a median block
-error of 0.00037 for beta, 0.00033 against 0.00026 for beta_wall."""
+time units, about 30 s on two cores): the scatter of beta (and beta_wall) between seeds must be
+comparable with the block error of one run. With blocks that were not whole base periods (before
+f110214) the block errors were 3 - 5x the scatter (the energy flows are locked to the base phase
+and the blocks aliased it). With whole-period blocks the ratio sd / block error is 0.44 for beta
+and 0.61 for beta_wall (per-kind TC clocks; 0.75 / 1.28 over 8 seeds with the shared clock): the
+block errors are conservative by up to 2x, because each block carries its own stored-energy
+change, which cancels over the window (adjacent blocks are anticorrelated)."""
 import json
 import statistics
 import subprocess
@@ -27,10 +29,10 @@ def test_seed_scatter_matches_block_errors(tmp_path):
         return json.loads((out / "summary.json").read_text())
 
     with ThreadPoolExecutor(2) as ex:
-        runs = list(ex.map(one, range(1, 9)))
+        runs = list(ex.map(one, range(1, 17)))
     for key, err in (("beta", "beta_err"), ("beta_wall", "beta_wall_err")):
         sd = statistics.stdev(r[key] for r in runs)
         e = statistics.median(r[err] for r in runs)
-        assert 0.4 < sd / e < 2.5, (key, sd, e)
+        assert 0.3 < sd / e < 1.6, (key, sd, e)
     mean = statistics.mean(r["beta"] for r in runs)
-    assert abs(mean - 0.1530) < 0.002, mean      # doc/edmd.md, the validation headline value
+    assert abs(mean - 0.1534) < 0.001, mean      # 16 seeds: 0.15338
