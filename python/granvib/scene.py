@@ -63,7 +63,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
     "run": {
         "seed": Key(int, 1, "-", "random seed (positions and Maxwell velocities)", lo=0),
         "temperature": Key(float, 1.0, "m g d", "temperature of the initial Maxwell velocities",
-                           lo=0.0),
+                           lo=0.0, hi=1e8),
         "equilibrate": Key(float, 100.0, "sqrt(d/g)", "transient before averaging starts", lo=0.0),
         "average": Key(float, 200.0, "sqrt(d/g)", "averaging window t", lo=0.0, lo_open=True),
         "sample_interval": Key(float, 0.1, "sqrt(d/g)",
@@ -89,6 +89,11 @@ SCHEMA: dict[str, dict[str, Key]] = {
     "hard": {
         "tc": Key(float, 0.0, "sqrt(d/g)", "TC model duration (Luding & McNamara), 0 = off",
                   lo=0.0),
+        "tc_clocks": Key(str, "per-kind", "-",
+                         "TC clocks: 'per-kind' (a pair collision is elastic after a recent pair "
+                         "collision, a wall/base one after a recent wall/base one) or 'shared' "
+                         "(any recent collision, the original model)",
+                         choices=("per-kind", "shared")),
     },
     # Soft-sphere (LAMMPS) engine only; the hard engine never sees this section.
     "soft": {

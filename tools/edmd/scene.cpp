@@ -48,6 +48,7 @@ const std::vector<KeyDef> &keys()
       {"bins", "zmax", Kind::Float, nullptr, &Scene::zmax, nullptr},
       {"bins", "attribution", Kind::String, nullptr, nullptr, &Scene::attribution},
       {"hard", "tc", Kind::Float, nullptr, &Scene::tc, nullptr},
+      {"hard", "tc_clocks", Kind::String, nullptr, nullptr, &Scene::tc_clocks},
   };
   return k;
 }
@@ -294,6 +295,9 @@ void validate(const Scene &s)
   if (s.attribution != "contact" && s.attribution != "particles")
     throw SceneError(where(s.source, "bins", "attribution") + " = \"" + s.attribution +
                      "\": must be \"contact\" or \"particles\"");
+  if (s.tc_clocks != "per-kind" && s.tc_clocks != "shared")
+    throw SceneError(where(s.source, "hard", "tc_clocks") + " = \"" + s.tc_clocks +
+                     "\": must be \"per-kind\" or \"shared\"");
   if (!(s.amplitude >= 0.0) || !std::isfinite(s.amplitude))
     bad(s, "base", "amplitude", s.amplitude, "must be >= 0");
   if (!(s.frequency > 0.0) || !std::isfinite(s.frequency))
@@ -303,6 +307,11 @@ void validate(const Scene &s)
   unit("wall", "restitution", s.wall_restitution);
   if (!(s.temperature >= 0.0) || !std::isfinite(s.temperature))
     bad(s, "run", "temperature", s.temperature, "must be >= 0");
+  // initial speeds up to ~1e4 sqrt(g d), the base speed bound (the predictors resolve base
+  // segments and cell crossings in time; 1e12 ended in an internal predict_base error)
+  if (s.temperature > 1e8)
+    bad(s, "run", "temperature", s.temperature, "must be <= 1e8 m g d");
+  if (s.seed < 0) bad(s, "run", "seed", double(s.seed), "must be >= 0 (as granvib requires)");
   if (!(s.equilibrate >= 0.0) || !std::isfinite(s.equilibrate))
     bad(s, "run", "equilibrate", s.equilibrate, "must be a time >= 0");
   if (!(s.average > 0.0) || !std::isfinite(s.average))
@@ -362,8 +371,7 @@ std::string Scene::to_toml() const
     << "\ncheckpoint_interval = " << fmt(checkpoint_interval)
     << "\ninit_height = " << fmt(init_height) << "\n\n[bins]\ndr = " << fmt(dr)
     << "\ndz = " << fmt(dz) << "\nzmax = " << fmt(zmax) << "\nattribution = \"" << attribution
-    << "\"\n\n[hard]\ntc = " << fmt(tc)
-    << "\n";
+    << "\"\n\n[hard]\ntc = " << fmt(tc) << "\ntc_clocks = \"" << tc_clocks << "\"\n";
   if (!soft.empty()) {
     o << "\n[soft]\n";
     for (const auto &[k, v] : soft) o << k << " = " << v << "\n";
@@ -393,7 +401,7 @@ std::string Scene::to_json() const
     << ", \"init_height\": " << fmt(init_height) << "}, \"bins\": {\"dr\": " << fmt(dr)
     << ", \"dz\": " << fmt(dz) << ", \"zmax\": " << fmt(zmax) << ", \"attribution\": \""
     << attribution << "\"}, \"hard\": {\"tc\": "
-    << fmt(tc) << "}, \"soft\": {";
+    << fmt(tc) << ", \"tc_clocks\": \"" << tc_clocks << "\"}, \"soft\": {";
   bool first = true;
   for (const auto &[k, v] : soft) {
     o << (first ? "" : ", ") << "\"" << k << "\": " << js(v);
