@@ -1,6 +1,5 @@
 """Scene files: parsing, defaults, --set overrides, validation messages naming the key."""
 import tomllib
-from pathlib import Path
 
 import pytest
 

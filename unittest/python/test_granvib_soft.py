@@ -7,7 +7,6 @@ import sys
 import numpy as np
 import pytest
 
-from granvib import repo_root
 from granvib import results as res
 from granvib import scene as sc
 from granvib import soft

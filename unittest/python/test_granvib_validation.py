@@ -2,10 +2,9 @@
 engine through `granvib`, on the small scene (N = 200, R = 5, the headline driving). About a
 minute on one core."""
 import math
-import subprocess
-import sys
 
 import pytest
+from _granvib_run import granvib_run
 
 from granvib import hard, repo_root, soft
 from granvib import results as res
@@ -17,13 +16,7 @@ SETS = ["run.equilibrate=20", "run.average=40"]
 
 
 def run(engine, out, extra=()):
-    cmd = [sys.executable, "-m", "granvib", "run", str(SCENE), "--engine", engine, "--out",
-           str(out), "--quiet"]
-    for s in SETS + list(extra):
-        cmd += ["--set", s]
-    r = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
-    assert r.returncode == 0, r.stderr + r.stdout
-    return res.read_summary(out)
+    return granvib_run(SCENE, engine, out, SETS + list(extra))
 
 
 @pytest.mark.skipif(not hard.binary().exists() or not soft.lmp_binary().exists(),

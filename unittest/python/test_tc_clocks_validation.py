@@ -5,13 +5,11 @@ sliding along the wall (a wall hit every ~tc) has elastic pair collisions, and b
 11 % high (0.773 against the soft engine's 0.69 - 0.70, doc/edmd.md "TC clocks"); with per-kind
 clocks (the default) the engines agree within their errors."""
 import math
-import subprocess
-import sys
 
 import pytest
+from _granvib_run import granvib_run
 
 from granvib import hard, repo_root, soft
-from granvib import results as res
 
 pytestmark = pytest.mark.validation
 
@@ -21,13 +19,7 @@ SETS = ["system.particles=700", "base.frequency=5.65", "run.equilibrate=50", "ru
 
 
 def run(engine, out, extra=()):
-    cmd = [sys.executable, "-m", "granvib", "run", str(SCENE), "--engine", engine, "--out",
-           str(out), "--quiet"]
-    for s in SETS + list(extra):
-        cmd += ["--set", s]
-    r = subprocess.run(cmd, capture_output=True, text=True, timeout=1800)
-    assert r.returncode == 0, r.stderr + r.stdout
-    return res.read_summary(out)
+    return granvib_run(SCENE, engine, out, SETS + list(extra))
 
 
 @pytest.mark.skipif(not hard.binary().exists() or not soft.lmp_binary().exists(),
