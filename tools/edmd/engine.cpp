@@ -103,9 +103,9 @@ void Engine::init_common()
   blk_pb_.assign(size_t(win_.blocks), 0.0);
   next_sample_ = win_.start;
   reorder_every = 16 * uint64_t(std::max<long long>(s.particles, 64));
-  // prefetching only where the data outgrow the caches (N = 2100 fits in the 1 MB L2 here: the
-  // prefetches cost 6 % more instructions there, callgrind)
-  prefetch_depth = s.particles > 50000 ? 2 : 0;
+  // the second stage where the data outgrow the caches (timed, doc/edmd.md "Third round": at
+  // N = 210000 depth 2 beats 1 and 0; at N <= 21000 depth 1 beats 0 and 2)
+  prefetch_depth = s.particles > 50000 ? 2 : 1;
 }
 
 void Engine::reorder()
