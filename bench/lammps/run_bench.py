@@ -28,7 +28,6 @@ import tempfile
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.abspath(os.path.join(HERE, "..", ".."))
 ALL_MODES = ["stock", "granvib_off", "granvib_on", "granvib_pow"]
-MODES = list(ALL_MODES)
 
 
 LABELS = {"stock": "stock", "granvib_off": "granvib off", "granvib_on": "granvib on",
@@ -114,9 +113,8 @@ def main():
     ap.add_argument("--quick", action="store_true", help="small runs (smoke test)")
     ap.add_argument("--out", default=os.path.join(HERE, "results.md"), help="the table (Markdown)")
     a = ap.parse_args()
-    global MODES
-    MODES = [m.strip() for m in a.modes.split(",")]
-    if "stock" not in MODES or any(m not in ALL_MODES for m in MODES):
+    modes = [m.strip() for m in a.modes.split(",")]
+    if "stock" not in modes or any(m not in ALL_MODES for m in modes):
         ap.error("--modes: a comma-separated subset of " + ", ".join(ALL_MODES)
                  + " that includes stock")
     pot = os.path.join(ROOT, "potentials")
@@ -142,12 +140,12 @@ def main():
             a.lmp, np=1, cwd=tmp)
         run = ["-in", os.path.join(HERE, "in.bench_run"), "-var", "R", r, "-var", "nsteps",
                str(nsteps), "-var", "in", rst, "-var", "potdir", pot]
-        res = {(c, m): [] for c in cfgs for m in MODES}
+        res = {(c, m): [] for c in cfgs for m in modes}
         ctrl = []
         for _ in range(a.repeat):
             for c in cfgs:
                 np_, _, v = c.partition(":")
-                for m in MODES:
+                for m in modes:
                     loads.append(load())
                     res[(c, m)].append(lmp(run + ["-var", "mode", m], a.lmp, np=int(np_),
                                            cwd=tmp, mpi=v or "default"))
@@ -155,8 +153,8 @@ def main():
                 loads.append(load())
                 ctrl.append(max(together(run + ["-var", "mode", "stock"], a.lmp, tmp)))
         for c in cfgs:
-            med = {m: statistics.median(x["loop"] for x in res[(c, m)]) for m in MODES}
-            low = {m: min(x["loop"] for x in res[(c, m)]) for m in MODES}
+            med = {m: statistics.median(x["loop"] for x in res[(c, m)]) for m in modes}
+            low = {m: min(x["loop"] for x in res[(c, m)]) for m in modes}
             rows.append((n, c, nsteps, med, low, res))
         if ctrl and "1" in cfgs:
             t1 = statistics.median(x["loop"] for x in res[("1", "stock")])
@@ -172,12 +170,12 @@ def main():
              "stock. Ranks `2:nocma`: Open MPI's CMA single-copy transport off "
              "(`--mca btl_vader_single_copy_mechanism none`).", "",
              "| N | ranks | steps | " + " | ".join(
-                 LABELS[m] + ("" if m == "stock" else " | ratio") for m in MODES) + " |",
-             "|---|---|---|" + "---|" * (2 * len(MODES) - 1)]
+                 LABELS[m] + ("" if m == "stock" else " | ratio") for m in modes) + " |",
+             "|---|---|---|" + "---|" * (2 * len(modes) - 1)]
     for n, c, nsteps, med, low, _ in rows:
         s = med["stock"]
         cells = [f"{med[m]:.3f} ({low[m]:.3f})" + ("" if m == "stock" else f" | {med[m] / s:.3f}")
-                 for m in MODES]
+                 for m in modes]
         lines.append(f"| {n} | {c} | {nsteps} | " + " | ".join(cells) + " |")
     by_n = {}
     for n, c, _, med, low, res in rows:
@@ -191,20 +189,20 @@ def main():
             lines.append("")
             lines.append(f"MPI speed-up 1 -> {c} ranks, N = {n} (median / minimum): " + ", ".join(
                 f"{m} {d['1'][0][m] / d[c][0][m]:.2f} / {d['1'][1][m] / d[c][1][m]:.2f}"
-                for m in MODES))
+                for m in modes))
             paired = {m: statistics.median(x1["loop"] / x2["loop"] for x1, x2 in
                                            zip(d["1"][2][("1", m)], d[c][2][(c, m)]))
-                      for m in MODES}
+                      for m in modes}
             lines.append("")
             lines.append(f"Paired (median over repetitions of T_1 / T_{c} in the same "
-                         "repetition): " + ", ".join(f"{m} {paired[m]:.2f}" for m in MODES))
+                         "repetition): " + ", ".join(f"{m} {paired[m]:.2f}" for m in modes))
             lines.append("")
             lines.append(f"{c} ranks, N = {n}, LAMMPS breakdown of the median run "
                          "(% of loop time; CPU use; Nlocal min/max):")
             lines.append("")
             lines.append("| mode | Pair | Neigh | Comm | Modify | CPU use | Nlocal min/max |")
             lines.append("|---|---|---|---|---|---|---|")
-            for m in MODES:
+            for m in modes:
                 runs = sorted(d[c][2][(c, m)], key=lambda x: x["loop"])
                 x = runs[len(runs) // 2]
                 lines.append(f"| {m} | {x.get('Pair', 0):.1f} | {x.get('Neigh', 0):.1f} | "

@@ -945,16 +945,18 @@ static inline void advance(Particle &a, double t, double g)
 // sliding along the wall (a wall hit every ~tc) still collides inelastically with others.
 // Shared clock ("shared"): any collision of either partner counts, as in the original model;
 // it turns the pair collisions of every wall-sliding particle elastic (doc/edmd.md).
+double Particle::*Engine::tc_clock(EventType kind) const
+{
+  if (tc_shared_ || kind == kPair) return &Particle::t_last;
+  return kind == kWall ? &Particle::t_wall : &Particle::t_base;
+}
+
 double Engine::restitution_tc(int i, int j, double c, double t, EventType kind) const
 {
   if (tc_ > 0.0) {
-    const Particle &a = p_[i];
-    if (tc_shared_ || kind == kPair) {
-      if (t - a.t_last < tc_) return 1.0;
-      if (j >= 0 && t - p_[j].t_last < tc_) return 1.0;
-    } else if (t - (kind == kWall ? a.t_wall : a.t_base) < tc_) {
-      return 1.0;
-    }
+    const auto clk = tc_clock(kind);
+    if (t - p_[i].*clk < tc_) return 1.0;
+    if (j >= 0 && t - p_[j].*clk < tc_) return 1.0;
   }
   return c;
 }
@@ -962,10 +964,7 @@ double Engine::restitution_tc(int i, int j, double c, double t, EventType kind) 
 void Engine::note_collision(int i, double t, EventType kind)
 {
   Particle &a = p_[i];
-  if (tc_shared_ || kind == kPair)
-    a.t_last = t;
-  else
-    (kind == kWall ? a.t_wall : a.t_base) = t;
+  a.*tc_clock(kind) = t;
   ++a.count;
   single_[i].tw = kNaN;    // invalid
   // collapse detector, also with the TC model on (e.g. c_b = 0 leaves a particle bouncing on

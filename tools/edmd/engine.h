@@ -211,6 +211,8 @@ private:
   double next_global() const;
   void sample(double t);
   void bin_pp(double x, double y, double z, const EnergySplit &de);
+  // the TC clock a collision of this kind reads and sets (per-kind, or the shared t_last)
+  double Particle::*tc_clock(EventType kind) const;
   double restitution_tc(int i, int j, double c, double t, EventType kind) const;
 
   Scene scene_;
