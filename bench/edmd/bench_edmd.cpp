@@ -2,7 +2,7 @@
 // at v_b = 1.57 and 15.7, and the cost per event for N = 700 ... 210000 (wider cylinders at the
 // headline areal density, so the bed height stays the same).
 //   granvib-edmd-bench [--repeat K] [--sizes 700,2100,21000,210000] [--measure T] [--warm T]
-//                      [--reorder K] [--prefetch K] [--no-headline]
+//                      [--reorder K] [--prefetch K] [--no-headline] [--verbose]
 // Each case: equilibrate, then time run_until over `measure` simulated time units (includes the
 // averaging bookkeeping: ledger, binning, sampling). Process CPU time; medians over K repeats
 // (different seeds). Under `valgrind --tool=callgrind --collect-atstart=no` only the timed
@@ -34,6 +34,7 @@ struct Sample {
 
 double g_reorder = 0;    // --reorder K: renumber every K N events (0 = engine default)
 int g_prefetch = -1;     // --prefetch K: Engine::prefetch_depth (-1 = engine default)
+bool g_verbose = false;  // --verbose: one line per repeat
 
 Sample run_case(Scene s, double warm, double measure)
 {
@@ -52,6 +53,9 @@ Sample run_case(Scene s, double warm, double measure)
   CALLGRIND_TOGGLE_COLLECT;
   const double dt = double(std::clock() - c0) / CLOCKS_PER_SEC;
   const double ev = double(e.events() - ev0), co = double(e.collisions() - co0);
+  if (g_verbose)
+    std::printf("  seed %lld: %.0f events, %.0f collisions, %.4f s, %.1f ns/event, %.3e coll/s\n",
+                (long long)s.seed, ev, co, dt, 1e9 * dt / ev, co / dt);
   return {ev / dt, co / dt, 1e9 * dt / ev, 1e9 * dt / co, measure / dt, ev};
 }
 
@@ -98,6 +102,8 @@ int main(int argc, char **argv)
       g_reorder = std::atof(argv[++i]);
     else if (a == "--prefetch" && i + 1 < argc)
       g_prefetch = std::atoi(argv[++i]);
+    else if (a == "--verbose")
+      g_verbose = true;
     else if (a == "--no-headline")
       headline = false;
     else if (a == "--sizes" && i + 1 < argc) {
@@ -108,7 +114,7 @@ int main(int argc, char **argv)
     } else {
       std::fprintf(stderr,
                    "usage: %s [--repeat K] [--measure T] [--warm T] [--sizes a,b,c] "
-                   "[--reorder K] [--prefetch K] [--no-headline]\n",
+                   "[--reorder K] [--prefetch K] [--no-headline] [--verbose]\n",
                    argv[0]);
       return 2;
     }

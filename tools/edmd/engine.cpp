@@ -41,7 +41,7 @@ Engine::Engine(const Scene &scene) : scene_(scene)
     build_cells();
   }
   ev_.assign(p_.size(), Event{});
-  pbest_.assign(p_.size(), Event{});
+  memo_.assign(p_.size(), kNoMemo);
   single_.assign(p_.size(), SingleCache{kNaN, kInf, 0, 0});
   for (int i = 0; i < int(p_.size()); ++i) predict(i);
   tree_build();
@@ -54,7 +54,7 @@ Engine::Engine(const Scene &scene, std::vector<Particle> init) : scene_(scene)
   scene_.particles = static_cast<long long>(p_.size());
   build_cells();
   ev_.assign(p_.size(), Event{});
-  pbest_.assign(p_.size(), Event{});
+  memo_.assign(p_.size(), kNoMemo);
   single_.assign(p_.size(), SingleCache{kNaN, kInf, 0, 0});
   for (int i = 0; i < int(p_.size()); ++i) predict(i);
   tree_build();
@@ -117,20 +117,22 @@ void Engine::reorder()
                    [&](int a, int b) { return p_[a].cell < p_[b].cell; });
   for (int k = 0; k < n; ++k) newof[order[k]] = k;
   std::vector<Particle> q(n);
-  std::vector<Event> e(n), pb(n);
+  std::vector<Event> e(n);
+  std::vector<PairMemo> pb(n);
   std::vector<SingleCache> sc(n);
   for (int k = 0; k < n; ++k) {
     const int o = order[k];
     q[k] = p_[o];
     e[k] = ev_[o];
     if (e[k].type == kPair) e[k].partner = newof[e[k].partner];
-    pb[k] = pbest_[o];
-    if (pb[k].type == kPair) pb[k].partner = newof[pb[k].partner];
+    pb[k] = memo_[o];
+    if (pb[k].k1 >= 0) pb[k].k1 = newof[pb[k].k1];
+    if (pb[k].k2 >= 0) pb[k].k2 = newof[pb[k].k2];
     sc[k] = single_[o];
   }
   p_.swap(q);
   ev_.swap(e);
-  pbest_.swap(pb);
+  memo_.swap(pb);
   single_.swap(sc);
   std::fill(head_.begin(), head_.end(), -1);
   for (int k = n - 1; k >= 0; --k) cell_insert(k, p_[k].cell);
@@ -522,28 +524,32 @@ inline int Engine::gather_cells(int c0, int m, int n)
   return n;
 }
 
-void Engine::scan_pairs(int i, int n, Event *best)
+void Engine::scan_pairs(int i, int n, double bound, PairMemo *m)
 {
   // right after its collision the particle's state is at now_, the latest reference time of all:
   // tr = t_i for every candidate, and the terms advancing it (by exactly 0) can be left out
   if (p_[i].t == now_)
-    scan_pairs_t<true>(i, n, best);
+    scan_pairs_t<true>(i, n, bound, m);
   else
-    scan_pairs_t<false>(i, n, best);
+    scan_pairs_t<false>(i, n, bound, m);
 }
 
-template <bool kFresh> void Engine::scan_pairs_t(int i, int n, Event *best)
+// Screen the n listed candidates against `bound` (a candidate dropped by the screen collides
+// after it, so the horizon becomes min(h, bound)), then merge the survivors into the memo: the
+// first strict minimum in scan order becomes t1 (exactly predict_pair's value), an entry pushed
+// out of the two slots lowers the horizon.
+template <bool kFresh> void Engine::scan_pairs_t(int i, int n, double bound, PairMemo *m)
 {
   const Particle &a = p_[i];
   const double ax = a.x, ay = a.y, az = a.z, avx = a.vx, avy = a.vy, avz = a.vz, at = a.t;
-  const double hg = 0.5 * g_, g = g_, bound = best->t;
+  const double hg = 0.5 * g_, g = g_;
   double *__restrict str = scan_[0].data(), *__restrict sbb = scan_[1].data();
   double *__restrict scc = scan_[2].data(), *__restrict sds = scan_[3].data();
   int32_t *__restrict sel = scan_sel_.data();
   const int32_t *__restrict idx = scan_idx_.data();
   int ns = 0;
-  for (int m = 0; m < n; ++m) {
-    const int k = idx[m];
+  for (int q = 0; q < n; ++q) {
+    const int k = idx[q];
     const Particle &b = p_[k];
     const double tb = b.t;
     double tr, dx, dy, dz, dvz;
@@ -580,14 +586,25 @@ template <bool kFresh> void Engine::scan_pairs_t(int i, int n, Event *best)
     sel[ns] = k;
     ns += hit;
   }
+  PairMemo r = *m;
+  if (bound < r.h) r.h = bound;
   for (int q = 0; q < ns; ++q) {
     const double t = scc[q] <= 0.0 ? str[q] : str[q] + scc[q] / (-sbb[q] + std::sqrt(sds[q]));
-    if (t < best->t) {
-      best->t = t;
-      best->type = kPair;
-      best->partner = sel[q];
+    if (!(t < r.h)) continue;
+    if (t < r.t2) {
+      if (r.k2 >= 0) r.h = r.t2;    // pushed out (t2 < h)
+      const int k = sel[q];
+      if (t < r.t1) {
+        r.t2 = r.t1, r.k2 = r.k1, r.c2 = r.c1;
+        r.t1 = t, r.k1 = k, r.c1 = p_[k].count;
+      } else {
+        r.t2 = t, r.k2 = k, r.c2 = p_[k].count;
+      }
+    } else {
+      r.h = t;    // t2 <= t < h: not stored
     }
   }
+  *m = r;
 }
 
 // wall and base predictions (cached until the particle's next collision)
@@ -599,15 +616,33 @@ inline const Engine::SingleCache &Engine::singles(int i)
     const Particle &a = p_[i];
     const double h0 = a.z - 0.5 - base_.amplitude;
     sc.ts = h0 > 0.0 ? a.t + first_descent(h0, a.vz, g_) : a.t;
-    sc.tb = kInf;    // not known yet (finish_predict)
+    sc.tb = kInf;    // not known yet (finish_memo)
   }
   return sc;
 }
 
-// `best` holds the best pair event found below min(wall, base) (or none)
-void Engine::finish_predict(int i, Event best)
+// the entries whose partner has collided since are removed (the partner holds the pair)
+inline void Engine::memo_drop_stale(PairMemo &m) const
 {
-  pbest_[i] = best;
+  if (m.k2 >= 0 && p_[m.k2].count != m.c2) m.t2 = kInf, m.k2 = -1;
+  if (m.k1 >= 0 && p_[m.k1].count != m.c1) {
+    m.t1 = m.t2, m.k1 = m.k2, m.c1 = m.c2;
+    m.t2 = kInf, m.k2 = -1;
+  }
+}
+
+// The particle's next event from its memo (entries valid) and its wall, base and cell events.
+// Returns false, leaving the particle's event unchanged, when that event would be later than
+// the memo's horizon (an unstored pair could come first): the caller scans the 27 cells.
+bool Engine::finish_memo(int i, const PairMemo &m)
+{
+  Event best;
+  if (m.k1 >= 0) {
+    best.t = m.t1;
+    best.type = kPair;
+    best.partner = m.k1;
+    best.pcount = m.c1;
+  }
   SingleCache &sc = single_[i];
   if (sc.tw < best.t) {
     best.t = sc.tw;
@@ -628,44 +663,57 @@ void Engine::finish_predict(int i, Event best)
     best.type = kCell;
     best.partner = face;
   }
+  if (best.t > m.h) return false;
+  memo_[i] = m;
   if (best.t < now_) best.t = now_;
   best.cell = p_[i].cell;
   ev_[i] = best;
   tree_update(i);
+  return true;
 }
 
+// full 27-cell scan (after a collision, or when the memo cannot decide)
 void Engine::predict(int i)
 {
   const SingleCache &sc = singles(i);
-  Event best;
   // pair events later than the wall/base event need not be known: that event stays valid
   // until the particle's next collision, which triggers a full rescan
-  best.t = std::min(sc.tw, sc.tb);
+  ++stats_.full_scans;
+  PairMemo m = kNoMemo;
+  m.h = kInf;
+  const double bound = std::min(sc.tw, sc.tb);
   const int sy = nx_ + 2, sz = sy * (ny_ + 2), c = p_[i].cell;
   int n = 0;
   for (int dz = -sz; dz <= sz; dz += sz)
     for (int dy = -sy; dy <= sy; dy += sy) n = gather_cells(c + dz + dy - 1, 3, n);
-  scan_pairs(i, n, &best);
-  if (best.type != kPair)
-    best = Event{};
-  else
-    best.pcount = p_[best.partner].count;
-  finish_predict(i, best);
+  scan_pairs(i, n, bound, &m);
+  // the chosen event is <= t1 <= h, or (no entry) <= tw = h: always accepted
+  if (!finish_memo(i, m)) throw std::logic_error("edmd: full scan beyond its horizon");
 }
 
-// after a cell crossing: the best pair event of the previous scan stays exact if its partner
-// has not collided since (the particle's own trajectory is unchanged); only the 9 cells that
-// became adjacent are scanned.
+// a popped pair event whose partner collided since: the next stored pair, if any, or the
+// particle's own events when they come before the horizon; else a full scan
+void Engine::predict_stale(int i)
+{
+  PairMemo m = memo_[i];
+  memo_drop_stale(m);
+  if (finish_memo(i, m)) {
+    ++stats_.stale_memo;
+  } else {
+    ++stats_.stale_rescan;
+    predict(i);
+  }
+}
+
+// after a cell crossing: the memo stays exact (the particle's own trajectory is unchanged); the
+// 9 cells that became adjacent are scanned and merged into it (screened against the second
+// entry, or the horizon)
 void Engine::predict_after_cross(int i, int face)
 {
-  Event best = pbest_[i];
-  if (best.type == kPair && p_[best.partner].count != best.pcount) {
-    predict(i);
-    return;
-  }
-  const SingleCache &sc = singles(i);
-  const Event keep = best;
-  if (best.type != kPair) best.t = std::min(sc.tw, sc.tb);
+  PairMemo m = memo_[i];
+  memo_drop_stale(m);
+  singles(i);
+  const double bound = m.k2 >= 0 ? m.t2 : m.h;
   // the plane of 9 cells beyond the crossed face (padding cells are empty), in scan order
   const int sy = nx_ + 2, sz = sy * (ny_ + 2), c = p_[i].cell;
   int n = 0;
@@ -677,12 +725,13 @@ void Engine::predict_after_cross(int i, int face)
     const int d = face < 4 ? sz : sy;
     for (int o = -d; o <= d; o += d) n = gather_cells(c1 + o - 1, 3, n);
   }
-  scan_pairs(i, n, &best);
-  if (best.type != kPair)
-    best = keep;
-  else    // a kept pbest_ partner has not collided since: same counter
-    best.pcount = p_[best.partner].count;
-  finish_predict(i, best);
+  scan_pairs(i, n, bound, &m);
+  if (finish_memo(i, m)) {
+    ++stats_.cross_memo;
+  } else {
+    ++stats_.cross_rescan;
+    predict(i);
+  }
 }
 
 // ------------------------------------------------------------------------------------------
@@ -848,7 +897,7 @@ inline void Engine::prefetch_next() const
     prefetch(&p_[size_t(j)]);
     prefetch(reinterpret_cast<const char *>(&p_[size_t(j)]) + 64);
     prefetch(&ev_[size_t(j)]);
-    prefetch(&pbest_[size_t(j)]);
+    prefetch(&memo_[size_t(j)]);
     prefetch(&single_[size_t(j)]);
     prefetch(&qnext_[size_t(j)]);
     prefetch(&qprev_[size_t(j)]);
@@ -1195,7 +1244,7 @@ int Engine::step(double t_stop)
     const int j = e.partner;
     if (p_[j].count != e.pcount) {
       if (started_ && !ended_) ++led_.n_stale;
-      predict(i);
+      predict_stale(i);
       break;
     }
     ++collisions_;
@@ -1368,7 +1417,10 @@ std::string Engine::summary_json(double wall_seconds, uint64_t events, uint64_t 
     << num(wall_seconds > 0 ? double(events) / wall_seconds : 0.0)
     << ", \"collisions_per_second\": "
     << num(wall_seconds > 0 ? double(collisions) / wall_seconds : 0.0)
-    << ", \"collisions\": " << collisions << "}\n}\n";
+    << ", \"collisions\": " << collisions << ", \"scheduler\": {\"full_scans\": "
+    << stats_.full_scans << ", \"stale_memo\": " << stats_.stale_memo
+    << ", \"stale_rescan\": " << stats_.stale_rescan << ", \"cross_memo\": " << stats_.cross_memo
+    << ", \"cross_rescan\": " << stats_.cross_rescan << "}}\n}\n";
   return o.str();
 }
 
@@ -1446,7 +1498,7 @@ std::string Engine::profiles_z_csv() const
 // ------------------------------------------------------------------------------------------
 namespace {
 constexpr char kMagic[8] = {'G', 'V', 'E', 'D', 'M', 'D', 'C', 'K'};
-constexpr uint32_t kVersion = 5;    // 5: per-kind TC clocks in Particle
+constexpr uint32_t kVersion = 6;    // 5: per-kind TC clocks in Particle; 6: PairMemo
 
 struct Writer {
   std::ofstream &f;
@@ -1521,7 +1573,7 @@ void Engine::save(const std::string &path) const
     w.pod(nz_);
     w.vec(p_);
     w.vec(ev_);
-    w.vec(pbest_);
+    w.vec(memo_);
     w.vec(head_);
     w.vec(next_);
     w.vec(prev_);
@@ -1577,7 +1629,7 @@ Engine Engine::load(const std::string &path)
   r.pod(e.nz_);
   r.vec(e.p_);
   r.vec(e.ev_);
-  r.vec(e.pbest_);
+  r.vec(e.memo_);
   e.single_.assign(e.p_.size(), SingleCache{kNaN, kInf, 0, 0});
   r.vec(e.head_);
   r.vec(e.next_);
@@ -1601,7 +1653,8 @@ Engine Engine::load(const std::string &path)
   f.read(magic, 8);
   r.check();
   if (std::memcmp(magic, kMagic, 8) != 0) throw std::runtime_error(path + ": corrupt checkpoint");
-  if (e.p_.size() != size_t(e.scene_.particles) || e.ev_.size() != e.p_.size())
+  if (e.p_.size() != size_t(e.scene_.particles) || e.ev_.size() != e.p_.size() ||
+      e.memo_.size() != e.p_.size())
     throw std::runtime_error(path + ": inconsistent checkpoint");
   e.tree_build();
   return e;

@@ -55,6 +55,20 @@ struct Event {
   double aux = 0.0;           // base velocity for base events
 };
 
+// The best two pair events of the particle's neighbour scans since its last collision (the
+// full scan after it, and the 9-cell scans of its cell crossings), with the horizon h: every
+// other pair of those scans whose partner has not collided since collides at t >= h (a partner
+// that has collided since holds its own prediction of the pair: it scanned the particle then).
+// So after a stale event or a cell crossing the particle's next pair event is the first stored
+// entry whose partner still has the stored counter, as long as the event chosen is <= h;
+// otherwise the 27 cells are scanned again. Entries are sorted (t1 <= t2); k = -1 is empty.
+struct PairMemo {
+  double t1, t2, h;
+  int32_t k1, k2;
+  uint32_t c1, c2;
+};
+constexpr PairMemo kNoMemo{kInf, kInf, -kInf, -1, -1, 0, 0};
+
 // Thrown when the trajectory collapses with tc = 0.
 struct CollapseError : std::runtime_error {
   using std::runtime_error::runtime_error;
@@ -144,6 +158,17 @@ public:
   void (*on_collision)(void *, int, int, int, double) = nullptr;
   void *on_collision_ctx = nullptr;
 
+  // how the scheduler re-predicted after stale events and cell crossings (all events since
+  // construction; diagnostics and tests, not part of the state)
+  struct SchedStats {
+    uint64_t full_scans = 0;      // 27-cell scans, all causes
+    uint64_t stale_memo = 0;      // stale event decided from the pair memo
+    uint64_t stale_rescan = 0;    // stale event beyond the memo's horizon: full scan
+    uint64_t cross_memo = 0;      // cell crossing: 9 new cells merged into the memo
+    uint64_t cross_rescan = 0;    // cell crossing beyond the memo's horizon: full scan
+  };
+  const SchedStats &sched_stats() const { return stats_; }
+
   // profiles
   int nr() const { return nr_; }
   int nzb() const { return nzb_; }
@@ -190,9 +215,8 @@ private:
     return ((iz + 1) * (ny_ + 2) + iy + 1) * (nx_ + 2) + ix + 1;
   }
   size_t ncells() const { return size_t(nx_ + 2) * size_t(ny_ + 2) * size_t(nz_ + 1); }
-  void scan_pairs(int i, int n, Event *best);
-  template <bool kFresh> void scan_pairs_t(int i, int n, Event *best);
-  void finish_predict(int i, Event best);
+  void scan_pairs(int i, int n, double bound, PairMemo *m);
+  template <bool kFresh> void scan_pairs_t(int i, int n, double bound, PairMemo *m);
   double predict_cell(int i, int *face) const;
   // event calendar
   void tree_update(int i);    // (re)queue particle i's event ev_[i]
@@ -224,7 +248,11 @@ private:
   bool attribute_particles_ = false;    // [bins] attribution = "particles"
   std::vector<Particle> p_;
   std::vector<Event> ev_;
-  std::vector<Event> pbest_;    // best pair event of the last neighbour scan
+  std::vector<PairMemo> memo_;
+  SchedStats stats_;
+  inline void memo_drop_stale(PairMemo &m) const;
+  bool finish_memo(int i, const PairMemo &m);
+  void predict_stale(int i);
   // wall and base predictions depend only on the particle's own trajectory: cached until its
   // next collision (recomputing them gives the same bits, so the cache is not checkpointed)
   // The base contact is computed lazily: ts (when the particle first descends to the top of

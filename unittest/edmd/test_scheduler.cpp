@@ -107,6 +107,14 @@ TEST(Scheduler, FastMatchesBruteForceReference)
   EXPECT_GT(kinds[kPair], 1000);
   EXPECT_GT(kinds[kWall], 100);
   EXPECT_GT(kinds[kBase], 100);
+  // the pair memo decided stale events and cell crossings, and fell back to full scans, during
+  // the comparison (so the reference checks those paths, doc/edmd.md "Fourth round")
+  const Engine::SchedStats &st = fast.sched_stats();
+  EXPECT_GT(st.stale_memo, 100u);
+  EXPECT_GT(st.stale_rescan, 10u);
+  EXPECT_GT(st.cross_memo, 1000u);
+  EXPECT_GT(st.cross_rescan, 10u);
+  EXPECT_GT(st.full_scans, st.stale_rescan + st.cross_rescan);
 }
 
 // Wide cells (a wide dilute cylinder caps the grid at 1024 columns: edge 2.5 d here) holding 13
