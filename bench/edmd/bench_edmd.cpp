@@ -2,7 +2,8 @@
 // at v_b = 1.57 and 15.7, and the cost per event for N = 700 ... 210000 (wider cylinders at the
 // headline areal density, so the bed height stays the same).
 //   granvib-edmd-bench [--repeat K] [--sizes 700,2100,21000,210000] [--measure T] [--warm T]
-//                      [--reorder K] [--prefetch K] [--no-headline] [--verbose]
+//                      [--reorder K] [--prefetch K] [--no-headline] [--no-strong] [--verbose]
+// (--no-strong: without the v_b = 15.7 headline case)
 // Each case: equilibrate, then time run_until over `measure` simulated time units (includes the
 // averaging bookkeeping: ledger, binning, sampling). Process CPU time; medians over K repeats
 // (different seeds). Under `valgrind --tool=callgrind --collect-atstart=no` only the timed
@@ -21,6 +22,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -41,7 +43,9 @@ Sample run_case(Scene s, double warm, double measure)
   s.equilibrate = warm;
   s.average = measure * 1.5;
   s.sample_interval = 0.1;
-  Engine e(s);
+  // on the heap, as in granvib-edmd
+  auto ep = std::make_unique<Engine>(s);
+  Engine &e = *ep;
   if (g_reorder > 0) e.reorder_every = uint64_t(g_reorder * double(s.particles));
   if (g_prefetch >= 0) e.prefetch_depth = g_prefetch;
   e.run_until(warm + 0.25 * measure);
@@ -88,7 +92,7 @@ int main(int argc, char **argv)
 {
   int repeat = 3;
   double measure = 20.0, warm = 30.0;
-  bool headline = true;
+  bool headline = true, strong = true;
   std::vector<long long> sizes = {700, 2100, 21000, 210000};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -106,6 +110,8 @@ int main(int argc, char **argv)
       g_verbose = true;
     else if (a == "--no-headline")
       headline = false;
+    else if (a == "--no-strong")
+      strong = false;
     else if (a == "--sizes" && i + 1 < argc) {
       sizes.clear();
       std::stringstream ss(argv[++i]);
@@ -114,7 +120,7 @@ int main(int argc, char **argv)
     } else {
       std::fprintf(stderr,
                    "usage: %s [--repeat K] [--measure T] [--warm T] [--sizes a,b,c] "
-                   "[--reorder K] [--prefetch K] [--no-headline] [--verbose]\n",
+                   "[--reorder K] [--prefetch K] [--no-headline] [--no-strong] [--verbose]\n",
                    argv[0]);
       return 2;
     }
@@ -132,7 +138,7 @@ int main(int argc, char **argv)
     }
     report("headline", 2100, 1.57, ss);
   }
-  if (headline) {
+  if (headline && strong) {
     std::vector<Sample> ss;
     for (int k = 0; k < repeat; ++k) {
       Scene s = head;

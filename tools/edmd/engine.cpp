@@ -161,7 +161,7 @@ void Engine::cell_insert(int i, int c)
   Particle &a = p_[i];
   a.cell = c;
   prev_[i] = -1;
-  next_[i] = head_[c];
+  a.next = head_[c];
   if (head_[c] >= 0) prev_[head_[c]] = i;
   head_[c] = i;
 }
@@ -169,17 +169,17 @@ void Engine::cell_insert(int i, int c)
 void Engine::cell_remove(int i)
 {
   const int c = p_[i].cell;
+  const int nx = p_[i].next;
   if (prev_[i] >= 0)
-    next_[prev_[i]] = next_[i];
+    p_[prev_[i]].next = nx;
   else
-    head_[c] = next_[i];
-  if (next_[i] >= 0) prev_[next_[i]] = prev_[i];
+    head_[c] = nx;
+  if (nx >= 0) prev_[nx] = prev_[i];
 }
 
 void Engine::build_cells()
 {
   const int n = int(p_.size());
-  next_.assign(n, -1);
   prev_.assign(n, -1);
   size_scan();
   int izmax = 0;
@@ -212,7 +212,6 @@ void Engine::random_start()
     zhi = zlo + n * (kPi / 6.0) / (0.2 * area) + 1.0;
   }
   p_.assign(n, Particle{});
-  next_.assign(n, -1);
   prev_.assign(n, -1);
   nz_ = 0;
   head_.clear();
@@ -232,7 +231,7 @@ void Engine::random_start()
           for (int dx = -1; dx <= 1 && ok; ++dx) {
             const int jx = ix + dx, jy = iy + dy, jz = iz + dz;
             if (jx < 0 || jy < 0 || jz < 0 || jx >= nx_ || jy >= ny_ || jz >= nz_) continue;
-            for (int k = head_[cell_of(jx, jy, jz)]; k >= 0; k = next_[k]) {
+            for (int k = head_[cell_of(jx, jy, jz)]; k >= 0; k = p_[k].next) {
               const double ddx = p_[k].x - x, ddy = p_[k].y - y, ddz = p_[k].z - z;
               if (ddx * ddx + ddy * ddy + ddz * ddz < 1.0 + 1e-9) {
                 ok = false;
@@ -512,6 +511,7 @@ double Engine::predict_cell(int i, int *face) const
 inline int Engine::gather_cells(int c0, int m, int n)
 {
   int32_t *idx = scan_idx_.data();
+  const Particle *pp = p_.data();
   for (int c = c0; c < c0 + m; ++c) {
     // the first member without a branch (most cells hold 0 or 1 particle): written always,
     // counted if present (sign masks, so that the compiler does not turn the selections into
@@ -519,7 +519,7 @@ inline int Engine::gather_cells(int c0, int m, int n)
     const int h = head_[c], none = h >> 31;    // -1 for an empty cell, else 0
     idx[n] = h;
     n += 1 + none;
-    for (int k = next_[h & ~none] | none; k >= 0; k = next_[k]) idx[n++] = k;
+    for (int k = pp[h & ~none].next | none; k >= 0; k = pp[k].next) idx[n++] = k;
   }
   return n;
 }
@@ -924,8 +924,7 @@ inline void Engine::prefetch_next() const
         for (int dy = -sy; dy <= sy; dy += sy)
           for (int dx = -1; dx <= 1; ++dx) {
             const int h = hd[c + dz + dy + dx], m = h & ~(h >> 31);
-            prefetch(&p_[size_t(m)]);
-            prefetch(&next_[size_t(m)]);
+            prefetch(&p_[size_t(m)]);    // its list link is in that line
           }
       const Event &e = ev_[size_t(j)];
       if (e.type == kPair) particle(e.partner);
@@ -1498,7 +1497,7 @@ std::string Engine::profiles_z_csv() const
 // ------------------------------------------------------------------------------------------
 namespace {
 constexpr char kMagic[8] = {'G', 'V', 'E', 'D', 'M', 'D', 'C', 'K'};
-constexpr uint32_t kVersion = 6;    // 5: per-kind TC clocks in Particle; 6: PairMemo
+constexpr uint32_t kVersion = 7;    // 5: per-kind TC clocks; 6: PairMemo; 7: cell link in Particle
 
 struct Writer {
   std::ofstream &f;
@@ -1575,7 +1574,6 @@ void Engine::save(const std::string &path) const
     w.vec(ev_);
     w.vec(memo_);
     w.vec(head_);
-    w.vec(next_);
     w.vec(prev_);
     w.vec(blk_par_);
     w.vec(blk_perp_);
@@ -1632,9 +1630,8 @@ Engine Engine::load(const std::string &path)
   r.vec(e.memo_);
   e.single_.assign(e.p_.size(), SingleCache{kNaN, kInf, 0, 0});
   r.vec(e.head_);
-  r.vec(e.next_);
   r.vec(e.prev_);
-  if (e.nz_ < 1 || e.head_.size() != e.ncells() || e.next_.size() != e.p_.size() ||
+  if (e.nz_ < 1 || e.head_.size() != e.ncells() ||
       e.prev_.size() != e.p_.size())
     throw std::runtime_error(path + ": inconsistent checkpoint (cells)");
   e.size_scan();

@@ -34,17 +34,18 @@ struct alignas(64) Particle {
   double x, y, z, vx, vy, vz;    // state at time t
   double t;                      // time of the stored state
   uint32_t count;                // collision counter (invalidates partners' predictions)
-  int32_t cell;                  // linear cell index
+  int32_t next;                  // next member of the particle's cell list (-1: last)
   // cold part
   double t_last;                 // TC model clock: time of the last pair collision (per-kind
                                  // clocks) or of the last collision of any kind (shared)
   double t_wall, t_base;         // per-kind TC clocks of wall and base collisions
   int32_t ix, iy, iz;            // cell coordinates
+  int32_t cell;                  // linear cell index
   // collapse detector: collisions in the current burst window
   double burst_t;
   uint32_t burst_n;
-  uint32_t pad_;
 };
+static_assert(sizeof(Particle) == 128, "Particle: a hot and a cold cache line");
 
 struct Event {
   double t = kInf;
@@ -284,7 +285,9 @@ private:
   // cells
   int nx_ = 1, ny_ = 1, nz_ = 1;
   double cx_ = 1, cy_ = 1, cz_ = 1, x0_ = 0, y0_ = 0, z0_ = 0;
-  std::vector<int32_t> head_, next_, prev_;    // cell lists (head_ over the padded grid)
+  // cell lists: head_ over the padded grid, the forward link in the particle's hot line (a
+  // neighbour scan reads that line anyway), prev_ per particle
+  std::vector<int32_t> head_, prev_;
   std::vector<int32_t> scan_idx_, scan_sel_;    // neighbour scan: candidates, survivors
   std::vector<double> scan_[4];      // neighbour scan survivors: t_ref, b, r^2 - 1, discriminant
   // time & phases
