@@ -103,9 +103,10 @@ void Engine::init_common()
   blk_pb_.assign(size_t(win_.blocks), 0.0);
   next_sample_ = win_.start;
   reorder_every = 16 * uint64_t(std::max<long long>(s.particles, 64));
-  // the second stage where the data outgrow the caches (timed, doc/edmd.md "Third round": at
-  // N = 210000 depth 2 beats 1 and 0; at N <= 21000 depth 1 beats 0 and 2)
-  prefetch_depth = s.particles > 50000 ? 2 : 1;
+  // the second stage where the data outgrow the caches, none where they fit in L2 (timed,
+  // doc/edmd.md "Third round" and "Fourth round": at N = 210000 depth 2 beats 1 and 0; at
+  // N = 21000 depth 1 beats 0 by 9 %; at N = 2100 no prefetching is 2.5 % faster than depth 1)
+  prefetch_depth = s.particles > 50000 ? 2 : s.particles > 4000 ? 1 : 0;
 }
 
 void Engine::reorder()
