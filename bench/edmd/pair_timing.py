@@ -1,0 +1,89 @@
+#!/usr/bin/python3
+"""Paired timing of two EDMD benchmark commands on the two cores at the same time.
+
+The machines here are VMs whose speed drifts by up to 1.5x within minutes (other guests on the
+host), so before/after numbers taken one after the other are not comparable. This runs A on
+cpu 0 and B on cpu 1 simultaneously, then swapped (and with the other process started first:
+at N = 210000 the first-started one is ~10 % faster), and reports B/A per seed as the geometric
+mean of the two runs, which cancels a per-core and a start-order bias. An A/A run gives the
+method's own spread (doc/edmd.md, "Fourth round").
+
+  bench/edmd/pair_timing.py --passes 5 --a "build/bin/granvib-edmd-bench" \\
+      --b "build/bin/granvib-edmd-bench --prefetch 0" -- --repeat 3 --measure 40 --sizes '' --no-strong
+
+Everything after -- is passed to both commands (they must print granvib-edmd-bench --verbose
+lines). Output: one line per pass, then the median ratio with its quartiles, and the medians of
+the collisions/s of A and B.
+"""
+import argparse
+import math
+import os
+import re
+import shlex
+import statistics
+import subprocess
+import sys
+
+SEED = re.compile(r"\s+seed (\d+): .*, ([0-9.]+) ns/event, ([0-9.e+]+) coll/s")
+
+
+def parse(out):
+    v = {}
+    for line in out.splitlines():
+        m = SEED.match(line)
+        if m:
+            v[int(m.group(1))] = float(m.group(3))
+    return v
+
+
+def run_pair(a, b, common, core_a, core_b, a_first):
+    def start(cmd, core):
+        return subprocess.Popen(["taskset", "-c", str(core)] + cmd + common + ["--verbose"],
+                                stdout=subprocess.PIPE, text=True)
+
+    if a_first:
+        pa = start(a, core_a)
+        pb = start(b, core_b)
+    else:
+        pb = start(b, core_b)
+        pa = start(a, core_a)
+    oa, ob = pa.communicate()[0], pb.communicate()[0]
+    if pa.returncode or pb.returncode:
+        sys.exit(f"pair_timing: a command failed (exit {pa.returncode}, {pb.returncode})")
+    return parse(oa), parse(ob)
+
+
+def main(argv):
+    if "--" in argv:
+        k = argv.index("--")
+        own, common = argv[:k], argv[k + 1:]
+    else:
+        own, common = argv, []
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--a", required=True, help="command A (shell words)")
+    ap.add_argument("--b", required=True, help="command B (shell words)")
+    ap.add_argument("--passes", type=int, default=3)
+    args = ap.parse_args(own)
+    if (os.cpu_count() or 1) < 2:
+        sys.exit("pair_timing: needs two cores")
+    a, b = shlex.split(args.a), shlex.split(args.b)
+    ratios, av, bv = [], [], []
+    for p in range(args.passes):
+        a1, b1 = run_pair(a, b, common, 0, 1, p % 2 == 0)
+        a2, b2 = run_pair(a, b, common, 1, 0, p % 2 == 1)
+        for s in sorted(a1):
+            if s in b1 and s in a2 and s in b2:
+                ratios.append(math.sqrt((b1[s] / a1[s]) * (b2[s] / a2[s])))
+                av += [a1[s], a2[s]]
+                bv += [b1[s], b2[s]]
+        if not ratios:
+            sys.exit("pair_timing: no 'seed' lines in the output (granvib-edmd-bench --verbose)")
+        print(f"pass {p}: median B/A so far {statistics.median(ratios):.3f}", flush=True)
+    r = sorted(ratios)
+    print(f"B/A collisions/s: median {statistics.median(r):.3f}  q1 {r[len(r) // 4]:.3f}  "
+          f"q3 {r[(3 * len(r)) // 4]:.3f}  n={len(r)};  A median {statistics.median(av):.3e}  "
+          f"B median {statistics.median(bv):.3e}")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
