@@ -102,7 +102,9 @@ void Engine::init_common()
   blk_pw_.assign(size_t(win_.blocks), 0.0);
   blk_pb_.assign(size_t(win_.blocks), 0.0);
   next_sample_ = win_.start;
-  reorder_every = 16 * uint64_t(std::max<long long>(s.particles, 64));
+  // renumbering pays only where the data outgrow the caches (paired timing, doc/edmd.md "Fourth
+  // round": without it N = 700 / 2100 / 21000 run 2 / 5 / 6 % faster; at 210000 not resolved)
+  reorder_every = s.particles > 50000 ? 16 * uint64_t(s.particles) : 0;
   // the second stage where the data outgrow the caches, none where they fit in L2 (timed,
   // doc/edmd.md "Third round" and "Fourth round": at N = 210000 depth 2 beats 1 and 0; at
   // N = 21000 depth 1 beats 0 by 9 %; at N = 2100 no prefetching is 2.5 % faster than depth 1)

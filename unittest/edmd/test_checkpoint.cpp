@@ -61,6 +61,31 @@ TEST(Checkpoint, ResumeIsBitForBit)
   std::remove(path.c_str());
 }
 
+// Renumbering the particles in cell order (Engine::reorder, default only for N > 50000) changes
+// the numbering, not the trajectory: the same collisions and ledger bit for bit; the profiles
+// and temperatures sum the particles in another order (round-off).
+TEST(Scheduler, RenumberingKeepsTheTrajectory)
+{
+  Engine plain(ck_scene()), renumbered(ck_scene());
+  plain.reorder_every = 0;
+  renumbered.reorder_every = 97;    // often, at odd event counts
+  ASSERT_TRUE(plain.run_until(kInf));
+  ASSERT_TRUE(renumbered.run_until(kInf));
+  const Results a = plain.results(), b = renumbered.results();
+  EXPECT_GT(a.n_pp, 1000u);
+  EXPECT_EQ(a.n_pp, b.n_pp);
+  EXPECT_EQ(a.n_wall, b.n_wall);
+  EXPECT_EQ(a.n_base, b.n_base);
+  EXPECT_EQ(a.n_cell, b.n_cell);
+  EXPECT_EQ(a.P_b, b.P_b);
+  EXPECT_EQ(a.D_pp_par, b.D_pp_par);
+  EXPECT_EQ(a.D_pp_perp, b.D_pp_perp);
+  EXPECT_EQ(a.D_pw, b.D_pw);
+  EXPECT_EQ(a.beta_err, b.beta_err);
+  EXPECT_EQ(a.base_force_mean, b.base_force_mean);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(a.T[k], b.T[k], 1e-12 * a.T[k]);
+}
+
 TEST(Checkpoint, RejectsGarbage)
 {
   const std::string path = "edmd_ck_garbage_" + std::to_string(::getpid()) + ".bin";
