@@ -1,6 +1,7 @@
 // Checkpoint/resume continues bit for bit the uninterrupted trajectory.
 #include "test_util.h"
 
+#include <cmath>
 #include <cstdio>
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -22,7 +23,8 @@ Scene ck_scene()
   s.tc = 1e-4;
   return s;
 }
-void expect_same(const Results &a, const Results &b)
+// what is summed collision by collision in time order: counts, flows, block errors
+void expect_same_ledger(const Results &a, const Results &b)
 {
   EXPECT_EQ(a.n_pp, b.n_pp);
   EXPECT_EQ(a.n_wall, b.n_wall);
@@ -32,12 +34,17 @@ void expect_same(const Results &a, const Results &b)
   EXPECT_EQ(a.D_pp_par, b.D_pp_par);
   EXPECT_EQ(a.D_pp_perp, b.D_pp_perp);
   EXPECT_EQ(a.D_pw, b.D_pw);
-  EXPECT_EQ(a.delta_Phi, b.delta_Phi);
-  EXPECT_EQ(a.delta_K_par, b.delta_K_par);
   EXPECT_EQ(a.beta, b.beta);
   EXPECT_EQ(a.beta_err, b.beta_err);
   EXPECT_EQ(a.beta_wall_err, b.beta_wall_err);
   EXPECT_EQ(a.base_force_mean, b.base_force_mean);
+}
+void expect_same(const Results &a, const Results &b)
+{
+  expect_same_ledger(a, b);
+  // sums over the particles (in particle order)
+  EXPECT_EQ(a.delta_Phi, b.delta_Phi);
+  EXPECT_EQ(a.delta_K_par, b.delta_K_par);
   EXPECT_EQ(a.T[2], b.T[2]);
 }
 }    // namespace
@@ -73,16 +80,8 @@ TEST(Scheduler, RenumberingKeepsTheTrajectory)
   ASSERT_TRUE(renumbered.run_until(kInf));
   const Results a = plain.results(), b = renumbered.results();
   EXPECT_GT(a.n_pp, 1000u);
-  EXPECT_EQ(a.n_pp, b.n_pp);
-  EXPECT_EQ(a.n_wall, b.n_wall);
-  EXPECT_EQ(a.n_base, b.n_base);
-  EXPECT_EQ(a.n_cell, b.n_cell);
-  EXPECT_EQ(a.P_b, b.P_b);
-  EXPECT_EQ(a.D_pp_par, b.D_pp_par);
-  EXPECT_EQ(a.D_pp_perp, b.D_pp_perp);
-  EXPECT_EQ(a.D_pw, b.D_pw);
-  EXPECT_EQ(a.beta_err, b.beta_err);
-  EXPECT_EQ(a.base_force_mean, b.base_force_mean);
+  expect_same_ledger(a, b);
+  EXPECT_NEAR(a.delta_Phi, b.delta_Phi, 1e-9 * std::fabs(a.delta_Phi) + 1e-9);
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(a.T[k], b.T[k], 1e-12 * a.T[k]);
 }
 
