@@ -102,9 +102,12 @@ void Engine::init_common()
   blk_pw_.assign(size_t(win_.blocks), 0.0);
   blk_pb_.assign(size_t(win_.blocks), 0.0);
   next_sample_ = win_.start;
-  // renumbering pays only where the data outgrow the caches (paired timing, doc/edmd.md "Fourth
-  // round": without it N = 700 / 2100 / 21000 run 2 / 5 / 6 % faster; at 210000 not resolved)
-  reorder_every = s.particles > 50000 ? 16 * uint64_t(s.particles) : 0;
+  // renumbering every 16 N events costs more than it gains at N <= 50000 in a fluidised bed
+  // (paired timing, doc/edmd.md "Fourth round": without it N = 700 / 2100 / 21000 run 2 / 5 / 6 %
+  // faster), but the dilute, tall bed of strong driving needs it (v_b = 15.7: none is 5 % slower
+  // than 16 N and 11 % slower than 128 N); 128 N costs the headline 1.4 %
+  reorder_every =
+      uint64_t(s.particles > 50000 ? 16 : 128) * uint64_t(std::max<long long>(s.particles, 64));
   // the second stage where the data outgrow the caches, none where they fit in L2 (timed,
   // doc/edmd.md "Third round" and "Fourth round": at N = 210000 depth 2 beats 1 and 0; at
   // N = 21000 depth 1 beats 0 by 9 %; at N = 2100 no prefetching is 2.5 % faster than depth 1)

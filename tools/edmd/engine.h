@@ -186,8 +186,8 @@ public:
   uint64_t events_before = 0;
 
   // renumber particles in cell order every this many events (memory locality; 0 = never).
-  // Deterministic, so checkpoints and resumes are unaffected. Default 16 N for N > 50000, else 0
-  // (the particles are numbered in cell order once, at the start).
+  // Deterministic, so checkpoints and resumes are unaffected. Default 16 N for N > 50000, else
+  // 128 N.
   uint64_t reorder_every = 0;
   // software prefetch of the next events' data: 0 = none, 1 = their particle, event, calendar
   // entries and cell heads; 2 = also the first member (and its list link) of each of their 27
