@@ -68,7 +68,7 @@ TEST(Checkpoint, ResumeIsBitForBit)
   std::remove(path.c_str());
 }
 
-// Renumbering the particles in cell order (Engine::reorder, default only for N > 50000) changes
+// Renumbering the particles in cell order (Engine::reorder, every 128 N or 16 N events) changes
 // the numbering, not the trajectory: the same collisions and ledger bit for bit; the profiles
 // and temperatures sum the particles in another order (round-off).
 TEST(Scheduler, RenumberingKeepsTheTrajectory)
