@@ -640,8 +640,11 @@ inline void Engine::memo_drop_stale(PairMemo &m) const
 // The particle's next event from its memo (entries valid) and its wall, base and cell events.
 // Returns false, leaving the particle's event unchanged, when that event would be later than
 // the memo's horizon (an unstored pair could come first): the caller scans the 27 cells.
+// The wall/base cache is (re)computed here if invalid: after a checkpoint load it is, and a
+// stale event reaches this without a scan.
 bool Engine::finish_memo(int i, const PairMemo &m)
 {
+  singles(i);
   Event best;
   if (m.k1 >= 0) {
     best.t = m.t1;
@@ -718,7 +721,6 @@ void Engine::predict_after_cross(int i, int face)
 {
   PairMemo m = memo_[i];
   memo_drop_stale(m);
-  singles(i);
   const double bound = m.k2 >= 0 ? m.t2 : m.h;
   // the plane of 9 cells beyond the crossed face (padding cells are empty), in scan order
   const int sy = nx_ + 2, sz = sy * (ny_ + 2), c = p_[i].cell;
