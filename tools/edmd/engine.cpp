@@ -40,11 +40,7 @@ Engine::Engine(const Scene &scene) : scene_(scene)
     p_.swap(q);
     build_cells();
   }
-  ev_.assign(p_.size(), Event{});
-  memo_.assign(p_.size(), kNoMemo);
-  single_.assign(p_.size(), SingleCache{kNaN, kInf, 0, 0});
-  for (int i = 0; i < int(p_.size()); ++i) predict(i);
-  tree_build();
+  predict_all();
 }
 
 Engine::Engine(const Scene &scene, std::vector<Particle> init) : scene_(scene)
@@ -53,9 +49,17 @@ Engine::Engine(const Scene &scene, std::vector<Particle> init) : scene_(scene)
   p_ = std::move(init);
   scene_.particles = static_cast<long long>(p_.size());
   build_cells();
+  predict_all();
+}
+
+// no wall/base prediction known yet (singles() computes them)
+void Engine::reset_singles() { single_.assign(p_.size(), SingleCache{kNaN, kInf, 0, 0}); }
+
+void Engine::predict_all()
+{
   ev_.assign(p_.size(), Event{});
   memo_.assign(p_.size(), kNoMemo);
-  single_.assign(p_.size(), SingleCache{kNaN, kInf, 0, 0});
+  reset_singles();
   for (int i = 0; i < int(p_.size()); ++i) predict(i);
   tree_build();
 }
@@ -1636,7 +1640,7 @@ Engine Engine::load(const std::string &path)
   r.vec(e.p_);
   r.vec(e.ev_);
   r.vec(e.memo_);
-  e.single_.assign(e.p_.size(), SingleCache{kNaN, kInf, 0, 0});
+  e.reset_singles();
   r.vec(e.head_);
   r.vec(e.prev_);
   if (e.nz_ < 1 || e.head_.size() != e.ncells() ||

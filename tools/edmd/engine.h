@@ -201,6 +201,8 @@ public:
 private:
   Engine() = default;
   void init_common();
+  void predict_all();      // every particle's first event, and the calendar
+  void reset_singles();    // all wall/base caches invalid
   void random_start();
   void build_cells();
   void reorder();
