@@ -20,6 +20,23 @@ constexpr double kMinRebound = 1e-11;
 // event calendar: mean number of events popped per bucket (callgrind, N = 2100: 1 - 2 best)
 constexpr double kQueuePerBucket = 2.0;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// ballistic free flight of a lazily stored particle to time t (the one form of this arithmetic:
+// advance, state_at and sample give the same bits)
+struct Motion {
+  double x, y, z, vx, vy, vz;
+};
+inline Motion motion_at(const Particle &q, double t, double g)
+{
+  const double d = t - q.t;
+  return {q.x + q.vx * d, q.y + q.vy * d, q.z + (q.vz * d - 0.5 * g * d * d),
+          q.vx,           q.vy,           q.vz - g * d};
+}
+inline void set_motion(Particle &a, const Motion &m, double t)
+{
+  a.x = m.x, a.y = m.y, a.z = m.z, a.vx = m.vx, a.vy = m.vy, a.vz = m.vz;
+  a.t = t;
+}
 }    // namespace
 
 // ------------------------------------------------------------------------------------------
@@ -282,12 +299,7 @@ void Engine::random_start()
 Particle Engine::state_at(int i, double t) const
 {
   Particle a = p_[i];
-  const double d = t - a.t;
-  a.x += a.vx * d;
-  a.y += a.vy * d;
-  a.z += a.vz * d - 0.5 * g_ * d * d;
-  a.vz -= g_ * d;
-  a.t = t;
+  set_motion(a, motion_at(a, t, g_), t);
   return a;
 }
 
@@ -989,15 +1001,7 @@ void Engine::tree_update(int i)
 // ------------------------------------------------------------------------------------------
 // collisions
 // ------------------------------------------------------------------------------------------
-static inline void advance(Particle &a, double t, double g)
-{
-  const double d = t - a.t;
-  a.x += a.vx * d;
-  a.y += a.vy * d;
-  a.z += a.vz * d - 0.5 * g * d * d;
-  a.vz -= g * d;
-  a.t = t;
-}
+static inline void advance(Particle &a, double t, double g) { set_motion(a, motion_at(a, t, g), t); }
 
 // TC model (Luding & McNamara 1998): a collision is elastic if a partner collided less than tc
 // ago. Per-kind clocks (default): a pair collision looks at the partners' last pair collisions,
@@ -1205,20 +1209,7 @@ void Engine::handle_global(double t)
 void Engine::sample(double t)
 {
   for (int i = 0; i < int(p_.size()); ++i) {
-    // as state_at (same arithmetic), without copying the whole particle
-    struct {
-      double x, y, z, vx, vy, vz;
-    } a;
-    {
-      const Particle &q = p_[i];
-      const double d = t - q.t;
-      a.x = q.x + q.vx * d;
-      a.y = q.y + q.vy * d;
-      a.z = q.z + (q.vz * d - 0.5 * g_ * d * d);
-      a.vx = q.vx;
-      a.vy = q.vy;
-      a.vz = q.vz - g_ * d;
-    }
+    const Motion a = motion_at(p_[i], t, g_);    // without copying the whole particle
     tsum_[0] += a.vx * a.vx;
     tsum_[1] += a.vy * a.vy;
     tsum_[2] += a.vz * a.vz;
