@@ -758,6 +758,18 @@ void Engine::predict_after_cross(int i, int face)
   }
 }
 
+// A prefetch the optimiser keeps: gcc 12 deletes __builtin_prefetch inside loops that have no
+// other effect (a loop of prefetches counts as side-effect free and is removed at -O2), so the
+// prefetching of the earlier rounds was never compiled in. A volatile asm is always emitted.
+static inline void prefetch(const void *p)
+{
+#if defined(__x86_64__) || defined(__i386__)
+  asm volatile("prefetcht0 %0" : : "m"(*static_cast<const char *>(p)));
+#else
+  __builtin_prefetch(p);
+#endif
+}
+
 // ------------------------------------------------------------------------------------------
 // event calendar
 // ------------------------------------------------------------------------------------------
@@ -835,6 +847,11 @@ inline void Engine::q_remove(int i)
       heap_up(k);
       heap_down(hpos_[last.i]);
     }
+  } else if (s == -3) {
+    for (int k = 0; k < pend_n_; ++k) {
+      int32_t &o = pend_[(pend_head_ + k) & (kPend - 1)];
+      if (o == i) o = -1;
+    }
   } else if (s >= 0) {
     if (qprev_[i] >= 0)
       qnext_[qprev_[i]] = qnext_[i];
@@ -855,9 +872,44 @@ void Engine::q_spill()
   for (int k : l) q_insert(k);
 }
 
+// Depth 2: an event for a later bucket is queued into its bucket list kPend insertions later,
+// and its bucket head is prefetched now (the list head is a miss at large N, and its time is
+// known only when the prediction ends). The pending events all lie in buckets after the current
+// one, so they cannot be the next event while the heap is not empty; they are queued before the
+// calendar moves on.
+inline void Engine::q_defer(int i)
+{
+  const double x = ev_[i].t * qinv_w_;
+  if (x < double(qcur_ + 1)) {
+    q_insert(i);
+    return;
+  }
+  prefetch(&bhead_[x < double(qcur_ + qnb_) ? size_t(int64_t(x) & (qnb_ - 1)) : size_t(qnb_)]);
+  if (pend_n_ == kPend) {
+    const int o = pend_[pend_head_];
+    pend_head_ = (pend_head_ + 1) & (kPend - 1);
+    --pend_n_;
+    if (o >= 0) q_insert(o);
+  }
+  pend_[(pend_head_ + pend_n_) & (kPend - 1)] = i;
+  ++pend_n_;
+  qloc_[i] = -3;
+}
+
+void Engine::q_flush()
+{
+  for (int k = 0; k < pend_n_; ++k) {
+    const int o = pend_[(pend_head_ + k) & (kPend - 1)];
+    if (o >= 0) q_insert(o);
+  }
+  pend_n_ = 0;
+  pend_head_ = 0;
+}
+
 inline int Engine::queue_top()
 {
   while (heap_.empty()) {
+    if (pend_n_ > 0) q_flush();
     if (qinlists_ == 0) {
       // only the overflow list (far future) is left: jump to its earliest bucket
       int k = bhead_[qnb_];
@@ -895,6 +947,7 @@ inline int Engine::queue_top()
       k = nx;
     }
     bhead_[s] = -1;
+    if (prefetch_depth >= 2) prefetch_ahead();
   }
   return heap_[0].i;
 }
@@ -902,61 +955,91 @@ inline int Engine::queue_top()
 // Memory latency (large N): while an event is processed, the data of the next ones (the other
 // entries of the small heap, else the head of the next bucket's list) are prefetched: their
 // particle, event and calendar entries and, when the cell is known, their 9 cell rows.
-// A prefetch the optimiser keeps: gcc 12 deletes __builtin_prefetch inside loops that have no
-// other effect (a loop of prefetches counts as side-effect free and is removed at -O2), so the
-// prefetching of the earlier rounds was never compiled in. A volatile asm is always emitted.
-static inline void prefetch(const void *p)
+inline void Engine::prefetch_particle(int j) const
 {
-#if defined(__x86_64__) || defined(__i386__)
-  asm volatile("prefetcht0 %0" : : "m"(*static_cast<const char *>(p)));
-#else
-  __builtin_prefetch(p);
-#endif
+  prefetch(&p_[size_t(j)]);
+  prefetch(reinterpret_cast<const char *>(&p_[size_t(j)]) + 64);
+  prefetch(&ev_[size_t(j)]);
+  prefetch(&memo_[size_t(j)]);
+  prefetch(&single_[size_t(j)]);
+  prefetch(&qnext_[size_t(j)]);
+  prefetch(&qprev_[size_t(j)]);
+  prefetch(&qloc_[size_t(j)]);
+  prefetch(&hpos_[size_t(j)]);
+  prefetch(&prev_[size_t(j)]);
+}
+
+// the 9 rows of 3 cell heads around cell c
+inline void Engine::prefetch_heads(int c) const
+{
+  const int sy = nx_ + 2, sz = sy * (ny_ + 2);
+  for (int dz = -sz; dz <= sz; dz += sz)
+    for (int dy = -sy; dy <= sy; dy += sy) {
+      prefetch(&head_[size_t(c + dz + dy - 1)]);
+      prefetch(&head_[size_t(c + dz + dy + 1)]);
+    }
+}
+
+// the first member of each of the 27 cells around c (an empty cell prefetches particle 0)
+inline void Engine::prefetch_members(int c) const
+{
+  const int sy = nx_ + 2, sz = sy * (ny_ + 2);
+  const int32_t *hd = head_.data();
+  for (int dz = -sz; dz <= sz; dz += sz)
+    for (int dy = -sy; dy <= sy; dy += sy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int h = hd[c + dz + dy + dx], m = h & ~(h >> 31);
+        prefetch(&p_[size_t(m)]);    // its list link is in that line
+      }
+}
+
+// Depth 2: when the calendar enters a new bucket, the events of the next three buckets
+// (about 2 - 8 events ahead at kQueuePerBucket = 2) are prefetched in three stages, one bucket
+// apart, so that each stage's loads find the previous stage's lines: bucket cur + 3 its events
+// and list links, cur + 2 its particles and cell heads, cur + 1 the first members of its cells
+// and its pair partners. The per-event prefetch (prefetch_next) covers what was inserted since.
+inline void Engine::prefetch_ahead() const
+{
+  const int64_t mask = qnb_ - 1;
+  for (int k = bhead_[size_t((qcur_ + 1) & mask)]; k >= 0; k = qnext_[size_t(k)]) {
+    const Event &e = ev_[size_t(k)];
+    prefetch_members(e.cell);
+    if (e.type == kPair) prefetch_particle(e.partner);
+  }
+  for (int k = bhead_[size_t((qcur_ + 2) & mask)]; k >= 0; k = qnext_[size_t(k)]) {
+    prefetch_particle(k);
+    prefetch_heads(ev_[size_t(k)].cell);
+  }
+  for (int k = bhead_[size_t((qcur_ + 3) & mask)]; k >= 0; k = qnext_[size_t(k)]) {
+    prefetch(&ev_[size_t(k)]);
+    prefetch(&p_[size_t(k)]);
+  }
+  const int k = bhead_[size_t((qcur_ + 4) & mask)];
+  if (k >= 0) prefetch(&qnext_[size_t(k)]);
 }
 
 inline void Engine::prefetch_next() const
 {
   if (prefetch_depth <= 0) return;
-  auto particle = [this](int j) {
-    prefetch(&p_[size_t(j)]);
-    prefetch(reinterpret_cast<const char *>(&p_[size_t(j)]) + 64);
-    prefetch(&ev_[size_t(j)]);
-    prefetch(&memo_[size_t(j)]);
-    prefetch(&single_[size_t(j)]);
-    prefetch(&qnext_[size_t(j)]);
-    prefetch(&qprev_[size_t(j)]);
-    prefetch(&qloc_[size_t(j)]);
-    prefetch(&hpos_[size_t(j)]);
-  };
   const size_t hs = heap_.size();
   const bool deep = prefetch_depth >= 2;
   for (size_t k = 1; k < hs && k < 3; ++k) {
     const int j = heap_[k].i;
-    particle(j);
-    const int c = heap_[k].cell, sy = nx_ + 2, sz = sy * (ny_ + 2);
-    for (int dz = -sz; dz <= sz; dz += sz)
-      for (int dy = -sy; dy <= sy; dy += sy) {
-        prefetch(&head_[size_t(c + dz + dy - 1)]);
-        prefetch(&head_[size_t(c + dz + dy + 1)]);
-      }
+    prefetch_particle(j);
+    const int c = heap_[k].cell;
+    prefetch_heads(c);
     if (deep) {
       // second stage: the cell heads were (usually) prefetched one event ago, when this entry
       // was already next in line: the first member of each of the 27 cells (the candidates of
-      // the scan; an empty cell prefetches particle 0) and the pair partner
-      const int32_t *hd = head_.data();
-      for (int dz = -sz; dz <= sz; dz += sz)
-        for (int dy = -sy; dy <= sy; dy += sy)
-          for (int dx = -1; dx <= 1; ++dx) {
-            const int h = hd[c + dz + dy + dx], m = h & ~(h >> 31);
-            prefetch(&p_[size_t(m)]);    // its list link is in that line
-          }
+      // the scan) and the pair partner
+      prefetch_members(c);
       const Event &e = ev_[size_t(j)];
-      if (e.type == kPair) particle(e.partner);
+      if (e.type == kPair) prefetch_particle(e.partner);
     }
   }
   if (hs < 3 || deep) {
     const int h = bhead_[size_t((qcur_ + 1) & (qnb_ - 1))];
-    if (h >= 0) particle(h);
+    if (h >= 0) prefetch_particle(h);
   }
 }
 
@@ -987,6 +1070,7 @@ void Engine::tree_build()
   hpos_.assign(n, -1);
   heap_.clear();
   qinlists_ = 0;
+  pend_n_ = pend_head_ = 0;
   qbuilt_ = true;
   for (int i = 0; i < n; ++i) q_insert(i);
 }
@@ -995,7 +1079,10 @@ void Engine::tree_update(int i)
 {
   if (!qbuilt_) return;    // during construction
   q_remove(i);
-  q_insert(i);
+  if (prefetch_depth >= 2)
+    q_defer(i);
+  else
+    q_insert(i);
 }
 
 // ------------------------------------------------------------------------------------------

@@ -229,7 +229,13 @@ private:
   inline int queue_top();     // particle with the earliest (time, index) event
   inline void q_insert(int i);
   inline void prefetch_next() const;
+  inline void prefetch_ahead() const;
+  inline void prefetch_particle(int j) const;
+  inline void prefetch_heads(int c) const;
+  inline void prefetch_members(int c) const;
   inline void q_remove(int i);
+  inline void q_defer(int i);
+  void q_flush();
   inline void heap_up(int k);
   inline void heap_down(int k);
   void q_spill();
@@ -279,7 +285,10 @@ private:
     int32_t i, cell;    // particle, its cell at prediction (prefetching)
   };
   std::vector<HeapEntry> heap_;
-  std::vector<int32_t> hpos_, qnext_, qprev_, qloc_, bhead_;    // qloc_: slot, -2 heap, -1 none
+  std::vector<int32_t> hpos_, qnext_, qprev_, qloc_, bhead_;    // qloc_: slot, -2 heap, -3 pending, -1 none
+  static constexpr int kPend = 8;    // deferred insertions (q_defer), a FIFO ring; -1: removed
+  int32_t pend_[kPend] = {};
+  int pend_n_ = 0, pend_head_ = 0;
   int64_t qcur_ = 0, qinlists_ = 0;
   int qnb_ = 1;
   double qinv_w_ = 1.0;

@@ -117,6 +117,18 @@ TEST(Scheduler, FastMatchesBruteForceReference)
   EXPECT_GT(st.full_scans, st.stale_rescan + st.cross_rescan);
 }
 
+// Prefetch depth 2 (the default above N = 50000) also changes the calendar: insertions into later
+// buckets are deferred by Engine::kPend insertions (q_defer), and removals may hit a pending entry.
+// Same reference trajectory.
+TEST(Scheduler, DeferredCalendarInsertionsMatchReference)
+{
+  const Scene s = scene50();
+  Engine fast(s);
+  fast.prefetch_depth = 2;
+  const std::vector<Particle> init = fast.particles();
+  expect_matches_reference(fast, s, init, 10000);
+}
+
 // Wide cells (a wide dilute cylinder caps the grid at 1024 columns: edge 2.5 d here) holding 13
 // particles: still the reference trajectory, and a checkpoint continues it bit for bit.
 TEST(Scheduler, CrowdedWideCellsMatchReference)
