@@ -27,16 +27,16 @@ import sys
 SEED = re.compile(r"\s+seed (\d+): .*, ([0-9.]+) ns/event, ([0-9.e+]+) coll/s")
 
 
-def parse(out):
+def parse(out, group=3):
     v = {}
     for line in out.splitlines():
         m = SEED.match(line)
         if m:
-            v[int(m.group(1))] = float(m.group(3))
+            v[int(m.group(1))] = float(m.group(group))
     return v
 
 
-def run_pair(a, b, common, core_a, core_b, a_first):
+def run_pair(a, b, common, core_a, core_b, a_first, group=3):
     def start(cmd, core):
         return subprocess.Popen(["taskset", "-c", str(core)] + cmd + common + ["--verbose"],
                                 stdout=subprocess.PIPE, text=True)
@@ -50,7 +50,7 @@ def run_pair(a, b, common, core_a, core_b, a_first):
     oa, ob = pa.communicate()[0], pb.communicate()[0]
     if pa.returncode or pb.returncode:
         sys.exit(f"pair_timing: a command failed (exit {pa.returncode}, {pb.returncode})")
-    return parse(oa), parse(ob)
+    return parse(oa, group), parse(ob, group)
 
 
 def main(argv):
@@ -63,14 +63,19 @@ def main(argv):
     ap.add_argument("--a", required=True, help="command A (shell words)")
     ap.add_argument("--b", required=True, help="command B (shell words)")
     ap.add_argument("--passes", type=int, default=3)
+    ap.add_argument("--metric", choices=["coll", "ns"], default="coll",
+                    help="ratio of collisions/s (default) or of ns/event; ns with A and B at two "
+                         "sizes gives the cost-per-event ratio under the same machine state")
     args = ap.parse_args(own)
+    group = 3 if args.metric == "coll" else 2
+    unit = "collisions/s" if args.metric == "coll" else "ns/event"
     if (os.cpu_count() or 1) < 2:
         sys.exit("pair_timing: needs two cores")
     a, b = shlex.split(args.a), shlex.split(args.b)
     ratios, av, bv = [], [], []
     for p in range(args.passes):
-        a1, b1 = run_pair(a, b, common, 0, 1, p % 2 == 0)
-        a2, b2 = run_pair(a, b, common, 1, 0, p % 2 == 1)
+        a1, b1 = run_pair(a, b, common, 0, 1, p % 2 == 0, group)
+        a2, b2 = run_pair(a, b, common, 1, 0, p % 2 == 1, group)
         for s in sorted(a1):
             if s in b1 and s in a2 and s in b2:
                 ratios.append(math.sqrt((b1[s] / a1[s]) * (b2[s] / a2[s])))
@@ -80,7 +85,7 @@ def main(argv):
             sys.exit("pair_timing: no 'seed' lines in the output (granvib-edmd-bench --verbose)")
         print(f"pass {p}: median B/A so far {statistics.median(ratios):.3f}", flush=True)
     r = sorted(ratios)
-    print(f"B/A collisions/s: median {statistics.median(r):.3f}  q1 {r[len(r) // 4]:.3f}  "
+    print(f"B/A {unit}: median {statistics.median(r):.3f}  q1 {r[len(r) // 4]:.3f}  "
           f"q3 {r[(3 * len(r)) // 4]:.3f}  n={len(r)};  A median {statistics.median(av):.3e}  "
           f"B median {statistics.median(bv):.3e}")
 

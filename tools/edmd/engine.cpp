@@ -993,6 +993,34 @@ inline void Engine::prefetch_members(int c) const
       }
 }
 
+// the second member of each of the 27 cells around c (their first members are cached)
+inline void Engine::prefetch_seconds(int c) const
+{
+  const int sy = nx_ + 2, sz = sy * (ny_ + 2);
+  const int32_t *hd = head_.data();
+  const Particle *pp = p_.data();
+  for (int dz = -sz; dz <= sz; dz += sz)
+    for (int dy = -sy; dy <= sy; dy += sy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int h = hd[c + dz + dy + dx], m = h & ~(h >> 31);
+        const int n = pp[m].next, m2 = n & ~(n >> 31);
+        prefetch(&pp[size_t(m2)]);
+      }
+}
+
+// The cell whose 27-cell neighbourhood an event will scan: a crossing scans the plane beyond the
+// face, one layer past its old neighbourhood, so the new cell (kept inside the grid: the top
+// layer and the padding have no neighbours beyond them).
+inline int Engine::scan_cell(const Event &e) const
+{
+  if (e.type != kCell) return e.cell;
+  const int sy = nx_ + 2, sz = sy * (ny_ + 2);
+  const int off[6] = {-1, 1, -sy, sy, -sz, sz};
+  const int c = e.cell + off[e.partner];
+  const int64_t lo = int64_t(sz) + sy + 1;
+  return c >= lo && int64_t(c) + lo < int64_t(ncells()) ? c : e.cell;
+}
+
 // Depth 2: when the calendar enters a new bucket, the events of the next three buckets
 // (about 2 - 8 events ahead at kQueuePerBucket = 2) are prefetched in three stages, one bucket
 // apart, so that each stage's loads find the previous stage's lines: bucket cur + 3 its events
@@ -1001,14 +1029,18 @@ inline void Engine::prefetch_members(int c) const
 inline void Engine::prefetch_ahead() const
 {
   const int64_t mask = qnb_ - 1;
+  const size_t hs = std::min(heap_.size(), size_t(4));
+  for (size_t k = 0; k < hs; ++k) prefetch_seconds(scan_cell(ev_[size_t(heap_[k].i)]));
   for (int k = bhead_[size_t((qcur_ + 1) & mask)]; k >= 0; k = qnext_[size_t(k)]) {
     const Event &e = ev_[size_t(k)];
-    prefetch_members(e.cell);
-    if (e.type == kPair) prefetch_particle(e.partner);
+    prefetch_members(scan_cell(e));
+    if (e.type == kPair) prefetch_members(p_[size_t(e.partner)].cell);
   }
   for (int k = bhead_[size_t((qcur_ + 2) & mask)]; k >= 0; k = qnext_[size_t(k)]) {
     prefetch_particle(k);
-    prefetch_heads(ev_[size_t(k)].cell);
+    const Event &e = ev_[size_t(k)];
+    prefetch_heads(scan_cell(e));
+    if (e.type == kPair) prefetch_particle(e.partner);
   }
   for (int k = bhead_[size_t((qcur_ + 3) & mask)]; k >= 0; k = qnext_[size_t(k)]) {
     prefetch(&ev_[size_t(k)]);
@@ -1020,13 +1052,13 @@ inline void Engine::prefetch_ahead() const
 
 inline void Engine::prefetch_next() const
 {
-  if (prefetch_depth <= 0) return;
+  if (prefetch_depth <= 0 || prefetch_depth >= 2) return;
   const size_t hs = heap_.size();
   const bool deep = prefetch_depth >= 2;
   for (size_t k = 1; k < hs && k < 3; ++k) {
     const int j = heap_[k].i;
     prefetch_particle(j);
-    const int c = heap_[k].cell;
+    const int c = deep ? scan_cell(ev_[size_t(j)]) : heap_[k].cell;
     prefetch_heads(c);
     if (deep) {
       // second stage: the cell heads were (usually) prefetched one event ago, when this entry

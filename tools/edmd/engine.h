@@ -233,6 +233,8 @@ private:
   inline void prefetch_particle(int j) const;
   inline void prefetch_heads(int c) const;
   inline void prefetch_members(int c) const;
+  inline void prefetch_seconds(int c) const;
+  inline int scan_cell(const Event &e) const;
   inline void q_remove(int i);
   inline void q_defer(int i);
   void q_flush();

@@ -33,3 +33,19 @@ def test_pair_timing_rejects_output_without_seed_lines():
                         "--passes", "1", "--a", "true", "--b", "true"],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode != 0 and "no 'seed' lines" in r.stderr
+
+
+@pytest.mark.skipif(not BENCH.exists() or (os.cpu_count() or 1) < 2,
+                    reason="granvib-edmd-bench missing or one core")
+def test_pair_timing_cost_ratio_of_two_sizes():
+    # --metric ns: A and B at two sizes, the ratio of their ns/event under the same machine state
+    # (how the flatness of the cost per event is measured, doc/edmd.md "Fifth round")
+    out = subprocess.run(
+        [sys.executable, os.path.join(ROOT, "bench", "edmd", "pair_timing.py"), "--passes", "1",
+         "--metric", "ns", "--a", f"{BENCH} --sizes 700", "--b", f"{BENCH} --sizes 2100", "--",
+         "--repeat", "1", "--measure", "2", "--no-headline"],
+        check=True, timeout=300, capture_output=True, text=True).stdout
+    m = re.search(r"^B/A ns/event: median ([0-9.]+) .* n=1;  A median ([0-9.e+]+)  "
+                  r"B median ([0-9.e+]+)$", out, re.M)
+    assert m, out
+    assert 50 < float(m.group(2)) < 1e5 and 50 < float(m.group(3)) < 1e5    # ns, not coll/s
