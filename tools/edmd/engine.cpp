@@ -7,7 +7,11 @@
 #include <cstring>
 #include <fstream>
 #include <random>
+#include <new>
 #include <sstream>
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 namespace granvib::edmd {
 
 namespace {
@@ -52,7 +56,7 @@ Engine::Engine(const Scene &scene) : scene_(scene)
     for (size_t k = 0; k < order.size(); ++k) order[k] = int(k);
     std::stable_sort(order.begin(), order.end(),
                      [&](int a, int b) { return p_[a].cell < p_[b].cell; });
-    std::vector<Particle> q(p_.size());
+    HugeVec<Particle> q(p_.size());
     for (size_t k = 0; k < order.size(); ++k) q[k] = p_[order[k]];
     p_.swap(q);
     build_cells();
@@ -63,13 +67,26 @@ Engine::Engine(const Scene &scene) : scene_(scene)
 Engine::Engine(const Scene &scene, std::vector<Particle> init) : scene_(scene)
 {
   init_common();
-  p_ = std::move(init);
+  p_.assign(init.begin(), init.end());
   scene_.particles = static_cast<long long>(p_.size());
   build_cells();
   predict_all();
 }
 
 // no wall/base prediction known yet (singles() computes them)
+void *huge_alloc(size_t bytes)
+{
+  constexpr size_t kHuge = size_t(2) << 20;
+  const size_t align = bytes >= kHuge ? kHuge : 64;
+  const size_t size = (std::max<size_t>(bytes, 1) + align - 1) / align * align;
+  void *p = std::aligned_alloc(align, size);
+  if (!p) throw std::bad_alloc();
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  if (align == kHuge) madvise(p, size, MADV_HUGEPAGE);    // advice only: failure is harmless
+#endif
+  return p;
+}
+
 void Engine::reset_singles()
 {
   for (Sched &s : sch_) s.sc = SingleCache{kNaN, kInf, 0, 0};
@@ -147,9 +164,9 @@ void Engine::reorder()
   std::stable_sort(order.begin(), order.end(),
                    [&](int a, int b) { return p_[a].cell < p_[b].cell; });
   for (int k = 0; k < n; ++k) newof[order[k]] = k;
-  std::vector<Particle> q(n);
-  std::vector<Sched> e(n);
-  std::vector<Link> pb(n);    // cell and calendar links are rebuilt below
+  HugeVec<Particle> q(n);
+  HugeVec<Sched> e(n);
+  HugeVec<Link> pb(n);    // cell and calendar links are rebuilt below
   for (int k = 0; k < n; ++k) {
     const int o = order[k];
     q[k] = p_[o];
@@ -1617,7 +1634,7 @@ constexpr uint32_t kVersion = 7;    // 5: per-kind TC clocks; 6: PairMemo; 7: ce
 struct Writer {
   std::ofstream &f;
   template <class T> void pod(const T &v) { f.write(reinterpret_cast<const char *>(&v), sizeof v); }
-  template <class T> void vec(const std::vector<T> &v)
+  template <class T, class A> void vec(const std::vector<T, A> &v)
   {
     const uint64_t n = v.size();
     pod(n);
@@ -1642,7 +1659,7 @@ struct Reader {
     f.read(reinterpret_cast<char *>(&v), sizeof v);
     check();
   }
-  template <class T> void vec(std::vector<T> &v)
+  template <class T, class A> void vec(std::vector<T, A> &v)
   {
     uint64_t n = 0;
     pod(n);

@@ -18,6 +18,7 @@
 #include "scene.h"
 
 #include <cstdint>
+#include <cstdlib>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -26,6 +27,22 @@
 namespace granvib::edmd {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Memory for the large per-particle and per-cell arrays: blocks of 2 MB and more are 2 MB
+// aligned and advised as transparent huge pages (Linux, THP mode "madvise" or "always"), so that
+// the random accesses of a large bed (N = 210000: ~60 MB) walk fewer page tables; smaller blocks
+// are 64-byte aligned. Freed with std::free.
+void *huge_alloc(size_t bytes);
+template <class T> struct HugeAlloc {
+  using value_type = T;
+  HugeAlloc() = default;
+  template <class U> HugeAlloc(const HugeAlloc<U> &) {}
+  T *allocate(size_t n) { return static_cast<T *>(huge_alloc(n * sizeof(T))); }
+  void deallocate(T *p, size_t) { std::free(p); }
+  bool operator==(const HugeAlloc &) const { return true; }
+  bool operator!=(const HugeAlloc &) const { return false; }
+};
+template <class T> using HugeVec = std::vector<T, HugeAlloc<T>>;
 
 enum EventType : int32_t { kNone = 0, kPair = 1, kWall = 2, kBase = 3, kCell = 4 };
 
@@ -139,7 +156,7 @@ public:
   Particle state_at(int i, double t) const;
   Energies energies_at(double t) const;
   double total_energy_at(double t) const;
-  const std::vector<Particle> &particles() const { return p_; }
+  const HugeVec<Particle> &particles() const { return p_; }
 
   // --- building blocks shared with the reference scheduler in the tests ---
   // earliest collision time of pair (i, j) (kInf if none), canonical reference time
@@ -259,7 +276,7 @@ private:
   double g_ = 1.0, rw_ = 0.0, c_ = 1.0, cw_ = 1.0, cb_ = 1.0, tc_ = 0.0;
   bool tc_shared_ = false;    // [hard] tc_clocks = "shared" (Luding & McNamara's one clock)
   bool attribute_particles_ = false;    // [bins] attribution = "particles"
-  std::vector<Particle> p_;
+  HugeVec<Particle> p_;
   SchedStats stats_;
   inline void memo_drop_stale(PairMemo &m) const;
   bool finish_memo(int i, const PairMemo &m);
@@ -288,8 +305,8 @@ private:
     int32_t prev = -1;                 // previous member of the particle's cell list (-1: first)
   };
   static_assert(sizeof(Sched) == 64 && sizeof(Link) == 64, "one cache line each");
-  std::vector<Sched> sch_;
-  std::vector<Link> lnk_;
+  HugeVec<Sched> sch_;
+  HugeVec<Link> lnk_;
   inline const SingleCache &singles(int i);
   // Event calendar (as in Smallenburg's EDMD): bucket b = floor(t / w) of width w; events in
   // buckets cur+1 .. cur+nb-1 sit in doubly linked lists (slot b mod nb), later ones in an
@@ -316,7 +333,7 @@ private:
   double cx_ = 1, cy_ = 1, cz_ = 1, x0_ = 0, y0_ = 0, z0_ = 0;
   // cell lists: head_ over the padded grid, the forward link in the particle's hot line (a
   // neighbour scan reads that line anyway), the back link in Link
-  std::vector<int32_t> head_;
+  HugeVec<int32_t> head_;
   std::vector<int32_t> scan_idx_, scan_sel_;    // neighbour scan: candidates, survivors
   std::vector<double> scan_[4];      // neighbour scan survivors: t_ref, b, r^2 - 1, discriminant
   // time & phases

@@ -100,7 +100,7 @@ TEST(Scheduler, FastMatchesBruteForceReference)
 {
   const Scene s = scene50();
   Engine fast(s);
-  const std::vector<Particle> init = fast.particles();
+  const std::vector<Particle> init(fast.particles().begin(), fast.particles().end());
   const std::vector<Rec> flog = expect_matches_reference(fast, s, init, 10000);
   int kinds[5] = {0, 0, 0, 0, 0};
   for (const Rec &r : flog) kinds[r.type]++;
@@ -125,7 +125,7 @@ TEST(Scheduler, DeferredCalendarInsertionsMatchReference)
   const Scene s = scene50();
   Engine fast(s);
   fast.prefetch_depth = 2;
-  const std::vector<Particle> init = fast.particles();
+  const std::vector<Particle> init(fast.particles().begin(), fast.particles().end());
   expect_matches_reference(fast, s, init, 10000);
 }
 
