@@ -73,7 +73,6 @@ Engine::Engine(const Scene &scene, std::vector<Particle> init) : scene_(scene)
   predict_all();
 }
 
-// no wall/base prediction known yet (singles() computes them)
 void *huge_alloc(size_t bytes)
 {
   constexpr size_t kHuge = size_t(2) << 20;
@@ -87,16 +86,13 @@ void *huge_alloc(size_t bytes)
   return p;
 }
 
-void Engine::reset_singles()
-{
-  for (Sched &s : sch_) s.sc = SingleCache{kNaN, kInf, 0, 0};
-}
+// no wall/base prediction known yet (singles() computes them)
+void Engine::reset_singles() { single_.assign(p_.size(), SingleCache{kNaN, kInf, 0, 0}); }
 
 void Engine::predict_all()
 {
-  sch_.assign(p_.size(), Sched{});
-  lnk_.resize(p_.size());    // keeps the cell back links
-  for (Link &l : lnk_) l.memo = kNoMemo;
+  ev_.assign(p_.size(), Event{});
+  memo_.assign(p_.size(), kNoMemo);
   reset_singles();
   for (int i = 0; i < int(p_.size()); ++i) predict(i);
   tree_build();
@@ -165,21 +161,23 @@ void Engine::reorder()
                    [&](int a, int b) { return p_[a].cell < p_[b].cell; });
   for (int k = 0; k < n; ++k) newof[order[k]] = k;
   HugeVec<Particle> q(n);
-  HugeVec<Sched> e(n);
-  HugeVec<Link> pb(n);    // cell and calendar links are rebuilt below
+  HugeVec<Event> e(n);
+  HugeVec<PairMemo> pb(n);
+  HugeVec<SingleCache> sc(n);
   for (int k = 0; k < n; ++k) {
     const int o = order[k];
     q[k] = p_[o];
-    e[k] = sch_[o];
-    if (e[k].ev.type == kPair) e[k].ev.partner = newof[e[k].ev.partner];
-    PairMemo &m = pb[k].memo;
-    m = lnk_[o].memo;
-    if (m.k1 >= 0) m.k1 = newof[m.k1];
-    if (m.k2 >= 0) m.k2 = newof[m.k2];
+    e[k] = ev_[o];
+    if (e[k].type == kPair) e[k].partner = newof[e[k].partner];
+    pb[k] = memo_[o];
+    if (pb[k].k1 >= 0) pb[k].k1 = newof[pb[k].k1];
+    if (pb[k].k2 >= 0) pb[k].k2 = newof[pb[k].k2];
+    sc[k] = single_[o];
   }
   p_.swap(q);
-  sch_.swap(e);
-  lnk_.swap(pb);
+  ev_.swap(e);
+  memo_.swap(pb);
+  single_.swap(sc);
   std::fill(head_.begin(), head_.end(), -1);
   for (int k = n - 1; k >= 0; --k) cell_insert(k, p_[k].cell);
   tree_build();
@@ -206,9 +204,9 @@ void Engine::cell_insert(int i, int c)
 {
   Particle &a = p_[i];
   a.cell = c;
-  lnk_[i].prev = -1;
+  prev_[i] = -1;
   a.next = head_[c];
-  if (head_[c] >= 0) lnk_[head_[c]].prev = i;
+  if (head_[c] >= 0) prev_[head_[c]] = i;
   head_[c] = i;
 }
 
@@ -216,17 +214,17 @@ void Engine::cell_remove(int i)
 {
   const int c = p_[i].cell;
   const int nx = p_[i].next;
-  if (lnk_[i].prev >= 0)
-    p_[lnk_[i].prev].next = nx;
+  if (prev_[i] >= 0)
+    p_[prev_[i]].next = nx;
   else
     head_[c] = nx;
-  if (nx >= 0) lnk_[nx].prev = lnk_[i].prev;
+  if (nx >= 0) prev_[nx] = prev_[i];
 }
 
 void Engine::build_cells()
 {
   const int n = int(p_.size());
-  lnk_.assign(n, Link{});
+  prev_.assign(n, -1);
   size_scan();
   int izmax = 0;
   for (auto &a : p_) {
@@ -258,7 +256,7 @@ void Engine::random_start()
     zhi = zlo + n * (kPi / 6.0) / (0.2 * area) + 1.0;
   }
   p_.assign(n, Particle{});
-  lnk_.assign(n, Link{});
+  prev_.assign(n, -1);
   nz_ = 0;
   head_.clear();
   grow_z(int(std::floor((zhi - z0_) / cz_)) + 2);
@@ -651,7 +649,7 @@ template <bool kFresh> void Engine::scan_pairs_t(int i, int n, double bound, Pai
 // wall and base predictions (cached until the particle's next collision)
 inline const Engine::SingleCache &Engine::singles(int i)
 {
-  SingleCache &sc = sch_[i].sc;
+  SingleCache &sc = single_[i];
   if (std::isnan(sc.tw)) {
     sc.tw = predict_wall(i);
     const Particle &a = p_[i];
@@ -687,7 +685,7 @@ bool Engine::finish_memo(int i, const PairMemo &m)
     best.partner = m.k1;
     best.pcount = m.c1;
   }
-  SingleCache &sc = sch_[i].sc;
+  SingleCache &sc = single_[i];
   if (sc.tw < best.t) {
     best.t = sc.tw;
     best.type = kWall;
@@ -708,10 +706,10 @@ bool Engine::finish_memo(int i, const PairMemo &m)
     best.partner = face;
   }
   if (best.t > m.h) return false;
-  lnk_[i].memo = m;
+  memo_[i] = m;
   if (best.t < now_) best.t = now_;
   best.cell = p_[i].cell;
-  sch_[i].ev = best;
+  ev_[i] = best;
   tree_update(i);
   return true;
 }
@@ -739,7 +737,7 @@ void Engine::predict(int i)
 // particle's own events when they come before the horizon; else a full scan
 void Engine::predict_stale(int i)
 {
-  PairMemo m = lnk_[i].memo;
+  PairMemo m = memo_[i];
   memo_drop_stale(m);
   if (finish_memo(i, m)) {
     ++stats_.stale_memo;
@@ -754,7 +752,7 @@ void Engine::predict_stale(int i)
 // entry, or the horizon)
 void Engine::predict_after_cross(int i, int face)
 {
-  PairMemo m = lnk_[i].memo;
+  PairMemo m = memo_[i];
   memo_drop_stale(m);
   const double bound = m.k2 >= 0 ? m.t2 : m.h;
   // the plane of 9 cells beyond the crossed face (padding cells are empty), in scan order
@@ -804,11 +802,11 @@ inline void Engine::heap_up(int k)
     const int p = (k - 1) >> 1;
     if (!qless(e.t, e.i, heap_[p].t, heap_[p].i)) break;
     heap_[k] = heap_[p];
-    lnk_[heap_[k].i].hpos = k;
+    hpos_[heap_[k].i] = k;
     k = p;
   }
   heap_[k] = e;
-  lnk_[e.i].hpos = k;
+  hpos_[e.i] = k;
 }
 
 inline void Engine::heap_down(int k)
@@ -821,20 +819,20 @@ inline void Engine::heap_down(int k)
     if (c + 1 < n && qless(heap_[c + 1].t, heap_[c + 1].i, heap_[c].t, heap_[c].i)) ++c;
     if (!qless(heap_[c].t, heap_[c].i, e.t, e.i)) break;
     heap_[k] = heap_[c];
-    lnk_[heap_[k].i].hpos = k;
+    hpos_[heap_[k].i] = k;
     k = c;
   }
   heap_[k] = e;
-  lnk_[e.i].hpos = k;
+  hpos_[e.i] = k;
 }
 
 inline void Engine::q_insert(int i)
 {
-  const double t = sch_[i].ev.t;
+  const double t = ev_[i].t;
   const double x = t * qinv_w_;    // bucket floor(x), monotonic in t
   if (x < double(qcur_ + 1)) {
-    lnk_[i].qloc = -2;
-    heap_.push_back(HeapEntry{t, i, sch_[i].ev.cell});
+    qloc_[i] = -2;
+    heap_.push_back(HeapEntry{t, i, ev_[i].cell});
     heap_up(int(heap_.size()) - 1);
     return;
   }
@@ -846,25 +844,25 @@ inline void Engine::q_insert(int i)
     s = qnb_;    // overflow
   }
   const int h = bhead_[s];
-  lnk_[i].qnext = h;
-  lnk_[i].qprev = -1;
-  if (h >= 0) lnk_[h].qprev = i;
+  qnext_[i] = h;
+  qprev_[i] = -1;
+  if (h >= 0) qprev_[h] = i;
   bhead_[s] = i;
-  lnk_[i].qloc = s;
+  qloc_[i] = s;
 }
 
 inline void Engine::q_remove(int i)
 {
-  const int s = lnk_[i].qloc;
+  const int s = qloc_[i];
   if (s == -2) {
-    const int k = lnk_[i].hpos;
+    const int k = hpos_[i];
     const HeapEntry last = heap_.back();
     heap_.pop_back();
     if (k < int(heap_.size())) {
       heap_[k] = last;
-      lnk_[last.i].hpos = k;
+      hpos_[last.i] = k;
       heap_up(k);
-      heap_down(lnk_[last.i].hpos);
+      heap_down(hpos_[last.i]);
     }
   } else if (s == -3) {
     for (int k = 0; k < pend_n_; ++k) {
@@ -872,21 +870,21 @@ inline void Engine::q_remove(int i)
       if (o == i) o = -1;
     }
   } else if (s >= 0) {
-    if (lnk_[i].qprev >= 0)
-      lnk_[lnk_[i].qprev].qnext = lnk_[i].qnext;
+    if (qprev_[i] >= 0)
+      qnext_[qprev_[i]] = qnext_[i];
     else
-      bhead_[s] = lnk_[i].qnext;
-    if (lnk_[i].qnext >= 0) lnk_[lnk_[i].qnext].qprev = lnk_[i].qprev;
+      bhead_[s] = qnext_[i];
+    if (qnext_[i] >= 0) qprev_[qnext_[i]] = qprev_[i];
     if (s < qnb_) --qinlists_;
   }
-  lnk_[i].qloc = -1;
+  qloc_[i] = -1;
 }
 
 // move the overflow list back into the calendar (every nb buckets, or when only it is left)
 void Engine::q_spill()
 {
   std::vector<int32_t> l;
-  for (int k = bhead_[qnb_]; k >= 0; k = lnk_[k].qnext) l.push_back(k);
+  for (int k = bhead_[qnb_]; k >= 0; k = qnext_[k]) l.push_back(k);
   bhead_[qnb_] = -1;
   for (int k : l) q_insert(k);
 }
@@ -896,9 +894,9 @@ void Engine::q_spill()
 // known only when the prediction ends). The pending events all lie in buckets after the current
 // one, so they cannot be the next event while the heap is not empty; they are queued before the
 // calendar moves on.
-inline void Engine::q_defer(int i)
+__attribute__((noinline)) void Engine::q_defer(int i)
 {
-  const double x = sch_[i].ev.t * qinv_w_;
+  const double x = ev_[i].t * qinv_w_;
   if (x < double(qcur_ + 1)) {
     q_insert(i);
     return;
@@ -912,7 +910,7 @@ inline void Engine::q_defer(int i)
   }
   pend_[(pend_head_ + pend_n_) & (kPend - 1)] = i;
   ++pend_n_;
-  lnk_[i].qloc = -3;
+  qloc_[i] = -3;
 }
 
 void Engine::q_flush()
@@ -934,7 +932,7 @@ inline int Engine::queue_top()
       int k = bhead_[qnb_];
       if (k < 0) return -1;
       double tmin = kInf;
-      for (; k >= 0; k = lnk_[k].qnext) tmin = std::min(tmin, sch_[k].ev.t);
+      for (; k >= 0; k = qnext_[k]) tmin = std::min(tmin, ev_[k].t);
       const double x = tmin * qinv_w_;
       if (x < 4e15)
         qcur_ = std::max(qcur_, int64_t(x));
@@ -942,9 +940,9 @@ inline int Engine::queue_top()
         qcur_ = int64_t(4e15);
       if (!(x < 4e15)) {
         for (k = bhead_[qnb_]; k >= 0;) {
-          const int nx = lnk_[k].qnext;
-          lnk_[k].qloc = -2;
-          heap_.push_back(HeapEntry{sch_[k].ev.t, k, sch_[k].ev.cell});
+          const int nx = qnext_[k];
+          qloc_[k] = -2;
+          heap_.push_back(HeapEntry{ev_[k].t, k, ev_[k].cell});
           heap_up(int(heap_.size()) - 1);
           k = nx;
         }
@@ -958,10 +956,10 @@ inline int Engine::queue_top()
     if ((qcur_ & (qnb_ - 1)) == 0) q_spill();
     const int s = int(qcur_ & (qnb_ - 1));
     for (int k = bhead_[s]; k >= 0;) {
-      const int nx = lnk_[k].qnext;
+      const int nx = qnext_[k];
       --qinlists_;
-      lnk_[k].qloc = -2;
-      heap_.push_back(HeapEntry{sch_[k].ev.t, k, sch_[k].ev.cell});
+      qloc_[k] = -2;
+      heap_.push_back(HeapEntry{ev_[k].t, k, ev_[k].cell});
       heap_up(int(heap_.size()) - 1);
       k = nx;
     }
@@ -978,8 +976,14 @@ inline void Engine::prefetch_particle(int j) const
 {
   prefetch(&p_[size_t(j)]);
   prefetch(reinterpret_cast<const char *>(&p_[size_t(j)]) + 64);
-  prefetch(&sch_[size_t(j)]);
-  prefetch(&lnk_[size_t(j)]);
+  prefetch(&ev_[size_t(j)]);
+  prefetch(&memo_[size_t(j)]);
+  prefetch(&single_[size_t(j)]);
+  prefetch(&qnext_[size_t(j)]);
+  prefetch(&qprev_[size_t(j)]);
+  prefetch(&qloc_[size_t(j)]);
+  prefetch(&hpos_[size_t(j)]);
+  prefetch(&prev_[size_t(j)]);
 }
 
 // the 9 rows of 3 cell heads around cell c
@@ -1039,28 +1043,28 @@ inline int Engine::scan_cell(const Event &e) const
 // apart, so that each stage's loads find the previous stage's lines: bucket cur + 3 its events
 // and list links, cur + 2 its particles and cell heads, cur + 1 the first members of its cells
 // and its pair partners. The per-event prefetch (prefetch_next) covers what was inserted since.
-inline void Engine::prefetch_ahead() const
+__attribute__((noinline)) void Engine::prefetch_ahead() const
 {
   const int64_t mask = qnb_ - 1;
   const size_t hs = std::min(heap_.size(), size_t(4));
-  for (size_t k = 0; k < hs; ++k) prefetch_seconds(scan_cell(sch_[size_t(heap_[k].i)].ev));
-  for (int k = bhead_[size_t((qcur_ + 1) & mask)]; k >= 0; k = lnk_[size_t(k)].qnext) {
-    const Event &e = sch_[size_t(k)].ev;
+  for (size_t k = 0; k < hs; ++k) prefetch_seconds(scan_cell(ev_[size_t(heap_[k].i)]));
+  for (int k = bhead_[size_t((qcur_ + 1) & mask)]; k >= 0; k = qnext_[size_t(k)]) {
+    const Event &e = ev_[size_t(k)];
     prefetch_members(scan_cell(e));
     if (e.type == kPair) prefetch_members(p_[size_t(e.partner)].cell);
   }
-  for (int k = bhead_[size_t((qcur_ + 2) & mask)]; k >= 0; k = lnk_[size_t(k)].qnext) {
+  for (int k = bhead_[size_t((qcur_ + 2) & mask)]; k >= 0; k = qnext_[size_t(k)]) {
     prefetch_particle(k);
-    const Event &e = sch_[size_t(k)].ev;
+    const Event &e = ev_[size_t(k)];
     prefetch_heads(scan_cell(e));
     if (e.type == kPair) prefetch_particle(e.partner);
   }
-  for (int k = bhead_[size_t((qcur_ + 3) & mask)]; k >= 0; k = lnk_[size_t(k)].qnext) {
-    prefetch(&sch_[size_t(k)].ev);
+  for (int k = bhead_[size_t((qcur_ + 3) & mask)]; k >= 0; k = qnext_[size_t(k)]) {
+    prefetch(&ev_[size_t(k)]);
     prefetch(&p_[size_t(k)]);
   }
   const int k = bhead_[size_t((qcur_ + 4) & mask)];
-  if (k >= 0) prefetch(&lnk_[size_t(k)].qnext);
+  if (k >= 0) prefetch(&qnext_[size_t(k)]);
 }
 
 inline void Engine::prefetch_next() const
@@ -1071,14 +1075,14 @@ inline void Engine::prefetch_next() const
   for (size_t k = 1; k < hs && k < 3; ++k) {
     const int j = heap_[k].i;
     prefetch_particle(j);
-    const int c = deep ? scan_cell(sch_[size_t(j)].ev) : heap_[k].cell;
+    const int c = deep ? scan_cell(ev_[size_t(j)]) : heap_[k].cell;
     prefetch_heads(c);
     if (deep) {
       // second stage: the cell heads were (usually) prefetched one event ago, when this entry
       // was already next in line: the first member of each of the 27 cells (the candidates of
       // the scan) and the pair partner
       prefetch_members(c);
-      const Event &e = sch_[size_t(j)].ev;
+      const Event &e = ev_[size_t(j)];
       if (e.type == kPair) prefetch_particle(e.partner);
     }
   }
@@ -1099,7 +1103,7 @@ void Engine::tree_build()
     double sum = 0.0;
     int cnt = 0;
     for (int i = 0; i < n; ++i)
-      if (sch_[i].ev.t < kInf) sum += sch_[i].ev.t - now_, ++cnt;
+      if (ev_[i].t < kInf) sum += ev_[i].t - now_, ++cnt;
     rate = (cnt > 0 && sum > 0.0) ? double(cnt) * cnt / sum : 1.0;
   }
   q_events0_ = events_;
@@ -1109,7 +1113,10 @@ void Engine::tree_build()
   while (qnb_ < n) qnb_ *= 2;
   qcur_ = int64_t(std::floor(now_ * qinv_w_));
   bhead_.assign(size_t(qnb_) + 1, -1);
-  for (Link &l : lnk_) l.qnext = l.qprev = l.qloc = l.hpos = -1;
+  qnext_.assign(n, -1);
+  qprev_.assign(n, -1);
+  qloc_.assign(n, -1);
+  hpos_.assign(n, -1);
   heap_.clear();
   qinlists_ = 0;
   pend_n_ = pend_head_ = 0;
@@ -1159,7 +1166,7 @@ void Engine::note_collision(int i, double t, EventType kind)
   Particle &a = p_[i];
   a.*tc_clock(kind) = t;
   ++a.count;
-  sch_[i].sc.tw = kNaN;    // invalid
+  single_[i].tw = kNaN;    // invalid
   // collapse detector, also with the TC model on (e.g. c_b = 0 leaves a particle bouncing on
   // the base with the round-off rebound speed, which TC cannot lift)
   if (t - a.burst_t > kBurstWindow) {
@@ -1358,7 +1365,7 @@ int Engine::step(double t_stop)
 {
   if (ended_) return 0;
   const int i = queue_top();
-  const double te = i >= 0 ? sch_[i].ev.t : kInf;
+  const double te = i >= 0 ? ev_[i].t : kInf;
   const double tg = next_global();
   if (tg <= te) {
     if (tg >= t_stop) return 0;
@@ -1367,7 +1374,7 @@ int Engine::step(double t_stop)
   }
   if (te >= t_stop) return 0;
   prefetch_next();
-  const Event e = sch_[i].ev;
+  const Event e = ev_[i];
   if (e.t > now_) now_ = e.t;
   ++events_;
   switch (e.type) {
@@ -1703,15 +1710,10 @@ void Engine::save(const std::string &path) const
     w.pod(events_before);
     w.pod(nz_);
     w.vec(p_);
-    // the per-particle records are stored as separate arrays (checkpoint format unchanged)
-    std::vector<Event> ev(p_.size());
-    std::vector<PairMemo> memo(p_.size());
-    std::vector<int32_t> prev(p_.size());
-    for (size_t k = 0; k < p_.size(); ++k) ev[k] = sch_[k].ev, memo[k] = lnk_[k].memo, prev[k] = lnk_[k].prev;
-    w.vec(ev);
-    w.vec(memo);
+    w.vec(ev_);
+    w.vec(memo_);
     w.vec(head_);
-    w.vec(prev);
+    w.vec(prev_);
     w.vec(blk_par_);
     w.vec(blk_perp_);
     w.vec(blk_pw_);
@@ -1763,23 +1765,14 @@ Engine Engine::load(const std::string &path)
   r.pod(e.events_before);
   r.pod(e.nz_);
   r.vec(e.p_);
-  std::vector<Event> ev;
-  std::vector<PairMemo> memo;
-  std::vector<int32_t> prev;
-  r.vec(ev);
-  r.vec(memo);
-  r.vec(e.head_);
-  r.vec(prev);
-  if (e.nz_ < 1 || e.head_.size() != e.ncells() || prev.size() != e.p_.size())
-    throw std::runtime_error(path + ": inconsistent checkpoint (cells)");
-  if (e.p_.size() != size_t(e.scene_.particles) || ev.size() != e.p_.size() ||
-      memo.size() != e.p_.size())
-    throw std::runtime_error(path + ": inconsistent checkpoint");
-  e.sch_.assign(e.p_.size(), Sched{});
-  e.lnk_.assign(e.p_.size(), Link{});
-  for (size_t k = 0; k < e.p_.size(); ++k)
-    e.sch_[k].ev = ev[k], e.lnk_[k].memo = memo[k], e.lnk_[k].prev = prev[k];
+  r.vec(e.ev_);
+  r.vec(e.memo_);
   e.reset_singles();
+  r.vec(e.head_);
+  r.vec(e.prev_);
+  if (e.nz_ < 1 || e.head_.size() != e.ncells() ||
+      e.prev_.size() != e.p_.size())
+    throw std::runtime_error(path + ": inconsistent checkpoint (cells)");
   e.size_scan();
   r.vec(e.blk_par_);
   r.vec(e.blk_perp_);
@@ -1796,6 +1789,9 @@ Engine Engine::load(const std::string &path)
   f.read(magic, 8);
   r.check();
   if (std::memcmp(magic, kMagic, 8) != 0) throw std::runtime_error(path + ": corrupt checkpoint");
+  if (e.p_.size() != size_t(e.scene_.particles) || e.ev_.size() != e.p_.size() ||
+      e.memo_.size() != e.p_.size())
+    throw std::runtime_error(path + ": inconsistent checkpoint");
   e.tree_build();
   return e;
 }

@@ -241,19 +241,19 @@ private:
   template <bool kFresh> void scan_pairs_t(int i, int n, double bound, PairMemo *m);
   double predict_cell(int i, int *face) const;
   // event calendar
-  void tree_update(int i);    // (re)queue particle i's event sch_[i].ev
-  void tree_build();          // rebuild the calendar from the events (bucket width from the event rate)
+  void tree_update(int i);    // (re)queue particle i's event ev_[i]
+  void tree_build();          // rebuild the calendar from ev_ (bucket width from the event rate)
   inline int queue_top();     // particle with the earliest (time, index) event
   inline void q_insert(int i);
   inline void prefetch_next() const;
-  inline void prefetch_ahead() const;
+  void prefetch_ahead() const;    // depth 2, once per bucket: out of line
   inline void prefetch_particle(int j) const;
   inline void prefetch_heads(int c) const;
   inline void prefetch_members(int c) const;
   inline void prefetch_seconds(int c) const;
   inline int scan_cell(const Event &e) const;
   inline void q_remove(int i);
-  inline void q_defer(int i);
+  void q_defer(int i);    // depth 2: out of line, so that tree_update stays inlined
   void q_flush();
   inline void heap_up(int k);
   inline void heap_down(int k);
@@ -277,6 +277,8 @@ private:
   bool tc_shared_ = false;    // [hard] tc_clocks = "shared" (Luding & McNamara's one clock)
   bool attribute_particles_ = false;    // [bins] attribution = "particles"
   HugeVec<Particle> p_;
+  HugeVec<Event> ev_;
+  HugeVec<PairMemo> memo_;
   SchedStats stats_;
   inline void memo_drop_stale(PairMemo &m) const;
   bool finish_memo(int i, const PairMemo &m);
@@ -290,23 +292,7 @@ private:
   struct SingleCache {
     double tw, tb, vb, ts;
   };
-  // The per-particle scheduler state in two cache lines, so that an event touches two lines
-  // besides the particle's own two (prefetching them at large N costs 4 lines, not 10): its
-  // event and wall/base cache; its pair memo, calendar links and cell-list back link.
-  struct alignas(64) Sched {
-    Event ev;
-    SingleCache sc{std::numeric_limits<double>::quiet_NaN(), kInf, 0, 0};    // invalid
-  };
-  struct alignas(64) Link {
-    PairMemo memo = kNoMemo;
-    int32_t qnext = -1, qprev = -1;    // calendar bucket list
-    int32_t qloc = -1;                 // slot, -2 heap, -3 pending, -1 none
-    int32_t hpos = -1;                 // position in the heap
-    int32_t prev = -1;                 // previous member of the particle's cell list (-1: first)
-  };
-  static_assert(sizeof(Sched) == 64 && sizeof(Link) == 64, "one cache line each");
-  HugeVec<Sched> sch_;
-  HugeVec<Link> lnk_;
+  HugeVec<SingleCache> single_;
   inline const SingleCache &singles(int i);
   // Event calendar (as in Smallenburg's EDMD): bucket b = floor(t / w) of width w; events in
   // buckets cur+1 .. cur+nb-1 sit in doubly linked lists (slot b mod nb), later ones in an
@@ -318,7 +304,7 @@ private:
     int32_t i, cell;    // particle, its cell at prediction (prefetching)
   };
   std::vector<HeapEntry> heap_;
-  std::vector<int32_t> bhead_;
+  HugeVec<int32_t> hpos_, qnext_, qprev_, qloc_, bhead_;    // qloc_: slot, -2 heap, -3 pending, -1 none
   static constexpr int kPend = 8;    // deferred insertions (q_defer), a FIFO ring; -1: removed
   int32_t pend_[kPend] = {};
   int pend_n_ = 0, pend_head_ = 0;
@@ -332,8 +318,8 @@ private:
   int nx_ = 1, ny_ = 1, nz_ = 1;
   double cx_ = 1, cy_ = 1, cz_ = 1, x0_ = 0, y0_ = 0, z0_ = 0;
   // cell lists: head_ over the padded grid, the forward link in the particle's hot line (a
-  // neighbour scan reads that line anyway), the back link in Link
-  HugeVec<int32_t> head_;
+  // neighbour scan reads that line anyway), prev_ per particle
+  HugeVec<int32_t> head_, prev_;
   std::vector<int32_t> scan_idx_, scan_sel_;    // neighbour scan: candidates, survivors
   std::vector<double> scan_[4];      // neighbour scan survivors: t_ref, b, r^2 - 1, discriminant
   // time & phases
