@@ -1010,21 +1010,6 @@ inline void Engine::prefetch_members(int c) const
       }
 }
 
-// the second member of each of the 27 cells around c (their first members are cached)
-inline void Engine::prefetch_seconds(int c) const
-{
-  const int sy = nx_ + 2, sz = sy * (ny_ + 2);
-  const int32_t *hd = head_.data();
-  const Particle *pp = p_.data();
-  for (int dz = -sz; dz <= sz; dz += sz)
-    for (int dy = -sy; dy <= sy; dy += sy)
-      for (int dx = -1; dx <= 1; ++dx) {
-        const int h = hd[c + dz + dy + dx], m = h & ~(h >> 31);
-        const int n = pp[m].next, m2 = n & ~(n >> 31);
-        prefetch(&pp[size_t(m2)]);
-      }
-}
-
 // The cell whose 27-cell neighbourhood an event will scan: a crossing scans the plane beyond the
 // face, one layer past its old neighbourhood, so the new cell (kept inside the grid: the top
 // layer and the padding have no neighbours beyond them).
@@ -1040,14 +1025,17 @@ inline int Engine::scan_cell(const Event &e) const
 
 // Depth 2: when the calendar enters a new bucket, the events of the next three buckets
 // (about 2 - 8 events ahead at kQueuePerBucket = 2) are prefetched in three stages, one bucket
-// apart, so that each stage's loads find the previous stage's lines: bucket cur + 3 its events
-// and list links, cur + 2 its particles and cell heads, cur + 1 the first members of its cells
-// and its pair partners. The per-event prefetch (prefetch_next) covers what was inserted since.
+// apart, so that each stage's loads find the previous stage's lines: bucket cur + 4 the first
+// list link, cur + 3 its events and hot lines, cur + 2 the particles' other entries, their pair
+// partners and the cell heads around the cell each will scan (scan_cell), cur + 1 the first
+// members of those 27 cells and of the partners' 27 cells. (Timed, doc/edmd.md "Fifth round":
+// a fourth stage for the cells' second members cost 5 %; dropping the partners' cells 9 %;
+// spreading the stages over more buckets, or running them after the bucket's first event,
+// lost.) Events inserted since their bucket's stages are not prefetched (few: most events are
+// predicted far ahead); the per-event prefetch of depth 1 is off.
 __attribute__((noinline)) void Engine::prefetch_ahead() const
 {
   const int64_t mask = qnb_ - 1;
-  const size_t hs = std::min(heap_.size(), size_t(4));
-  for (size_t k = 0; k < hs; ++k) prefetch_seconds(scan_cell(ev_[size_t(heap_[k].i)]));
   for (int k = bhead_[size_t((qcur_ + 1) & mask)]; k >= 0; k = qnext_[size_t(k)]) {
     const Event &e = ev_[size_t(k)];
     prefetch_members(scan_cell(e));

@@ -250,7 +250,6 @@ private:
   inline void prefetch_particle(int j) const;
   inline void prefetch_heads(int c) const;
   inline void prefetch_members(int c) const;
-  inline void prefetch_seconds(int c) const;
   inline int scan_cell(const Event &e) const;
   inline void q_remove(int i);
   void q_defer(int i);    // depth 2: out of line, so that tree_update stays inlined
