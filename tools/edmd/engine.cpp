@@ -23,6 +23,9 @@ constexpr uint32_t kBurstMax = 100000;        // collisions of one particle with
 constexpr double kMinRebound = 1e-11;
 // event calendar: mean number of events popped per bucket (callgrind, N = 2100: 1 - 2 best)
 constexpr double kQueuePerBucket = 2.0;
+// at prefetch depth 2 (N > 50000) wider buckets: each stage of prefetch_ahead covers more events
+// (paired, N = 210000: 4 against 2 1.069, 8 against 4 1.022 unresolved; N = 21000 unchanged)
+constexpr double kQueuePerBucketDeep = 4.0;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // ballistic free flight of a lazily stored particle to time t (the one form of this arithmetic:
@@ -1024,7 +1027,7 @@ inline int Engine::scan_cell(const Event &e) const
 }
 
 // Depth 2: when the calendar enters a new bucket, the events of the next three buckets
-// (about 2 - 8 events ahead at kQueuePerBucket = 2) are prefetched in three stages, one bucket
+// (about 4 - 16 events ahead at kQueuePerBucketDeep = 4) are prefetched in three stages, one bucket
 // apart, so that each stage's loads find the previous stage's lines: bucket cur + 4 the first
 // list link, cur + 3 its events and hot lines, cur + 2 the particles' other entries, their pair
 // partners and the cell heads around the cell each will scan (scan_cell), cur + 1 the first
@@ -1096,7 +1099,7 @@ void Engine::tree_build()
   }
   q_events0_ = events_;
   q_t0_ = now_;
-  qinv_w_ = rate / kQueuePerBucket;
+  qinv_w_ = rate / (prefetch_depth >= 2 ? kQueuePerBucketDeep : kQueuePerBucket);
   qnb_ = 1;
   while (qnb_ < n) qnb_ *= 2;
   qcur_ = int64_t(std::floor(now_ * qinv_w_));
