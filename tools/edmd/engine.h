@@ -303,7 +303,8 @@ private:
     int32_t i, cell;    // particle, its cell at prediction (prefetching)
   };
   std::vector<HeapEntry> heap_;
-  HugeVec<int32_t> hpos_, qnext_, qprev_, qloc_, bhead_;    // qloc_: slot, -2 heap, -3 pending, -1 none
+  // qloc_: slot, -2 heap, -3 pending (q_defer), -1 none
+  HugeVec<int32_t> hpos_, qnext_, qprev_, qloc_, bhead_;
   static constexpr int kPend = 8;    // deferred insertions (q_defer), a FIFO ring; -1: removed
   int32_t pend_[kPend] = {};
   int pend_n_ = 0, pend_head_ = 0;
