@@ -1,10 +1,12 @@
 // Checkpoint/resume continues bit for bit the uninterrupted trajectory.
 #include "test_util.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <gtest/gtest.h>
 #include <unistd.h>
+#include <vector>
 
 using namespace granvib::edmd;
 
@@ -83,6 +85,69 @@ TEST(Scheduler, RenumberingKeepsTheTrajectory)
   expect_same_ledger(a, b);
   EXPECT_NEAR(a.delta_Phi, b.delta_Phi, 1e-9 * std::fabs(a.delta_Phi) + 1e-9);
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(a.T[k], b.T[k], 1e-12 * a.T[k]);
+}
+
+// A checkpoint every 50 events (400 loads): each load restores the events (partner counters,
+// base velocities) and pair memos and starts with every wall/base cache invalid, and the
+// continued run must give the uninterrupted run's collisions bit for bit (fails if the loaded
+// base events lose their base velocity: checked). It does not reach the window of the c852f6d
+// bug (a stale event decided from the memo with an invalid cache): a memo from a full scan has
+// its horizon at or below the wall time, so a skipped wall contact is always rescanned; only a
+// memo whose scans dropped no candidate can hide it, which neither this scene nor 10 / 20
+// particles with a load every 10 / 25 events produced (the reverted fix passes them all).
+namespace {
+struct Hit {
+  int type, i, j;
+  double t;
+};
+void log_hit(void *ctx, int type, int i, int j, double t)
+{
+  static_cast<std::vector<Hit> *>(ctx)->push_back({type, i, j, t});
+}
+}    // namespace
+
+TEST(Checkpoint, FrequentReloadsKeepTheTrajectory)
+{
+  Scene s;
+  s.particles = 40;
+  s.radius = 2.5;    // narrow: many wall contacts
+  s.wall_restitution = 0.7;
+  s.seed = 23;
+  s.equilibrate = 1e9;
+  s.average = 1.0;
+  s.tc = 1e-4;
+  s.zmax = 5;
+  constexpr uint64_t kEvents = 20000, kEvery = 50;
+  Engine full(s);
+  full.reorder_every = 0;
+  std::vector<Hit> a, b;
+  full.on_collision = log_hit;
+  full.on_collision_ctx = &a;
+  full.run_events(kEvents);
+  const std::string path = "edmd_ck_reload_" + std::to_string(::getpid()) + ".bin";
+  Engine cur(s);
+  cur.reorder_every = 0;
+  int loads = 0;
+  while (cur.events() < kEvents) {
+    cur.on_collision = log_hit;
+    cur.on_collision_ctx = &b;
+    cur.run_events(std::min<uint64_t>(kEvery, kEvents - cur.events()));
+    cur.save(path);
+    cur = Engine::load(path);
+    cur.reorder_every = 0;
+    ++loads;
+  }
+  std::remove(path.c_str());
+  EXPECT_GT(loads, 300);
+  size_t walls = 0;
+  for (const Hit &h : a) walls += h.type == kWall;
+  EXPECT_GT(walls, 300u);
+  ASSERT_EQ(a.size(), b.size());
+  size_t same = 0;
+  while (same < a.size() && a[same].type == b[same].type && a[same].i == b[same].i &&
+         a[same].j == b[same].j && a[same].t == b[same].t)
+    ++same;
+  EXPECT_EQ(same, a.size()) << "first difference at collision " << same;
 }
 
 TEST(Checkpoint, RejectsGarbage)
