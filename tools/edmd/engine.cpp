@@ -6,8 +6,8 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
-#include <random>
 #include <new>
+#include <random>
 #include <sstream>
 #if defined(__linux__)
 #include <sys/mman.h>
@@ -761,7 +761,7 @@ void Engine::predict_after_cross(int i, int face)
   // the plane of 9 cells beyond the crossed face (padding cells are empty), in scan order
   const int sy = nx_ + 2, sz = sy * (ny_ + 2), c = p_[i].cell;
   int n = 0;
-  const int off[6] = {-1, 1, -sy, sy, -sz, sz}, c1 = c + off[face];
+  const int c1 = c + face_offset(face);
   if (face < 2) {    // x face: 9 single cells
     for (int dz = -sz; dz <= sz; dz += sz)
       for (int dy = -sy; dy <= sy; dy += sy) n = gather_cells(c1 + dz + dy, 1, n);
@@ -899,6 +899,8 @@ void Engine::q_spill()
 // calendar moves on.
 __attribute__((noinline)) void Engine::q_defer(int i)
 {
+  // q_insert's bucket classification (kept there as is: a shared helper cost the inlined
+  // q_insert 2.4e6 instructions in the N = 2100 callgrind window)
   const double x = ev_[i].t * qinv_w_;
   if (x < double(qcur_ + 1)) {
     q_insert(i);
@@ -972,9 +974,9 @@ inline int Engine::queue_top()
   return heap_[0].i;
 }
 
-// Memory latency (large N): while an event is processed, the data of the next ones (the other
-// entries of the small heap, else the head of the next bucket's list) are prefetched: their
-// particle, event and calendar entries and, when the cell is known, their 9 cell rows.
+// Memory latency (large N). Depth 1 (prefetch_next): while an event is processed, the data of
+// the next ones (the other entries of the small heap, else the head of the next bucket's list)
+// are prefetched: their particle, event and calendar entries and their 9 rows of cell heads.
 inline void Engine::prefetch_particle(int j) const
 {
   prefetch(&p_[size_t(j)]);
@@ -1019,23 +1021,21 @@ inline void Engine::prefetch_members(int c) const
 inline int Engine::scan_cell(const Event &e) const
 {
   if (e.type != kCell) return e.cell;
-  const int sy = nx_ + 2, sz = sy * (ny_ + 2);
-  const int off[6] = {-1, 1, -sy, sy, -sz, sz};
-  const int c = e.cell + off[e.partner];
-  const int64_t lo = int64_t(sz) + sy + 1;
+  const int c = e.cell + face_offset(e.partner);
+  const int64_t lo = int64_t(nx_ + 2) * (ny_ + 2) + (nx_ + 2) + 1;    // one layer, row and cell
   return c >= lo && int64_t(c) + lo < int64_t(ncells()) ? c : e.cell;
 }
 
-// Depth 2: when the calendar enters a new bucket, the events of the next three buckets
-// (about 4 - 16 events ahead at kQueuePerBucketDeep = 4) are prefetched in three stages, one bucket
-// apart, so that each stage's loads find the previous stage's lines: bucket cur + 4 the first
+// Depth 2: when the calendar enters a new bucket, the events of the next four buckets (about
+// 4 - 16 events ahead at kQueuePerBucketDeep = 4) are prefetched in stages, one bucket apart, so
+// that each stage's loads find the previous stage's lines: bucket cur + 4 the first
 // list link, cur + 3 its events and hot lines, cur + 2 the particles' other entries, their pair
 // partners and the cell heads around the cell each will scan (scan_cell), cur + 1 the first
 // members of those 27 cells and of the partners' 27 cells. (Timed, doc/edmd.md "Fifth round":
 // a fourth stage for the cells' second members cost 5 %; dropping the partners' cells 9 %;
 // spreading the stages over more buckets, or running them after the bucket's first event,
 // lost.) Events inserted since their bucket's stages are not prefetched (few: most events are
-// predicted far ahead); the per-event prefetch of depth 1 is off.
+// predicted far ahead); the per-event prefetch (prefetch_next, depth 1) is off.
 __attribute__((noinline)) void Engine::prefetch_ahead() const
 {
   const int64_t mask = qnb_ - 1;
@@ -1060,24 +1060,13 @@ __attribute__((noinline)) void Engine::prefetch_ahead() const
 
 inline void Engine::prefetch_next() const
 {
-  if (prefetch_depth <= 0 || prefetch_depth >= 2) return;
+  if (prefetch_depth != 1) return;    // depth 2: prefetch_ahead
   const size_t hs = heap_.size();
-  const bool deep = prefetch_depth >= 2;
   for (size_t k = 1; k < hs && k < 3; ++k) {
-    const int j = heap_[k].i;
-    prefetch_particle(j);
-    const int c = deep ? scan_cell(ev_[size_t(j)]) : heap_[k].cell;
-    prefetch_heads(c);
-    if (deep) {
-      // second stage: the cell heads were (usually) prefetched one event ago, when this entry
-      // was already next in line: the first member of each of the 27 cells (the candidates of
-      // the scan) and the pair partner
-      prefetch_members(c);
-      const Event &e = ev_[size_t(j)];
-      if (e.type == kPair) prefetch_particle(e.partner);
-    }
+    prefetch_particle(heap_[k].i);
+    prefetch_heads(heap_[k].cell);
   }
-  if (hs < 3 || deep) {
+  if (hs < 3) {
     const int h = bhead_[size_t((qcur_ + 1) & (qnb_ - 1))];
     if (h >= 0) prefetch_particle(h);
   }
@@ -1128,7 +1117,10 @@ void Engine::tree_update(int i)
 // ------------------------------------------------------------------------------------------
 // collisions
 // ------------------------------------------------------------------------------------------
-static inline void advance(Particle &a, double t, double g) { set_motion(a, motion_at(a, t, g), t); }
+static inline void advance(Particle &a, double t, double g)
+{
+  set_motion(a, motion_at(a, t, g), t);
+}
 
 // TC model (Luding & McNamara 1998): a collision is elastic if a partner collided less than tc
 // ago. Per-kind clocks (default): a pair collision looks at the partners' last pair collisions,
@@ -1761,8 +1753,7 @@ Engine Engine::load(const std::string &path)
   e.reset_singles();
   r.vec(e.head_);
   r.vec(e.prev_);
-  if (e.nz_ < 1 || e.head_.size() != e.ncells() ||
-      e.prev_.size() != e.p_.size())
+  if (e.nz_ < 1 || e.head_.size() != e.ncells() || e.prev_.size() != e.p_.size())
     throw std::runtime_error(path + ": inconsistent checkpoint (cells)");
   e.size_scan();
   r.vec(e.blk_par_);

@@ -237,6 +237,13 @@ private:
     return ((iz + 1) * (ny_ + 2) + iy + 1) * (nx_ + 2) + ix + 1;
   }
   size_t ncells() const { return size_t(nx_ + 2) * size_t(ny_ + 2) * size_t(nz_ + 1); }
+  // linear index step across face 0..5 (-x, +x, -y, +y, -z, +z)
+  int face_offset(int face) const
+  {
+    const int sy = nx_ + 2, sz = sy * (ny_ + 2);
+    const int off[6] = {-1, 1, -sy, sy, -sz, sz};
+    return off[face];
+  }
   void scan_pairs(int i, int n, double bound, PairMemo *m);
   template <bool kFresh> void scan_pairs_t(int i, int n, double bound, PairMemo *m);
   double predict_cell(int i, int *face) const;
