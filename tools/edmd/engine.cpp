@@ -1075,8 +1075,9 @@ inline void Engine::prefetch_next() const
 void Engine::tree_build()
 {
   const int n = int(p_.size());
-  // bucket width: about kQueuePerBucket events popped per bucket, from the event rate since the
-  // last build (first build: N / mean time to the next event)
+  // bucket width: about kQueuePerBucket (kQueuePerBucketDeep at depth 2) events popped per
+  // bucket, from the event rate since the last build (first build: N / mean time to the next
+  // event)
   double rate = 0.0;
   if (events_ > q_events0_ && now_ > q_t0_) rate = double(events_ - q_events0_) / (now_ - q_t0_);
   if (!(rate > 0.0)) {

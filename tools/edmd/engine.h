@@ -206,10 +206,13 @@ public:
   // Deterministic, so checkpoints and resumes are unaffected. Default 16 N for N > 50000, else
   // 128 N.
   uint64_t reorder_every = 0;
-  // software prefetch of the next events' data: 0 = none, 1 = their particle, event, calendar
-  // entries and cell heads; 2 = also the first member (and its list link) of each of their 27
-  // cells and their pair partner. Default 2 for N > 50000 (data beyond the caches), 1 for
-  // N > 4000, else 0 (the data fit in a 1 MB L2; prefetching costs ~180 instructions/event).
+  // software prefetch of the next events' data: 0 = none, 1 = per event, their particle, event,
+  // calendar entries and cell heads; 2 = per calendar bucket, staged over the next four buckets
+  // (also the first members of their 27 cells and their pair partners' cells, prefetch_ahead),
+  // with deferred calendar insertion and wider buckets. Default 2 for N > 50000 (data beyond
+  // the caches), 1 for N > 4000, else 0 (the data fit in a 1 MB L2; prefetching costs ~180
+  // instructions/event). Speed only: it may change at any time (the bucket width follows at
+  // the next calendar rebuild).
   int prefetch_depth = 1;
   // called every 4096 events by run_until; returning true interrupts the run
   bool (*poll)(void *) = nullptr;
