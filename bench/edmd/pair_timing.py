@@ -13,7 +13,11 @@ method's own spread (doc/edmd.md, "Fourth round").
 
 Everything after -- is passed to both commands (they must print granvib-edmd-bench --verbose
 lines). Output: one line per pass, then the median ratio with its quartiles, and the medians of
-the collisions/s of A and B.
+the collisions/s of A and B. With --metric ns the ratio is of ns/event instead; A and B at two
+sizes then give the cost-per-event ratio measured in one machine state:
+
+  bench/edmd/pair_timing.py --metric ns --a "build/bin/granvib-edmd-bench --sizes 700 --measure 6000" \
+      --b "build/bin/granvib-edmd-bench --sizes 210000 --warm 4 --measure 3" -- --repeat 1 --no-headline
 """
 import argparse
 import math
@@ -27,7 +31,7 @@ import sys
 SEED = re.compile(r"\s+seed (\d+): .*, ([0-9.]+) ns/event, ([0-9.e+]+) coll/s")
 
 
-def parse(out, group=3):
+def parse(out, group):
     v = {}
     for line in out.splitlines():
         m = SEED.match(line)
@@ -36,7 +40,7 @@ def parse(out, group=3):
     return v
 
 
-def run_pair(a, b, common, core_a, core_b, a_first, group=3):
+def run_pair(a, b, common, core_a, core_b, a_first, group):
     def start(cmd, core):
         return subprocess.Popen(["taskset", "-c", str(core)] + cmd + common + ["--verbose"],
                                 stdout=subprocess.PIPE, text=True)
