@@ -26,6 +26,9 @@ constexpr double kQueuePerBucket = 2.0;
 // at prefetch depth 2 (N > 50000) wider buckets: each stage of prefetch_ahead covers more events
 // (paired, N = 210000: 4 against 2 1.069, 8 against 4 1.022 unresolved; N = 21000 unchanged)
 constexpr double kQueuePerBucketDeep = 4.0;
+// below depth 2, at most this many calendar slots (512 kB): paired, N = 21000 (32768 slots
+// otherwise), 8192 slots of ~8 events 0.999 against the linked-list calendar, 32768 of ~2 0.885
+constexpr int kSlotCap = 8192;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // ballistic free flight of a lazily stored particle to time t (the one form of this arithmetic:
@@ -805,11 +808,9 @@ inline void Engine::heap_up(int k)
     const int p = (k - 1) >> 1;
     if (!qless(e.t, e.i, heap_[p].t, heap_[p].i)) break;
     heap_[k] = heap_[p];
-    hpos_[heap_[k].i] = k;
     k = p;
   }
   heap_[k] = e;
-  hpos_[e.i] = k;
 }
 
 inline void Engine::heap_down(int k)
@@ -822,11 +823,9 @@ inline void Engine::heap_down(int k)
     if (c + 1 < n && qless(heap_[c + 1].t, heap_[c + 1].i, heap_[c].t, heap_[c].i)) ++c;
     if (!qless(heap_[c].t, heap_[c].i, e.t, e.i)) break;
     heap_[k] = heap_[c];
-    hpos_[heap_[k].i] = k;
     k = c;
   }
   heap_[k] = e;
-  hpos_[e.i] = k;
 }
 
 inline void Engine::q_insert(int i)
@@ -846,39 +845,95 @@ inline void Engine::q_insert(int i)
   } else {
     s = qnb_;    // overflow
   }
-  const int h = bhead_[s];
-  qnext_[i] = h;
-  qprev_[i] = -1;
-  if (h >= 0) qprev_[h] = i;
-  bhead_[s] = i;
+  q_append(s, i);
   qloc_[i] = s;
+}
+
+inline void Engine::q_append(int s, int i)
+{
+  QSlot &b = qslot_[size_t(s)];
+  if (b.n == kSlotEntries) q_grow(s);
+  b.e[b.n++] = i;
+}
+
+// a full slot: its entries move into a chunk from the pool (linked from the slot)
+__attribute__((noinline)) void Engine::q_grow(int s)
+{
+  ++stats_.slot_grows;
+  int c = qfree_;
+  if (c >= 0)
+    qfree_ = qpool_[size_t(c)].more;
+  else {
+    c = int(qpool_.size());
+    qpool_.push_back(QSlot{});
+  }
+  QSlot &b = qslot_[size_t(s)];
+  qpool_[size_t(c)] = b;
+  b.n = 0;
+  b.more = c;
+}
+
+template <class F> void Engine::q_each(int s, F f) const
+{
+  const QSlot *b = &qslot_[size_t(s)];
+  for (;;) {
+    for (int k = 0; k < b->n; ++k) f(b->e[k]);
+    if (b->more < 0) break;
+    b = &qpool_[size_t(b->more)];
+  }
+}
+
+void Engine::q_take(int s)
+{
+  const bool ring = s < qnb_;
+  q_each(s, [&](int k) {
+    if (qloc_[size_t(k)] != s) {    // dead, or k's second entry here
+      ++stats_.dead_entries;
+      return;
+    }
+    qloc_[size_t(k)] = -2;
+    if (ring) --qinlists_;
+    heap_.push_back(HeapEntry{ev_[size_t(k)].t, k, ev_[size_t(k)].cell});
+    heap_up(int(heap_.size()) - 1);
+  });
+  q_clear(s);
+}
+
+// empty slot s: its chunks back to the pool
+void Engine::q_clear(int s)
+{
+  QSlot &b = qslot_[size_t(s)];
+  for (int c = b.more; c >= 0;) {
+    const int nx = qpool_[size_t(c)].more;
+    qpool_[size_t(c)].more = qfree_;
+    qfree_ = c;
+    c = nx;
+  }
+  b.n = 0;
+  b.more = -1;
 }
 
 inline void Engine::q_remove(int i)
 {
   const int s = qloc_[i];
   if (s == -2) {
-    const int k = hpos_[i];
+    // the heap holds the current bucket's few events (most often i is the top: just popped)
+    int k = 0;
+    while (heap_[size_t(k)].i != i) ++k;
     const HeapEntry last = heap_.back();
     heap_.pop_back();
     if (k < int(heap_.size())) {
-      heap_[k] = last;
-      hpos_[last.i] = k;
+      heap_[size_t(k)] = last;
       heap_up(k);
-      heap_down(hpos_[last.i]);
+      heap_down(k);
     }
   } else if (s == -3) {
     for (int k = 0; k < pend_n_; ++k) {
       int32_t &o = pend_[(pend_head_ + k) & (kPend - 1)];
       if (o == i) o = -1;
     }
-  } else if (s >= 0) {
-    if (qprev_[i] >= 0)
-      qnext_[qprev_[i]] = qnext_[i];
-    else
-      bhead_[s] = qnext_[i];
-    if (qnext_[i] >= 0) qprev_[qnext_[i]] = qprev_[i];
-    if (s < qnb_) --qinlists_;
+  } else if (s >= 0 && s < qnb_) {
+    --qinlists_;    // its entry stays, dead (lazy removal)
   }
   qloc_[i] = -1;
 }
@@ -886,14 +941,22 @@ inline void Engine::q_remove(int i)
 // move the overflow list back into the calendar (every nb buckets, or when only it is left)
 void Engine::q_spill()
 {
+  ++stats_.spills;
   std::vector<int32_t> l;
-  for (int k = bhead_[qnb_]; k >= 0; k = qnext_[k]) l.push_back(k);
-  bhead_[qnb_] = -1;
+  q_each(qnb_, [&](int k) {
+    if (qloc_[size_t(k)] != qnb_) {
+      ++stats_.dead_entries;
+      return;
+    }
+    qloc_[size_t(k)] = -1;    // a second entry of k is skipped
+    l.push_back(k);
+  });
+  q_clear(qnb_);
   for (int k : l) q_insert(k);
 }
 
-// Depth 2: an event for a later bucket is queued into its bucket list kPend insertions later,
-// and its bucket head is prefetched now (the list head is a miss at large N, and its time is
+// Depth 2: an event for a later bucket is queued into its bucket slot kPend insertions later,
+// and its slot record is prefetched now (the record is a miss at large N, and its time is
 // known only when the prediction ends). The pending events all lie in buckets after the current
 // one, so they cannot be the next event while the heap is not empty; they are queued before the
 // calendar moves on.
@@ -906,7 +969,7 @@ __attribute__((noinline)) void Engine::q_defer(int i)
     q_insert(i);
     return;
   }
-  prefetch(&bhead_[x < double(qcur_ + qnb_) ? size_t(int64_t(x) & (qnb_ - 1)) : size_t(qnb_)]);
+  prefetch(&qslot_[x < double(qcur_ + qnb_) ? size_t(int64_t(x) & (qnb_ - 1)) : size_t(qnb_)]);
   if (pend_n_ == kPend) {
     const int o = pend_[pend_head_];
     pend_head_ = (pend_head_ + 1) & (kPend - 1);
@@ -934,24 +997,21 @@ inline int Engine::queue_top()
     if (pend_n_ > 0) q_flush();
     if (qinlists_ == 0) {
       // only the overflow list (far future) is left: jump to its earliest bucket
-      int k = bhead_[qnb_];
-      if (k < 0) return -1;
       double tmin = kInf;
-      for (; k >= 0; k = qnext_[k]) tmin = std::min(tmin, ev_[k].t);
+      bool any = false;
+      q_each(qnb_, [&](int k) {
+        if (qloc_[size_t(k)] != qnb_) return;
+        any = true;
+        tmin = std::min(tmin, ev_[size_t(k)].t);
+      });
+      if (!any) return -1;
       const double x = tmin * qinv_w_;
       if (x < 4e15)
         qcur_ = std::max(qcur_, int64_t(x));
       else    // events at infinity only: take them all into the heap
         qcur_ = int64_t(4e15);
       if (!(x < 4e15)) {
-        for (k = bhead_[qnb_]; k >= 0;) {
-          const int nx = qnext_[k];
-          qloc_[k] = -2;
-          heap_.push_back(HeapEntry{ev_[k].t, k, ev_[k].cell});
-          heap_up(int(heap_.size()) - 1);
-          k = nx;
-        }
-        bhead_[qnb_] = -1;
+        q_take(qnb_);
         break;
       }
       q_spill();
@@ -959,16 +1019,7 @@ inline int Engine::queue_top()
     }
     ++qcur_;
     if ((qcur_ & (qnb_ - 1)) == 0) q_spill();
-    const int s = int(qcur_ & (qnb_ - 1));
-    for (int k = bhead_[s]; k >= 0;) {
-      const int nx = qnext_[k];
-      --qinlists_;
-      qloc_[k] = -2;
-      heap_.push_back(HeapEntry{ev_[k].t, k, ev_[k].cell});
-      heap_up(int(heap_.size()) - 1);
-      k = nx;
-    }
-    bhead_[s] = -1;
+    q_take(int(qcur_ & (qnb_ - 1)));
     if (prefetch_depth >= 2) prefetch_ahead();
   }
   return heap_[0].i;
@@ -984,10 +1035,7 @@ inline void Engine::prefetch_particle(int j) const
   prefetch(&ev_[size_t(j)]);
   prefetch(&memo_[size_t(j)]);
   prefetch(&single_[size_t(j)]);
-  prefetch(&qnext_[size_t(j)]);
-  prefetch(&qprev_[size_t(j)]);
   prefetch(&qloc_[size_t(j)]);
-  prefetch(&hpos_[size_t(j)]);
   prefetch(&prev_[size_t(j)]);
 }
 
@@ -1026,36 +1074,50 @@ inline int Engine::scan_cell(const Event &e) const
   return c >= lo && int64_t(c) + lo < int64_t(ncells()) ? c : e.cell;
 }
 
-// Depth 2: when the calendar enters a new bucket, the events of the next four buckets (about
-// 4 - 16 events ahead at kQueuePerBucketDeep = 4) are prefetched in stages, one bucket apart, so
-// that each stage's loads find the previous stage's lines: bucket cur + 4 the first
-// list link, cur + 3 its events and hot lines, cur + 2 the particles' other entries, their pair
-// partners and the cell heads around the cell each will scan (scan_cell), cur + 1 the first
-// members of those 27 cells and of the partners' 27 cells. (Timed, doc/edmd.md "Fifth round":
-// a fourth stage for the cells' second members cost 5 %; dropping the partners' cells 9 %;
-// spreading the stages over more buckets, or running them after the bucket's first event,
-// lost.) Events inserted since their bucket's stages are not prefetched (few: most events are
-// predicted far ahead); the per-event prefetch (prefetch_next, depth 1) is off.
+// Depth 2: when the calendar enters a new bucket, the events of the next five buckets (about
+// 4 - 20 events ahead at kQueuePerBucketDeep = 4) are prefetched in stages, one bucket apart, so
+// that each stage's loads find the previous stage's lines: bucket cur + 5 its slot record,
+// cur + 4 its entries' qloc_ (which tells the live entries from the dead), cur + 3 the live
+// ones' events and hot lines, cur + 2 the particles' other entries, their pair partners and the
+// cell heads around the cell each will scan (scan_cell), cur + 1 the first members of those 27
+// cells and of the partners' 27 cells. Entries in a slot's pool chunks are not prefetched (at
+// depth 2 slots of 14 hold a bucket's ~7 entries). (Timed, doc/edmd.md "Fifth round": a fourth
+// stage for the cells' second members cost 5 %; dropping the partners' cells 9 %; spreading the
+// stages over more buckets, or running them after the bucket's first event, lost. "Sixth
+// round": the live/dead stage cur + 4, 1.045.) Events inserted since their bucket's stages are
+// not prefetched (few: most events are predicted far ahead); the per-event prefetch
+// (prefetch_next, depth 1) is off.
 __attribute__((noinline)) void Engine::prefetch_ahead() const
 {
   const int64_t mask = qnb_ - 1;
-  for (int k = bhead_[size_t((qcur_ + 1) & mask)]; k >= 0; k = qnext_[size_t(k)]) {
+  const int s1 = int((qcur_ + 1) & mask), s2 = int((qcur_ + 2) & mask);
+  const QSlot &b1 = qslot_[size_t(s1)], &b2 = qslot_[size_t(s2)];
+  const QSlot &b3 = qslot_[size_t((qcur_ + 3) & mask)];
+  for (int q = 0; q < b1.n; ++q) {
+    const int k = b1.e[q];
+    if (qloc_[size_t(k)] != s1) continue;    // dead entry
     const Event &e = ev_[size_t(k)];
     prefetch_members(scan_cell(e));
     if (e.type == kPair) prefetch_members(p_[size_t(e.partner)].cell);
   }
-  for (int k = bhead_[size_t((qcur_ + 2) & mask)]; k >= 0; k = qnext_[size_t(k)]) {
+  for (int q = 0; q < b2.n; ++q) {
+    const int k = b2.e[q];
+    if (qloc_[size_t(k)] != s2) continue;
     prefetch_particle(k);
     const Event &e = ev_[size_t(k)];
     prefetch_heads(scan_cell(e));
     if (e.type == kPair) prefetch_particle(e.partner);
   }
-  for (int k = bhead_[size_t((qcur_ + 3) & mask)]; k >= 0; k = qnext_[size_t(k)]) {
+  const int s3 = int((qcur_ + 3) & mask);
+  for (int q = 0; q < b3.n; ++q) {
+    const int k = b3.e[q];
+    if (qloc_[size_t(k)] != s3) continue;
     prefetch(&ev_[size_t(k)]);
     prefetch(&p_[size_t(k)]);
   }
-  const int k = bhead_[size_t((qcur_ + 4) & mask)];
-  if (k >= 0) prefetch(&qnext_[size_t(k)]);
+  const QSlot &b4 = qslot_[size_t((qcur_ + 4) & mask)];
+  for (int q = 0; q < b4.n; ++q) prefetch(&qloc_[size_t(b4.e[q])]);
+  prefetch(&qslot_[size_t((qcur_ + 5) & mask)]);
 }
 
 inline void Engine::prefetch_next() const
@@ -1067,8 +1129,8 @@ inline void Engine::prefetch_next() const
     prefetch_heads(heap_[k].cell);
   }
   if (hs < 3) {
-    const int h = bhead_[size_t((qcur_ + 1) & (qnb_ - 1))];
-    if (h >= 0) prefetch_particle(h);
+    const QSlot &b = qslot_[size_t((qcur_ + 1) & (qnb_ - 1))];
+    if (b.n > 0) prefetch_particle(b.e[0]);
   }
 }
 
@@ -1089,15 +1151,23 @@ void Engine::tree_build()
   }
   q_events0_ = events_;
   q_t0_ = now_;
-  qinv_w_ = rate / (prefetch_depth >= 2 ? kQueuePerBucketDeep : kQueuePerBucket);
-  qnb_ = 1;
-  while (qnb_ < n) qnb_ *= 2;
+  // nb >= N slots of about kQueuePerBucket events each; below depth 2, at most kSlotCap slots
+  // of up to 4x as many events (the same calendar window N / rate in fewer, fuller slots, so
+  // that the slots stay in L2: 64 bytes each)
+  int nb = 1;
+  while (nb < n) nb *= 2;
+  qnb_ = nb;
+  if (prefetch_depth < 2)
+    while (qnb_ > kSlotCap && qnb_ * 4 > nb) qnb_ /= 2;
+  const double per_bucket = bucket_events > 0.0   ? bucket_events
+                            : prefetch_depth >= 2 ? kQueuePerBucketDeep
+                                                  : kQueuePerBucket;
+  qinv_w_ = rate / (per_bucket * double(nb / qnb_));
   qcur_ = int64_t(std::floor(now_ * qinv_w_));
-  bhead_.assign(size_t(qnb_) + 1, -1);
-  qnext_.assign(n, -1);
-  qprev_.assign(n, -1);
+  qslot_.assign(size_t(qnb_) + 1, QSlot{0, -1, {}});
+  qpool_.clear();
+  qfree_ = -1;
   qloc_.assign(n, -1);
-  hpos_.assign(n, -1);
   heap_.clear();
   qinlists_ = 0;
   pend_n_ = pend_head_ = 0;

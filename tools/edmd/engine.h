@@ -184,6 +184,9 @@ public:
     uint64_t stale_rescan = 0;    // stale event beyond the memo's horizon: full scan
     uint64_t cross_memo = 0;      // cell crossing: 9 new cells merged into the memo
     uint64_t cross_rescan = 0;    // cell crossing beyond the memo's horizon: full scan
+    uint64_t slot_grows = 0;      // calendar: a full slot moved into a pool chunk
+    uint64_t spills = 0;          // calendar: overflow slot re-spilled
+    uint64_t dead_entries = 0;    // calendar: dead entries skipped (lazy removal)
   };
   const SchedStats &sched_stats() const { return stats_; }
 
@@ -214,6 +217,11 @@ public:
   // instructions/event). Speed only: it may change at any time (the bucket width follows at
   // the next calendar rebuild).
   int prefetch_depth = 1;
+  // calendar: mean events popped per bucket (0 = the engine's choice, kQueuePerBucket); speed
+  // only, from the next rebuild (rebuild_calendar, or the next renumbering). Tests use extreme
+  // values to reach the slot chunks, a large heap and the overflow spills.
+  double bucket_events = 0.0;
+  void rebuild_calendar() { tree_build(); }
   // called every 4096 events by run_until; returning true interrupts the run
   bool (*poll)(void *) = nullptr;
   void *poll_ctx = nullptr;
@@ -303,18 +311,35 @@ private:
   };
   HugeVec<SingleCache> single_;
   inline const SingleCache &singles(int i);
-  // Event calendar (as in Smallenburg's EDMD): bucket b = floor(t / w) of width w; events in
-  // buckets cur+1 .. cur+nb-1 sit in doubly linked lists (slot b mod nb), later ones in an
-  // overflow list (slot nb, re-spilled every nb buckets); events with b <= cur are in a binary
-  // heap ordered by (time, index). Pop order = (time, index) order, the same as any exact
-  // priority queue, so the structure (and w) is not part of the state (not checkpointed).
+  // Event calendar (after Smallenburg's EDMD): bucket b = floor(t / w) of width w; events in
+  // buckets cur+1 .. cur+nb-1 are listed in slot b mod nb, later ones in an overflow slot (slot
+  // nb, re-spilled every nb buckets); events with b <= cur are in a binary heap ordered by
+  // (time, index). Pop order = (time, index) order, the same as any exact priority queue, so the
+  // structure (and w) is not part of the state (not checkpointed).
+  // A slot is a 32-byte record of particle indices (more in chunks from a pool when it fills),
+  // appended to and never searched: removal is lazy. qloc_[i] says where i's one live event is
+  // (a slot, -2 heap, -3 pending in q_defer, -1 none); an entry k of slot s is live iff
+  // qloc_[k] == s (so a dead entry, or a second entry of k in s, is skipped when the slot is
+  // taken). The time is read from ev_ when an entry moves into the heap.
+  static constexpr int kSlotEntries = 14;
+  struct alignas(64) QSlot {
+    int32_t n, more;    // entries here; the next chunk (pool index, -1: none)
+    int32_t e[kSlotEntries];
+  };
+  static_assert(sizeof(QSlot) == 64, "QSlot: one cache line");
   struct HeapEntry {
     double t;
     int32_t i, cell;    // particle, its cell at prediction (prefetching)
   };
   std::vector<HeapEntry> heap_;
-  // qloc_: slot, -2 heap, -3 pending (q_defer), -1 none
-  HugeVec<int32_t> hpos_, qnext_, qprev_, qloc_, bhead_;
+  HugeVec<QSlot> qslot_, qpool_;
+  int32_t qfree_ = -1;    // free chunks of qpool_, linked by more
+  HugeVec<int32_t> qloc_;
+  void q_append(int s, int i);
+  void q_grow(int s);
+  void q_take(int s);    // slot s's live events into the heap, then q_clear
+  void q_clear(int s);
+  template <class F> void q_each(int s, F f) const;
   static constexpr int kPend = 8;    // deferred insertions (q_defer), a FIFO ring; -1: removed
   int32_t pend_[kPend] = {};
   int pend_n_ = 0, pend_head_ = 0;

@@ -129,6 +129,31 @@ TEST(Scheduler, DeferredCalendarInsertionsMatchReference)
   expect_matches_reference(fast, s, init, 10000);
 }
 
+// The calendar's slots hold particle indices and forget removals (lazy: an entry is live while
+// the particle's qloc_ names the slot). Extreme bucket widths reach its rare paths: ~50 events a
+// bucket fill slots into pool chunks and keep the whole system in the heap; ~0.002 send most
+// events to the overflow slot and its re-spills. Same reference trajectory at depths 0 and 2.
+TEST(Scheduler, ExtremeCalendarBucketsMatchReference)
+{
+  const Scene s = scene50();
+  for (const double per_bucket : {50.0, 0.002})
+    for (const int depth : {0, 2}) {
+      SCOPED_TRACE(testing::Message() << "events per bucket " << per_bucket << ", depth " << depth);
+      Engine fast(s);
+      fast.prefetch_depth = depth;
+      fast.bucket_events = per_bucket;
+      fast.rebuild_calendar();
+      const std::vector<Particle> init(fast.particles().begin(), fast.particles().end());
+      expect_matches_reference(fast, s, init, 3000);
+      const Engine::SchedStats &st = fast.sched_stats();
+      EXPECT_GT(st.dead_entries, 500u);
+      if (per_bucket > 1.0)
+        EXPECT_GT(st.slot_grows, 100u);
+      else
+        EXPECT_GT(st.spills, 100u);
+    }
+}
+
 // Wide cells (a wide dilute cylinder caps the grid at 1024 columns: edge 2.5 d here) holding 13
 // particles: still the reference trajectory, and a checkpoint continues it bit for bit.
 TEST(Scheduler, CrowdedWideCellsMatchReference)
