@@ -11,6 +11,9 @@
 #include <sstream>
 #if defined(__linux__)
 #include <sys/mman.h>
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 #endif
 namespace granvib::edmd {
 
@@ -199,8 +202,9 @@ void Engine::grow_z(int iz)
 
 void Engine::size_scan()
 {
-  // a scan lists each particle at most once (+ 1: gather_cells writes one entry ahead)
-  const size_t cap = p_.size() + 1;
+  // a scan lists each particle at most once (+ 1: gather_cells writes one entry ahead; + 3: the
+  // vector screen pads the list to a multiple of 4)
+  const size_t cap = p_.size() + 4;
   scan_idx_.resize(cap);
   scan_sel_.resize(cap);
   for (auto &v : scan_) v.resize(cap);
@@ -579,6 +583,139 @@ void Engine::scan_pairs(int i, int n, double bound, PairMemo *m)
     scan_pairs_t<false>(i, n, bound, m);
 }
 
+#if defined(__x86_64__) && !defined(__FMA__)
+#define GRANVIB_SIMD_SCAN 1
+static bool cpu_has_avx2()
+{
+  static const bool yes = __builtin_cpu_supports("avx2");
+  return yes;
+}
+// The screen of scan_pairs_t four candidates at a time (AVX2, no FMA: every operation is the
+// scalar one, in the same order, so the values and the survivors are bit for bit the same; a
+// build with FMA (GRANVIB_NATIVE) contracts the scalar code and keeps it). The candidates' hot
+// lines are loaded as two 4-double halves and transposed; a group with no survivor (most: ~1
+// survivor per scan) costs no stores. n is padded with the particle itself (never a survivor).
+// Returns the survivor count.
+// lane permutations that pack the lanes set in a 4-bit mask to the front: for 4 doubles (as
+// pairs of 32-bit lanes) and for 4 int32
+struct PackTables {
+  alignas(32) int32_t d[16][8];
+  alignas(32) int32_t i[16][8];
+  PackTables()
+  {
+    for (int m = 0; m < 16; ++m) {
+      int n = 0;
+      for (int j = 0; j < 4; ++j)
+        if (m >> j & 1) {
+          d[m][2 * n] = 2 * j, d[m][2 * n + 1] = 2 * j + 1, i[m][n] = j;
+          ++n;
+        }
+      for (; n < 4; ++n) d[m][2 * n] = 0, d[m][2 * n + 1] = 1, i[m][n] = 0;
+      for (int j = 4; j < 8; ++j) i[m][j] = 0;
+    }
+  }
+};
+static const PackTables kPack;
+static const int32_t (&kPackD)[16][8] = kPack.d;
+static const int32_t (&kPackI)[16][8] = kPack.i;
+
+template <bool kFresh>
+__attribute__((target("avx2"))) static int
+screen_avx2(const Particle *__restrict pp, const Particle &a, const int32_t *__restrict idx, int n,
+            double g, double bound, double *__restrict str, double *__restrict sbb,
+            double *__restrict scc, double *__restrict sds, int32_t *__restrict sel)
+{
+  const __m256d ax = _mm256_set1_pd(a.x), ay = _mm256_set1_pd(a.y), az = _mm256_set1_pd(a.z);
+  const __m256d avx = _mm256_set1_pd(a.vx), avy = _mm256_set1_pd(a.vy);
+  const __m256d avz = _mm256_set1_pd(a.vz), at = _mm256_set1_pd(a.t);
+  const __m256d hg = _mm256_set1_pd(0.5 * g), gv = _mm256_set1_pd(g);
+  const __m256d one = _mm256_set1_pd(1.0), zero = _mm256_setzero_pd();
+  const __m256d vbound = _mm256_set1_pd(bound), k2 = _mm256_set1_pd(2.000001);
+  const __m256d sign = _mm256_set1_pd(-0.0);
+  int ns = 0;
+  for (int q = 0; q < n; q += 4) {
+    const double *pa = &pp[idx[q]].x, *pb = &pp[idx[q + 1]].x;
+    const double *pc = &pp[idx[q + 2]].x, *pd = &pp[idx[q + 3]].x;
+    const __m256d la = _mm256_load_pd(pa), lb = _mm256_load_pd(pb);
+    const __m256d lc = _mm256_load_pd(pc), ld = _mm256_load_pd(pd);
+    const __m256d ha = _mm256_load_pd(pa + 4), hb = _mm256_load_pd(pb + 4);
+    const __m256d hc = _mm256_load_pd(pc + 4), hd = _mm256_load_pd(pd + 4);
+    // lo: x y z vx, hi: vy vz t (count, next)
+    const __m256d l0 = _mm256_unpacklo_pd(la, lb), l1 = _mm256_unpackhi_pd(la, lb);
+    const __m256d l2 = _mm256_unpacklo_pd(lc, ld), l3 = _mm256_unpackhi_pd(lc, ld);
+    const __m256d h0 = _mm256_unpacklo_pd(ha, hb), h1 = _mm256_unpackhi_pd(ha, hb);
+    const __m256d h2 = _mm256_unpacklo_pd(hc, hd), h3 = _mm256_unpackhi_pd(hc, hd);
+    const __m256d bx = _mm256_permute2f128_pd(l0, l2, 0x20);
+    const __m256d bz = _mm256_permute2f128_pd(l0, l2, 0x31);
+    const __m256d by = _mm256_permute2f128_pd(l1, l3, 0x20);
+    const __m256d bvx = _mm256_permute2f128_pd(l1, l3, 0x31);
+    const __m256d bvy = _mm256_permute2f128_pd(h0, h2, 0x20);
+    const __m256d tb = _mm256_permute2f128_pd(h0, h2, 0x31);
+    const __m256d bvz = _mm256_permute2f128_pd(h1, h3, 0x20);
+    __m256d tr, dx, dy, dz, dvz;
+    if constexpr (kFresh) {
+      tr = at;
+      const __m256d db = _mm256_sub_pd(at, tb);
+      dx = _mm256_sub_pd(_mm256_add_pd(bx, _mm256_mul_pd(bvx, db)), ax);
+      dy = _mm256_sub_pd(_mm256_add_pd(by, _mm256_mul_pd(bvy, db)), ay);
+      dz = _mm256_sub_pd(_mm256_sub_pd(_mm256_add_pd(bz, _mm256_mul_pd(bvz, db)),
+                                       _mm256_mul_pd(_mm256_mul_pd(hg, db), db)),
+                         az);
+      dvz = _mm256_sub_pd(_mm256_sub_pd(bvz, _mm256_mul_pd(gv, db)), avz);
+    } else {
+      tr = _mm256_blendv_pd(tb, at, _mm256_cmp_pd(at, tb, _CMP_GE_OQ));    // at >= tb ? at : tb
+      const __m256d da = _mm256_sub_pd(tr, at), db = _mm256_sub_pd(tr, tb);
+      dx = _mm256_sub_pd(_mm256_add_pd(bx, _mm256_mul_pd(bvx, db)),
+                         _mm256_add_pd(ax, _mm256_mul_pd(avx, da)));
+      dy = _mm256_sub_pd(_mm256_add_pd(by, _mm256_mul_pd(bvy, db)),
+                         _mm256_add_pd(ay, _mm256_mul_pd(avy, da)));
+      dz = _mm256_sub_pd(_mm256_sub_pd(_mm256_add_pd(bz, _mm256_mul_pd(bvz, db)),
+                                       _mm256_mul_pd(_mm256_mul_pd(hg, db), db)),
+                         _mm256_sub_pd(_mm256_add_pd(az, _mm256_mul_pd(avz, da)),
+                                       _mm256_mul_pd(_mm256_mul_pd(hg, da), da)));
+      dvz = _mm256_sub_pd(_mm256_sub_pd(bvz, _mm256_mul_pd(gv, db)),
+                          _mm256_sub_pd(avz, _mm256_mul_pd(gv, da)));
+    }
+    const __m256d dvx = _mm256_sub_pd(bvx, avx), dvy = _mm256_sub_pd(bvy, avy);
+    const __m256d bb = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dvx), _mm256_mul_pd(dy, dvy)),
+                                     _mm256_mul_pd(dz, dvz));
+    const __m256d cc =
+        _mm256_sub_pd(_mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
+                                    _mm256_mul_pd(dz, dz)),
+                      one);
+    const __m256d v2 = _mm256_add_pd(
+        _mm256_add_pd(_mm256_mul_pd(dvx, dvx), _mm256_mul_pd(dvy, dvy)), _mm256_mul_pd(dvz, dvz));
+    const __m256d disc = _mm256_sub_pd(_mm256_mul_pd(bb, bb), _mm256_mul_pd(v2, cc));
+    const __m256d lim =
+        _mm256_mul_pd(_mm256_mul_pd(k2, _mm256_sub_pd(vbound, tr)), _mm256_xor_pd(bb, sign));
+    const __m256d hit =
+        _mm256_and_pd(_mm256_cmp_pd(bb, zero, _CMP_LT_OQ),
+                      _mm256_or_pd(_mm256_cmp_pd(cc, zero, _CMP_LE_OQ),
+                                   _mm256_and_pd(_mm256_cmp_pd(disc, zero, _CMP_GT_OQ),
+                                                 _mm256_cmp_pd(cc, lim, _CMP_LE_OQ))));
+    // the survivors packed to the front of each vector and stored at ns (4 lanes always: the
+    // arrays have 3 entries of slack), ns advanced by their number: no branch
+    const int mask = _mm256_movemask_pd(hit);
+    const __m256i perm_d = _mm256_load_si256(reinterpret_cast<const __m256i *>(kPackD[mask]));
+    const __m256i perm_i = _mm256_load_si256(reinterpret_cast<const __m256i *>(kPackI[mask]));
+    _mm256_storeu_pd(str + ns,
+                     _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(tr), perm_d)));
+    _mm256_storeu_pd(sbb + ns,
+                     _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(bb), perm_d)));
+    _mm256_storeu_pd(scc + ns,
+                     _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(cc), perm_d)));
+    _mm256_storeu_pd(sds + ns,
+                     _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(disc), perm_d)));
+    const __m256i ki =
+        _mm256_castsi128_si256(_mm_loadu_si128(reinterpret_cast<const __m128i *>(idx + q)));
+    _mm_storeu_si128(reinterpret_cast<__m128i *>(sel + ns),
+                     _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(ki, perm_i)));
+    ns += __builtin_popcount(unsigned(mask));
+  }
+  return ns;
+}
+#endif
+
 // Screen the n listed candidates against `bound` (a candidate dropped by the screen collides
 // after it, so the horizon becomes min(h, bound)), then merge the survivors into the memo: the
 // first strict minimum in scan order becomes t1 (exactly predict_pair's value), an entry pushed
@@ -591,8 +728,15 @@ template <bool kFresh> void Engine::scan_pairs_t(int i, int n, double bound, Pai
   double *__restrict str = scan_[0].data(), *__restrict sbb = scan_[1].data();
   double *__restrict scc = scan_[2].data(), *__restrict sds = scan_[3].data();
   int32_t *__restrict sel = scan_sel_.data();
-  const int32_t *__restrict idx = scan_idx_.data();
+  int32_t *__restrict idx = scan_idx_.data();
   int ns = 0;
+#ifdef GRANVIB_SIMD_SCAN
+  if (simd_scan && cpu_has_avx2()) {
+    for (int q = n; q < ((n + 3) & ~3); ++q) idx[q] = i;    // padding: the particle itself
+    ns = screen_avx2<kFresh>(p_.data(), a, idx, n, g_, bound, str, sbb, scc, sds, sel);
+    n = 0;    // the scalar screen below has nothing left to do
+  }
+#endif
   for (int q = 0; q < n; ++q) {
     const int k = idx[q];
     const Particle &b = p_[k];

@@ -222,6 +222,9 @@ public:
   // values to reach the slot chunks, a large heap and the overflow spills.
   double bucket_events = 0.0;
   void rebuild_calendar() { tree_build(); }
+  // screen a neighbour scan's candidates four at a time (AVX2, where the CPU has it and the
+  // build has no FMA contraction): speed only, the same values bit for bit (tests compare both)
+  bool simd_scan = true;
   // called every 4096 events by run_until; returning true interrupts the run
   bool (*poll)(void *) = nullptr;
   void *poll_ctx = nullptr;

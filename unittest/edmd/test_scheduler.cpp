@@ -129,6 +129,22 @@ TEST(Scheduler, DeferredCalendarInsertionsMatchReference)
   expect_matches_reference(fast, s, init, 10000);
 }
 
+// The neighbour scan's screen runs four candidates at a time (AVX2) where the CPU has it; the
+// scalar screen is the fallback. Both give the reference trajectory (the reference evaluates
+// predict_pair, scalar), so each is checked here whatever the CPU (on one without AVX2 both
+// runs take the scalar path).
+TEST(Scheduler, ScalarAndVectorScreensMatchReference)
+{
+  const Scene s = scene50();
+  for (const bool simd : {false, true}) {
+    SCOPED_TRACE(simd ? "vector screen" : "scalar screen");
+    Engine fast(s);
+    fast.simd_scan = simd;
+    const std::vector<Particle> init(fast.particles().begin(), fast.particles().end());
+    expect_matches_reference(fast, s, init, 3000);
+  }
+}
+
 // The calendar's slots hold particle indices and forget removals (lazy: an entry is live while
 // the particle's qloc_ names the slot). Extreme bucket widths reach its rare paths: ~50 events a
 // bucket fill slots into pool chunks and keep the whole system in the heap; ~0.002 send most
