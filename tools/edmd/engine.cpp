@@ -214,27 +214,24 @@ void Engine::cell_insert(int i, int c)
 {
   Particle &a = p_[i];
   a.cell = c;
-  prev_[i] = -1;
   a.next = head_[c];
-  if (head_[c] >= 0) prev_[head_[c]] = i;
   head_[c] = i;
 }
 
+// Singly linked cell lists: a removal walks the cell's list from its head (a cell holds ~1
+// particle, and its first member's line is in cache: the crossing's scan neighbourhood includes
+// the old cell). A back-link array cost a random miss per crossing at large N, and two writes.
 void Engine::cell_remove(int i)
 {
-  const int c = p_[i].cell;
   const int nx = p_[i].next;
-  if (prev_[i] >= 0)
-    p_[prev_[i]].next = nx;
-  else
-    head_[c] = nx;
-  if (nx >= 0) prev_[nx] = prev_[i];
+  int32_t *link = &head_[size_t(p_[i].cell)];
+  while (*link != i) link = &p_[size_t(*link)].next;
+  *link = nx;
 }
 
 void Engine::build_cells()
 {
   const int n = int(p_.size());
-  prev_.assign(n, -1);
   size_scan();
   int izmax = 0;
   for (auto &a : p_) {
@@ -266,7 +263,6 @@ void Engine::random_start()
     zhi = zlo + n * (kPi / 6.0) / (0.2 * area) + 1.0;
   }
   p_.assign(n, Particle{});
-  prev_.assign(n, -1);
   nz_ = 0;
   head_.clear();
   grow_z(int(std::floor((zhi - z0_) / cz_)) + 2);
@@ -1180,7 +1176,6 @@ inline void Engine::prefetch_particle(int j) const
   prefetch(&memo_[size_t(j)]);
   prefetch(&single_[size_t(j)]);
   prefetch(&qloc_[size_t(j)]);
-  prefetch(&prev_[size_t(j)]);
 }
 
 // the 9 rows of 3 cell heads around cell c
@@ -1834,7 +1829,8 @@ std::string Engine::profiles_z_csv() const
 // ------------------------------------------------------------------------------------------
 namespace {
 constexpr char kMagic[8] = {'G', 'V', 'E', 'D', 'M', 'D', 'C', 'K'};
-constexpr uint32_t kVersion = 7;    // 5: per-kind TC clocks; 6: PairMemo; 7: cell link in Particle
+// 5: per-kind TC clocks; 6: PairMemo; 7: cell link in Particle; 8: no back links (singly linked)
+constexpr uint32_t kVersion = 8;
 
 struct Writer {
   std::ofstream &f;
@@ -1911,7 +1907,6 @@ void Engine::save(const std::string &path) const
     w.vec(ev_);
     w.vec(memo_);
     w.vec(head_);
-    w.vec(prev_);
     w.vec(blk_par_);
     w.vec(blk_perp_);
     w.vec(blk_pw_);
@@ -1967,8 +1962,7 @@ Engine Engine::load(const std::string &path)
   r.vec(e.memo_);
   e.reset_singles();
   r.vec(e.head_);
-  r.vec(e.prev_);
-  if (e.nz_ < 1 || e.head_.size() != e.ncells() || e.prev_.size() != e.p_.size())
+  if (e.nz_ < 1 || e.head_.size() != e.ncells())
     throw std::runtime_error(path + ": inconsistent checkpoint (cells)");
   e.size_scan();
   r.vec(e.blk_par_);

@@ -355,9 +355,9 @@ private:
   // cells
   int nx_ = 1, ny_ = 1, nz_ = 1;
   double cx_ = 1, cy_ = 1, cz_ = 1, x0_ = 0, y0_ = 0, z0_ = 0;
-  // cell lists: head_ over the padded grid, the forward link in the particle's hot line (a
-  // neighbour scan reads that line anyway), prev_ per particle
-  HugeVec<int32_t> head_, prev_;
+  // cell lists: head_ over the padded grid, the (only) link in the particle's hot line (a
+  // neighbour scan reads that line anyway)
+  HugeVec<int32_t> head_;
   std::vector<int32_t> scan_idx_, scan_sel_;    // neighbour scan: candidates, survivors
   std::vector<double> scan_[4];      // neighbour scan survivors: t_ref, b, r^2 - 1, discriminant
   // time & phases
