@@ -1174,6 +1174,8 @@ inline void Engine::prefetch_particle(int j) const
   prefetch(reinterpret_cast<const char *>(&p_[size_t(j)]) + 64);
   prefetch(&ev_[size_t(j)]);
   prefetch(&memo_[size_t(j)]);
+  prefetch(reinterpret_cast<const char *>(&memo_[size_t(j)]) + sizeof(PairMemo) -
+           1);    // 40 bytes: half straddle two lines
   prefetch(&single_[size_t(j)]);
   prefetch(&qloc_[size_t(j)]);
 }
