@@ -1173,9 +1173,8 @@ inline void Engine::prefetch_particle(int j) const
   prefetch(&p_[size_t(j)]);
   prefetch(reinterpret_cast<const char *>(&p_[size_t(j)]) + 64);
   prefetch(&ev_[size_t(j)]);
-  prefetch(&memo_[size_t(j)]);
-  prefetch(reinterpret_cast<const char *>(&memo_[size_t(j)]) + sizeof(PairMemo) -
-           1);    // 40 bytes: half straddle two lines
+  prefetch(&memo_[size_t(j)]);    // 40 bytes: half of the entries straddle two lines
+  prefetch(reinterpret_cast<const char *>(&memo_[size_t(j)]) + sizeof(PairMemo) - 1);
   prefetch(&single_[size_t(j)]);
   prefetch(&qloc_[size_t(j)]);
 }
