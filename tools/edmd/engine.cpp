@@ -586,12 +586,6 @@ static bool cpu_has_avx2()
   static const bool yes = __builtin_cpu_supports("avx2");
   return yes;
 }
-// The screen of scan_pairs_t four candidates at a time (AVX2, no FMA: every operation is the
-// scalar one, in the same order, so the values and the survivors are bit for bit the same; a
-// build with FMA (GRANVIB_NATIVE) contracts the scalar code and keeps it). The candidates' hot
-// lines are loaded as two 4-double halves and transposed; a group with no survivor (most: ~1
-// survivor per scan) costs no stores. n is padded with the particle itself (never a survivor).
-// Returns the survivor count.
 // lane permutations that pack the lanes set in a 4-bit mask to the front: for 4 doubles (as
 // pairs of 32-bit lanes) and for 4 int32
 struct PackTables {
@@ -615,6 +609,13 @@ static const PackTables kPack;
 static const int32_t (&kPackD)[16][8] = kPack.d;
 static const int32_t (&kPackI)[16][8] = kPack.i;
 
+// The screen of scan_pairs_t four candidates at a time (AVX2, no FMA: every operation is the
+// scalar one, in the same order, so the values and the survivors are bit for bit the same; a
+// build with FMA (GRANVIB_NATIVE) contracts the scalar code and keeps it). The candidates' hot
+// lines are loaded as two 4-double halves and transposed; the survivors (~1 per scan) are packed
+// and stored without a branch (a branch on the mask lost: headline 0.983). The caller pads the
+// list to a multiple of 4 with the particle itself (never a survivor). Returns the survivor
+// count.
 template <bool kFresh>
 __attribute__((target("avx2"))) static int
 screen_avx2(const Particle *__restrict pp, const Particle &a, const int32_t *__restrict idx, int n,
@@ -1078,7 +1079,8 @@ inline void Engine::q_remove(int i)
   qloc_[i] = -1;
 }
 
-// move the overflow list back into the calendar (every nb buckets, or when only it is left)
+// move the overflow slot's live events back into the calendar (every nb buckets, or when only
+// it is left)
 void Engine::q_spill()
 {
   ++stats_.spills;
@@ -1136,7 +1138,7 @@ inline int Engine::queue_top()
   while (heap_.empty()) {
     if (pend_n_ > 0) q_flush();
     if (qinlists_ == 0) {
-      // only the overflow list (far future) is left: jump to its earliest bucket
+      // only the overflow slot (far future) is left: jump to its earliest bucket
       double tmin = kInf;
       bool any = false;
       q_each(qnb_, [&](int k) {
