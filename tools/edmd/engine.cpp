@@ -219,8 +219,9 @@ void Engine::cell_insert(int i, int c)
 }
 
 // Singly linked cell lists: a removal walks the cell's list from its head (a cell holds ~1
-// particle, and its first member's line is in cache: the crossing's scan neighbourhood includes
-// the old cell). A back-link array cost a random miss per crossing at large N, and two writes.
+// particle, and at depth 2 its first member's line is prefetched: the crossing's scan
+// neighbourhood includes the old cell). Timed against a back-link array: the same speed
+// (doc/edmd.md "Sixth round"), one array and two writes per move fewer.
 void Engine::cell_remove(int i)
 {
   const int nx = p_[i].next;
@@ -1168,8 +1169,8 @@ inline int Engine::queue_top()
 }
 
 // Memory latency (large N). Depth 1 (prefetch_next): while an event is processed, the data of
-// the next ones (the other entries of the small heap, else the head of the next bucket's list)
-// are prefetched: their particle, event and calendar entries and their 9 rows of cell heads.
+// the next ones (the other entries of the small heap, else the first entry of the next bucket's
+// slot) are prefetched: their particle, event and calendar entries and their 9 rows of cell heads.
 inline void Engine::prefetch_particle(int j) const
 {
   prefetch(&p_[size_t(j)]);
@@ -1233,8 +1234,8 @@ __attribute__((noinline)) void Engine::prefetch_ahead() const
 {
   const int64_t mask = qnb_ - 1;
   const int s1 = int((qcur_ + 1) & mask), s2 = int((qcur_ + 2) & mask);
-  const QSlot &b1 = qslot_[size_t(s1)], &b2 = qslot_[size_t(s2)];
-  const QSlot &b3 = qslot_[size_t((qcur_ + 3) & mask)];
+  const int s3 = int((qcur_ + 3) & mask);
+  const QSlot &b1 = qslot_[size_t(s1)], &b2 = qslot_[size_t(s2)], &b3 = qslot_[size_t(s3)];
   for (int q = 0; q < b1.n; ++q) {
     const int k = b1.e[q];
     if (qloc_[size_t(k)] != s1) continue;    // dead entry
@@ -1250,7 +1251,6 @@ __attribute__((noinline)) void Engine::prefetch_ahead() const
     prefetch_heads(scan_cell(e));
     if (e.type == kPair) prefetch_particle(e.partner);
   }
-  const int s3 = int((qcur_ + 3) & mask);
   for (int q = 0; q < b3.n; ++q) {
     const int k = b3.e[q];
     if (qloc_[size_t(k)] != s3) continue;

@@ -210,15 +210,16 @@ public:
   // 128 N.
   uint64_t reorder_every = 0;
   // software prefetch of the next events' data: 0 = none, 1 = per event, their particle, event,
-  // calendar entries and cell heads; 2 = per calendar bucket, staged over the next four buckets
+  // calendar entries and cell heads; 2 = per calendar bucket, staged over the next five buckets
   // (also the first members of their 27 cells and their pair partners' cells, prefetch_ahead),
   // with deferred calendar insertion and wider buckets. Default 2 for N > 50000 (data beyond
   // the caches), 1 for N > 4000, else 0 (the data fit in a 1 MB L2; prefetching costs ~180
   // instructions/event). Speed only: it may change at any time (the bucket width follows at
   // the next calendar rebuild).
   int prefetch_depth = 1;
-  // calendar: mean events popped per bucket (0 = the engine's choice, kQueuePerBucket); speed
-  // only, from the next rebuild (rebuild_calendar, or the next renumbering). Tests use extreme
+  // calendar: mean events popped per bucket (0 = the engine's choice, kQueuePerBucket; where
+  // tree_build caps the slot count, times the same factor as the default); speed only, from the
+  // next rebuild (rebuild_calendar, or the next renumbering). Tests use extreme
   // values to reach the slot chunks, a large heap and the overflow spills.
   double bucket_events = 0.0;
   void rebuild_calendar() { tree_build(); }
@@ -319,7 +320,7 @@ private:
   // nb, re-spilled every nb buckets); events with b <= cur are in a binary heap ordered by
   // (time, index). Pop order = (time, index) order, the same as any exact priority queue, so the
   // structure (and w) is not part of the state (not checkpointed).
-  // A slot is a 32-byte record of particle indices (more in chunks from a pool when it fills),
+  // A slot is a 64-byte record of particle indices (more in chunks from a pool when it fills),
   // appended to and never searched: removal is lazy. qloc_[i] says where i's one live event is
   // (a slot, -2 heap, -3 pending in q_defer, -1 none); an entry k of slot s is live iff
   // qloc_[k] == s (so a dead entry, or a second entry of k in s, is skipped when the slot is
