@@ -95,17 +95,6 @@ TEST(Scheduler, RenumberingKeepsTheTrajectory)
 // its horizon at or below the wall time, so a skipped wall contact is always rescanned; only a
 // memo whose scans dropped no candidate can hide it, which neither this scene nor 10 / 20
 // particles with a load every 10 / 25 events produced (the reverted fix passes them all).
-namespace {
-struct Hit {
-  int type, i, j;
-  double t;
-};
-void log_hit(void *ctx, int type, int i, int j, double t)
-{
-  static_cast<std::vector<Hit> *>(ctx)->push_back({type, i, j, t});
-}
-}    // namespace
-
 TEST(Checkpoint, FrequentReloadsKeepTheTrajectory)
 {
   Scene s;
@@ -120,8 +109,8 @@ TEST(Checkpoint, FrequentReloadsKeepTheTrajectory)
   constexpr uint64_t kEvents = 20000, kEvery = 50;
   Engine full(s);
   full.reorder_every = 0;
-  std::vector<Hit> a, b;
-  full.on_collision = log_hit;
+  std::vector<test::CollisionRec> a, b;
+  full.on_collision = test::log_collision;
   full.on_collision_ctx = &a;
   full.run_events(kEvents);
   const std::string path = "edmd_ck_reload_" + std::to_string(::getpid()) + ".bin";
@@ -129,7 +118,7 @@ TEST(Checkpoint, FrequentReloadsKeepTheTrajectory)
   cur.reorder_every = 0;
   int loads = 0;
   while (cur.events() < kEvents) {
-    cur.on_collision = log_hit;
+    cur.on_collision = test::log_collision;
     cur.on_collision_ctx = &b;
     cur.run_events(std::min<uint64_t>(kEvery, kEvents - cur.events()));
     cur.save(path);
@@ -140,13 +129,10 @@ TEST(Checkpoint, FrequentReloadsKeepTheTrajectory)
   std::remove(path.c_str());
   EXPECT_GT(loads, 300);
   size_t walls = 0;
-  for (const Hit &h : a) walls += h.type == kWall;
+  for (const test::CollisionRec &h : a) walls += h.type == kWall;
   EXPECT_GT(walls, 300u);
   ASSERT_EQ(a.size(), b.size());
-  size_t same = 0;
-  while (same < a.size() && a[same].type == b[same].type && a[same].i == b[same].i &&
-         a[same].j == b[same].j && a[same].t == b[same].t)
-    ++same;
+  const size_t same = test::same_prefix(a, b);
   EXPECT_EQ(same, a.size()) << "first difference at collision " << same;
 }
 

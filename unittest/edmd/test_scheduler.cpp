@@ -12,15 +12,7 @@ using namespace granvib::edmd;
 using namespace granvib::edmd::test;
 
 namespace {
-struct Rec {
-  int type, i, j;
-  double t;
-};
-void logger(void *ctx, int type, int i, int j, double t)
-{
-  if (j >= 0 && j < i) std::swap(i, j);
-  static_cast<std::vector<Rec> *>(ctx)->push_back({type, i, j, t});
-}
+using Rec = CollisionRec;
 
 Scene scene50()
 {
@@ -44,14 +36,14 @@ std::vector<Rec> expect_matches_reference(Engine &fast, const Scene &s,
 {
   fast.reorder_every = 0;    // keep the particle numbering fixed for the comparison
   std::vector<Rec> flog;
-  fast.on_collision = logger;
+  fast.on_collision = log_collision;
   fast.on_collision_ctx = &flog;
   while (flog.size() < target) fast.run_events(100);
   fast.on_collision = nullptr;
 
   Engine ref(s, init);    // used only for its predictors and collision rules
   std::vector<Rec> rlog;
-  ref.on_collision = logger;
+  ref.on_collision = log_collision;
   ref.on_collision_ctx = &rlog;
   const int n = int(init.size());
   double now = 0.0;
@@ -80,11 +72,7 @@ std::vector<Rec> expect_matches_reference(Engine &fast, const Scene &s,
     else
       ref.apply_base(bi, now, vb_best);
   }
-  size_t same = 0;
-  for (; same < flog.size() && same < rlog.size(); ++same) {
-    const Rec &a = flog[same], &b = rlog[same];
-    if (a.type != b.type || a.i != b.i || a.j != b.j || a.t != b.t) break;
-  }
+  const size_t same = same_prefix(flog, rlog);
   EXPECT_EQ(same, flog.size()) << "first difference at collision " << same;
   // final states identical bit for bit
   for (int i = 0; i < n; ++i) {
