@@ -1986,8 +1986,54 @@ Engine Engine::load(const std::string &path)
   if (e.p_.size() != size_t(e.scene_.particles) || e.ev_.size() != e.p_.size() ||
       e.memo_.size() != e.p_.size())
     throw std::runtime_error(path + ": inconsistent checkpoint");
+  e.check_loaded(path);
   e.tree_build();
   return e;
+}
+
+// A loaded state must be one the engine could have made: every index in range, every particle
+// exactly once in the list of the cell it names, inside the grid (a walk of a corrupted list
+// would loop or leave the arrays). O(N + cells); a file that fails is refused with what failed.
+void Engine::check_loaded(const std::string &path) const
+{
+  const auto bad = [&](const std::string &what) {
+    throw std::runtime_error(path + ": inconsistent checkpoint (" + what + ")");
+  };
+  const int n = int(p_.size());
+  // a cell inside the grid, below its (empty) top layer: its 27 neighbours exist
+  const auto in_grid = [&](int c) {
+    if (c < 0 || size_t(c) >= ncells()) return false;
+    const int ix = c % (nx_ + 2) - 1, iy = c / (nx_ + 2) % (ny_ + 2) - 1;
+    const int iz = c / ((nx_ + 2) * (ny_ + 2)) - 1;
+    return ix >= 0 && ix < nx_ && iy >= 0 && iy < ny_ && iz >= 0 && iz + 1 < nz_;
+  };
+  for (int i = 0; i < n; ++i) {
+    const Particle &a = p_[i];
+    if (a.next < -1 || a.next >= n) bad("cell list link of particle " + std::to_string(i));
+    if (!in_grid(a.cell) || a.cell != cell_of(a.ix, a.iy, a.iz))
+      bad("cell of particle " + std::to_string(i));
+    const Event &ev = ev_[i];
+    const bool ok = (ev.type == kNone && !(ev.t < kInf)) ||
+                    ((ev.type == kWall || ev.type == kBase) && in_grid(ev.cell)) ||
+                    (ev.type == kPair && ev.partner >= 0 && ev.partner < n && ev.partner != i &&
+                     in_grid(ev.cell)) ||
+                    (ev.type == kCell && ev.partner >= 0 && ev.partner < 6 && in_grid(ev.cell));
+    if (!ok) bad("event of particle " + std::to_string(i));
+    const PairMemo &m = memo_[i];
+    if (m.k1 < -1 || m.k1 >= n || m.k2 < -1 || m.k2 >= n)
+      bad("pair memo of particle " + std::to_string(i));
+  }
+  std::vector<char> seen(size_t(n), 0);
+  size_t listed = 0;
+  for (size_t c = 0; c < head_.size(); ++c)
+    for (int k = head_[c]; k != -1; k = p_[size_t(k)].next) {
+      if (k < 0 || k >= n) bad("cell head " + std::to_string(c));
+      if (seen[size_t(k)] || size_t(p_[size_t(k)].cell) != c)
+        bad("particle " + std::to_string(k) + " in the list of cell " + std::to_string(c));
+      seen[size_t(k)] = 1;
+      ++listed;
+    }
+  if (listed != size_t(n)) bad(std::to_string(n - listed) + " particles in no cell list");
 }
 
 }    // namespace granvib::edmd

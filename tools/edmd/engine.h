@@ -233,6 +233,7 @@ public:
 private:
   Engine() = default;
   void init_common();
+  void check_loaded(const std::string &path) const;    // load: a state the engine could make
   void predict_all();      // every particle's first event, and the calendar
   void reset_singles();    // all wall/base caches invalid
   void random_start();

@@ -3,7 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdio>
+#include <cstring>
 #include <gtest/gtest.h>
 #include <unistd.h>
 #include <vector>
@@ -145,5 +147,65 @@ TEST(Checkpoint, RejectsGarbage)
     std::fclose(f);
   }
   EXPECT_THROW(Engine::load(path), std::runtime_error);
+  std::remove(path.c_str());
+}
+
+// A checkpoint whose cell lists or indices were corrupted (a flipped link, a wrong cell, an
+// event partner beyond N) is refused at load, naming what failed, instead of a removal walking
+// off a list or a scan reading outside the arrays later (a self-link would make it loop).
+TEST(Checkpoint, RejectsInconsistentState)
+{
+  Scene s = ck_scene();
+  Engine e(s);
+  e.run_events(2000);
+  const std::string path = "edmd_ck_bad_" + std::to_string(::getpid()) + ".bin";
+  e.save(path);
+  std::vector<char> good;
+  {
+    FILE *f = std::fopen(path.c_str(), "rb");
+    ASSERT_NE(f, nullptr);
+    char buf[4096];
+    size_t k;
+    while ((k = std::fread(buf, 1, sizeof buf, f)) > 0) good.insert(good.end(), buf, buf + k);
+    std::fclose(f);
+  }
+  // particle 0's record: the particle array is stored as written in memory
+  const char *rec = reinterpret_cast<const char *>(&e.particles()[0]);
+  const auto it = std::search(good.begin(), good.end(), rec, rec + sizeof(Particle));
+  ASSERT_NE(it, good.end());
+  const size_t p0 = size_t(it - good.begin());
+  const size_t n = e.particles().size();
+  const size_t ev0 = p0 + n * sizeof(Particle) + sizeof(uint64_t);    // ev_ follows: size, data
+  const auto expect_refused = [&](const char *what, size_t off, const void *val, size_t len,
+                                  const std::string &msg) {
+    std::vector<char> bad = good;
+    std::memcpy(bad.data() + off, val, len);
+    FILE *f = std::fopen(path.c_str(), "wb");
+    std::fwrite(bad.data(), 1, bad.size(), f);
+    std::fclose(f);
+    try {
+      Engine::load(path);
+      ADD_FAILURE() << what << ": loaded";
+    } catch (const std::runtime_error &err) {
+      EXPECT_NE(std::string(err.what()).find(msg), std::string::npos) << what << ": " << err.what();
+    }
+  };
+  const int32_t self = 0, other = int32_t(n) + 5;
+  expect_refused("self link", p0 + offsetof(Particle, next), &self, 4, "in the list of cell");
+  const int32_t cell = e.particles()[0].cell + 1;
+  expect_refused("wrong cell", p0 + offsetof(Particle, cell), &cell, 4, "cell of particle 0");
+  const int32_t pair = kPair;
+  std::vector<char> ev(sizeof(Event));
+  std::memcpy(ev.data(), good.data() + ev0, sizeof(Event));
+  std::memcpy(ev.data() + offsetof(Event, type), &pair, 4);
+  std::memcpy(ev.data() + offsetof(Event, partner), &other, 4);
+  expect_refused("event partner", ev0, ev.data(), ev.size(), "event of particle 0");
+  // the untouched file still loads
+  {
+    FILE *f = std::fopen(path.c_str(), "wb");
+    std::fwrite(good.data(), 1, good.size(), f);
+    std::fclose(f);
+  }
+  EXPECT_NO_THROW(Engine::load(path));
   std::remove(path.c_str());
 }
