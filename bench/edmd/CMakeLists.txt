@@ -3,3 +3,8 @@ add_executable(granvib-edmd-bench bench_edmd.cpp)
 target_link_libraries(granvib-edmd-bench PRIVATE granvib_edmd_core granvib_options)
 set_target_properties(granvib-edmd-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 add_dependencies(bench granvib-edmd-bench)
+# the memory hierarchy (latency against working set, memory-level parallelism): run by hand
+add_executable(granvib-memlat memlat.cpp)
+target_link_libraries(granvib-memlat PRIVATE granvib_options)
+set_target_properties(granvib-memlat PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+add_dependencies(bench granvib-memlat)

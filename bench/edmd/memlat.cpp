@@ -1,0 +1,110 @@
+// The machine's memory hierarchy as the EDMD engine sees it: the latency of a random dependent
+// load (pointer chase over one random cycle of 64-byte lines) against the working-set size, and
+// the throughput of K independent chases at once (memory-level parallelism). The arrays are 2 MB
+// aligned and advised as huge pages, as the engine's (huge_alloc), so page walks are not
+// measured. Used to explain the cost per event at large N (doc/edmd.md "Seventh round").
+//
+//   granvib-memlat [--sizes 1,2,4,6,8,16,32,64] [--chains 1,2,4,8,16,32] [--loads M]
+//
+// Output: one line per size (ns per dependent load), then one line per chain count at the
+// largest size (ns per line with K chases in flight).
+#include <algorithm>
+#include <chrono>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
+namespace {
+std::vector<long> parse_list(const char *s)
+{
+  std::vector<long> v;
+  std::stringstream ss(s);
+  std::string tok;
+  while (std::getline(ss, tok, ',')) v.push_back(std::atol(tok.c_str()));
+  return v;
+}
+
+struct Chase {
+  uint64_t *a = nullptr;
+  size_t lines = 0;
+  std::vector<size_t> order;    // the cycle: line order[k] points to line order[k + 1]
+  explicit Chase(size_t bytes)
+  {
+    constexpr size_t kHuge = size_t(2) << 20;
+    lines = bytes / 64;
+    const size_t size = (lines * 64 + kHuge - 1) / kHuge * kHuge;
+    a = static_cast<uint64_t *>(std::aligned_alloc(kHuge, size));
+    if (!a) throw std::bad_alloc();
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    madvise(a, size, MADV_HUGEPAGE);
+#endif
+    std::memset(a, 0, size);
+    order.resize(lines);
+    for (size_t k = 0; k < lines; ++k) order[k] = k;
+    std::mt19937_64 rng(1);
+    for (size_t k = lines - 1; k > 0; --k) std::swap(order[k], order[rng() % (k + 1)]);
+    for (size_t k = 0; k < lines; ++k) a[order[k] * 8] = order[(k + 1) % lines] * 8;
+  }
+  ~Chase() { std::free(a); }
+  Chase(const Chase &) = delete;
+  Chase &operator=(const Chase &) = delete;
+  // ns per load with `chains` chases interleaved, `loads` loads in all
+  double run(int chains, long loads) const
+  {
+    std::vector<size_t> p(static_cast<size_t>(chains));
+    for (int k = 0; k < chains; ++k) p[size_t(k)] = order[lines / size_t(chains) * size_t(k)] * 8;
+    const long iters = loads / chains;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (long it = 0; it < iters; ++it)
+      for (int k = 0; k < chains; ++k) p[size_t(k)] = a[p[size_t(k)]];
+    const auto t1 = std::chrono::steady_clock::now();
+    size_t sink = 0;
+    for (size_t v : p) sink += v;
+    if (sink == size_t(-1)) std::puts("");    // keeps the loads
+    return std::chrono::duration<double, std::nano>(t1 - t0).count() / double(iters * chains);
+  }
+};
+}    // namespace
+
+int main(int argc, char **argv)
+{
+  std::vector<long> sizes = {1, 2, 4, 6, 8, 16, 32, 64}, chains = {1, 2, 4, 8, 16, 32};
+  long loads = 20000000;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--sizes" && i + 1 < argc)
+      sizes = parse_list(argv[++i]);
+    else if (a == "--chains" && i + 1 < argc)
+      chains = parse_list(argv[++i]);
+    else if (a == "--loads" && i + 1 < argc)
+      loads = std::atol(argv[++i]);
+    else {
+      std::fprintf(stderr, "usage: %s [--sizes MB,...] [--chains K,...] [--loads M]\n", argv[0]);
+      return 2;
+    }
+  }
+  if (sizes.empty() || loads < 1) return 2;
+  std::printf("# random dependent loads (one chase), huge pages advised\n");
+  long largest = 0;
+  for (long mb : sizes) {
+    if (mb < 1) continue;
+    largest = std::max(largest, mb);
+    const Chase c(size_t(mb) << 20);
+    c.run(1, loads / 10);    // warm
+    std::printf("size %4ld MB: %7.1f ns/load\n", mb, c.run(1, loads));
+  }
+  std::printf("# %ld MB, K independent chases at once\n", largest);
+  const Chase c(size_t(largest) << 20);
+  c.run(1, loads / 10);
+  for (long k : chains)
+    if (k >= 1 && k <= 256) std::printf("chains %3ld: %7.2f ns/line\n", k, c.run(int(k), loads));
+  return 0;
+}
