@@ -18,6 +18,16 @@ sizes then give the cost-per-event ratio measured in one machine state:
 
   bench/edmd/pair_timing.py --metric ns --a "build/bin/granvib-edmd-bench --sizes 700 --measure 6000" \
       --b "build/bin/granvib-edmd-bench --sizes 210000 --warm 4 --measure 3" -- --repeat 1 --no-headline
+
+That pairing needs the two timed windows to overlap: with the default warm-up (30 time units, the
+state every other size is measured in) N = 210000 starts timing ~40 s after N = 700 has finished.
+--solo runs A, B, A, B, ..., A one after the other on one core (the other idle) and reports each B
+against the geometric mean of the A before and after it (a slow drift of the machine cancels,
+a jump during one run does not: use several passes):
+
+  bench/edmd/pair_timing.py --solo --metric ns --passes 5 \
+      --a "build/bin/granvib-edmd-bench --sizes 700 --measure 6000" \
+      --b "build/bin/granvib-edmd-bench --sizes 210000 --measure 3" -- --repeat 1 --no-headline
 """
 import argparse
 import math
@@ -57,6 +67,33 @@ def run_pair(a, b, common, core_a, core_b, a_first, group):
     return parse(oa, group), parse(ob, group)
 
 
+def run_one(cmd, common, core, group):
+    out = subprocess.run(["taskset", "-c", str(core)] + cmd + common + ["--verbose"],
+                         stdout=subprocess.PIPE, text=True)
+    if out.returncode:
+        sys.exit(f"pair_timing: a command failed (exit {out.returncode})")
+    return parse(out.stdout, group)
+
+
+def solo(a, b, common, passes, group):
+    """A B A B ... A on core 0; per B and seed the ratio to the geometric mean of its A's."""
+    ratios, av, bv = [], [], []
+    prev = run_one(a, common, 0, group)
+    for p in range(passes):
+        bb = run_one(b, common, 0, group)
+        nxt = run_one(a, common, 0, group)
+        for s in sorted(bb):
+            if s in prev and s in nxt:
+                ratios.append(bb[s] / math.sqrt(prev[s] * nxt[s]))
+                av += [prev[s]]
+                bv += [bb[s]]
+        prev = nxt
+        if not ratios:
+            sys.exit("pair_timing: no common 'seed' lines in the outputs")
+        print(f"pass {p}: median B/A so far {statistics.median(ratios):.3f}", flush=True)
+    return ratios, av, bv
+
+
 def main(argv):
     if "--" in argv:
         k = argv.index("--")
@@ -70,12 +107,18 @@ def main(argv):
     ap.add_argument("--metric", choices=["coll", "ns"], default="coll",
                     help="ratio of collisions/s (default) or of ns/event; ns with A and B at two "
                          "sizes gives the cost-per-event ratio under the same machine state")
+    ap.add_argument("--solo", action="store_true",
+                    help="A and B one after the other on one core (A B A ... A), not at once")
     args = ap.parse_args(own)
     group = 3 if args.metric == "coll" else 2
     unit = "collisions/s" if args.metric == "coll" else "ns/event"
+    a, b = shlex.split(args.a), shlex.split(args.b)
+    if args.solo:
+        ratios, av, bv = solo(a, b, common, args.passes, group)
+        report(ratios, av, bv, unit)
+        return
     if (os.cpu_count() or 1) < 2:
         sys.exit("pair_timing: needs two cores")
-    a, b = shlex.split(args.a), shlex.split(args.b)
     ratios, av, bv = [], [], []
     for p in range(args.passes):
         a1, b1 = run_pair(a, b, common, 0, 1, p % 2 == 0, group)
@@ -88,6 +131,10 @@ def main(argv):
         if not ratios:
             sys.exit("pair_timing: no 'seed' lines in the output (granvib-edmd-bench --verbose)")
         print(f"pass {p}: median B/A so far {statistics.median(ratios):.3f}", flush=True)
+    report(ratios, av, bv, unit)
+
+
+def report(ratios, av, bv, unit):
     r = sorted(ratios)
     print(f"B/A {unit}: median {statistics.median(r):.3f}  q1 {r[len(r) // 4]:.3f}  "
           f"q3 {r[(3 * len(r)) // 4]:.3f}  n={len(r)};  A median {statistics.median(av):.3e}  "
