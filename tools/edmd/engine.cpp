@@ -1397,8 +1397,9 @@ void Engine::bin_pp(double x, double y, double z, const EnergySplit &de)
   const int iz = int(std::floor(z / scene_.dz));
   if (iz < 0 || iz >= nzb_) return;
   const int ir = std::min(nr_ - 1, int(std::sqrt(x * x + y * y) / scene_.dr));
-  bin_dpar_[size_t(ir) * nzb_ + iz] += de.par;
-  bin_dperp_[size_t(ir) * nzb_ + iz] += de.perp;
+  const size_t b = bin_index(ir, iz);
+  bin_dpar_[b] += de.par;
+  bin_dperp_[b] += de.perp;
 }
 
 void Engine::apply_pair(int i, int j, double t)
@@ -1548,7 +1549,7 @@ void Engine::sample(double t)
     const int iz = int(std::floor(a.z / scene_.dz));
     if (iz < 0 || iz >= nzb_) continue;
     const int ir = std::min(nr_ - 1, int(std::sqrt(a.x * a.x + a.y * a.y) / scene_.dr));
-    const size_t b = size_t(ir) * nzb_ + iz;
+    const size_t b = bin_index(ir, iz);
     bin_n_[b] += 1.0;
     bin_v2_[0][b] += a.vx * a.vx;
     bin_v2_[1][b] += a.vy * a.vy;
@@ -1779,7 +1780,7 @@ std::string Engine::profiles_rz_csv() const
     const double r0 = ir * scene_.dr, r1 = std::min(R2, (ir + 1) * scene_.dr);
     const double rc = 0.5 * (r0 + r1);
     for (int iz = 0; iz < nzb_; ++iz) {
-      const size_t b = size_t(ir) * nzb_ + iz;
+      const size_t b = bin_index(ir, iz);
       const double V = kPi * (r1 * r1 - r0 * r0) * scene_.dz;
       const double n = bin_n_[b];
       const double eta = nsamples_ ? n / double(nsamples_) * (kPi / 6.0) / V : 0.0;
@@ -1809,7 +1810,7 @@ std::string Engine::profiles_z_csv() const
   for (int iz = 0; iz < nzb_; ++iz) {
     double n = 0, v2[3] = {0, 0, 0}, dp = 0, dq = 0;
     for (int ir = 0; ir < nr_; ++ir) {
-      const size_t b = size_t(ir) * nzb_ + iz;
+      const size_t b = bin_index(ir, iz);
       n += bin_n_[b];
       for (int a = 0; a < 3; ++a) v2[a] += bin_v2_[a][b];
       dp += bin_dpar_[b];
@@ -1832,8 +1833,9 @@ std::string Engine::profiles_z_csv() const
 // ------------------------------------------------------------------------------------------
 namespace {
 constexpr char kMagic[8] = {'G', 'V', 'E', 'D', 'M', 'D', 'C', 'K'};
-// 5: per-kind TC clocks; 6: PairMemo; 7: cell link in Particle; 8: no back links (singly linked)
-constexpr uint32_t kVersion = 8;
+// 5: per-kind TC clocks; 6: PairMemo; 7: cell link in Particle; 8: no back links (singly linked);
+// 9: profile bins z-major (Engine::bin_index)
+constexpr uint32_t kVersion = 9;
 
 struct Writer {
   std::ofstream &f;

@@ -374,6 +374,9 @@ private:
   // bins
   int nr_ = 0, nzb_ = 0;
   std::vector<double> bin_n_, bin_v2_[3], bin_dpar_, bin_dperp_;
+  // bin (ir, iz) of the arrays above: z-major, so that a sample's sweep over the particles (in
+  // cell order, z slowest) stays in a few z rows of each array
+  size_t bin_index(int ir, int iz) const { return size_t(iz) * size_t(nr_) + size_t(ir); }
   double tsum_[3] = {0, 0, 0};
   uint64_t nsamples_ = 0;
   // collapse detector
