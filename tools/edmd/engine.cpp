@@ -2015,11 +2015,14 @@ void Engine::check_loaded(const std::string &path) const
     if (!in_grid(a.cell) || a.cell != cell_of(a.ix, a.iy, a.iz))
       bad("cell of particle " + std::to_string(i));
     const Event &ev = ev_[i];
-    const bool ok = (ev.type == kNone && !(ev.t < kInf)) ||
-                    ((ev.type == kWall || ev.type == kBase) && in_grid(ev.cell)) ||
-                    (ev.type == kPair && ev.partner >= 0 && ev.partner < n && ev.partner != i &&
-                     in_grid(ev.cell)) ||
-                    (ev.type == kCell && ev.partner >= 0 && ev.partner < 6 && in_grid(ev.cell));
+    // no event (t = inf), or one whose cell (the prefetch reads around it) is inside the grid
+    const bool ok =
+        ev.type == kNone
+            ? !(ev.t < kInf)
+            : in_grid(ev.cell) &&
+                  (ev.type == kWall || ev.type == kBase ||
+                   (ev.type == kPair && ev.partner >= 0 && ev.partner < n && ev.partner != i) ||
+                   (ev.type == kCell && ev.partner >= 0 && ev.partner < 6));
     if (!ok) bad("event of particle " + std::to_string(i));
     const PairMemo &m = memo_[i];
     if (m.k1 < -1 || m.k1 >= n || m.k2 < -1 || m.k2 >= n)
