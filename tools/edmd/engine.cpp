@@ -64,7 +64,7 @@ Engine::Engine(const Scene &scene) : scene_(scene)
     std::vector<int> order(p_.size());
     for (size_t k = 0; k < order.size(); ++k) order[k] = int(k);
     std::stable_sort(order.begin(), order.end(),
-                     [&](int a, int b) { return p_[a].cell < p_[b].cell; });
+                     [&](int a, int b) { return order_key(p_[a]) < order_key(p_[b]); });
     HugeVec<Particle> q(p_.size());
     for (size_t k = 0; k < order.size(); ++k) q[k] = p_[order[k]];
     p_.swap(q);
@@ -131,6 +131,7 @@ void Engine::init_common()
   const double max_columns = std::max(1024.0, 8.0 * double(s.particles));
   if (double(nx_) * double(ny_) > max_columns) nx_ = ny_ = int(std::floor(std::sqrt(max_columns)));
   cx_ = cy_ = 2.0 * s.radius / nx_;
+  tiles_ = CellTiles(nx_, ny_);
   x0_ = y0_ = -s.radius;
   cz_ = kCellMargin;
   z0_ = -s.amplitude - 1.0;
@@ -167,7 +168,7 @@ void Engine::reorder()
   std::vector<int> order(n), newof(n);
   for (int k = 0; k < n; ++k) order[k] = k;
   std::stable_sort(order.begin(), order.end(),
-                   [&](int a, int b) { return p_[a].cell < p_[b].cell; });
+                   [&](int a, int b) { return order_key(p_[a]) < order_key(p_[b]); });
   for (int k = 0; k < n; ++k) newof[order[k]] = k;
   HugeVec<Particle> q(n);
   HugeVec<Event> e(n);
@@ -202,7 +203,7 @@ void Engine::grow_z(int iz)
 
 void Engine::size_scan()
 {
-  // a scan lists each particle at most once (+ 1: gather_cells writes one entry ahead; + 3: the
+  // a scan lists each particle at most once (+ 1: gather_cell writes one entry ahead; + 3: the
   // vector screen pads the list to a multiple of 4)
   const size_t cap = p_.size() + 4;
   scan_idx_.resize(cap);
@@ -554,20 +555,26 @@ double Engine::predict_cell(int i, int *face) const
 // first strict minimum: the pair is advanced to max(t_i, t_j), where one of the two moves by
 // exactly 0, which leaves it bit-identical. The particle itself is a candidate too: its relative
 // velocity is 0, so b = 0, never approaching (leaving it out in the gather cost more).
-inline int Engine::gather_cells(int c0, int m, int n)
+inline int Engine::gather_cell(int c, int n)
 {
   int32_t *idx = scan_idx_.data();
   const Particle *pp = p_.data();
-  for (int c = c0; c < c0 + m; ++c) {
-    // the first member without a branch (most cells hold 0 or 1 particle): written always,
-    // counted if present (sign masks, so that the compiler does not turn the selections into
-    // branches); the loop runs only for the second and further members
-    const int h = head_[c], none = h >> 31;    // -1 for an empty cell, else 0
-    idx[n] = h;
-    n += 1 + none;
-    for (int k = pp[h & ~none].next | none; k >= 0; k = pp[k].next) idx[n++] = k;
-  }
+  // the first member without a branch (most cells hold 0 or 1 particle): written always,
+  // counted if present (sign masks, so that the compiler does not turn the selections into
+  // branches); the loop runs only for the second and further members
+  const int h = head_[c], none = h >> 31;    // -1 for an empty cell, else 0
+  idx[n] = h;
+  n += 1 + none;
+  for (int k = pp[h & ~none].next | none; k >= 0; k = pp[k].next) idx[n++] = k;
   return n;
+}
+
+// the cells at c + xm, c, c + xp (a row along x, in scan order)
+inline int Engine::gather_row(int c, int xm, int xp, int n)
+{
+  n = gather_cell(c + xm, n);
+  n = gather_cell(c, n);
+  return gather_cell(c + xp, n);
 }
 
 void Engine::scan_pairs(int i, int n, double bound, PairMemo *m)
@@ -872,10 +879,14 @@ void Engine::predict(int i)
   PairMemo m = kNoMemo;
   m.h = kInf;
   const double bound = std::min(sc.tw, sc.tb);
-  const int sy = nx_ + 2, sz = sy * (ny_ + 2), c = p_[i].cell;
+  const int sz = tiles_.layer, c = p_[i].cell, xm = tiles_.xstep(c, -1), xp = tiles_.xstep(c, 1);
+  const int ym = tiles_.ystep(c, -1), yp = tiles_.ystep(c, 1);
   int n = 0;
-  for (int dz = -sz; dz <= sz; dz += sz)
-    for (int dy = -sy; dy <= sy; dy += sy) n = gather_cells(c + dz + dy - 1, 3, n);
+  for (int l = c - sz; l <= c + sz; l += sz) {
+    n = gather_row(l + ym, xm, xp, n);
+    n = gather_row(l, xm, xp, n);
+    n = gather_row(l + yp, xm, xp, n);
+  }
   scan_pairs(i, n, bound, &m);
   // the chosen event is <= t1 <= h, or (no entry) <= tw = h: always accepted
   if (!finish_memo(i, m)) throw std::logic_error("edmd: full scan beyond its horizon");
@@ -904,15 +915,22 @@ void Engine::predict_after_cross(int i, int face)
   memo_drop_stale(m);
   const double bound = m.k2 >= 0 ? m.t2 : m.h;
   // the plane of 9 cells beyond the crossed face (padding cells are empty), in scan order
-  const int sy = nx_ + 2, sz = sy * (ny_ + 2), c = p_[i].cell;
+  const int sz = tiles_.layer, c = p_[i].cell;
   int n = 0;
-  const int c1 = c + face_offset(face);
+  const int c1 = c + face_offset(c, face);
+  const int ym = tiles_.ystep(c1, -1), yp = tiles_.ystep(c1, 1);
   if (face < 2) {    // x face: 9 single cells
-    for (int dz = -sz; dz <= sz; dz += sz)
-      for (int dy = -sy; dy <= sy; dy += sy) n = gather_cells(c1 + dz + dy, 1, n);
+    for (int l = c1 - sz; l <= c1 + sz; l += sz) {
+      n = gather_cell(l + ym, n);
+      n = gather_cell(l, n);
+      n = gather_cell(l + yp, n);
+    }
   } else {    // y face: 3 rows along x at dz; z face: 3 rows along x at dy
-    const int d = face < 4 ? sz : sy;
-    for (int o = -d; o <= d; o += d) n = gather_cells(c1 + o - 1, 3, n);
+    const int xm = tiles_.xstep(c1, -1), xp = tiles_.xstep(c1, 1);
+    const int om = face < 4 ? -sz : ym, op = face < 4 ? sz : yp;
+    n = gather_row(c1 + om, xm, xp, n);
+    n = gather_row(c1, xm, xp, n);
+    n = gather_row(c1 + op, xm, xp, n);
   }
   scan_pairs(i, n, bound, &m);
   if (finish_memo(i, m)) {
@@ -1182,26 +1200,31 @@ inline void Engine::prefetch_particle(int j) const
   prefetch(&qloc_[size_t(j)]);
 }
 
-// the 9 rows of 3 cell heads around cell c
+// the cell heads around cell c: in each of its 3 layers the 3 x 3 columns lie in 1 - 4 tiles,
+// each holding the heads of one corner column
 inline void Engine::prefetch_heads(int c) const
 {
-  const int sy = nx_ + 2, sz = sy * (ny_ + 2);
-  for (int dz = -sz; dz <= sz; dz += sz)
-    for (int dy = -sy; dy <= sy; dy += sy) {
-      prefetch(&head_[size_t(c + dz + dy - 1)]);
-      prefetch(&head_[size_t(c + dz + dy + 1)]);
-    }
+  const int sz = tiles_.layer, xm = tiles_.xstep(c, -1), xp = tiles_.xstep(c, 1);
+  const int ym = tiles_.ystep(c, -1), yp = tiles_.ystep(c, 1);
+  for (int dz = -sz; dz <= sz; dz += sz) {
+    const int32_t *h = &head_[size_t(c + dz)];
+    prefetch(h + ym + xm);
+    prefetch(h + ym + xp);
+    prefetch(h + yp + xm);
+    prefetch(h + yp + xp);
+  }
 }
 
 // the first member of each of the 27 cells around c (an empty cell prefetches particle 0)
 inline void Engine::prefetch_members(int c) const
 {
-  const int sy = nx_ + 2, sz = sy * (ny_ + 2);
+  const int sz = tiles_.layer, xm = tiles_.xstep(c, -1), xp = tiles_.xstep(c, 1);
+  const int ym = tiles_.ystep(c, -1), yp = tiles_.ystep(c, 1);
   const int32_t *hd = head_.data();
-  for (int dz = -sz; dz <= sz; dz += sz)
-    for (int dy = -sy; dy <= sy; dy += sy)
-      for (int dx = -1; dx <= 1; ++dx) {
-        const int h = hd[c + dz + dy + dx], m = h & ~(h >> 31);
+  for (int l = c - sz; l <= c + sz; l += sz)
+    for (int r : {l + ym, l, l + yp})
+      for (int k : {r + xm, r, r + xp}) {
+        const int h = hd[k], m = h & ~(h >> 31);
         prefetch(&p_[size_t(m)]);    // its list link is in that line
       }
 }
@@ -1212,8 +1235,8 @@ inline void Engine::prefetch_members(int c) const
 inline int Engine::scan_cell(const Event &e) const
 {
   if (e.type != kCell) return e.cell;
-  const int c = e.cell + face_offset(e.partner);
-  const int64_t lo = int64_t(nx_ + 2) * (ny_ + 2) + (nx_ + 2) + 1;    // one layer, row and cell
+  // (x and y neighbours of a cell a particle can enter exist: it is never in the padding)
+  const int c = e.cell + face_offset(e.cell, e.partner), lo = tiles_.layer;
   return c >= lo && int64_t(c) + lo < int64_t(ncells()) ? c : e.cell;
 }
 
@@ -1834,8 +1857,8 @@ std::string Engine::profiles_z_csv() const
 namespace {
 constexpr char kMagic[8] = {'G', 'V', 'E', 'D', 'M', 'D', 'C', 'K'};
 // 5: per-kind TC clocks; 6: PairMemo; 7: cell link in Particle; 8: no back links (singly linked);
-// 9: profile bins z-major (Engine::bin_index)
-constexpr uint32_t kVersion = 9;
+// 9: profile bins z-major (Engine::bin_index); 10: cell heads in tiles (CellTiles)
+constexpr uint32_t kVersion = 10;
 
 struct Writer {
   std::ofstream &f;
@@ -2005,8 +2028,8 @@ void Engine::check_loaded(const std::string &path) const
   // a cell inside the grid, below its (empty) top layer: its 27 neighbours exist
   const auto in_grid = [&](int c) {
     if (c < 0 || size_t(c) >= ncells()) return false;
-    const int ix = c % (nx_ + 2) - 1, iy = c / (nx_ + 2) % (ny_ + 2) - 1;
-    const int iz = c / ((nx_ + 2) * (ny_ + 2)) - 1;
+    int ix, iy, iz;
+    tiles_.coords(c, &ix, &iy, &iz);
     return ix >= 0 && ix < nx_ && iy >= 0 && iy < ny_ && iz >= 0 && iz + 1 < nz_;
   };
   for (int i = 0; i < n; ++i) {

@@ -14,6 +14,7 @@
 #ifndef GRANVIB_EDMD_ENGINE_H
 #define GRANVIB_EDMD_ENGINE_H
 
+#include "cell_tiles.h"
 #include "granvib_physics.h"
 #include "scene.h"
 
@@ -245,20 +246,20 @@ private:
   void predict(int i);
   void predict_after_cross(int i, int face);
   void size_scan();
-  inline int gather_cells(int c0, int m, int n);
-  // padded grid: columns -1 .. nx, rows -1 .. ny, layers -1 .. nz - 1 (the padding is empty, and
-  // the top layer nz - 1 is kept empty), so every 27-cell neighbourhood exists
-  int cell_of(int ix, int iy, int iz) const
+  inline int gather_cell(int c, int n);
+  inline int gather_row(int c, int xm, int xp, int n);
+  // padded grid (CellTiles): columns -1 .. nx, rows -1 .. ny, layers -1 .. nz - 1 (the
+  // padding is empty, and the top layer nz - 1 is kept empty), so every 27-cell neighbourhood
+  // exists
+  CellTiles tiles_;
+  int cell_of(int ix, int iy, int iz) const { return tiles_.cell_of(ix, iy, iz); }
+  size_t ncells() const { return tiles_.ncells(nz_ + 1); }
+  int face_offset(int c, int face) const { return tiles_.face_offset(c, face); }
+  // the key of the cell order in which particles are numbered (rows along x, then y, then z:
+  // the numbering does not depend on the tiling)
+  int64_t order_key(const Particle &a) const
   {
-    return ((iz + 1) * (ny_ + 2) + iy + 1) * (nx_ + 2) + ix + 1;
-  }
-  size_t ncells() const { return size_t(nx_ + 2) * size_t(ny_ + 2) * size_t(nz_ + 1); }
-  // linear index step across face 0..5 (-x, +x, -y, +y, -z, +z)
-  int face_offset(int face) const
-  {
-    const int sy = nx_ + 2, sz = sy * (ny_ + 2);
-    const int off[6] = {-1, 1, -sy, sy, -sz, sz};
-    return off[face];
+    return (int64_t(a.iz) * (ny_ + 2) + a.iy) * (nx_ + 2) + a.ix;
   }
   void scan_pairs(int i, int n, double bound, PairMemo *m);
   template <bool kFresh> void scan_pairs_t(int i, int n, double bound, PairMemo *m);

@@ -2,10 +2,12 @@
 // reference scheduler built from the same predictors and collision rules: same trajectory.
 #include "test_util.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <gtest/gtest.h>
 #include <string>
 #include <unistd.h>
+#include <utility>
 #include <vector>
 
 using namespace granvib::edmd;
@@ -186,5 +188,61 @@ TEST(Scheduler, CrowdedWideCellsMatchReference)
   for (int i = 0; i < int(init.size()); ++i) {
     EXPECT_EQ(fast.particles()[i].x, back.particles()[i].x);
     EXPECT_EQ(fast.particles()[i].vz, back.particles()[i].vz);
+  }
+}
+
+// The tiled cell index (CellTiles): a bijection onto the padded grid, neighbour steps that agree
+// with it everywhere, and the fewer head lines per 27-cell neighbourhood that it is for.
+TEST(CellTiles, IndexStepsAndLines)
+{
+  for (const auto &[nx, ny] : std::vector<std::pair<int, int>>{
+           {1, 1}, {2, 3}, {28, 28}, {29, 31}, {30, 30}, {61, 45}}) {
+    SCOPED_TRACE(std::to_string(nx) + " x " + std::to_string(ny));
+    const CellTiles t(nx, ny);
+    const int layers = 4;    // iz = -1 .. 2
+    EXPECT_NE(t.layer % 1024, 0) << "a layer stride of a multiple of 4 kB";
+    std::vector<char> used(t.ncells(layers), 0);
+    for (int iz = -1; iz < layers - 1; ++iz)
+      for (int iy = -1; iy <= ny; ++iy)
+        for (int ix = -1; ix <= nx; ++ix) {
+          const int c = t.cell_of(ix, iy, iz);
+          ASSERT_GE(c, 0);
+          ASSERT_LT(size_t(c), used.size());
+          ASSERT_FALSE(used[size_t(c)]) << "two cells share the index " << c;
+          used[size_t(c)] = 1;
+          int jx, jy, jz;
+          t.coords(c, &jx, &jy, &jz);
+          ASSERT_EQ(jx, ix);
+          ASSERT_EQ(jy, iy);
+          ASSERT_EQ(jz, iz);
+        }
+    static constexpr int kStep[6][3] = {{-1, 0, 0}, {1, 0, 0},  {0, -1, 0},
+                                        {0, 1, 0},  {0, 0, -1}, {0, 0, 1}};
+    double lines = 0;
+    int cells = 0, most = 0;
+    for (int iz = 0; iz < layers - 2; ++iz)
+      for (int iy = 0; iy < ny; ++iy)
+        for (int ix = 0; ix < nx; ++ix) {
+          const int c = t.cell_of(ix, iy, iz);
+          for (int f = 0; f < 6; ++f)
+            ASSERT_EQ(c + t.face_offset(c, f),
+                      t.cell_of(ix + kStep[f][0], iy + kStep[f][1], iz + kStep[f][2]))
+                << "cell " << ix << " " << iy << " " << iz << " face " << f;
+          std::vector<int> seen;    // 64-byte lines of int32 heads
+          for (int dz = -1; dz <= 1; ++dz)
+            for (int dy = -1; dy <= 1; ++dy)
+              for (int dx = -1; dx <= 1; ++dx) {
+                const int line = t.cell_of(ix + dx, iy + dy, iz + dz) / 16;
+                if (std::find(seen.begin(), seen.end(), line) == seen.end()) seen.push_back(line);
+              }
+          lines += double(seen.size());
+          most = std::max(most, int(seen.size()));
+          ++cells;
+        }
+    EXPECT_LE(most, 12);
+    // 6.75 on average over a grid of whole tiles; rows along x would give about 10.1
+    if (nx >= 28) {
+      EXPECT_LT(lines / cells, 7.0);
+    }
   }
 }

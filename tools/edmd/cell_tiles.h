@@ -1,0 +1,69 @@
+// GRANVIB EDMD: the index of a cell of the padded cell grid, with the cell heads in tiles.
+//
+// The grid has columns -1 .. nx, rows -1 .. ny and layers -1, 0, 1, ... (the padding is empty).
+// The heads lie in tiles of 4 x 4 columns, one 64-byte line of int32 each (x fastest in a tile,
+// then y; tiles x-major in a layer; layers outermost, so the grid grows upwards by appending):
+// a 27-cell neighbourhood reads 6 - 12 lines of heads (6.75 on average) instead of the 9 - 18
+// (10.1) of rows along x. The step to a neighbour along x or y depends on where the cell lies in
+// its tile (xstep, ystep); along z it is one layer. A layer holds one unused tile more than it
+// needs, so that its stride is never a multiple of 4 kB (at N = 2100 the grid is 8 x 8 tiles:
+// the three layers of a neighbourhood would fall into the same L1 sets).
+#ifndef GRANVIB_EDMD_CELL_TILES_H
+#define GRANVIB_EDMD_CELL_TILES_H
+
+#include <cstddef>
+
+namespace granvib::edmd {
+
+struct CellTiles {
+  static constexpr int kBits = 2, kTile = 1 << kBits, kCells = kTile * kTile;
+  int ntx = 1, nty = 1;      // tiles per row, rows of tiles (padding included)
+  int layer = 2 * kCells;    // index stride of one layer
+
+  CellTiles() = default;
+  CellTiles(int nx, int ny)
+      : ntx((nx + 2 + kTile - 1) / kTile), nty((ny + 2 + kTile - 1) / kTile),
+        layer((ntx * nty + 1) * kCells)
+  {
+  }
+  // cell (ix, iy, iz), each from -1 (padding)
+  int cell_of(int ix, int iy, int iz) const
+  {
+    const int X = ix + 1, Y = iy + 1, Z = iz + 1;
+    return Z * layer + ((Y >> kBits) * ntx + (X >> kBits)) * kCells + (Y & (kTile - 1)) * kTile +
+           (X & (kTile - 1));
+  }
+  // the inverse of cell_of (iy >= the rows of tiles for the unused tile of a layer)
+  void coords(int c, int *ix, int *iy, int *iz) const
+  {
+    const int in = c % kCells, t = c % layer / kCells;
+    *ix = (t % ntx) * kTile + in % kTile - 1;
+    *iy = (t / ntx) * kTile + in / kTile - 1;
+    *iz = c / layer - 1;
+  }
+  size_t ncells(int layers) const { return size_t(layer) * size_t(layers); }
+  // index step to the neighbour of cell c at x + d or y + d (d = -1 or 1)
+  int xstep(int c, int d) const
+  {
+    const int x = c & (kTile - 1);
+    return d > 0 ? (x == kTile - 1 ? kCells - (kTile - 1) : 1)
+                 : (x == 0 ? -(kCells - (kTile - 1)) : -1);
+  }
+  int ystep(int c, int d) const
+  {
+    const int y = (c >> kBits) & (kTile - 1), row = ntx * kCells;
+    return d > 0 ? (y == kTile - 1 ? row - (kTile - 1) * kTile : kTile)
+                 : (y == 0 ? -(row - (kTile - 1) * kTile) : -kTile);
+  }
+  // index step from cell c across face 0..5 (-x, +x, -y, +y, -z, +z)
+  int face_offset(int c, int face) const
+  {
+    return face < 2   ? xstep(c, 2 * face - 1)
+           : face < 4 ? ystep(c, 2 * face - 5)
+                      : (2 * face - 9) * layer;
+  }
+};
+
+}    // namespace granvib::edmd
+
+#endif
