@@ -1188,7 +1188,8 @@ inline int Engine::queue_top()
 
 // Memory latency (large N). Depth 1 (prefetch_next): while an event is processed, the data of
 // the next ones (the other entries of the small heap, else the first entry of the next bucket's
-// slot) are prefetched: their particle, event and calendar entries and their 9 rows of cell heads.
+// slot) are prefetched: their particle, event and calendar entries and the tiles of cell heads
+// around their cells.
 inline void Engine::prefetch_particle(int j) const
 {
   prefetch(&p_[size_t(j)]);
