@@ -62,6 +62,49 @@ struct CellTiles {
            : face < 4 ? ystep(c, 2 * face - 5)
                       : (2 * face - 9) * layer;
   }
+  // f(k) for the 27 cells k around cell c (c included), in scan order: layers z - 1, z, z + 1,
+  // in each the rows y - 1, y, y + 1, in each x - 1, x, x + 1. (The steps are copied into locals
+  // first: f's stores of int32 may alias this object's ints, which gcc would reload each time.)
+  template <class F> void each_neighbour(int c, F &&f) const
+  {
+    const int lz = layer, xm = xstep(c, -1), xp = xstep(c, 1), ym = ystep(c, -1), yp = ystep(c, 1);
+    const auto row = [&](int r) {
+      f(r + xm);
+      f(r);
+      f(r + xp);
+    };
+    for (int l = c - lz; l <= c + lz; l += lz) {
+      row(l + ym);
+      row(l);
+      row(l + yp);
+    }
+  }
+  // f(k) for the 9 cells k of the plane one step beyond face 0..5 of cell c (the cells that
+  // become adjacent when a particle enters c across that face), in scan order (z, y, x)
+  template <class F> void each_in_plane(int c, int face, F &&f) const
+  {
+    const int lz = layer, c1 = c + face_offset(c, face);
+    const int ym = ystep(c1, -1), yp = ystep(c1, 1);
+    if (face < 2) {    // x face: 9 single cells, (z, y)
+      for (int l = c1 - lz; l <= c1 + lz; l += lz) {
+        f(l + ym);
+        f(l);
+        f(l + yp);
+      }
+      return;
+    }
+    // y face: 3 rows along x at z - 1, z, z + 1; z face: 3 rows along x at y - 1, y, y + 1
+    const int xm = xstep(c1, -1), xp = xstep(c1, 1);
+    const int om = face < 4 ? -lz : ym, op = face < 4 ? lz : yp;
+    const auto row = [&](int r) {
+      f(r + xm);
+      f(r);
+      f(r + xp);
+    };
+    row(c1 + om);
+    row(c1);
+    row(c1 + op);
+  }
 };
 
 }    // namespace granvib::edmd

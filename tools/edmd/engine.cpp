@@ -569,14 +569,6 @@ inline int Engine::gather_cell(int c, int n)
   return n;
 }
 
-// the cells at c + xm, c, c + xp (a row along x, in scan order)
-inline int Engine::gather_row(int c, int xm, int xp, int n)
-{
-  n = gather_cell(c + xm, n);
-  n = gather_cell(c, n);
-  return gather_cell(c + xp, n);
-}
-
 void Engine::scan_pairs(int i, int n, double bound, PairMemo *m)
 {
   // right after its collision the particle's state is at now_, the latest reference time of all:
@@ -879,14 +871,8 @@ void Engine::predict(int i)
   PairMemo m = kNoMemo;
   m.h = kInf;
   const double bound = std::min(sc.tw, sc.tb);
-  const int sz = tiles_.layer, c = p_[i].cell, xm = tiles_.xstep(c, -1), xp = tiles_.xstep(c, 1);
-  const int ym = tiles_.ystep(c, -1), yp = tiles_.ystep(c, 1);
   int n = 0;
-  for (int l = c - sz; l <= c + sz; l += sz) {
-    n = gather_row(l + ym, xm, xp, n);
-    n = gather_row(l, xm, xp, n);
-    n = gather_row(l + yp, xm, xp, n);
-  }
+  tiles_.each_neighbour(p_[i].cell, [&](int k) { n = gather_cell(k, n); });
   scan_pairs(i, n, bound, &m);
   // the chosen event is <= t1 <= h, or (no entry) <= tw = h: always accepted
   if (!finish_memo(i, m)) throw std::logic_error("edmd: full scan beyond its horizon");
@@ -915,23 +901,8 @@ void Engine::predict_after_cross(int i, int face)
   memo_drop_stale(m);
   const double bound = m.k2 >= 0 ? m.t2 : m.h;
   // the plane of 9 cells beyond the crossed face (padding cells are empty), in scan order
-  const int sz = tiles_.layer, c = p_[i].cell;
   int n = 0;
-  const int c1 = c + face_offset(c, face);
-  const int ym = tiles_.ystep(c1, -1), yp = tiles_.ystep(c1, 1);
-  if (face < 2) {    // x face: 9 single cells
-    for (int l = c1 - sz; l <= c1 + sz; l += sz) {
-      n = gather_cell(l + ym, n);
-      n = gather_cell(l, n);
-      n = gather_cell(l + yp, n);
-    }
-  } else {    // y face: 3 rows along x at dz; z face: 3 rows along x at dy
-    const int xm = tiles_.xstep(c1, -1), xp = tiles_.xstep(c1, 1);
-    const int om = face < 4 ? -sz : ym, op = face < 4 ? sz : yp;
-    n = gather_row(c1 + om, xm, xp, n);
-    n = gather_row(c1, xm, xp, n);
-    n = gather_row(c1 + op, xm, xp, n);
-  }
+  tiles_.each_in_plane(p_[i].cell, face, [&](int k) { n = gather_cell(k, n); });
   scan_pairs(i, n, bound, &m);
   if (finish_memo(i, m)) {
     ++stats_.cross_memo;
@@ -1219,15 +1190,11 @@ inline void Engine::prefetch_heads(int c) const
 // the first member of each of the 27 cells around c (an empty cell prefetches particle 0)
 inline void Engine::prefetch_members(int c) const
 {
-  const int sz = tiles_.layer, xm = tiles_.xstep(c, -1), xp = tiles_.xstep(c, 1);
-  const int ym = tiles_.ystep(c, -1), yp = tiles_.ystep(c, 1);
   const int32_t *hd = head_.data();
-  for (int l = c - sz; l <= c + sz; l += sz)
-    for (int r : {l + ym, l, l + yp})
-      for (int k : {r + xm, r, r + xp}) {
-        const int h = hd[k], m = h & ~(h >> 31);
-        prefetch(&p_[size_t(m)]);    // its list link is in that line
-      }
+  tiles_.each_neighbour(c, [&](int k) {
+    const int h = hd[k], m = h & ~(h >> 31);
+    prefetch(&p_[size_t(m)]);    // its list link is in that line
+  });
 }
 
 // The cell whose 27-cell neighbourhood an event will scan: a crossing scans the plane beyond the

@@ -247,7 +247,6 @@ private:
   void predict_after_cross(int i, int face);
   void size_scan();
   inline int gather_cell(int c, int n);
-  inline int gather_row(int c, int xm, int xp, int n);
   // padded grid (CellTiles): columns -1 .. nx, rows -1 .. ny, layers -1 .. nz - 1 (the
   // padding is empty, and the top layer nz - 1 is kept empty), so every 27-cell neighbourhood
   // exists

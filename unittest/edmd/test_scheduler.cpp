@@ -191,8 +191,9 @@ TEST(Scheduler, CrowdedWideCellsMatchReference)
   }
 }
 
-// The tiled cell index (CellTiles): a bijection onto the padded grid, neighbour steps that agree
-// with it everywhere, and the fewer head lines per 27-cell neighbourhood that it is for.
+// The tiled cell index (CellTiles): a bijection onto the padded grid, neighbour steps and the
+// scans' cell enumerations (27 neighbours, the plane beyond a face) that agree with it
+// everywhere, and the fewer head lines per 27-cell neighbourhood that it is for.
 TEST(CellTiles, IndexStepsAndLines)
 {
   for (const auto &[nx, ny] : std::vector<std::pair<int, int>>{
@@ -228,13 +229,34 @@ TEST(CellTiles, IndexStepsAndLines)
             ASSERT_EQ(c + t.face_offset(c, f),
                       t.cell_of(ix + kStep[f][0], iy + kStep[f][1], iz + kStep[f][2]))
                 << "cell " << ix << " " << iy << " " << iz << " face " << f;
-          std::vector<int> seen;    // 64-byte lines of int32 heads
+          std::vector<int> seen, want, got;    // 64-byte lines of int32 heads; scan order
           for (int dz = -1; dz <= 1; ++dz)
             for (int dy = -1; dy <= 1; ++dy)
               for (int dx = -1; dx <= 1; ++dx) {
-                const int line = t.cell_of(ix + dx, iy + dy, iz + dz) / 16;
+                want.push_back(t.cell_of(ix + dx, iy + dy, iz + dz));
+                const int line = want.back() / 16;
                 if (std::find(seen.begin(), seen.end(), line) == seen.end()) seen.push_back(line);
               }
+          t.each_neighbour(c, [&](int k) { got.push_back(k); });
+          ASSERT_EQ(got, want) << "neighbours of " << ix << " " << iy << " " << iz;
+          // the plane beyond each face, in the scan order z, y, x of the cells it holds
+          for (int f = 0; f < 6; ++f) {
+            const int *s = kStep[f];
+            want.clear();
+            got.clear();
+            for (int dz = -1; dz <= 1; ++dz)
+              for (int dy = -1; dy <= 1; ++dy)
+                for (int dx = -1; dx <= 1; ++dx) {
+                  // the cells one step beyond the face: along its normal only that step
+                  if ((s[0] && dx) || (s[1] && dy) || (s[2] && dz)) continue;
+                  want.push_back(t.cell_of(ix + (s[0] ? s[0] : dx), iy + (s[1] ? s[1] : dy),
+                                           iz + (s[2] ? s[2] : dz)));
+                }
+            ASSERT_EQ(want.size(), 9u);
+            t.each_in_plane(c, f, [&](int k) { got.push_back(k); });
+            ASSERT_EQ(got, want) << "plane beyond face " << f << " of " << ix << " " << iy << " "
+                                 << iz;
+          }
           lines += double(seen.size());
           most = std::max(most, int(seen.size()));
           ++cells;
