@@ -50,10 +50,14 @@ def parse(out, group):
     return v
 
 
+def pinned(cmd, common, core):
+    """The command line of one bench run on one core, with the per-seed lines on."""
+    return ["taskset", "-c", str(core)] + cmd + common + ["--verbose"]
+
+
 def run_pair(a, b, common, core_a, core_b, a_first, group):
     def start(cmd, core):
-        return subprocess.Popen(["taskset", "-c", str(core)] + cmd + common + ["--verbose"],
-                                stdout=subprocess.PIPE, text=True)
+        return subprocess.Popen(pinned(cmd, common, core), stdout=subprocess.PIPE, text=True)
 
     if a_first:
         pa = start(a, core_a)
@@ -68,8 +72,7 @@ def run_pair(a, b, common, core_a, core_b, a_first, group):
 
 
 def run_one(cmd, common, core, group):
-    out = subprocess.run(["taskset", "-c", str(core)] + cmd + common + ["--verbose"],
-                         stdout=subprocess.PIPE, text=True)
+    out = subprocess.run(pinned(cmd, common, core), stdout=subprocess.PIPE, text=True)
     if out.returncode:
         sys.exit(f"pair_timing: a command failed (exit {out.returncode})")
     return parse(out.stdout, group)
