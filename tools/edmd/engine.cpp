@@ -100,8 +100,7 @@ void Engine::reset_singles() { single_.assign(p_.size(), SingleCache{kNaN, kInf,
 
 void Engine::predict_all()
 {
-  ev_.assign(p_.size(), Event{});
-  memo_.assign(p_.size(), kNoMemo);
+  sched_.assign(p_.size(), Sched{Event{}, kNoMemo});
   reset_singles();
   for (int i = 0; i < int(p_.size()); ++i) predict(i);
   tree_build();
@@ -171,22 +170,20 @@ void Engine::reorder()
                    [&](int a, int b) { return order_key(p_[a]) < order_key(p_[b]); });
   for (int k = 0; k < n; ++k) newof[order[k]] = k;
   HugeVec<Particle> q(n);
-  HugeVec<Event> e(n);
-  HugeVec<PairMemo> pb(n);
+  HugeVec<Sched> e(n);
   HugeVec<SingleCache> sc(n);
   for (int k = 0; k < n; ++k) {
     const int o = order[k];
     q[k] = p_[o];
-    e[k] = ev_[o];
-    if (e[k].type == kPair) e[k].partner = newof[e[k].partner];
-    pb[k] = memo_[o];
-    if (pb[k].k1 >= 0) pb[k].k1 = newof[pb[k].k1];
-    if (pb[k].k2 >= 0) pb[k].k2 = newof[pb[k].k2];
+    e[k] = sched_[o];
+    if (e[k].ev.type == kPair) e[k].ev.partner = newof[e[k].ev.partner];
+    PairMemo &m = e[k].memo;
+    if (m.k1 >= 0) m.k1 = newof[m.k1];
+    if (m.k2 >= 0) m.k2 = newof[m.k2];
     sc[k] = single_[o];
   }
   p_.swap(q);
-  ev_.swap(e);
-  memo_.swap(pb);
+  sched_.swap(e);
   single_.swap(sc);
   std::fill(head_.begin(), head_.end(), -1);
   for (int k = n - 1; k >= 0; --k) cell_insert(k, p_[k].cell);
@@ -845,7 +842,6 @@ bool Engine::finish_memo(int i, const PairMemo &m)
   if (sc.tb < best.t) {
     best.t = sc.tb;
     best.type = kBase;
-    best.aux = sc.vb;
   }
   if (tcl < best.t) {
     best.t = tcl;
@@ -853,10 +849,10 @@ bool Engine::finish_memo(int i, const PairMemo &m)
     best.partner = face;
   }
   if (best.t > m.h) return false;
-  memo_[i] = m;
+  sched_[i].memo = m;
   if (best.t < now_) best.t = now_;
   best.cell = p_[i].cell;
-  ev_[i] = best;
+  sched_[i].ev = best;
   tree_update(i);
   return true;
 }
@@ -882,7 +878,7 @@ void Engine::predict(int i)
 // particle's own events when they come before the horizon; else a full scan
 void Engine::predict_stale(int i)
 {
-  PairMemo m = memo_[i];
+  PairMemo m = sched_[i].memo;
   memo_drop_stale(m);
   if (finish_memo(i, m)) {
     ++stats_.stale_memo;
@@ -897,7 +893,7 @@ void Engine::predict_stale(int i)
 // entry, or the horizon)
 void Engine::predict_after_cross(int i, int face)
 {
-  PairMemo m = memo_[i];
+  PairMemo m = sched_[i].memo;
   memo_drop_stale(m);
   const double bound = m.k2 >= 0 ? m.t2 : m.h;
   // the plane of 9 cells beyond the crossed face (padding cells are empty), in scan order
@@ -961,11 +957,11 @@ inline void Engine::heap_down(int k)
 
 inline void Engine::q_insert(int i)
 {
-  const double t = ev_[i].t;
+  const double t = sched_[i].ev.t;
   const double x = t * qinv_w_;    // bucket floor(x), monotonic in t
   if (x < double(qcur_ + 1)) {
     qloc_[i] = -2;
-    heap_.push_back(HeapEntry{t, i, ev_[i].cell});
+    heap_.push_back(HeapEntry{t, i, sched_[i].ev.cell});
     heap_up(int(heap_.size()) - 1);
     return;
   }
@@ -1024,7 +1020,7 @@ void Engine::q_take(int s)
     }
     qloc_[size_t(k)] = -2;
     if (ring) --qinlists_;
-    heap_.push_back(HeapEntry{ev_[size_t(k)].t, k, ev_[size_t(k)].cell});
+    heap_.push_back(HeapEntry{sched_[size_t(k)].ev.t, k, sched_[size_t(k)].ev.cell});
     heap_up(int(heap_.size()) - 1);
   });
   q_clear(s);
@@ -1096,7 +1092,7 @@ __attribute__((noinline)) void Engine::q_defer(int i)
 {
   // q_insert's bucket classification (kept there as is: a shared helper cost the inlined
   // q_insert 2.4e6 instructions in the N = 2100 callgrind window)
-  const double x = ev_[i].t * qinv_w_;
+  const double x = sched_[i].ev.t * qinv_w_;
   if (x < double(qcur_ + 1)) {
     q_insert(i);
     return;
@@ -1134,7 +1130,7 @@ inline int Engine::queue_top()
       q_each(qnb_, [&](int k) {
         if (qloc_[size_t(k)] != qnb_) return;
         any = true;
-        tmin = std::min(tmin, ev_[size_t(k)].t);
+        tmin = std::min(tmin, sched_[size_t(k)].ev.t);
       });
       if (!any) return -1;
       const double x = tmin * qinv_w_;
@@ -1165,9 +1161,7 @@ inline void Engine::prefetch_particle(int j) const
 {
   prefetch(&p_[size_t(j)]);
   prefetch(reinterpret_cast<const char *>(&p_[size_t(j)]) + 64);
-  prefetch(&ev_[size_t(j)]);
-  prefetch(&memo_[size_t(j)]);    // 40 bytes: half of the entries straddle two lines
-  prefetch(reinterpret_cast<const char *>(&memo_[size_t(j)]) + sizeof(PairMemo) - 1);
+  prefetch(&sched_[size_t(j)]);    // event and memo
   prefetch(&single_[size_t(j)]);
   prefetch(&qloc_[size_t(j)]);
 }
@@ -1230,7 +1224,7 @@ __attribute__((noinline)) void Engine::prefetch_ahead() const
   for (int q = 0; q < b1.n; ++q) {
     const int k = b1.e[q];
     if (qloc_[size_t(k)] != s1) continue;    // dead entry
-    const Event &e = ev_[size_t(k)];
+    const Event &e = sched_[size_t(k)].ev;
     prefetch_members(scan_cell(e));
     if (e.type == kPair) prefetch_members(p_[size_t(e.partner)].cell);
   }
@@ -1238,14 +1232,14 @@ __attribute__((noinline)) void Engine::prefetch_ahead() const
     const int k = b2.e[q];
     if (qloc_[size_t(k)] != s2) continue;
     prefetch_particle(k);
-    const Event &e = ev_[size_t(k)];
+    const Event &e = sched_[size_t(k)].ev;
     prefetch_heads(scan_cell(e));
     if (e.type == kPair) prefetch_particle(e.partner);
   }
   for (int q = 0; q < b3.n; ++q) {
     const int k = b3.e[q];
     if (qloc_[size_t(k)] != s3) continue;
-    prefetch(&ev_[size_t(k)]);
+    prefetch(&sched_[size_t(k)].ev);
     prefetch(&p_[size_t(k)]);
   }
   const QSlot &b4 = qslot_[size_t((qcur_ + 4) & mask)];
@@ -1279,7 +1273,7 @@ void Engine::tree_build()
     double sum = 0.0;
     int cnt = 0;
     for (int i = 0; i < n; ++i)
-      if (ev_[i].t < kInf) sum += ev_[i].t - now_, ++cnt;
+      if (sched_[i].ev.t < kInf) sum += sched_[i].ev.t - now_, ++cnt;
     rate = (cnt > 0 && sum > 0.0) ? double(cnt) * cnt / sum : 1.0;
   }
   q_events0_ = events_;
@@ -1553,7 +1547,7 @@ int Engine::step(double t_stop)
 {
   if (ended_) return 0;
   const int i = queue_top();
-  const double te = i >= 0 ? ev_[i].t : kInf;
+  const double te = i >= 0 ? sched_[i].ev.t : kInf;
   const double tg = next_global();
   if (tg <= te) {
     if (tg >= t_stop) return 0;
@@ -1562,7 +1556,7 @@ int Engine::step(double t_stop)
   }
   if (te >= t_stop) return 0;
   prefetch_next();
-  const Event e = ev_[i];
+  const Event e = sched_[i].ev;
   if (e.t > now_) now_ = e.t;
   ++events_;
   switch (e.type) {
@@ -1586,7 +1580,7 @@ int Engine::step(double t_stop)
     break;
   case kBase:
     ++collisions_;
-    apply_base(i, now_, e.aux);
+    apply_base(i, now_, single_[size_t(i)].vb);
     predict(i);
     break;
   case kCell: apply_cell(i, e.partner); break;
@@ -1826,7 +1820,7 @@ namespace {
 constexpr char kMagic[8] = {'G', 'V', 'E', 'D', 'M', 'D', 'C', 'K'};
 // 5: per-kind TC clocks; 6: PairMemo; 7: cell link in Particle; 8: no back links (singly linked);
 // 9: profile bins z-major (Engine::bin_index); 10: cell heads in tiles (CellTiles)
-constexpr uint32_t kVersion = 10;
+constexpr uint32_t kVersion = 11;
 
 struct Writer {
   std::ofstream &f;
@@ -1900,8 +1894,7 @@ void Engine::save(const std::string &path) const
     w.pod(events_before);
     w.pod(nz_);
     w.vec(p_);
-    w.vec(ev_);
-    w.vec(memo_);
+    w.vec(sched_);
     w.vec(head_);
     w.vec(blk_par_);
     w.vec(blk_perp_);
@@ -1954,8 +1947,7 @@ Engine Engine::load(const std::string &path)
   r.pod(e.events_before);
   r.pod(e.nz_);
   r.vec(e.p_);
-  r.vec(e.ev_);
-  r.vec(e.memo_);
+  r.vec(e.sched_);
   e.reset_singles();
   r.vec(e.head_);
   if (e.nz_ < 1 || e.head_.size() != e.ncells())
@@ -1976,10 +1968,17 @@ Engine Engine::load(const std::string &path)
   f.read(magic, 8);
   r.check();
   if (std::memcmp(magic, kMagic, 8) != 0) throw std::runtime_error(path + ": corrupt checkpoint");
-  if (e.p_.size() != size_t(e.scene_.particles) || e.ev_.size() != e.p_.size() ||
-      e.memo_.size() != e.p_.size())
+  if (e.p_.size() != size_t(e.scene_.particles) || e.sched_.size() != e.p_.size())
     throw std::runtime_error(path + ": inconsistent checkpoint");
   e.check_loaded(path);
+  // a pending base event's base velocity is in the wall/base cache, which is not stored:
+  // recomputed from the particle's state (the same bits as when it was predicted)
+  for (size_t i = 0; i < e.p_.size(); ++i)
+    if (e.sched_[i].ev.type == kBase) {
+      SingleCache &sc = e.single_[i];
+      e.singles(int(i));
+      sc.tb = e.predict_base(int(i), &sc.vb);
+    }
   e.tree_build();
   return e;
 }
@@ -2005,7 +2004,7 @@ void Engine::check_loaded(const std::string &path) const
     if (a.next < -1 || a.next >= n) bad("cell list link of particle " + std::to_string(i));
     if (!in_grid(a.cell) || a.cell != cell_of(a.ix, a.iy, a.iz))
       bad("cell of particle " + std::to_string(i));
-    const Event &ev = ev_[i];
+    const Event &ev = sched_[i].ev;
     // no event (t = inf), or one whose cell (the prefetch reads around it) is inside the grid
     const bool ok =
         ev.type == kNone
@@ -2015,7 +2014,7 @@ void Engine::check_loaded(const std::string &path) const
                    (ev.type == kPair && ev.partner >= 0 && ev.partner < n && ev.partner != i) ||
                    (ev.type == kCell && ev.partner >= 0 && ev.partner < 6));
     if (!ok) bad("event of particle " + std::to_string(i));
-    const PairMemo &m = memo_[i];
+    const PairMemo &m = sched_[i].memo;
     if (m.k1 < -1 || m.k1 >= n || m.k2 < -1 || m.k2 >= n)
       bad("pair memo of particle " + std::to_string(i));
   }

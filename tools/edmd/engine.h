@@ -65,14 +65,15 @@ struct alignas(64) Particle {
 };
 static_assert(sizeof(Particle) == 128, "Particle: a hot and a cold cache line");
 
+// (a base event's base velocity is the particle's wall/base cache entry vb, SingleCache)
 struct Event {
   double t = kInf;
   int32_t type = kNone;
   int32_t partner = -1;       // pair partner or cell face (0..5)
   uint32_t pcount = 0;        // partner's counter at prediction
   int32_t cell = -1;          // the particle's cell at prediction (prefetching only)
-  double aux = 0.0;           // base velocity for base events
 };
+static_assert(sizeof(Event) == 24, "Event: 24 bytes, so that it shares a line with the memo");
 
 // The best two pair events of the particle's neighbour scans since its last collision (the
 // full scan after it, and the 9-cell scans of its cell crossings), with the horizon h: every
@@ -87,6 +88,14 @@ struct PairMemo {
   uint32_t c1, c2;
 };
 constexpr PairMemo kNoMemo{kInf, kInf, -kInf, -1, -1, 0, 0};
+
+// A particle's scheduling record: its event and its pair memo, one cache line (they are read
+// and written together: every prediction ends in finish_memo, which writes both)
+struct alignas(64) Sched {
+  Event ev;
+  PairMemo memo;
+};
+static_assert(sizeof(Sched) == 64, "Sched: one cache line");
 
 // Thrown when the trajectory collapses with tc = 0.
 struct CollapseError : std::runtime_error {
@@ -299,8 +308,7 @@ private:
   bool tc_shared_ = false;    // [hard] tc_clocks = "shared" (Luding & McNamara's one clock)
   bool attribute_particles_ = false;    // [bins] attribution = "particles"
   HugeVec<Particle> p_;
-  HugeVec<Event> ev_;
-  HugeVec<PairMemo> memo_;
+  HugeVec<Sched> sched_;    // per particle: its event and pair memo
   SchedStats stats_;
   inline void memo_drop_stale(PairMemo &m) const;
   bool finish_memo(int i, const PairMemo &m);
