@@ -9,6 +9,7 @@
 #include <new>
 #include <random>
 #include <sstream>
+#include <utility>
 #if defined(__linux__)
 #include <sys/mman.h>
 #if defined(__x86_64__)
@@ -61,10 +62,7 @@ Engine::Engine(const Scene &scene) : scene_(scene)
   random_start();
   // number the particles in cell order (memory locality of the neighbour scans)
   {
-    std::vector<int> order(p_.size());
-    for (size_t k = 0; k < order.size(); ++k) order[k] = int(k);
-    std::stable_sort(order.begin(), order.end(),
-                     [&](int a, int b) { return order_key(p_[a]) < order_key(p_[b]); });
+    const std::vector<int> order = cell_order();
     HugeVec<Particle> q(p_.size());
     for (size_t k = 0; k < order.size(); ++k) q[k] = p_[order[k]];
     p_.swap(q);
@@ -161,13 +159,25 @@ void Engine::init_common()
   prefetch_depth = s.particles > 50000 ? 2 : s.particles > 4000 ? 1 : 0;
 }
 
+// The particles' indices in cell order (order_key; ties in index order, as a stable sort gives).
+// The keys are read in one pass and sorted with their indices: a sort whose comparisons read
+// the particles' cold lines missed the cache on most of them at N = 210000 (~3 % of the run).
+std::vector<int> Engine::cell_order() const
+{
+  const size_t n = p_.size();
+  std::vector<std::pair<int64_t, int>> kv(n);
+  for (size_t k = 0; k < n; ++k) kv[k] = {order_key(p_[k]), int(k)};
+  std::sort(kv.begin(), kv.end());
+  std::vector<int> order(n);
+  for (size_t k = 0; k < n; ++k) order[k] = kv[k].second;
+  return order;
+}
+
 void Engine::reorder()
 {
   const int n = int(p_.size());
-  std::vector<int> order(n), newof(n);
-  for (int k = 0; k < n; ++k) order[k] = k;
-  std::stable_sort(order.begin(), order.end(),
-                   [&](int a, int b) { return order_key(p_[a]) < order_key(p_[b]); });
+  const std::vector<int> order = cell_order();
+  std::vector<int> newof(n);
   for (int k = 0; k < n; ++k) newof[order[k]] = k;
   HugeVec<Particle> q(n);
   HugeVec<Sched> e(n);

@@ -248,6 +248,7 @@ private:
   void reset_singles();    // all wall/base caches invalid
   void random_start();
   void build_cells();
+  std::vector<int> cell_order() const;
   void reorder();
   void grow_z(int iz);
   void cell_insert(int i, int c);
