@@ -13,7 +13,10 @@ requests), and prints per event: instructions, and read / write lines missing ea
 Notes: valgrind does not model software prefetches or the hardware prefetchers, so these are the
 lines the loads and stores need (a prefetched line still counts); the simulated caches are
 LRU. The per-source-line split: callgrind_annotate --auto=yes --show=D1mr,DLmr --sort=D1mr OUT
-with --keep OUT. doc/edmd.md "Eighth round" has the figures.
+with --keep OUT. doc/edmd.md "Eighth round" has the figures. The misses no prefetch covers
+(the ones an event waits for): run a build configured with
+-DCMAKE_CXX_FLAGS_RELEASE="-O3 -DNDEBUG -g -DGRANVIB_PREFETCH_AS_LOAD", where each prefetch is a
+one-byte load; the prefetches' lines then appear on the prefetch's source line ("Ninth round").
 """
 import argparse
 import os

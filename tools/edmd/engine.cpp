@@ -921,9 +921,15 @@ void Engine::predict_after_cross(int i, int face)
 // A prefetch the optimiser keeps: gcc 12 deletes __builtin_prefetch inside loops that have no
 // other effect (a loop of prefetches counts as side-effect free and is removed at -O2), so the
 // prefetching of the earlier rounds was never compiled in. A volatile asm is always emitted.
+// Diagnostics only: built with -DGRANVIB_PREFETCH_AS_LOAD a prefetch is a one-byte load, so that
+// a cache simulation (bench/edmd/cache_lines.py, which ignores prefetches) counts the lines the
+// prefetches bring in on their own source lines and leaves to the other loads only the misses
+// no prefetch covered (doc/edmd.md "Ninth round").
 static inline void prefetch(const void *p)
 {
-#if defined(__x86_64__) || defined(__i386__)
+#if defined(GRANVIB_PREFETCH_AS_LOAD)
+  asm volatile("movb %0, %%al" : : "m"(*static_cast<const char *>(p)) : "al");
+#elif defined(__x86_64__) || defined(__i386__)
   asm volatile("prefetcht0 %0" : : "m"(*static_cast<const char *>(p)));
 #else
   __builtin_prefetch(p);
