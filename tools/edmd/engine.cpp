@@ -928,7 +928,7 @@ void Engine::predict_after_cross(int i, int face)
 static inline void prefetch(const void *p)
 {
 #if defined(GRANVIB_PREFETCH_AS_LOAD)
-  asm volatile("movb %0, %%al" : : "m"(*static_cast<const char *>(p)) : "al");
+  (void)*static_cast<const volatile char *>(p);
 #elif defined(__x86_64__) || defined(__i386__)
   asm volatile("prefetcht0 %0" : : "m"(*static_cast<const char *>(p)));
 #else

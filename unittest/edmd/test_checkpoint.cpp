@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstring>
 #include <gtest/gtest.h>
+#include <tuple>
 #include <unistd.h>
 #include <vector>
 
@@ -89,8 +90,32 @@ TEST(Scheduler, RenumberingKeepsTheTrajectory)
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(a.T[k], b.T[k], 1e-12 * a.T[k]);
 }
 
-// A checkpoint every 50 events (400 loads): each load restores the events (partner counters,
-// base velocities) and pair memos and starts with every wall/base cache invalid, and the
+// The numbering is cell order (layers, then rows, then columns) at the start and right after a
+// renumbering (Engine::cell_order; fails with the keys sorted the other way round or the
+// renumbering skipped)
+TEST(Scheduler, ParticlesAreNumberedInCellOrder)
+{
+  const auto in_order = [](const Engine &e) {
+    const auto &p = e.particles();
+    for (size_t k = 1; k < p.size(); ++k) {
+      const auto key = [&](size_t i) { return std::make_tuple(p[i].iz, p[i].iy, p[i].ix); };
+      if (key(k) < key(k - 1)) return false;
+    }
+    return true;
+  };
+  Engine e(ck_scene());
+  EXPECT_TRUE(in_order(e));
+  e.reorder_every = 0;
+  e.run_events(3000);
+  EXPECT_FALSE(in_order(e));    // the particles have moved (else the check below is empty)
+  e.reorder_every = 500;
+  e.run_events(500);    // renumbered after the last of them
+  EXPECT_TRUE(in_order(e));
+}
+
+// A checkpoint every 50 events (400 loads): each load restores the events (partner counters)
+// and pair memos, recomputes the pending base events' base velocities (they live in the wall/base
+// cache, which is not stored) and starts with every other wall/base cache invalid, and the
 // continued run must give the uninterrupted run's collisions bit for bit (fails if the loaded
 // base events lose their base velocity: checked). It does not reach the window of the c852f6d
 // bug (a stale event decided from the memo with an invalid cache): a memo from a full scan has
