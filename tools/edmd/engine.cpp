@@ -927,8 +927,8 @@ void Engine::predict_after_cross(int i, int face)
 // no prefetch covered (doc/edmd.md "Ninth round").
 static inline void prefetch(const void *p)
 {
-#if defined(GRANVIB_PREFETCH_AS_LOAD)
-  (void)*static_cast<const volatile char *>(p);
+#if defined(GRANVIB_PREFETCH_AS_LOAD) && (defined(__x86_64__) || defined(__i386__))
+  asm volatile("movb %0, %%al" : : "m"(*static_cast<const char *>(p)) : "al");
 #elif defined(__x86_64__) || defined(__i386__)
   asm volatile("prefetcht0 %0" : : "m"(*static_cast<const char *>(p)));
 #else
