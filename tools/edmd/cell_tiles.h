@@ -2,12 +2,15 @@
 //
 // The grid has columns -1 .. nx, rows -1 .. ny and layers -1, 0, 1, ... (the padding is empty).
 // The heads lie in tiles of 4 x 4 columns, one 64-byte line of int32 each (x fastest in a tile,
-// then y; tiles x-major in a layer; layers outermost, so the grid grows upwards by appending):
-// a 27-cell neighbourhood reads 6 - 12 lines of heads (6.75 on average) instead of the 9 - 18
-// (10.1) of rows along x. The step to a neighbour along x or y depends on where the cell lies in
-// its tile (xstep, ystep); along z it is one layer. A layer holds one unused tile more than it
-// needs, so that its stride is never a multiple of 4 kB (at N = 2100 the grid is 8 x 8 tiles:
-// the three layers of a neighbourhood would fall into the same L1 sets).
+// then y): a 27-cell neighbourhood reads 6 - 12 lines of heads (6.75 on average) instead of the
+// 9 - 18 (10.1) of rows along x. The layers of a tile are consecutive lines (a stack; stacks
+// x-major, then y), so the three layers of a neighbourhood are adjacent lines, which memory
+// delivers at about the cost of one (doc/edmd.md "Tenth round"); the grid grows upwards by
+// re-laying the stacks out (Engine::grow_z). The step to a neighbour along x or y depends on
+// where the cell lies in its tile (xstep, ystep); along z it is one line (layer). A stack holds
+// one layer more than the grid (empty: the top layer's neighbours above exist), and one more
+// where its stride would be a multiple of 4 kB (the x neighbours' lines would fall into the same
+// L1 sets).
 #ifndef GRANVIB_EDMD_CELL_TILES_H
 #define GRANVIB_EDMD_CELL_TILES_H
 
@@ -17,41 +20,43 @@ namespace granvib::edmd {
 
 struct CellTiles {
   static constexpr int kBits = 2, kTile = 1 << kBits, kCells = kTile * kTile;
-  int ntx = 1, nty = 1;      // tiles per row, rows of tiles (padding included)
-  int layer = 2 * kCells;    // index stride of one layer
+  static constexpr int layer = kCells;    // index stride of one layer
+  int ntx = 1, nty = 1;                   // tiles per row, rows of tiles (padding included)
+  int layers = 1;                         // layers of the grid (padding included)
+  int stack = 2 * kCells;                 // index stride of one stack of tiles
 
   CellTiles() = default;
-  CellTiles(int nx, int ny)
-      : ntx((nx + 2 + kTile - 1) / kTile), nty((ny + 2 + kTile - 1) / kTile),
-        layer((ntx * nty + 1) * kCells)
+  CellTiles(int nx, int ny, int nlayers)
+      : ntx((nx + 2 + kTile - 1) / kTile), nty((ny + 2 + kTile - 1) / kTile), layers(nlayers),
+        stack((nlayers + 1 + ((nlayers + 1) % 64 == 0)) * kCells)
   {
   }
   // cell (ix, iy, iz), each from -1 (padding)
   int cell_of(int ix, int iy, int iz) const
   {
     const int X = ix + 1, Y = iy + 1, Z = iz + 1;
-    return Z * layer + ((Y >> kBits) * ntx + (X >> kBits)) * kCells + (Y & (kTile - 1)) * kTile +
+    return ((Y >> kBits) * ntx + (X >> kBits)) * stack + Z * kCells + (Y & (kTile - 1)) * kTile +
            (X & (kTile - 1));
   }
-  // the inverse of cell_of (iy >= the rows of tiles for the unused tile of a layer)
+  // the inverse of cell_of (iz >= the grid's layers for the spare lines of a stack)
   void coords(int c, int *ix, int *iy, int *iz) const
   {
-    const int in = c % kCells, t = c % layer / kCells;
+    const int in = c % kCells, t = c / stack;
     *ix = (t % ntx) * kTile + in % kTile - 1;
     *iy = (t / ntx) * kTile + in / kTile - 1;
-    *iz = c / layer - 1;
+    *iz = c % stack / kCells - 1;
   }
-  size_t ncells(int layers) const { return size_t(layer) * size_t(layers); }
+  size_t ncells() const { return size_t(stack) * size_t(ntx) * size_t(nty); }
   // index step to the neighbour of cell c at x + d or y + d (d = -1 or 1)
   int xstep(int c, int d) const
   {
     const int x = c & (kTile - 1);
-    return d > 0 ? (x == kTile - 1 ? kCells - (kTile - 1) : 1)
-                 : (x == 0 ? -(kCells - (kTile - 1)) : -1);
+    return d > 0 ? (x == kTile - 1 ? stack - (kTile - 1) : 1)
+                 : (x == 0 ? -(stack - (kTile - 1)) : -1);
   }
   int ystep(int c, int d) const
   {
-    const int y = (c >> kBits) & (kTile - 1), row = ntx * kCells;
+    const int y = (c >> kBits) & (kTile - 1), row = ntx * stack;
     return d > 0 ? (y == kTile - 1 ? row - (kTile - 1) * kTile : kTile)
                  : (y == 0 ? -(row - (kTile - 1) * kTile) : -kTile);
   }

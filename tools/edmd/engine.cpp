@@ -128,11 +128,11 @@ void Engine::init_common()
   const double max_columns = std::max(1024.0, 8.0 * double(s.particles));
   if (double(nx_) * double(ny_) > max_columns) nx_ = ny_ = int(std::floor(std::sqrt(max_columns)));
   cx_ = cy_ = 2.0 * s.radius / nx_;
-  tiles_ = CellTiles(nx_, ny_);
   x0_ = y0_ = -s.radius;
   cz_ = kCellMargin;
   z0_ = -s.amplitude - 1.0;
   nz_ = 1;
+  tiles_ = CellTiles(nx_, ny_, nz_ + 1);
   // bins
   nr_ = std::max(1, int(std::ceil(s.radius / s.dr - 1e-12)));
   nzb_ = std::max(1, int(std::ceil(s.zmax / s.dz - 1e-12)));
@@ -200,12 +200,33 @@ void Engine::reorder()
   tree_build();
 }
 
+// Layers are innermost in the cell index (CellTiles): more layers re-lay the heads out and
+// renumber the cells that particles, events and heap entries hold (the lists keep their order)
 void Engine::grow_z(int iz)
 {
   if (iz < nz_) return;
-  int nn = std::max(iz + 1, nz_ + nz_ / 4 + 4);
+  const int nn = std::max(iz + 1, nz_ + nz_ / 4 + 4);
+  const CellTiles old = tiles_;
+  tiles_ = CellTiles(nx_, ny_, nn + 1);
+  HugeVec<int32_t> h(tiles_.ncells(), -1);
+  if (!head_.empty()) {
+    const auto renumber = [&](int32_t &c) {
+      if (c < 0) return;
+      int ix, iy, jz;
+      old.coords(c, &ix, &iy, &jz);
+      c = tiles_.cell_of(ix, iy, jz);
+    };
+    for (int jz = -1; jz < nz_; ++jz)
+      for (int iy = -1; iy <= ny_; ++iy)
+        for (int ix = -1; ix <= nx_; ++ix)
+          h[size_t(tiles_.cell_of(ix, iy, jz))] = head_[size_t(old.cell_of(ix, iy, jz))];
+    for (auto &a : p_) a.cell = tiles_.cell_of(a.ix, a.iy, a.iz);
+    for (auto &r : sched_) renumber(r.ev.cell);
+    for (auto &e : heap_) renumber(e.cell);
+    ++stats_.grid_grows;
+  }
   nz_ = nn;
-  head_.resize(ncells(), -1);
+  head_.swap(h);
 }
 
 void Engine::size_scan()
@@ -1213,9 +1234,9 @@ inline void Engine::prefetch_members(int c) const
 inline int Engine::scan_cell(const Event &e) const
 {
   if (e.type != kCell) return e.cell;
-  // (x and y neighbours of a cell a particle can enter exist: it is never in the padding)
-  const int c = e.cell + face_offset(e.cell, e.partner), lo = tiles_.layer;
-  return c >= lo && int64_t(c) + lo < int64_t(ncells()) ? c : e.cell;
+  // (x and y neighbours of a cell a particle can enter exist: it is never in the padding; above
+  // the grid's top layer each stack has a spare empty one)
+  return e.cell + face_offset(e.cell, e.partner);
 }
 
 // Depth 2: when the calendar enters a new bucket, the events of the next five buckets (about
@@ -1836,7 +1857,8 @@ namespace {
 constexpr char kMagic[8] = {'G', 'V', 'E', 'D', 'M', 'D', 'C', 'K'};
 // 5: per-kind TC clocks; 6: PairMemo; 7: cell link in Particle; 8: no back links (singly linked);
 // 9: profile bins z-major (Engine::bin_index); 10: cell heads in tiles (CellTiles)
-constexpr uint32_t kVersion = 11;
+// 11: Sched (event and memo in one record); 12: layers innermost in the cell index (stacks)
+constexpr uint32_t kVersion = 12;
 
 struct Writer {
   std::ofstream &f;
@@ -1962,6 +1984,7 @@ Engine Engine::load(const std::string &path)
   r.pod(e.wall_before);
   r.pod(e.events_before);
   r.pod(e.nz_);
+  if (e.nz_ >= 1 && e.nz_ < (1 << 20)) e.tiles_ = CellTiles(e.nx_, e.ny_, e.nz_ + 1);
   r.vec(e.p_);
   r.vec(e.sched_);
   e.reset_singles();

@@ -197,6 +197,7 @@ public:
     uint64_t slot_grows = 0;      // calendar: a full slot moved into a pool chunk
     uint64_t spills = 0;          // calendar: overflow slot re-spilled
     uint64_t dead_entries = 0;    // calendar: dead entries skipped (lazy removal)
+    uint64_t grid_grows = 0;      // cells: layers added during the run (heads re-laid out)
   };
   const SchedStats &sched_stats() const { return stats_; }
 
@@ -262,7 +263,7 @@ private:
   // exists
   CellTiles tiles_;
   int cell_of(int ix, int iy, int iz) const { return tiles_.cell_of(ix, iy, iz); }
-  size_t ncells() const { return tiles_.ncells(nz_ + 1); }
+  size_t ncells() const { return tiles_.ncells(); }
   int face_offset(int c, int face) const { return tiles_.face_offset(c, face); }
   // the key of the cell order in which particles are numbered (rows along x, then y, then z:
   // the numbering does not depend on the tiling)

@@ -163,6 +163,37 @@ TEST(Checkpoint, FrequentReloadsKeepTheTrajectory)
   EXPECT_EQ(same, a.size()) << "first difference at collision " << same;
 }
 
+// Layers are innermost in the cell index, so a grid that grows upwards is re-laid out and every
+// cell index renumbered (Engine::grow_z). Right after each growth the state is saved and loaded:
+// the load's consistency check (every particle in the list of its own cell, once) fails if the
+// re-layout lost or misplaced a list, and the resumed run must still match the uninterrupted
+// one bit for bit.
+TEST(Checkpoint, GridGrowthKeepsTheCellLists)
+{
+  Scene s = ck_scene();
+  s.amplitude = 0.2;    // v_b = 4 A nu = 8: throws particles high, so the grid grows
+  s.frequency = 10.0;
+  s.temperature = 1.0;
+  Engine full(s), cur(s);
+  const std::string path = "edmd_ck_grow_" + std::to_string(::getpid()) + ".bin";
+  uint64_t grows = 0;    // (the statistics start from zero in a loaded engine)
+  for (int k = 0; k < 200000 && grows < 3; ++k) {
+    cur.run_events(1);
+    if (cur.sched_stats().grid_grows == 0) continue;
+    ++grows;
+    cur.save(path);
+    ASSERT_NO_THROW(cur = Engine::load(path)) << "after growth " << grows;
+  }
+  std::remove(path.c_str());
+  EXPECT_GE(grows, 2u) << "the grid did not grow: the test tests nothing";
+  full.run_events(cur.events());
+  ASSERT_EQ(full.events(), cur.events());
+  for (size_t i = 0; i < full.particles().size(); ++i) {
+    EXPECT_EQ(full.particles()[i].x, cur.particles()[i].x) << "particle " << i;
+    EXPECT_EQ(full.particles()[i].cell, cur.particles()[i].cell) << "particle " << i;
+  }
+}
+
 TEST(Checkpoint, RejectsGarbage)
 {
   const std::string path = "edmd_ck_garbage_" + std::to_string(::getpid()) + ".bin";

@@ -199,10 +199,10 @@ TEST(CellTiles, IndexStepsAndLines)
   for (const auto &[nx, ny] : std::vector<std::pair<int, int>>{
            {1, 1}, {2, 3}, {28, 28}, {29, 31}, {30, 30}, {61, 45}}) {
     SCOPED_TRACE(std::to_string(nx) + " x " + std::to_string(ny));
-    const CellTiles t(nx, ny);
     const int layers = 4;    // iz = -1 .. 2
-    EXPECT_NE(t.layer % 1024, 0) << "a layer stride of a multiple of 4 kB";
-    std::vector<char> used(t.ncells(layers), 0);
+    const CellTiles t(nx, ny, layers);
+    EXPECT_NE(t.stack % 1024, 0) << "a stack stride of a multiple of 4 kB";
+    std::vector<char> used(t.ncells(), 0);
     for (int iz = -1; iz < layers - 1; ++iz)
       for (int iy = -1; iy <= ny; ++iy)
         for (int ix = -1; ix <= nx; ++ix) {
@@ -235,6 +235,8 @@ TEST(CellTiles, IndexStepsAndLines)
               for (int dx = -1; dx <= 1; ++dx) {
                 want.push_back(t.cell_of(ix + dx, iy + dy, iz + dz));
                 const int line = want.back() / 16;
+                // the three layers of a column: adjacent lines
+                ASSERT_EQ(line, t.cell_of(ix + dx, iy + dy, iz - 1) / 16 + dz + 1);
                 if (std::find(seen.begin(), seen.end(), line) == seen.end()) seen.push_back(line);
               }
           t.each_neighbour(c, [&](int k) { got.push_back(k); });
