@@ -14,7 +14,7 @@
 //
 // Output: one line per size (ns per dependent load), then one line per chain count at the
 // largest size (ns per line with K chases in flight), then one line per group size g (ns per
-// burst of LINES lines and per group of g lines; 0 = no burst test).
+// burst of LINES lines and per group of g lines; LINES below 4: no burst test).
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
@@ -79,8 +79,8 @@ struct Chase {
     return std::chrono::duration<double, std::nano>(t1 - t0).count() / double(iters * chains);
   }
   // median ns to issue one burst of prefetches of `count` lines in groups of g adjacent ones
-  // at random places (the bursts of 200 rounds; the lines are fresh each round, so that the
-  // burst finds none of them in the caches)
+  // at random places (the bursts of 200 rounds; the lines are drawn afresh each round, so that
+  // the burst finds few of them in the caches)
   double burst(int count, int g) const
   {
     std::mt19937_64 rng(uint64_t(count) * 7 + uint64_t(g));
