@@ -22,12 +22,12 @@ struct CellTiles {
   static constexpr int kBits = 2, kTile = 1 << kBits, kCells = kTile * kTile;
   static constexpr int layer = kCells;    // index stride of one layer
   int ntx = 1, nty = 1;                   // tiles per row, rows of tiles (padding included)
-  int layers = 1;                         // layers of the grid (padding included)
   int stack = 2 * kCells;                 // index stride of one stack of tiles
 
   CellTiles() = default;
+  // nlayers: the grid's layers, padding included
   CellTiles(int nx, int ny, int nlayers)
-      : ntx((nx + 2 + kTile - 1) / kTile), nty((ny + 2 + kTile - 1) / kTile), layers(nlayers),
+      : ntx((nx + 2 + kTile - 1) / kTile), nty((ny + 2 + kTile - 1) / kTile),
         stack((nlayers + 1 + ((nlayers + 1) % 64 == 0)) * kCells)
   {
   }
