@@ -33,6 +33,9 @@ constexpr double kQueuePerBucketDeep = 4.0;
 // below depth 2, at most this many calendar slots (512 kB): paired, N = 21000 (32768 slots
 // otherwise), 8192 slots of ~8 events 0.999 against the linked-list calendar, 32768 of ~2 0.885
 constexpr int kSlotCap = 8192;
+// two calendar levels at depth 2 (Engine::calendar_coarse): coarse slots of this many buckets,
+// 2x as many fine slots (32 kB), where there are at least kCoarseMin coarse slots
+constexpr int kCoarseBuckets = 256, kCoarseMin = 16;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // ballistic free flight of a lazily stored particle to time t (the one form of this arithmetic:
@@ -137,10 +140,8 @@ void Engine::init_common()
   nr_ = std::max(1, int(std::ceil(s.radius / s.dr - 1e-12)));
   nzb_ = std::max(1, int(std::ceil(s.zmax / s.dz - 1e-12)));
   const size_t nb = size_t(nr_) * nzb_;
-  bin_n_.assign(nb, 0.0);
-  for (auto &v : bin_v2_) v.assign(nb, 0.0);
-  bin_dpar_.assign(nb, 0.0);
-  bin_dperp_.assign(nb, 0.0);
+  bin_s_.assign(nb, BinSample{0.0, {0.0, 0.0, 0.0}});
+  bin_d_.assign(nb, BinPP{0.0, 0.0});
   win_ = s.window();
   blk_par_.assign(size_t(win_.blocks), 0.0);
   blk_perp_.assign(size_t(win_.blocks), 0.0);
@@ -1002,15 +1003,27 @@ inline void Engine::q_insert(int i)
     heap_up(int(heap_.size()) - 1);
     return;
   }
-  int s;
-  if (x < double(qcur_ + qnb_)) {
-    s = int(int64_t(x) & (qnb_ - 1));
+  int s, code;
+  if (qnc_ == 0) {
+    if (x < double(qcur_ + qnb_)) {
+      s = code = int(int64_t(x) & (qnb_ - 1));
+      ++qinlists_;
+    } else {
+      s = code = qnb_;    // overflow
+    }
+  } else if (x < double(qfend_)) {
+    s = code = int(int64_t(x) & (qnb_ - 1));    // fine
+    ++qinlists_;
+  } else if (x < double(qfend_ + (int64_t(qnc_) << qgbits_))) {
+    const int k = int(int64_t(x) & ((int64_t(qnc_) << qgbits_) - 1));    // coarse
+    s = qnb_ + 1 + (k >> qgbits_);
+    code = qnb_ + 1 + k;
     ++qinlists_;
   } else {
-    s = qnb_;    // overflow
+    s = code = qnb_;
   }
   q_append(s, i);
-  qloc_[i] = s;
+  qloc_[i] = code;
 }
 
 inline void Engine::q_append(int s, int i)
@@ -1096,7 +1109,7 @@ inline void Engine::q_remove(int i)
       int32_t &o = pend_[(pend_head_ + k) & (kPend - 1)];
       if (o == i) o = -1;
     }
-  } else if (s >= 0 && s < qnb_) {
+  } else if (s >= 0 && s != qnb_) {
     --qinlists_;    // its entry stays, dead (lazy removal)
   }
   qloc_[i] = -1;
@@ -1118,6 +1131,29 @@ void Engine::q_spill()
   });
   q_clear(qnb_);
   for (int k : l) q_insert(k);
+}
+
+// two levels: the coarse slot of buckets qfend_ .. qfend_ + G - 1 into the fine slots. An entry is
+// live iff its particle's qloc_ names a bucket of this slot (a dead entry, or a second entry of
+// the particle here, is skipped), and that bucket is its fine slot: the events are not read.
+void Engine::q_spill_coarse()
+{
+  ++stats_.coarse_spills;
+  const int64_t cb = qfend_ >> qgbits_;
+  const int cs = int(cb & (qnc_ - 1)), lo = qnb_ + 1 + (cs << qgbits_), g = 1 << qgbits_;
+  const int fine0 = int((cb << qgbits_) & (qnb_ - 1));
+  q_each(qnb_ + 1 + cs, [&](int k) {
+    const int code = qloc_[size_t(k)] - lo;
+    if (code < 0 || code >= g) {
+      ++stats_.dead_entries;
+      return;
+    }
+    const int s = fine0 + code;
+    q_append(s, k);
+    qloc_[size_t(k)] = s;
+  });
+  q_clear(qnb_ + 1 + cs);
+  qfend_ += g;
 }
 
 // Depth 2: an event for a later bucket is queued into its bucket slot kPend insertions later,
@@ -1175,6 +1211,8 @@ inline int Engine::queue_top()
         qcur_ = std::max(qcur_, int64_t(x));
       else    // events at infinity only: take them all into the heap
         qcur_ = int64_t(4e15);
+      // (the lists hold no live entry: the fine and coarse ranges restart from the new bucket)
+      if (qnc_ > 0) qfend_ = ((qcur_ >> qgbits_) + 2) << qgbits_;
       if (!(x < 4e15)) {
         q_take(qnb_);
         break;
@@ -1183,7 +1221,8 @@ inline int Engine::queue_top()
       continue;
     }
     ++qcur_;
-    if ((qcur_ & (qnb_ - 1)) == 0) q_spill();
+    if ((qcur_ & qspill_mask_) == 0) q_spill();
+    if (qnc_ > 0 && qfend_ - qcur_ <= (int64_t(1) << qgbits_)) q_spill_coarse();
     q_take(int(qcur_ & (qnb_ - 1)));
     if (prefetch_depth >= 2) prefetch_ahead();
   }
@@ -1328,7 +1367,25 @@ void Engine::tree_build()
                                                   : kQueuePerBucket;
   qinv_w_ = rate / (per_bucket * double(nb / qnb_));
   qcur_ = int64_t(std::floor(now_ * qinv_w_));
-  qslot_.assign(size_t(qnb_) + 1, QSlot{0, -1, {}});
+  // two levels: the same bucket width and calendar window (nb buckets) in 2 G fine slots and
+  // nb / G coarse ones
+  int g = calendar_coarse >= 0
+              ? calendar_coarse
+              : (prefetch_depth >= 2 && nb >= kCoarseMin * kCoarseBuckets ? kCoarseBuckets : 0);
+  if (g < 8 || (g & (g - 1)) != 0 || nb < 2 * g) g = 0;
+  qnc_ = 0;
+  qspill_mask_ = qnb_ - 1;
+  if (g > 0) {
+    qinv_w_ = rate / per_bucket;
+    qcur_ = int64_t(std::floor(now_ * qinv_w_));
+    qgbits_ = 0;
+    while ((1 << qgbits_) < g) ++qgbits_;
+    qnb_ = 2 * g;
+    qnc_ = nb / g;
+    qfend_ = ((qcur_ >> qgbits_) + 2) << qgbits_;
+    qspill_mask_ = int64_t(nb) - 1;
+  }
+  qslot_.assign(size_t(qnb_) + 1 + size_t(qnc_), QSlot{0, -1, {}});
   qpool_.clear();
   qfree_ = -1;
   qloc_.assign(n, -1);
@@ -1343,7 +1400,7 @@ void Engine::tree_update(int i)
 {
   if (!qbuilt_) return;    // during construction
   q_remove(i);
-  if (prefetch_depth >= 2)
+  if (prefetch_depth >= 2 && qnc_ == 0)
     q_defer(i);
   else
     q_insert(i);
@@ -1419,9 +1476,25 @@ void Engine::bin_pp(double x, double y, double z, const EnergySplit &de)
   const int iz = int(std::floor(z / scene_.dz));
   if (iz < 0 || iz >= nzb_) return;
   const int ir = std::min(nr_ - 1, int(std::sqrt(x * x + y * y) / scene_.dr));
-  const size_t b = bin_index(ir, iz);
-  bin_dpar_[b] += de.par;
-  bin_dperp_[b] += de.perp;
+  bin_pend_[bin_pend_n_++] = BinUpdate{bin_index(ir, iz), de.par, de.perp};
+  if (bin_pend_n_ == kBinPend) flush_bins();
+}
+
+void Engine::flush_bins()
+{
+  for (int k = 0; k < bin_pend_n_; ++k) {
+    BinPP &d = bin_d_[bin_pend_[k].b];
+    d.par += bin_pend_[k].par;
+    d.perp += bin_pend_[k].perp;
+  }
+  bin_pend_n_ = 0;
+}
+
+void Engine::check_bins_flushed() const
+{
+  if (bin_pend_n_ != 0)
+    throw std::logic_error("granvib-edmd: profile bins read with updates pending (a reader called "
+                           "inside run_until, not from poll)");
 }
 
 void Engine::apply_pair(int i, int j, double t)
@@ -1563,7 +1636,10 @@ void Engine::handle_global(double t)
 
 void Engine::sample(double t)
 {
-  for (int i = 0; i < int(p_.size()); ++i) {
+  const int n = int(p_.size());
+  constexpr int kAhead = 16;    // records ahead: the sweep streams them from memory at large N
+  for (int i = 0; i < n; ++i) {
+    if (i + kAhead < n) prefetch(&p_[size_t(i + kAhead)]);
     const Motion a = motion_at(p_[i], t, g_);    // without copying the whole particle
     tsum_[0] += a.vx * a.vx;
     tsum_[1] += a.vy * a.vy;
@@ -1572,10 +1648,11 @@ void Engine::sample(double t)
     if (iz < 0 || iz >= nzb_) continue;
     const int ir = std::min(nr_ - 1, int(std::sqrt(a.x * a.x + a.y * a.y) / scene_.dr));
     const size_t b = bin_index(ir, iz);
-    bin_n_[b] += 1.0;
-    bin_v2_[0][b] += a.vx * a.vx;
-    bin_v2_[1][b] += a.vy * a.vy;
-    bin_v2_[2][b] += a.vz * a.vz;
+    BinSample &s = bin_s_[b];
+    s.n += 1.0;
+    s.v2[0] += a.vx * a.vx;
+    s.v2[1] += a.vy * a.vy;
+    s.v2[2] += a.vz * a.vz;
   }
   ++nsamples_;
 }
@@ -1636,12 +1713,14 @@ int Engine::step(double t_stop)
 
 bool Engine::run_until(double t_stop)
 {
+  const BinFlush guard{this};    // also when step throws (collapse)
   uint64_t since_poll = 0;
   for (;;) {
     const int r = step(t_stop);
     if (r == 0) return ended_;
     if (poll && ++since_poll >= 4096) {
       since_poll = 0;
+      flush_bins();    // poll may save a checkpoint
       if (poll(poll_ctx)) return ended_;
     }
   }
@@ -1649,6 +1728,7 @@ bool Engine::run_until(double t_stop)
 
 void Engine::run_events(uint64_t n)
 {
+  const BinFlush guard{this};
   const uint64_t target = events_ + n;
   while (events_ < target && step(kInf) != 0) {
   }
@@ -1783,6 +1863,7 @@ std::string Engine::summary_json(double wall_seconds, uint64_t events, uint64_t 
 
 std::string Engine::profiles_rz_csv() const
 {
+  check_bins_flushed();
   const Results R = results();
   std::ostringstream o;
   o << "r,z,eta,T_x,T_y,T_z,D_pp_par,D_pp_perp\n";
@@ -1804,15 +1885,15 @@ std::string Engine::profiles_rz_csv() const
     for (int iz = 0; iz < nzb_; ++iz) {
       const size_t b = bin_index(ir, iz);
       const double V = kPi * (r1 * r1 - r0 * r0) * scene_.dz;
-      const double n = bin_n_[b];
+      const BinSample &s = bin_s_[b];
+      const double n = s.n;
       const double eta = nsamples_ ? n / double(nsamples_) * (kPi / 6.0) / V : 0.0;
       const double nan = std::nan("");
       o << csvnum(rc) << ',' << csvnum((iz + 0.5) * scene_.dz) << ',' << csvnum(eta) << ','
-        << csvnum(n > 0 ? bin_v2_[0][b] / n : nan) << ','
-        << csvnum(n > 0 ? bin_v2_[1][b] / n : nan) << ','
-        << csvnum(n > 0 ? bin_v2_[2][b] / n : nan) << ','
-        << csvnum(R.time > 0 ? bin_dpar_[b] / (R.time * V) : 0.0) << ','
-        << csvnum(R.time > 0 ? bin_dperp_[b] / (R.time * V) : 0.0) << '\n';
+        << csvnum(n > 0 ? s.v2[0] / n : nan) << ',' << csvnum(n > 0 ? s.v2[1] / n : nan) << ','
+        << csvnum(n > 0 ? s.v2[2] / n : nan) << ','
+        << csvnum(R.time > 0 ? bin_d_[b].par / (R.time * V) : 0.0) << ','
+        << csvnum(R.time > 0 ? bin_d_[b].perp / (R.time * V) : 0.0) << '\n';
     }
   }
   return o.str();
@@ -1820,6 +1901,7 @@ std::string Engine::profiles_rz_csv() const
 
 std::string Engine::profiles_z_csv() const
 {
+  check_bins_flushed();
   const Results R = results();
   std::ostringstream o;
   o << "z,eta,T_x,T_y,T_z,D_pp_par,D_pp_perp\n";
@@ -1833,10 +1915,10 @@ std::string Engine::profiles_z_csv() const
     double n = 0, v2[3] = {0, 0, 0}, dp = 0, dq = 0;
     for (int ir = 0; ir < nr_; ++ir) {
       const size_t b = bin_index(ir, iz);
-      n += bin_n_[b];
-      for (int a = 0; a < 3; ++a) v2[a] += bin_v2_[a][b];
-      dp += bin_dpar_[b];
-      dq += bin_dperp_[b];
+      n += bin_s_[b].n;
+      for (int a = 0; a < 3; ++a) v2[a] += bin_s_[b].v2[a];
+      dp += bin_d_[b].par;
+      dq += bin_d_[b].perp;
     }
     const double V = kPi * scene_.radius * scene_.radius * scene_.dz;
     const double nan = std::nan("");
@@ -1858,7 +1940,8 @@ constexpr char kMagic[8] = {'G', 'V', 'E', 'D', 'M', 'D', 'C', 'K'};
 // 5: per-kind TC clocks; 6: PairMemo; 7: cell link in Particle; 8: no back links (singly linked);
 // 9: profile bins z-major (Engine::bin_index); 10: cell heads in tiles (CellTiles)
 // 11: Sched (event and memo in one record); 12: layers innermost in the cell index (stacks)
-constexpr uint32_t kVersion = 12;
+// 13: profile bins as records (Engine::BinSample, BinPP)
+constexpr uint32_t kVersion = 13;
 
 struct Writer {
   std::ofstream &f;
@@ -1911,6 +1994,7 @@ struct Reader {
 
 void Engine::save(const std::string &path) const
 {
+  check_bins_flushed();
   const std::string tmp = path + ".tmp";
   {
     std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
@@ -1938,10 +2022,8 @@ void Engine::save(const std::string &path) const
     w.vec(blk_perp_);
     w.vec(blk_pw_);
     w.vec(blk_pb_);
-    w.vec(bin_n_);
-    for (const auto &v : bin_v2_) w.vec(v);
-    w.vec(bin_dpar_);
-    w.vec(bin_dperp_);
+    w.vec(bin_s_);
+    w.vec(bin_d_);
     w.pod(tsum_);
     w.pod(nsamples_);
     w.pod(stuck_events_);
@@ -1996,10 +2078,8 @@ Engine Engine::load(const std::string &path)
   r.vec(e.blk_perp_);
   r.vec(e.blk_pw_);
   r.vec(e.blk_pb_);
-  r.vec(e.bin_n_);
-  for (auto &v : e.bin_v2_) r.vec(v);
-  r.vec(e.bin_dpar_);
-  r.vec(e.bin_dperp_);
+  r.vec(e.bin_s_);
+  r.vec(e.bin_d_);
   r.pod(e.tsum_);
   r.pod(e.nsamples_);
   r.pod(e.stuck_events_);
@@ -2007,7 +2087,9 @@ Engine Engine::load(const std::string &path)
   f.read(magic, 8);
   r.check();
   if (std::memcmp(magic, kMagic, 8) != 0) throw std::runtime_error(path + ": corrupt checkpoint");
-  if (e.p_.size() != size_t(e.scene_.particles) || e.sched_.size() != e.p_.size())
+  const size_t nbins = size_t(e.nr_) * size_t(e.nzb_);
+  if (e.p_.size() != size_t(e.scene_.particles) || e.sched_.size() != e.p_.size() ||
+      e.bin_s_.size() != nbins || e.bin_d_.size() != nbins)
     throw std::runtime_error(path + ": inconsistent checkpoint");
   e.check_loaded(path);
   // a pending base event's base velocity is in the wall/base cache, which is not stored:

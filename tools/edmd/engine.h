@@ -196,6 +196,7 @@ public:
     uint64_t cross_rescan = 0;    // cell crossing beyond the memo's horizon: full scan
     uint64_t slot_grows = 0;      // calendar: a full slot moved into a pool chunk
     uint64_t spills = 0;          // calendar: overflow slot re-spilled
+    uint64_t coarse_spills = 0;    // calendar: a coarse slot moved into the fine slots
     uint64_t dead_entries = 0;    // calendar: dead entries skipped (lazy removal)
     uint64_t grid_grows = 0;      // cells: layers added during the run (heads re-laid out)
   };
@@ -233,6 +234,11 @@ public:
   // next rebuild (rebuild_calendar, or the next renumbering). Tests use extreme
   // values to reach the slot chunks, a large heap and the overflow spills.
   double bucket_events = 0.0;
+  // calendar levels: 0 = one level; G (a power of two, >= 8) = two levels, a ring of 2 G fine
+  // slots for the next G ... 2 G buckets and coarse slots of G buckets each beyond them (their
+  // records stay in the caches where one slot per bucket does not); -1 = the engine's choice
+  // (two levels, G = kCoarseBuckets, at depth 2). Speed only, from the next rebuild.
+  int calendar_coarse = -1;
   void rebuild_calendar() { tree_build(); }
   // screen a neighbour scan's candidates four at a time (AVX2, where the CPU has it and the
   // build has no FMA contraction): speed only, the same values bit for bit (tests compare both)
@@ -360,6 +366,13 @@ private:
   int pend_n_ = 0, pend_head_ = 0;
   int64_t qcur_ = 0, qinlists_ = 0;
   int qnb_ = 1;
+  // two levels (calendar_coarse): qnb_ = 2 G fine slots hold the buckets qcur_ + 1 .. qfend_ - 1
+  // (qfend_ a multiple of G), the qnc_ coarse slots (records qnb_ + 1 ...) the next qnc_ G buckets;
+  // a coarse entry's qloc_ is qnb_ + 1 + its bucket mod qnc_ G, so that its fine slot is known
+  // without its event. qnc_ = 0: one level.
+  int qgbits_ = 0, qnc_ = 0;
+  int64_t qfend_ = 0, qspill_mask_ = 0;    // qspill_mask_: the overflow re-spill period - 1
+  void q_spill_coarse();
   double qinv_w_ = 1.0;
   bool qbuilt_ = false;
   uint64_t q_events0_ = 0;
@@ -383,7 +396,34 @@ private:
   std::vector<double> blk_par_, blk_perp_, blk_pw_, blk_pb_;
   // bins
   int nr_ = 0, nzb_ = 0;
-  std::vector<double> bin_n_, bin_v2_[3], bin_dpar_, bin_dperp_;
+  // a bin's sums, one record per bin and kind of update (a sample writes four sums of a bin, a
+  // pair collision two: one line each instead of four and two at large R, where the bins
+  // outgrow L2; doc/edmd.md "Eleventh round")
+  struct BinSample {
+    double n, v2[3];    // particle count and sum of v_a^2 over the samples
+  };
+  struct BinPP {
+    double par, perp;    // D_pp_par, D_pp_perp sums
+  };
+  std::vector<BinSample> bin_s_;
+  std::vector<BinPP> bin_d_;
+  // pair collisions' bin updates wait here and are applied a batch at a time, in order (the
+  // same sums to the bit): a batch's updates are independent, so their cache misses overlap,
+  // where one at each collision stalls it. Empty whenever run_until / run_events return or call
+  // poll (so save and the profiles read complete sums).
+  static constexpr int kBinPend = 32;
+  struct BinUpdate {
+    size_t b;
+    double par, perp;
+  };
+  BinUpdate bin_pend_[kBinPend];
+  int bin_pend_n_ = 0;
+  void flush_bins();
+  void check_bins_flushed() const;
+  struct BinFlush {    // flushes on every way out of run_until / run_events
+    Engine *e;
+    ~BinFlush() { e->flush_bins(); }
+  };
   // bin (ir, iz) of the arrays above: z-major, so that a sample's sweep over the particles (in
   // cell order, z slowest) stays in a few z rows of each array
   size_t bin_index(int ir, int iz) const { return size_t(iz) * size_t(nr_) + size_t(ir); }

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstring>
 #include <gtest/gtest.h>
+#include <string>
 #include <tuple>
 #include <unistd.h>
 #include <vector>
@@ -71,6 +72,40 @@ TEST(Checkpoint, ResumeIsBitForBit)
     EXPECT_EQ(full.events(), second.events());
   }
   std::remove(path.c_str());
+}
+
+// A checkpoint saved from the poll hook in the middle of run_until, as granvib-edmd writes its
+// periodic ones, during averaging: the pair collisions' bin updates wait in a batch
+// (Engine::flush_bins), which must be applied before poll, so that the saved profile sums are
+// complete (without that flush save throws, or a resumed run loses the pending updates).
+TEST(Checkpoint, SavedFromPollMidRun)
+{
+  Engine full(ck_scene());
+  ASSERT_TRUE(full.run_until(kInf));
+  struct Ctx {
+    Engine *e;
+    std::string path;
+    int saves;
+  };
+  Ctx ctx{nullptr, "edmd_ck_poll_" + std::to_string(::getpid()) + ".bin", 0};
+  Engine first(ck_scene());
+  ctx.e = &first;
+  first.poll_ctx = &ctx;
+  first.poll = [](void *p) {
+    Ctx &c = *static_cast<Ctx *>(p);
+    if (c.e->now() < 7.5) return false;    // once, in the averaging window
+    c.e->save(c.path);
+    ++c.saves;
+    return true;
+  };
+  ASSERT_FALSE(first.run_until(kInf));
+  ASSERT_EQ(ctx.saves, 1);
+  Engine second = Engine::load(ctx.path);
+  std::remove(ctx.path.c_str());
+  ASSERT_TRUE(second.run_until(kInf));
+  expect_same(full.results(), second.results());
+  EXPECT_EQ(full.profiles_rz_csv(), second.profiles_rz_csv());
+  EXPECT_EQ(full.profiles_z_csv(), second.profiles_z_csv());
 }
 
 // Renumbering the particles in cell order (Engine::reorder, every 128 N or 16 N events) changes

@@ -160,6 +160,36 @@ TEST(Scheduler, ExtremeCalendarBucketsMatchReference)
     }
 }
 
+// Two calendar levels (Engine::calendar_coarse; the default at depth 2 for large N): fine slots
+// for the next buckets, coarse slots of G buckets beyond them, moved into the fine slots without
+// reading the events (the bucket is in qloc_). Here G = 8 (16 fine and 8 coarse slots for 50
+// particles), at the default bucket width and at the extreme ones above: ~50 events a bucket
+// (slot chunks, the coarse slots' long lists), ~0.002 (overflow re-spills). Same reference
+// trajectory at depths 0 and 2.
+TEST(Scheduler, TwoLevelCalendarMatchesReference)
+{
+  const Scene s = scene50();
+  for (const double per_bucket : {0.0, 50.0, 0.002})
+    for (const int depth : {0, 2}) {
+      SCOPED_TRACE(testing::Message() << "events per bucket " << per_bucket << ", depth " << depth);
+      Engine fast(s);
+      fast.prefetch_depth = depth;
+      fast.bucket_events = per_bucket;
+      fast.calendar_coarse = 8;
+      fast.rebuild_calendar();
+      const std::vector<Particle> init(fast.particles().begin(), fast.particles().end());
+      expect_matches_reference(fast, s, init, 3000);
+      const Engine::SchedStats &st = fast.sched_stats();
+      EXPECT_GT(st.coarse_spills, 10u);    // 3000 events are 7.5 coarse slots at 50 a bucket
+      EXPECT_GT(st.dead_entries, 100u);
+      if (per_bucket > 1.0) {
+        EXPECT_GT(st.slot_grows, 100u);
+      } else if (per_bucket > 0.0) {
+        EXPECT_GT(st.spills, 100u);
+      }
+    }
+}
+
 // Wide cells (a wide dilute cylinder caps the grid at 1024 columns: edge 2.5 d here) holding 13
 // particles: still the reference trajectory, and a checkpoint continues it bit for bit.
 TEST(Scheduler, CrowdedWideCellsMatchReference)
