@@ -1003,15 +1003,27 @@ inline void Engine::q_insert(int i)
     heap_up(int(heap_.size()) - 1);
     return;
   }
+  if (qnc_ > 0) {
+    q_insert_two(i, x);
+    return;
+  }
+  int s;
+  if (x < double(qcur_ + qnb_)) {
+    s = int(int64_t(x) & (qnb_ - 1));
+    ++qinlists_;
+  } else {
+    s = qnb_;    // overflow
+  }
+  q_append(s, i);
+  qloc_[i] = s;
+}
+
+// q_insert with two levels (out of line: inlined, it made tree_update too large to inline at
+// one level, +2 % instructions in the headline window)
+__attribute__((noinline)) void Engine::q_insert_two(int i, double x)
+{
   int s, code;
-  if (qnc_ == 0) {
-    if (x < double(qcur_ + qnb_)) {
-      s = code = int(int64_t(x) & (qnb_ - 1));
-      ++qinlists_;
-    } else {
-      s = code = qnb_;    // overflow
-    }
-  } else if (x < double(qfend_)) {
+  if (x < double(qfend_)) {
     s = code = int(int64_t(x) & (qnb_ - 1));    // fine
     ++qinlists_;
   } else if (x < double(qfend_ + (int64_t(qnc_) << qgbits_))) {
@@ -1020,7 +1032,7 @@ inline void Engine::q_insert(int i)
     code = qnb_ + 1 + k;
     ++qinlists_;
   } else {
-    s = code = qnb_;
+    s = code = qnb_;    // overflow
   }
   q_append(s, i);
   qloc_[i] = code;
@@ -1163,6 +1175,10 @@ void Engine::q_spill_coarse()
 // calendar moves on.
 __attribute__((noinline)) void Engine::q_defer(int i)
 {
+  if (qnc_ > 0) {    // two levels: the slot records are in cache, nothing to wait for
+    q_insert(i);
+    return;
+  }
   // q_insert's bucket classification (kept there as is: a shared helper cost the inlined
   // q_insert 2.4e6 instructions in the N = 2100 callgrind window)
   const double x = sched_[i].ev.t * qinv_w_;
@@ -1400,7 +1416,7 @@ void Engine::tree_update(int i)
 {
   if (!qbuilt_) return;    // during construction
   q_remove(i);
-  if (prefetch_depth >= 2 && qnc_ == 0)
+  if (prefetch_depth >= 2)
     q_defer(i);
   else
     q_insert(i);
