@@ -1154,16 +1154,23 @@ void Engine::q_spill_coarse()
   const int64_t cb = qfend_ >> qgbits_;
   const int cs = int(cb & (qnc_ - 1)), lo = qnb_ + 1 + (cs << qgbits_), g = 1 << qgbits_;
   const int fine0 = int((cb << qgbits_) & (qnb_ - 1));
+  // first the entries (a walk along the chunks) with their qloc_ lines prefetched, then the
+  // moves: the qloc_ lines are misses at large N, and they overlap that way
+  qspill_.clear();
   q_each(qnb_ + 1 + cs, [&](int k) {
+    prefetch(&qloc_[size_t(k)]);
+    qspill_.push_back(k);
+  });
+  for (const int k : qspill_) {
     const int code = qloc_[size_t(k)] - lo;
     if (code < 0 || code >= g) {
       ++stats_.dead_entries;
-      return;
+      continue;
     }
     const int s = fine0 + code;
     q_append(s, k);
     qloc_[size_t(k)] = s;
-  });
+  }
   q_clear(qnb_ + 1 + cs);
   qfend_ += g;
 }
@@ -1175,7 +1182,8 @@ void Engine::q_spill_coarse()
 // calendar moves on.
 __attribute__((noinline)) void Engine::q_defer(int i)
 {
-  if (qnc_ > 0) {    // two levels: the slot records are in cache, nothing to wait for
+  if (qnc_ > 0) {    // two levels: few records (64 kB), mostly in cache; deferring these
+    // insertions as well did not pay (0.974 and 1.156, two swapped pairs at N = 210000)
     q_insert(i);
     return;
   }

@@ -373,6 +373,7 @@ private:
   int qgbits_ = 0, qnc_ = 0;
   int64_t qfend_ = 0, qspill_mask_ = 0;    // qspill_mask_: the overflow re-spill period - 1
   void q_spill_coarse();
+  std::vector<int32_t> qspill_;    // q_spill_coarse: the coarse slot's entries
   void q_insert_two(int i, double x);
   double qinv_w_ = 1.0;
   bool qbuilt_ = false;
