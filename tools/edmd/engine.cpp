@@ -34,8 +34,10 @@ constexpr double kQueuePerBucketDeep = 4.0;
 // otherwise), 8192 slots of ~8 events 0.999 against the linked-list calendar, 32768 of ~2 0.885
 constexpr int kSlotCap = 8192;
 // two calendar levels at depth 2 (Engine::calendar_coarse): coarse slots of this many buckets,
-// 2x as many fine slots (32 kB), where there are at least kCoarseMin coarse slots
-constexpr int kCoarseBuckets = 256, kCoarseMin = 16;
+// 2x as many fine slots (8 kB), where there are at least kCoarseMin coarse slots (N = 210000,
+// time ratios of two swapped pairs each: G = 64 against 256 0.920 / 0.961, 32 against 64
+// 1.149 / 1.063, 1024 against 256 1.041 / 1.043)
+constexpr int kCoarseBuckets = 64, kCoarseMin = 16;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // ballistic free flight of a lazily stored particle to time t (the one form of this arithmetic:
