@@ -1029,10 +1029,22 @@ __attribute__((noinline)) void Engine::q_insert_two(int i, double x)
     s = code = int(int64_t(x) & (qnb_ - 1));    // fine
     ++qinlists_;
   } else if (x < double(qfend_ + (int64_t(qnc_) << qgbits_))) {
-    const int k = int(int64_t(x) & ((int64_t(qnc_) << qgbits_) - 1));    // coarse
-    s = qnb_ + 1 + (k >> qgbits_);
-    code = qnb_ + 1 + k;
+    // coarse: the record's count is in qcn_ (small, in cache), so the append only stores into
+    // the record, which is mostly not in cache; only a full record is read (q_grow)
+    const int k = int(int64_t(x) & ((int64_t(qnc_) << qgbits_) - 1));
+    const int cs = k >> qgbits_;
+    s = qnb_ + 1 + cs;
+    QSlot &b = qslot_[size_t(s)];
+    int32_t &n = qcn_[size_t(cs)];
+    if (n == kSlotEntries) {
+      b.n = n;
+      q_grow(s);
+      n = 0;
+    }
+    b.e[n++] = i;
+    qloc_[i] = qnb_ + 1 + k;
     ++qinlists_;
+    return;
   } else {
     s = code = qnb_;    // overflow
   }
@@ -1159,6 +1171,8 @@ void Engine::q_spill_coarse()
   // first the entries (a walk along the chunks) with their qloc_ lines prefetched, then the
   // moves: the qloc_ lines are misses at large N, and they overlap that way
   qspill_.clear();
+  qslot_[size_t(qnb_ + 1 + cs)].n = qcn_[size_t(cs)];
+  qcn_[size_t(cs)] = 0;
   q_each(qnb_ + 1 + cs, [&](int k) {
     prefetch(&qloc_[size_t(k)]);
     qspill_.push_back(k);
@@ -1412,6 +1426,7 @@ void Engine::tree_build()
     qspill_mask_ = int64_t(nb) - 1;
   }
   qslot_.assign(size_t(qnb_) + 1 + size_t(qnc_), QSlot{0, -1, {}});
+  qcn_.assign(size_t(qnc_), 0);
   qpool_.clear();
   qfree_ = -1;
   qloc_.assign(n, -1);

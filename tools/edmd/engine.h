@@ -374,6 +374,7 @@ private:
   int64_t qfend_ = 0, qspill_mask_ = 0;    // qspill_mask_: the overflow re-spill period - 1
   void q_spill_coarse();
   std::vector<int32_t> qspill_;    // q_spill_coarse: the coarse slot's entries
+  std::vector<int32_t> qcn_;       // coarse records' entry counts (their n is set at a spill)
   void q_insert_two(int i, double x);
   double qinv_w_ = 1.0;
   bool qbuilt_ = false;
