@@ -1198,8 +1198,8 @@ void Engine::q_spill_coarse()
 // calendar moves on.
 __attribute__((noinline)) void Engine::q_defer(int i)
 {
-  if (qnc_ > 0) {    // two levels: few records (64 kB), mostly in cache; deferring these
-    // insertions as well did not pay (0.974 and 1.156, two swapped pairs at N = 210000)
+  if (qnc_ > 0) {    // two levels: an insertion only stores into its record (counts in qcn_);
+    // deferring these as well did not pay (0.974 and 1.156, two swapped pairs at N = 210000)
     q_insert(i);
     return;
   }

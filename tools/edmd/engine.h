@@ -235,9 +235,10 @@ public:
   // values to reach the slot chunks, a large heap and the overflow spills.
   double bucket_events = 0.0;
   // calendar levels: 0 = one level; G (a power of two, >= 8) = two levels, a ring of 2 G fine
-  // slots for the next G ... 2 G buckets and coarse slots of G buckets each beyond them (their
-  // records stay in the caches where one slot per bucket does not); -1 = the engine's choice
-  // (two levels, G = kCoarseBuckets, at depth 2). Speed only, from the next rebuild.
+  // slots for the next G ... 2 G buckets and coarse slots of G buckets each beyond them (an
+  // insertion stores into one of nb / G records instead of reading a random one of nb); -1 = the
+  // engine's choice (two levels, G = kCoarseBuckets, at depth 2). Speed only, from the next
+  // rebuild.
   int calendar_coarse = -1;
   void rebuild_calendar() { tree_build(); }
   // screen a neighbour scan's candidates four at a time (AVX2, where the CPU has it and the
