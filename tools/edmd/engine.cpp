@@ -1025,38 +1025,42 @@ inline void Engine::q_insert(int i)
 __attribute__((noinline)) void Engine::q_insert_two(int i, double x)
 {
   int s, code;
+  int32_t *n;    // the record's entry count
   if (x < double(qfend_)) {
     s = code = int(int64_t(x) & (qnb_ - 1));    // fine
+    n = &qslot_[size_t(s)].n;
     ++qinlists_;
   } else if (x < double(qfend_ + (int64_t(qnc_) << qgbits_))) {
     // coarse: the record's count is in qcn_ (small, in cache), so the append only stores into
     // the record, which is mostly not in cache; only a full record is read (q_grow)
     const int k = int(int64_t(x) & ((int64_t(qnc_) << qgbits_) - 1));
-    const int cs = k >> qgbits_;
-    s = qnb_ + 1 + cs;
-    QSlot &b = qslot_[size_t(s)];
-    int32_t &n = qcn_[size_t(cs)];
-    if (n == kSlotEntries) {
-      b.n = n;
-      q_grow(s);
-      n = 0;
-    }
-    b.e[n++] = i;
-    qloc_[i] = qnb_ + 1 + k;
+    s = qnb_ + 1 + (k >> qgbits_);
+    code = qnb_ + 1 + k;
+    n = &qcn_[size_t(k >> qgbits_)];
     ++qinlists_;
-    return;
   } else {
     s = code = qnb_;    // overflow
+    n = &qslot_[size_t(s)].n;
   }
-  q_append(s, i);
+  q_push(s, *n, i);
   qloc_[i] = code;
+}
+
+// append i to record s, whose entry count is n (the record's own, or a coarse record's qcn_)
+inline void Engine::q_push(int s, int32_t &n, int i)
+{
+  QSlot &b = qslot_[size_t(s)];
+  if (n == kSlotEntries) {
+    b.n = n;    // q_grow moves the record's entries
+    q_grow(s);
+    n = 0;
+  }
+  b.e[n++] = i;
 }
 
 inline void Engine::q_append(int s, int i)
 {
-  QSlot &b = qslot_[size_t(s)];
-  if (b.n == kSlotEntries) q_grow(s);
-  b.e[b.n++] = i;
+  q_push(s, qslot_[size_t(s)].n, i);
 }
 
 // a full slot: its entries move into a chunk from the pool (linked from the slot)
@@ -1399,32 +1403,27 @@ void Engine::tree_build()
   // that the slots stay in L2: 64 bytes each)
   int nb = 1;
   while (nb < n) nb *= 2;
-  qnb_ = nb;
-  if (prefetch_depth < 2)
-    while (qnb_ > kSlotCap && qnb_ * 4 > nb) qnb_ /= 2;
-  const double per_bucket = bucket_events > 0.0   ? bucket_events
-                            : prefetch_depth >= 2 ? kQueuePerBucketDeep
-                                                  : kQueuePerBucket;
-  qinv_w_ = rate / (per_bucket * double(nb / qnb_));
-  qcur_ = int64_t(std::floor(now_ * qinv_w_));
   // two levels: the same bucket width and calendar window (nb buckets) in 2 G fine slots and
   // nb / G coarse ones
   int g = calendar_coarse >= 0
               ? calendar_coarse
               : (prefetch_depth >= 2 && nb >= kCoarseMin * kCoarseBuckets ? kCoarseBuckets : 0);
   if (g < 8 || (g & (g - 1)) != 0 || nb < 2 * g) g = 0;
-  qnc_ = 0;
-  qspill_mask_ = qnb_ - 1;
-  if (g > 0) {
-    qinv_w_ = rate / per_bucket;
-    qcur_ = int64_t(std::floor(now_ * qinv_w_));
-    qgbits_ = 0;
-    while ((1 << qgbits_) < g) ++qgbits_;
+  qnb_ = nb;
+  if (g > 0)
     qnb_ = 2 * g;
-    qnc_ = nb / g;
-    qfend_ = ((qcur_ >> qgbits_) + 2) << qgbits_;
-    qspill_mask_ = int64_t(nb) - 1;
-  }
+  else if (prefetch_depth < 2)
+    while (qnb_ > kSlotCap && qnb_ * 4 > nb) qnb_ /= 2;
+  const double per_bucket = bucket_events > 0.0   ? bucket_events
+                            : prefetch_depth >= 2 ? kQueuePerBucketDeep
+                                                  : kQueuePerBucket;
+  qinv_w_ = rate / (per_bucket * double(g > 0 ? 1 : nb / qnb_));
+  qcur_ = int64_t(std::floor(now_ * qinv_w_));
+  qnc_ = g > 0 ? nb / g : 0;
+  qgbits_ = 0;
+  while ((1 << qgbits_) < g) ++qgbits_;
+  qfend_ = ((qcur_ >> qgbits_) + 2) << qgbits_;    // (two levels only)
+  qspill_mask_ = int64_t(g > 0 ? nb : qnb_) - 1;
   qslot_.assign(size_t(qnb_) + 1 + size_t(qnc_), QSlot{0, -1, {}});
   qcn_.assign(size_t(qnc_), 0);
   qpool_.clear();

@@ -358,6 +358,7 @@ private:
   int32_t qfree_ = -1;    // free chunks of qpool_, linked by more
   HugeVec<int32_t> qloc_;
   void q_append(int s, int i);
+  inline void q_push(int s, int32_t &n, int i);
   void q_grow(int s);
   void q_take(int s);    // slot s's live events into the heap, then q_clear
   void q_clear(int s);
