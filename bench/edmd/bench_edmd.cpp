@@ -46,8 +46,8 @@ Sample run_case(Scene s, double warm, double measure)
   // on the heap, as in granvib-edmd
   auto ep = std::make_unique<Engine>(s);
   Engine &e = *ep;
-  if (g_reorder > 0) e.reorder_every = uint64_t(g_reorder * double(s.particles));
-  if (g_prefetch >= 0) e.prefetch_depth = g_prefetch;
+  if (g_reorder > 0) e.tuning.reorder_every = uint64_t(g_reorder * double(s.particles));
+  if (g_prefetch >= 0) e.tuning.prefetch_depth = g_prefetch;
   e.run_until(warm + 0.25 * measure);
   const uint64_t ev0 = e.events(), co0 = e.collisions();
   // process CPU time: less sensitive than wall time to the other jobs on this shared machine

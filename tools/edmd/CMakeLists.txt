@@ -1,7 +1,8 @@
-# GRANVIB event-driven hard-sphere engine (issue 3)
+# GRANVIB event-driven hard-sphere engine
 find_path(GRANVIB_TOML11_INCLUDE toml.hpp REQUIRED)
 
-add_library(granvib_edmd_core STATIC engine.cpp scene.cpp)
+add_library(granvib_edmd_core STATIC engine.cpp calendar.cpp cell_grid.cpp checkpoint.cpp collide.cpp
+                                     output.cpp predict.cpp records.cpp scene.cpp tally.cpp)
 target_include_directories(granvib_edmd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                                     ${GRANVIB_TOML11_INCLUDE})
 target_link_libraries(granvib_edmd_core PUBLIC granvib_physics PRIVATE granvib_options)

@@ -57,8 +57,8 @@ void checkpoint(Driver &d)
 {
   Engine &e = *d.e;
   const auto now = Clock::now();
-  e.wall_before += seconds(d.t0, now);
-  e.events_before += e.events() - d.ev0;
+  e.run_clock().wall_seconds += seconds(d.t0, now);
+  e.run_clock().events += e.events() - d.ev0;
   // keep the bookkeeping consistent for a later save in the same process
   d.t0 = now;
   d.ev0 = e.events();
@@ -185,8 +185,8 @@ int main(int argc, char **argv)
   d.ckpt_interval = engine->scene().checkpoint_interval;
   d.ev0 = engine->events();
   d.sim0 = engine->now();
-  engine->poll = poll;
-  engine->poll_ctx = &d;
+  engine->hooks.poll = poll;
+  engine->hooks.poll_ctx = &d;
   Engine &e = *engine;
   try {
     write_atomic(out + "/scene.toml", e.scene().to_toml());
@@ -214,7 +214,7 @@ int main(int argc, char **argv)
   // whole-run figures: every segment of a resumed run and every stretch between periodic
   // checkpoints (checkpoint() moves the elapsed time into wall_before); the engine's event and
   // collision counters are totals since t = 0 (checkpointed)
-  const double wall = e.wall_before + seconds(d.t0, Clock::now());
+  const double wall = e.run_clock().wall_seconds + seconds(d.t0, Clock::now());
   const uint64_t events = e.events(), colls = e.collisions();
   try {
     // summary.json marks a finished run: it is written last, after the profiles

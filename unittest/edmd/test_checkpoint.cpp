@@ -90,8 +90,8 @@ TEST(Checkpoint, SavedFromPollMidRun)
   Ctx ctx{nullptr, "edmd_ck_poll_" + std::to_string(::getpid()) + ".bin", 0};
   Engine first(ck_scene());
   ctx.e = &first;
-  first.poll_ctx = &ctx;
-  first.poll = [](void *p) {
+  first.hooks.poll_ctx = &ctx;
+  first.hooks.poll = [](void *p) {
     Ctx &c = *static_cast<Ctx *>(p);
     if (c.e->now() < 7.5) return false;    // once, in the averaging window
     c.e->save(c.path);
@@ -114,8 +114,8 @@ TEST(Checkpoint, SavedFromPollMidRun)
 TEST(Scheduler, RenumberingKeepsTheTrajectory)
 {
   Engine plain(ck_scene()), renumbered(ck_scene());
-  plain.reorder_every = 0;
-  renumbered.reorder_every = 97;    // often, at odd event counts
+  plain.tuning.reorder_every = 0;
+  renumbered.tuning.reorder_every = 97;    // often, at odd event counts
   ASSERT_TRUE(plain.run_until(kInf));
   ASSERT_TRUE(renumbered.run_until(kInf));
   const Results a = plain.results(), b = renumbered.results();
@@ -140,10 +140,10 @@ TEST(Scheduler, ParticlesAreNumberedInCellOrder)
   };
   Engine e(ck_scene());
   EXPECT_TRUE(in_order(e));
-  e.reorder_every = 0;
+  e.tuning.reorder_every = 0;
   e.run_events(3000);
   EXPECT_FALSE(in_order(e));    // the particles have moved (else the check below is empty)
-  e.reorder_every = 500;
+  e.tuning.reorder_every = 500;
   e.run_events(500);    // renumbered after the last of them
   EXPECT_TRUE(in_order(e));
 }
@@ -170,22 +170,22 @@ TEST(Checkpoint, FrequentReloadsKeepTheTrajectory)
   s.zmax = 5;
   constexpr uint64_t kEvents = 20000, kEvery = 50;
   Engine full(s);
-  full.reorder_every = 0;
+  full.tuning.reorder_every = 0;
   std::vector<test::CollisionRec> a, b;
-  full.on_collision = test::log_collision;
-  full.on_collision_ctx = &a;
+  full.hooks.on_collision = test::log_collision;
+  full.hooks.on_collision_ctx = &a;
   full.run_events(kEvents);
   const std::string path = "edmd_ck_reload_" + std::to_string(::getpid()) + ".bin";
   Engine cur(s);
-  cur.reorder_every = 0;
+  cur.tuning.reorder_every = 0;
   int loads = 0;
   while (cur.events() < kEvents) {
-    cur.on_collision = test::log_collision;
-    cur.on_collision_ctx = &b;
+    cur.hooks.on_collision = test::log_collision;
+    cur.hooks.on_collision_ctx = &b;
     cur.run_events(std::min<uint64_t>(kEvery, kEvents - cur.events()));
     cur.save(path);
     cur = Engine::load(path);
-    cur.reorder_every = 0;
+    cur.tuning.reorder_every = 0;
     ++loads;
   }
   std::remove(path.c_str());

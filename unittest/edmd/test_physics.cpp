@@ -180,14 +180,14 @@ TEST(Physics, TCClocksPerKindAndShared)
     s.tc = 1e-3;
     s.tc_clocks = shared ? "shared" : "per-kind";
     Engine e(s);
-    e.reorder_every = 0;    // the hook's clocks are indexed by particle number
+    e.tuning.reorder_every = 0;    // the hook's clocks are indexed by particle number
     TcCount c;
     c.e = &e;
     c.tc = s.tc;
     c.shared = shared;
     for (auto *v : {&c.pair, &c.wall, &c.base, &c.any}) v->assign(s.particles, -kInf);
-    e.on_collision = &TcCount::hook;
-    e.on_collision_ctx = &c;
+    e.hooks.on_collision = &TcCount::hook;
+    e.hooks.on_collision_ctx = &c;
     e.run_until(kInf);
     const Results r = e.results();
     EXPECT_EQ(r.n_pp, c.n_pp) << s.tc_clocks;

@@ -36,17 +36,17 @@ Scene scene50()
 std::vector<Rec> expect_matches_reference(Engine &fast, const Scene &s,
                                           const std::vector<Particle> &init, size_t target)
 {
-  fast.reorder_every = 0;    // keep the particle numbering fixed for the comparison
+  fast.tuning.reorder_every = 0;    // keep the particle numbering fixed for the comparison
   std::vector<Rec> flog;
-  fast.on_collision = log_collision;
-  fast.on_collision_ctx = &flog;
+  fast.hooks.on_collision = log_collision;
+  fast.hooks.on_collision_ctx = &flog;
   while (flog.size() < target) fast.run_events(100);
-  fast.on_collision = nullptr;
+  fast.hooks.on_collision = nullptr;
 
   Engine ref(s, init);    // used only for its predictors and collision rules
   std::vector<Rec> rlog;
-  ref.on_collision = log_collision;
-  ref.on_collision_ctx = &rlog;
+  ref.hooks.on_collision = log_collision;
+  ref.hooks.on_collision_ctx = &rlog;
   const int n = int(init.size());
   double now = 0.0;
   while (rlog.size() < flog.size()) {
@@ -114,7 +114,7 @@ TEST(Scheduler, DeferredCalendarInsertionsMatchReference)
 {
   const Scene s = scene50();
   Engine fast(s);
-  fast.prefetch_depth = 2;
+  fast.tuning.prefetch_depth = 2;
   const std::vector<Particle> init(fast.particles().begin(), fast.particles().end());
   expect_matches_reference(fast, s, init, 10000);
 }
@@ -129,7 +129,7 @@ TEST(Scheduler, ScalarAndVectorScreensMatchReference)
   for (const bool simd : {false, true}) {
     SCOPED_TRACE(simd ? "vector screen" : "scalar screen");
     Engine fast(s);
-    fast.simd_scan = simd;
+    fast.tuning.simd_scan = simd;
     const std::vector<Particle> init(fast.particles().begin(), fast.particles().end());
     expect_matches_reference(fast, s, init, 3000);
   }
@@ -146,8 +146,8 @@ TEST(Scheduler, ExtremeCalendarBucketsMatchReference)
     for (const int depth : {0, 2}) {
       SCOPED_TRACE(testing::Message() << "events per bucket " << per_bucket << ", depth " << depth);
       Engine fast(s);
-      fast.prefetch_depth = depth;
-      fast.bucket_events = per_bucket;
+      fast.tuning.prefetch_depth = depth;
+      fast.tuning.bucket_events = per_bucket;
       fast.rebuild_calendar();
       const std::vector<Particle> init(fast.particles().begin(), fast.particles().end());
       expect_matches_reference(fast, s, init, 3000);
@@ -173,9 +173,9 @@ TEST(Scheduler, TwoLevelCalendarMatchesReference)
     for (const int depth : {0, 2}) {
       SCOPED_TRACE(testing::Message() << "events per bucket " << per_bucket << ", depth " << depth);
       Engine fast(s);
-      fast.prefetch_depth = depth;
-      fast.bucket_events = per_bucket;
-      fast.calendar_coarse = 8;
+      fast.tuning.prefetch_depth = depth;
+      fast.tuning.bucket_events = per_bucket;
+      fast.tuning.calendar_coarse = 8;
       fast.rebuild_calendar();
       const std::vector<Particle> init(fast.particles().begin(), fast.particles().end());
       expect_matches_reference(fast, s, init, 3000);
@@ -212,7 +212,7 @@ TEST(Scheduler, CrowdedWideCellsMatchReference)
   fast.save(path);
   Engine back = Engine::load(path);
   std::remove(path.c_str());
-  back.reorder_every = 0;    // as `fast` (renumbering is not part of the checkpoint)
+  back.tuning.reorder_every = 0;    // as `fast` (renumbering is not part of the checkpoint)
   fast.run_events(5000);
   back.run_events(5000);
   for (int i = 0; i < int(init.size()); ++i) {

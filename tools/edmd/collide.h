@@ -1,0 +1,130 @@
+// GRANVIB EDMD: collisions: the restitution rules with the TC model, the collapse detector, and
+// the collisions themselves (the particles advanced to the contact, their velocities changed,
+// the kinetic energy change returned for the ledger).
+#ifndef GRANVIB_EDMD_COLLIDE_H
+#define GRANVIB_EDMD_COLLIDE_H
+
+#include "granvib_physics.h"
+#include "records.h"
+#include "scene.h"
+
+#include <cmath>
+
+namespace granvib::edmd {
+
+// Minimum rebound speed after a wall/base collision (round-off guard): a normal speed below
+// round-off cannot advance time; the (tiny, exactly booked) energy change is in the ledger.
+constexpr double kMinRebound = 1e-11;
+
+class CollisionRules {
+public:
+  double c = 1.0, cw = 1.0, cb = 1.0;    // restitution: pairs, wall, base
+  double tc = 0.0;                       // TC model time (0 = off)
+  bool tc_shared = false;                // [hard] tc_clocks = "shared"
+
+  void setup(const Scene &s);
+
+  // TC model (Luding & McNamara 1998): a collision is elastic if a partner collided less than
+  // tc ago. Per-kind clocks (default): a pair collision looks at the partners' last pair
+  // collisions, a wall (base) collision at the particle's last wall (base) collision, so that a
+  // particle sliding along the wall (a wall hit every ~tc) still collides inelastically with
+  // others. Shared clock ("shared"): any collision of either partner counts, as in the original
+  // model; it turns the pair collisions of every wall-sliding particle elastic.
+  double Particle::*clock(EventType kind) const
+  {
+    if (tc_shared || kind == kPair) return &Particle::t_last;
+    return kind == kWall ? &Particle::t_wall : &Particle::t_base;
+  }
+  // the restitution coefficient `cr` of a collision of a (and b, if not null) of this kind at t
+  double restitution(const Particle &a, const Particle *b, double cr, double t,
+                     EventType kind) const
+  {
+    if (tc > 0.0) {
+      const auto clk = clock(kind);
+      if (t - a.*clk < tc) return 1.0;
+      if (b && t - b->*clk < tc) return 1.0;
+    }
+    return cr;
+  }
+  // after a collision of particle a (index i) at t: its TC clock and counter; the collapse
+  // detector (also with the TC model on: e.g. c_b = 0 leaves a particle bouncing on the base
+  // with the round-off rebound speed, which TC cannot lift) throws CollapseError when a particle
+  // has more than kBurstMax collisions within kBurstWindow
+  void note(Particle &a, int i, double t, EventType kind) const
+  {
+    a.*clock(kind) = t;
+    ++a.count;
+    if (t - a.burst_t > kBurstWindow) {
+      a.burst_t = t;
+      a.burst_n = 1;
+    } else if (++a.burst_n > kBurstMax) {
+      collapse(a, i, t);
+    }
+  }
+  static constexpr double kBurstWindow = 1e-5;
+  static constexpr uint32_t kBurstMax = 100000;
+
+private:
+  [[noreturn]] void collapse(const Particle &a, int i, double t) const;
+};
+
+// A pair collision at t with restitution c: both advanced to t; returns false (velocities
+// unchanged) when the pair is not approaching.
+inline bool pair_collision(Particle &a, Particle &b, double t, double g, double c, EnergySplit *de)
+{
+  advance(a, t, g);
+  advance(b, t, g);
+  double n[3] = {b.x - a.x, b.y - a.y, b.z - a.z};
+  const double inv = 1.0 / std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+  n[0] *= inv;
+  n[1] *= inv;
+  n[2] *= inv;
+  double vi[3] = {a.vx, a.vy, a.vz}, vj[3] = {b.vx, b.vy, b.vz};
+  const bool ok = collide_pp(1.0, c, n, vi, vj, de);
+  if (ok) {
+    a.vx = vi[0], a.vy = vi[1], a.vz = vi[2];
+    b.vx = vj[0], b.vy = vj[1], b.vz = vj[2];
+  }
+  return ok;
+}
+
+// A wall collision at t with restitution c; returns the kinetic energy change (x, y)
+inline double wall_collision(Particle &a, double t, double g, double c)
+{
+  advance(a, t, g);
+  const double r = std::sqrt(a.x * a.x + a.y * a.y);
+  const double rhat[3] = {a.x / r, a.y / r, 0.0};
+  double v[3] = {a.vx, a.vy, a.vz};
+  double de = collide_wall(1.0, c, rhat, v);
+  const double vn = v[0] * rhat[0] + v[1] * rhat[1];
+  if (vn > -kMinRebound) {
+    v[0] -= (vn + kMinRebound) * rhat[0];
+    v[1] -= (vn + kMinRebound) * rhat[1];
+    de = 0.5 * ((v[0] * v[0] + v[1] * v[1]) - (a.vx * a.vx + a.vy * a.vy));
+  }
+  a.vx = v[0];
+  a.vy = v[1];
+  return de;
+}
+
+// A base collision at t with restitution c against the base moving at vb; returns the kinetic
+// energy change (z), *impulse the change of v_z at the contact
+inline double base_collision(Particle &a, double t, double g, double c, double vb,
+                             double *impulse)
+{
+  advance(a, t, g);
+  double v[3] = {a.vx, a.vy, a.vz};
+  const double vz0 = a.vz;
+  double de = collide_base(1.0, c, vb, v);
+  if (v[2] - vb < kMinRebound) {
+    v[2] = vb + kMinRebound;
+    de = 0.5 * (v[2] * v[2] - vz0 * vz0);
+  }
+  a.vz = v[2];
+  *impulse = a.vz - vz0;
+  return de;
+}
+
+}    // namespace granvib::edmd
+
+#endif

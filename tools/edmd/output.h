@@ -1,0 +1,21 @@
+// GRANVIB EDMD: output: summary.json (the resolved scene, the window, the ledger and its
+// derived values, the run's speed) and the (r, z) and z profile CSVs.
+#ifndef GRANVIB_EDMD_OUTPUT_H
+#define GRANVIB_EDMD_OUTPUT_H
+
+#include <cstdint>
+#include <string>
+
+namespace granvib::edmd {
+
+class Engine;
+
+// wall_seconds, events, collisions: the whole run's (all segments of a resumed run)
+std::string summary_json(const Engine &e, double wall_seconds, uint64_t events,
+                         uint64_t collisions);
+std::string profiles_rz_csv(const Engine &e);
+std::string profiles_z_csv(const Engine &e);
+
+}    // namespace granvib::edmd
+
+#endif

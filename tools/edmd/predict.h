@@ -1,0 +1,190 @@
+// GRANVIB EDMD: predictors. Every prediction is a function of stored states only, from canonical
+// reference times (a pair from max(t_i, t_j), a single particle from t_i), never from "now", so
+// any correct scheduler produces bit-identical event times (the reference scheduler in the tests
+// relies on it). Cell crossings are bookkeeping, not physics: they are predicted from now.
+#ifndef GRANVIB_EDMD_PREDICT_H
+#define GRANVIB_EDMD_PREDICT_H
+
+#include "cell_grid.h"
+#include "granvib_physics.h"
+#include "records.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace granvib::edmd {
+
+// earliest collision time of the pair (kInf if none)
+inline double predict_pair(const Particle &a, const Particle &b, double g)
+{
+  // advance the earlier of the two to the later reference time (the other moves by exactly 0,
+  // which leaves its coordinates bit-identical): symmetric in (a, b), independent of "now"
+  const double tr = a.t >= b.t ? a.t : b.t;
+  const double da = tr - a.t, db = tr - b.t;
+  const double hg = 0.5 * g;
+  const double dx = (b.x + b.vx * db) - (a.x + a.vx * da);
+  const double dy = (b.y + b.vy * db) - (a.y + a.vy * da);
+  const double dz = (b.z + b.vz * db - hg * db * db) - (a.z + a.vz * da - hg * da * da);
+  const double dvx = b.vx - a.vx;
+  const double dvy = b.vy - a.vy;
+  const double dvz = (b.vz - g * db) - (a.vz - g * da);
+  const double bb = dx * dvx + dy * dvy + dz * dvz;
+  if (bb >= 0.0) return kInf;
+  const double cc = dx * dx + dy * dy + dz * dz - 1.0;
+  if (cc <= 0.0) return tr;    // touching/overlapping by round-off and approaching
+  const double v2 = dvx * dvx + dvy * dvy + dvz * dvz;
+  const double disc = bb * bb - v2 * cc;
+  if (disc <= 0.0) return kInf;
+  return tr + cc / (-bb + std::sqrt(disc));
+}
+
+// earliest wall contact (centre at r = rw; kInf if none), from t_a
+inline double predict_wall(const Particle &a, double rw)
+{
+  const double u2 = a.vx * a.vx + a.vy * a.vy;
+  if (u2 == 0.0) return kInf;
+  const double pu = a.x * a.vx + a.y * a.vy;
+  double cc = a.x * a.x + a.y * a.y - rw * rw;
+  if (cc >= 0.0 && pu > 0.0) return a.t;
+  // on the wall by round-off and moving inward: the chord starts at the current point
+  if (cc > 0.0) cc = 0.0;
+  const double disc = pu * pu - u2 * cc;
+  const double dt = (pu > 0.0) ? -cc / (pu + std::sqrt(disc)) : (-pu + std::sqrt(disc)) / u2;
+  return a.t + dt;
+}
+
+// first time tau >= 0 at which h(tau) = h0 + u tau - g tau^2/2 reaches 0 while decreasing
+inline double first_descent(double h0, double u, double g)
+{
+  if (h0 <= 0.0 && u < 0.0) return 0.0;
+  const double disc = u * u + 2.0 * g * h0;
+  if (h0 < 0.0) return disc < 0.0 ? u / g : (u + std::sqrt(disc)) / g;
+  return u < 0.0 ? 2.0 * h0 / (std::sqrt(disc) - u) : (u + std::sqrt(disc)) / g;
+}
+
+// earliest base contact from t_a; *vb receives the base velocity at contact
+double predict_base(const Particle &a, const BaseMotion &base, double g, double *vb);
+
+// the wall prediction and the base's lower bound ts of an invalid cache entry (tb unknown)
+inline void fill_singles(SingleCache &sc, const Particle &a, double rw, double amplitude, double g)
+{
+  sc.tw = predict_wall(a, rw);
+  const double h0 = a.z - 0.5 - amplitude;
+  sc.ts = h0 > 0.0 ? a.t + first_descent(h0, a.vz, g) : a.t;
+  sc.tb = kInf;    // not known yet (Engine::finish_memo)
+}
+
+// the next crossing of a face of the particle's cell after `now` (face 0..5 = -x, +x, -y, +y,
+// -z, +z; kInf and -1 if none: the outer columns and rows are not left, the bottom layer not
+// downwards)
+inline double predict_cell(const Particle &q, double now, const CellGrid &grid, double g,
+                           int *face)
+{
+  struct {
+    double x, y, z, vx, vy, vz;
+    int ix, iy, iz;
+  } a;
+  {
+    const double d = now - q.t;
+    a.x = q.x + q.vx * d;
+    a.y = q.y + q.vy * d;
+    a.z = q.z + q.vz * d - 0.5 * g * d * d;
+    a.vx = q.vx;
+    a.vy = q.vy;
+    a.vz = q.vz - g * d;
+    a.ix = q.ix;
+    a.iy = q.iy;
+    a.iz = q.iz;
+  }
+  double best = kInf;
+  int f = -1;
+  if (a.vx > 0.0 && a.ix < grid.nx - 1) {
+    const double t = std::max(0.0, (grid.x0 + (a.ix + 1) * grid.cx - a.x) / a.vx);
+    if (t < best) best = t, f = 1;
+  } else if (a.vx < 0.0 && a.ix > 0) {
+    const double t = std::max(0.0, (grid.x0 + a.ix * grid.cx - a.x) / a.vx);
+    if (t < best) best = t, f = 0;
+  }
+  if (a.vy > 0.0 && a.iy < grid.ny - 1) {
+    const double t = std::max(0.0, (grid.y0 + (a.iy + 1) * grid.cy - a.y) / a.vy);
+    if (t < best) best = t, f = 3;
+  } else if (a.vy < 0.0 && a.iy > 0) {
+    const double t = std::max(0.0, (grid.y0 + a.iy * grid.cy - a.y) / a.vy);
+    if (t < best) best = t, f = 2;
+  }
+  {
+    const double zl = grid.z0 + a.iz * grid.cz, zh = zl + grid.cz;
+    double t = kInf;
+    int fz = -1;
+    bool up = false;
+    if (a.vz > 0.0) {
+      const double dh = zh - a.z;
+      if (dh <= 0.0) {
+        t = 0.0;
+        up = true;
+      } else {
+        const double disc = a.vz * a.vz - 2.0 * g * dh;
+        if (disc >= 0.0) {
+          t = 2.0 * dh / (a.vz + std::sqrt(disc));
+          up = true;
+        }
+      }
+    }
+    if (!up && a.iz > 0) {
+      const double dl = std::max(0.0, a.z - zl);
+      const double s = std::sqrt(a.vz * a.vz + 2.0 * g * dl);
+      if (a.vz > 0.0)
+        t = (a.vz + s) / g;
+      else
+        t = (dl == 0.0) ? 0.0 : 2.0 * dl / (s - a.vz);
+      fz = 4;
+    }
+    if (up) fz = 5;
+    if (fz >= 0 && t < best) best = t, f = fz;
+  }
+  *face = f;
+  return f < 0 ? kInf : now + best;
+}
+
+// the entries whose partner has collided since are removed (the partner holds the pair)
+inline void memo_drop_stale(PairMemo &m, const Particle *p)
+{
+  if (m.k2 >= 0 && p[m.k2].count != m.c2) m.t2 = kInf, m.k2 = -1;
+  if (m.k1 >= 0 && p[m.k1].count != m.c1) {
+    m.t1 = m.t2, m.k1 = m.k2, m.c1 = m.c2;
+    m.t2 = kInf, m.k2 = -1;
+  }
+}
+
+// Neighbour scan: the members of the cells are listed (CellGrid::gather into idx(); scan order:
+// z, y, x, then the cell's list), then screened without branches (approaching, real root, cheap
+// lower bound tau >= (r^2-1)/(-2 b) against the bound); only the survivors get the square root.
+// The result is exactly that of evaluating predict_pair for every candidate in scan order and
+// keeping the first strict minimum: the pair is advanced to max(t_i, t_j), where one of the two
+// moves by exactly 0, which leaves it bit-identical. The particle itself is a candidate too: its
+// relative velocity is 0, so b = 0, never approaching (leaving it out in the gather cost more).
+class PairScan {
+public:
+  // room for a scan of up to n candidates (each particle listed at most once)
+  void resize(size_t n);
+  int32_t *idx() { return idx_.data(); }
+  // Screen the n listed candidates of particle i against `bound` (a candidate dropped by the
+  // screen collides after it, so the horizon becomes min(h, bound)), then merge the survivors
+  // into the memo: the first strict minimum in scan order becomes t1 (exactly predict_pair's
+  // value), an entry pushed out of the two slots lowers the horizon. simd: screen four at a time
+  // (AVX2, where the CPU has it and the build has no FMA contraction; the same values bit for
+  // bit).
+  void scan(const Particle *p, int i, int n, double bound, double now, double g, bool simd,
+            PairMemo *m);
+
+private:
+  template <bool kFresh>
+  void scan_t(const Particle *p, int i, int n, double bound, double g, bool simd, PairMemo *m);
+  std::vector<int32_t> idx_, sel_;    // candidates, survivors
+  std::vector<double> s_[4];          // survivors: t_ref, b, r^2 - 1, discriminant
+};
+
+}    // namespace granvib::edmd
+
+#endif

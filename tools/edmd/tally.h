@@ -1,0 +1,151 @@
+// GRANVIB EDMD: what the averaging window collects: the energy ledger (compensated sums of every
+// collision's energy change, with event counts), the blocks for statistical errors, the (r, z)
+// profile bins and the samples of the particles' velocities; and the results derived from them.
+#ifndef GRANVIB_EDMD_TALLY_H
+#define GRANVIB_EDMD_TALLY_H
+
+#include "granvib_physics.h"
+#include "records.h"
+#include "scene.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace granvib::edmd {
+
+struct Ledger {
+  KSum pp_par, pp_perp, pw, pb, base_impulse;
+  uint64_t n_pp = 0, n_wall = 0, n_base = 0, n_cell = 0, n_stale = 0;
+  uint64_t n_tc_pp = 0, n_tc_wall = 0, n_tc_base = 0;    // collisions the TC model made elastic
+};
+
+struct Energies {
+  double K_par = 0, K_perp = 0, Phi = 0;
+};
+
+struct Results {
+  double time = 0;    // averaging window length
+  uint64_t n_pp = 0, n_wall = 0, n_base = 0, n_cell = 0, n_stale = 0;
+  uint64_t n_tc_pp = 0, n_tc_wall = 0, n_tc_base = 0;
+  double P_b = 0, D_pp = 0, D_pp_par = 0, D_pp_perp = 0, D_pw = 0;
+  double delta_Phi = 0, delta_K_par = 0, delta_K_perp = 0;
+  double beta = 0, beta_err = 0, beta_wall = 0, beta_wall_err = 0;
+  double par_residual = 0, perp_residual = 0;    // relative
+  double par_residual_abs = 0, perp_residual_abs = 0;
+  double base_force_mean = 0;
+  double T[3] = {0, 0, 0};
+  uint64_t samples = 0;
+};
+
+class Tally {
+public:
+  // a bin's sums, one record per bin and kind of update (a sample writes four sums of a bin, a
+  // pair collision two: one line each, where the bins outgrow L2 at large R)
+  struct BinSample {
+    double n, v2[3];    // particle count and sum of v_a^2 over the samples
+  };
+  struct BinPP {
+    double par, perp;    // D_pp_par, D_pp_perp sums
+  };
+
+  void setup(const Scene &s, const Window &w);
+
+  // bookings inside the window (the caller decides); `elastic`: the TC model made it elastic
+  void pair(double t, const Particle &a, const Particle &b, bool ok, bool elastic,
+            const EnergySplit &de)
+  {
+    ++led.n_pp;
+    if (elastic) ++led.n_tc_pp;
+    if (!ok) return;
+    led.pp_par.add(de.par);
+    led.pp_perp.add(de.perp);
+    const int k = block_of(t);
+    blk_par_[size_t(k)] += de.par;
+    blk_perp_[size_t(k)] += de.perp;
+    if (attribute_particles_) {    // as LAMMPS' per-atom power: half at each centre
+      const EnergySplit half{0.5 * de.par, 0.5 * de.perp};
+      bin_pp(a.x, a.y, a.z, half);
+      bin_pp(b.x, b.y, b.z, half);
+    } else {
+      bin_pp(0.5 * (a.x + b.x), 0.5 * (a.y + b.y), 0.5 * (a.z + b.z), de);
+    }
+  }
+  void wall(double t, bool elastic, double de)
+  {
+    ++led.n_wall;
+    if (elastic) ++led.n_tc_wall;
+    led.pw.add(de);
+    blk_pw_[size_t(block_of(t))] += de;
+  }
+  void base(double t, bool elastic, double de, double impulse)
+  {
+    ++led.n_base;
+    if (elastic) ++led.n_tc_base;
+    led.pb.add(de);
+    led.base_impulse.add(impulse);
+    blk_pb_[size_t(block_of(t))] += de;
+  }
+  // one sample of the n particles' states at t
+  void sample(const Particle *p, int n, double t, double g);
+
+  // Pair collisions' bin updates wait in a batch and are applied a batch at a time, in order
+  // (the same sums to the bit): a batch's updates are independent, so their cache misses
+  // overlap, where one at each collision stalls it. The engine flushes on every way out of its
+  // run loops and before its poll hook, so that readers see complete sums.
+  void flush_bins();
+  void check_bins_flushed() const;    // throws std::logic_error when updates are pending
+
+  // the results with the window's length T and the energies at its start and at its end (or
+  // now) e1, for n particles
+  Results results(double T, bool started, const Energies &e1, size_t n) const;
+
+  int nr() const { return nr_; }
+  int nzb() const { return nzb_; }
+  // bin (ir, iz): z-major, so that a sample's sweep over the particles (in cell order, z
+  // slowest) stays in a few z rows of the arrays
+  size_t bin_index(int ir, int iz) const { return size_t(iz) * size_t(nr_) + size_t(ir); }
+  const BinSample &bin_sample(size_t b) const { return bin_s_[b]; }
+  const BinPP &bin_pp_sums(size_t b) const { return bin_d_[b]; }
+  uint64_t samples() const { return nsamples_; }
+
+  Ledger led;
+  Energies e_start, e_end;
+
+private:
+  friend class Checkpoint;
+  int block_of(double t) const
+  {
+    const int nb = int(blk_par_.size());
+    const int b = int((t - t0_) / len_ * nb);
+    return std::clamp(b, 0, nb - 1);
+  }
+  void bin_pp(double x, double y, double z, const EnergySplit &de)
+  {
+    const int iz = int(std::floor(z / dz_));
+    if (iz < 0 || iz >= nzb_) return;
+    const int ir = std::min(nr_ - 1, int(std::sqrt(x * x + y * y) / dr_));
+    bin_pend_[bin_pend_n_++] = BinUpdate{bin_index(ir, iz), de.par, de.perp};
+    if (bin_pend_n_ == kBinPend) flush_bins();
+  }
+
+  double t0_ = 0.0, len_ = 1.0, dr_ = 0.5, dz_ = 0.25;
+  bool attribute_particles_ = false;    // [bins] attribution = "particles"
+  std::vector<double> blk_par_, blk_perp_, blk_pw_, blk_pb_;
+  int nr_ = 0, nzb_ = 0;
+  std::vector<BinSample> bin_s_;
+  std::vector<BinPP> bin_d_;
+  static constexpr int kBinPend = 32;
+  struct BinUpdate {
+    size_t b;
+    double par, perp;
+  };
+  BinUpdate bin_pend_[kBinPend];
+  int bin_pend_n_ = 0;
+  double tsum_[3] = {0, 0, 0};
+  uint64_t nsamples_ = 0;
+};
+
+}    // namespace granvib::edmd
+
+#endif
