@@ -2,7 +2,7 @@
 find_path(GRANVIB_TOML11_INCLUDE toml.hpp REQUIRED)
 
 add_library(granvib_edmd_core STATIC engine.cpp calendar.cpp cell_grid.cpp checkpoint.cpp collide.cpp
-                                     output.cpp predict.cpp records.cpp scene.cpp tally.cpp)
+                                     output.cpp predict.cpp records.cpp scene.cpp slide.cpp tally.cpp)
 target_include_directories(granvib_edmd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                                     ${GRANVIB_TOML11_INCLUDE})
 target_link_libraries(granvib_edmd_core PUBLIC granvib_physics PRIVATE granvib_options)

@@ -7,6 +7,7 @@
 #include "granvib_physics.h"
 #include "records.h"
 #include "scene.h"
+#include "slide.h"
 
 #include <cmath>
 
@@ -68,12 +69,14 @@ private:
   [[noreturn]] void collapse(const Particle &a, int i, double t) const;
 };
 
-// A pair collision at t with restitution c: both advanced to t; returns false (velocities
-// unchanged) when the pair is not approaching.
-inline bool pair_collision(Particle &a, Particle &b, double t, double g, double c, EnergySplit *de)
+// A pair collision at t with restitution c: both advanced to t (either may be sliding; the
+// caller ends their sliding); returns false (velocities unchanged) when the pair is not
+// approaching.
+inline bool pair_collision(Particle &a, Particle &b, double t, double g, double rw, double c,
+                           EnergySplit *de)
 {
-  advance(a, t, g);
-  advance(b, t, g);
+  advance_any(a, t, g, rw);
+  advance_any(b, t, g, rw);
   double n[3] = {b.x - a.x, b.y - a.y, b.z - a.z};
   const double inv = 1.0 / std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
   n[0] *= inv;
@@ -88,8 +91,13 @@ inline bool pair_collision(Particle &a, Particle &b, double t, double g, double 
   return ok;
 }
 
-// A wall collision at t with restitution c; returns the kinetic energy change (x, y)
-inline double wall_collision(Particle &a, double t, double g, double c)
+// A wall collision of a free particle at t with restitution c; returns the kinetic energy change
+// (x, y). *slide: the hit after which the particle slides (the rest of the chord sequence within
+// round-off of the circle: the rebound's angle to the wall below kSlideAlpha); it is then put on
+// the circle of radius rw with its tangential velocity, and the returned energy change includes
+// the normal kinetic energy the rest of the sequence dissipates. slide_alpha = 0: never.
+inline double wall_collision(Particle &a, double t, double g, double rw, double c,
+                             double slide_alpha, bool *slide)
 {
   advance(a, t, g);
   const double r = std::sqrt(a.x * a.x + a.y * a.y);
@@ -97,7 +105,15 @@ inline double wall_collision(Particle &a, double t, double g, double c)
   double v[3] = {a.vx, a.vy, a.vz};
   double de = collide_wall(1.0, c, rhat, v);
   const double vn = v[0] * rhat[0] + v[1] * rhat[1];
-  if (vn > -kMinRebound) {
+  const double tx = v[0] - vn * rhat[0], ty = v[1] - vn * rhat[1];
+  *slide = slide_alpha > 0.0 && -vn <= slide_alpha * std::sqrt(tx * tx + ty * ty) && (tx != 0.0 || ty != 0.0);
+  if (*slide) {
+    v[0] = tx;
+    v[1] = ty;
+    a.x = rw * rhat[0];
+    a.y = rw * rhat[1];
+    de = 0.5 * ((v[0] * v[0] + v[1] * v[1]) - (a.vx * a.vx + a.vy * a.vy));
+  } else if (vn > -kMinRebound) {
     v[0] -= (vn + kMinRebound) * rhat[0];
     v[1] -= (vn + kMinRebound) * rhat[1];
     de = 0.5 * ((v[0] * v[0] + v[1] * v[1]) - (a.vx * a.vx + a.vy * a.vy));
@@ -108,11 +124,12 @@ inline double wall_collision(Particle &a, double t, double g, double c)
 }
 
 // A base collision at t with restitution c against the base moving at vb; returns the kinetic
-// energy change (z), *impulse the change of v_z at the contact
-inline double base_collision(Particle &a, double t, double g, double c, double vb,
+// energy change (z), *impulse the change of v_z at the contact (a sliding particle keeps
+// sliding)
+inline double base_collision(Particle &a, double t, double g, double rw, double c, double vb,
                              double *impulse)
 {
-  advance(a, t, g);
+  advance_any(a, t, g, rw);
   double v[3] = {a.vx, a.vy, a.vz};
   const double vz0 = a.vz;
   double de = collide_base(1.0, c, vb, v);

@@ -37,6 +37,7 @@ Engine::Engine(const Scene &scene, std::vector<Particle> init) : scene_(scene)
   init_common();
   p_.assign(init.begin(), init.end());
   scene_.particles = static_cast<long long>(p_.size());
+  count_sliding();
   build_cells();
   predict_all();
 }
@@ -206,8 +207,14 @@ void Engine::random_start()
 Particle Engine::state_at(int i, double t) const
 {
   Particle a = p_[size_t(i)];
-  set_motion(a, motion_at(a, t, g_), t);
+  set_motion(a, motion_of(a, t, g_), t);
   return a;
+}
+
+void Engine::count_sliding()
+{
+  n_sliding_ = 0;
+  for (const auto &a : p_) n_sliding_ += sliding(a);
 }
 
 Energies Engine::energies_at(double t) const
@@ -430,7 +437,11 @@ void Engine::apply_pair(int i, int j, double t)
   Particle &a = p_[size_t(i)], &b = p_[size_t(j)];
   const double c = rules_.restitution(a, &b, rules_.c, t, kPair);
   EnergySplit de;
-  const bool ok = pair_collision(a, b, t, g_, c, &de);
+  const bool ok = pair_collision(a, b, t, g_, rw_, c, &de);
+  // a pair collision ends sliding: the particle is free at the contact on the wall (an outward
+  // radial velocity hits the wall at once, an inward one flies off)
+  for (Particle *q : {&a, &b})
+    if (sliding(*q)) q->count &= ~kSlideBit, --n_sliding_;
   note_collision(i, t, kPair);
   note_collision(j, t, kPair);
   if (in_window()) tally_.pair(t, a, b, ok, c != rules_.c, de);
@@ -441,9 +452,11 @@ void Engine::apply_wall(int i, double t)
 {
   Particle &a = p_[size_t(i)];
   const double cr = rules_.restitution(a, nullptr, rules_.cw, t, kWall);
-  const double de = wall_collision(a, t, g_, cr);
+  bool slide = false;
+  const double de = wall_collision(a, t, g_, rw_, cr, slide_alpha, &slide);
   note_collision(i, t, kWall);
-  if (in_window()) tally_.wall(t, cr != rules_.cw, de);
+  if (slide) a.count |= kSlideBit, ++n_sliding_;
+  if (in_window()) tally_.wall(t, cr != rules_.cw, de, slide);
   if (hooks.on_collision) hooks.on_collision(hooks.on_collision_ctx, kWall, i, -1, t);
 }
 
@@ -452,7 +465,7 @@ void Engine::apply_base(int i, double t, double vb)
   Particle &a = p_[size_t(i)];
   const double cr = rules_.restitution(a, nullptr, rules_.cb, t, kBase);
   double impulse;
-  const double de = base_collision(a, t, g_, cr, vb, &impulse);
+  const double de = base_collision(a, t, g_, rw_, cr, vb, &impulse);
   note_collision(i, t, kBase);
   if (in_window()) tally_.base(t, cr != rules_.cb, de, impulse);
   if (hooks.on_collision) hooks.on_collision(hooks.on_collision_ctx, kBase, i, -1, t);
@@ -495,7 +508,7 @@ void Engine::handle_global(double t)
     return;
   }
   if (next_sample_ < t_end()) {
-    tally_.sample(p_.data(), int(p_.size()), t, g_);
+    tally_.sample(p_.data(), int(p_.size()), t, g_, n_sliding_ > 0);
     next_sample_ = win_.start + double(tally_.samples()) * scene_.sample_interval;
     return;
   }

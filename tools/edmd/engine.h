@@ -63,9 +63,12 @@ public:
 
   // --- building blocks shared with the reference scheduler in the tests ---
   // earliest collision time of pair (i, j) (kInf if none), canonical reference time
-  double predict_pair(int i, int j) const { return edmd::predict_pair(p_[i], p_[j], g_); }
-  // earliest wall contact of i (kInf if none), from t_i
-  double predict_wall(int i) const { return edmd::predict_wall(p_[i], rw_); }
+  double predict_pair(int i, int j) const { return predict_pair_any(p_[i], p_[j], g_); }
+  // earliest wall contact of i (kInf if none, or sliding), from t_i
+  double predict_wall(int i) const
+  {
+    return sliding(p_[i]) ? kInf : edmd::predict_wall(p_[i], rw_);
+  }
   // earliest base contact of i from t_i; *vb receives the base velocity at contact
   double predict_base(int i, double *vb) const { return edmd::predict_base(p_[i], base_, g_, vb); }
   // apply a collision at time t (advances the particles, updates ledger and counters)
@@ -113,6 +116,14 @@ public:
   };
   Tuning tuning;
   void rebuild_calendar();
+
+  // Sliding on the wall (slide.h): a wall hit whose rebound makes an angle below this with the
+  // wall starts the particle sliding (kSlideAlpha: the rest of the chord sequence is within
+  // round-off of the circle; larger values shortcut the sequence earlier, at a position error
+  // of about R alpha^2 / 2; 0: never, the sequence is followed hit by hit). Not stored in
+  // checkpoints: the tests set it.
+  double slide_alpha = kSlideAlpha;
+  int sliding_now() const { return n_sliding_; }    // particles sliding at now
 
   // how the scheduler re-predicted after stale events and cell crossings (all events since
   // construction; diagnostics and tests, not part of the state)
@@ -174,8 +185,9 @@ private:
   bool finish_memo(int i, const PairMemo &m);
   void scan(int i, int n, double bound, PairMemo *m)
   {
-    scan_.scan(p_.data(), i, n, bound, now_, g_, tuning.simd_scan, m);
+    scan_.scan(p_.data(), i, n, bound, now_, g_, tuning.simd_scan, n_sliding_ > 0, m);
   }
+  void count_sliding();
   void queue(int i) { cal_.update(i, tuning.prefetch_depth >= 2); }
   // events
   void apply_cell(int i, int face);
@@ -209,6 +221,7 @@ private:
   bool started_ = false, ended_ = false;
   double next_sample_ = 0.0;
   uint64_t events_ = 0, collisions_ = 0;
+  int n_sliding_ = 0;    // particles sliding (their flag in the counter: kSlideBit)
   // collapse detector (simulated time stopped advancing)
   uint64_t stuck_events_ = 0;
   double stuck_t_ = -1.0;

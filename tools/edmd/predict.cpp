@@ -238,14 +238,50 @@ screen_avx2(const Particle *__restrict pp, const Particle &a, const int32_t *__r
 }    // namespace
 
 void PairScan::scan(const Particle *p, int i, int n, double bound, double now, double g, bool simd,
-                    PairMemo *m)
+                    bool slides, PairMemo *m)
 {
+  if (slides) {
+    scan_slides(p, i, n, bound, g, m);
+    return;
+  }
   // right after its collision the particle's state is at now, the latest reference time of all:
   // tr = t_i for every candidate, and the terms advancing it (by exactly 0) can be left out
   if (p[i].t == now)
     scan_t<true>(p, i, n, bound, g, simd, m);
   else
     scan_t<false>(p, i, n, bound, g, simd, m);
+}
+
+// Every candidate's pair time in scan order (predict_pair_any; for two free particles the value
+// the screen's survivors get, bit for bit), merged into the memo as scan_t merges its survivors;
+// a slide search that stopped short of the bound lowers the horizon to where it stopped.
+void PairScan::scan_slides(const Particle *p, int i, int n, double bound, double g, PairMemo *m)
+{
+  const Particle &a = p[i];
+  PairMemo r = *m;
+  if (bound < r.h) r.h = bound;
+  for (int q = 0; q < n; ++q) {
+    const int k = idx_[size_t(q)];
+    if (k == i) continue;
+    double reached = kInf;
+    const double t = predict_pair_any(a, p[k], g, r.h, &reached);
+    if (!(t < r.h)) {
+      if (reached < r.h) r.h = reached;
+      continue;
+    }
+    if (t < r.t2) {
+      if (r.k2 >= 0) r.h = r.t2;    // pushed out (t2 < h)
+      if (t < r.t1) {
+        r.t2 = r.t1, r.k2 = r.k1, r.c2 = r.c1;
+        r.t1 = t, r.k1 = k, r.c1 = p[k].count;
+      } else {
+        r.t2 = t, r.k2 = k, r.c2 = p[k].count;
+      }
+    } else {
+      r.h = t;    // t2 <= t < h: not stored
+    }
+  }
+  *m = r;
 }
 
 template <bool kFresh>

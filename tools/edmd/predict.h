@@ -8,6 +8,7 @@
 #include "cell_grid.h"
 #include "granvib_physics.h"
 #include "records.h"
+#include "slide.h"
 
 #include <algorithm>
 #include <cmath>
@@ -69,7 +70,7 @@ double predict_base(const Particle &a, const BaseMotion &base, double g, double 
 // the wall prediction and the base's lower bound ts of an invalid cache entry (tb unknown)
 inline void fill_singles(SingleCache &sc, const Particle &a, double rw, double amplitude, double g)
 {
-  sc.tw = predict_wall(a, rw);
+  sc.tw = sliding(a) ? kInf : predict_wall(a, rw);
   const double h0 = a.z - 0.5 - amplitude;
   sc.ts = h0 > 0.0 ? a.t + first_descent(h0, a.vz, g) : a.t;
   sc.tb = kInf;    // not known yet (Engine::finish_memo)
@@ -77,7 +78,7 @@ inline void fill_singles(SingleCache &sc, const Particle &a, double rw, double a
 
 // the next crossing of a face of the particle's cell after `now` (face 0..5 = -x, +x, -y, +y,
 // -z, +z; kInf and -1 if none: the outer columns and rows are not left, the bottom layer not
-// downwards)
+// downwards); a sliding particle's x and y faces: slide_cell_crossing
 inline double predict_cell(const Particle &q, double now, const CellGrid &grid, double g,
                            int *face)
 {
@@ -99,14 +100,18 @@ inline double predict_cell(const Particle &q, double now, const CellGrid &grid, 
   }
   double best = kInf;
   int f = -1;
-  if (a.vx > 0.0 && a.ix < grid.nx - 1) {
+  if (sliding(q)) {
+    best = slide_cell_crossing(q, now, grid, &f) - now;
+  } else if (a.vx > 0.0 && a.ix < grid.nx - 1) {
     const double t = std::max(0.0, (grid.x0 + (a.ix + 1) * grid.cx - a.x) / a.vx);
     if (t < best) best = t, f = 1;
   } else if (a.vx < 0.0 && a.ix > 0) {
     const double t = std::max(0.0, (grid.x0 + a.ix * grid.cx - a.x) / a.vx);
     if (t < best) best = t, f = 0;
   }
-  if (a.vy > 0.0 && a.iy < grid.ny - 1) {
+  if (sliding(q)) {
+    // (x and y faces above)
+  } else if (a.vy > 0.0 && a.iy < grid.ny - 1) {
     const double t = std::max(0.0, (grid.y0 + (a.iy + 1) * grid.cy - a.y) / a.vy);
     if (t < best) best = t, f = 3;
   } else if (a.vy < 0.0 && a.iy > 0) {
@@ -147,6 +152,14 @@ inline double predict_cell(const Particle &q, double now, const CellGrid &grid, 
   return f < 0 ? kInf : now + best;
 }
 
+// earliest collision of a pair of either kinds of motion (kInf if none before t_max)
+inline double predict_pair_any(const Particle &a, const Particle &b, double g,
+                               double t_max = kInf, double *reached = nullptr)
+{
+  if (!sliding(a) && !sliding(b)) return predict_pair(a, b, g);
+  return predict_pair_slide(a, b, g, t_max, reached);
+}
+
 // the entries whose partner has collided since are removed (the partner holds the pair)
 inline void memo_drop_stale(PairMemo &m, const Particle *p)
 {
@@ -175,10 +188,13 @@ public:
   // value), an entry pushed out of the two slots lowers the horizon. simd: screen four at a time
   // (AVX2, where the CPU has it and the build has no FMA contraction; the same values bit for
   // bit).
+  // slides: some particle is sliding (its pairs take predict_pair_slide, and the screen is
+  // skipped: its ballistic bound does not hold for them)
   void scan(const Particle *p, int i, int n, double bound, double now, double g, bool simd,
-            PairMemo *m);
+            bool slides, PairMemo *m);
 
 private:
+  void scan_slides(const Particle *p, int i, int n, double bound, double g, PairMemo *m);
   template <bool kFresh>
   void scan_t(const Particle *p, int i, int n, double bound, double g, bool simd, PairMemo *m);
   std::vector<int32_t> idx_, sel_;    // candidates, survivors
