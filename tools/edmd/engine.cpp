@@ -441,7 +441,7 @@ void Engine::apply_pair(int i, int j, double t)
   // a pair collision ends sliding: the particle is free at the contact on the wall (an outward
   // radial velocity hits the wall at once, an inward one flies off)
   for (Particle *q : {&a, &b})
-    if (sliding(*q)) q->count &= ~kSlideBit, --n_sliding_;
+    if (sliding(*q)) q->count &= ~kSlideBit, --n_sliding_, ++stats_.slide_ends;
   note_collision(i, t, kPair);
   note_collision(j, t, kPair);
   if (in_window()) tally_.pair(t, a, b, ok, c != rules_.c, de);

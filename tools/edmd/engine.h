@@ -138,6 +138,7 @@ public:
     uint64_t coarse_spills = 0;    // calendar: a coarse slot moved into the fine slots
     uint64_t dead_entries = 0;    // calendar: dead entries skipped (lazy removal)
     uint64_t grid_grows = 0;      // cells: layers added during the run (heads re-laid out)
+    uint64_t slide_ends = 0;      // pair collisions that ended a particle's sliding
   };
   SchedStats sched_stats() const;
 

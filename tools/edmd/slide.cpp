@@ -33,7 +33,7 @@ double predict_pair_slide(const Particle &a, const Particle &b, double g, double
   // relative horizontal acceleration A (centripetal, w^2 r)
   const double ua = std::sqrt(a.vx * a.vx + a.vy * a.vy), ub = std::sqrt(b.vx * b.vx + b.vy * b.vy);
   const Kin ka0 = kin_at(a, tr, g, wa), kb0 = kin_at(b, tr, g, wb);
-  const double V = std::fabs(kb0.vz - ka0.vz) + ua + ub;
+  const double V = std::fabs(kb0.vz - ka0.vz) + (ua + ub);    // (grouped: symmetric in a, b)
   const double A = std::fabs(wa) * ua + std::fabs(wb) * ub;
   double tau = 0.0;
   const double limit = t_max - tr;

@@ -28,8 +28,11 @@ assert "[particle] restitution" in r.stderr and "1.5" in r.stderr and "bad_resti
 r = subprocess.run([exe, scene, "--set", "wall.restitution=7", "--out", work + "/bad"],
                    capture_output=True, text=True)
 assert r.returncode == 2 and "[wall] restitution" in r.stderr, r.stderr
-r = subprocess.run([exe, scene, "--set", "hard.tc=0", "--set", "run.equilibrate=50", "--quiet",
-                    "--out", work + "/collapse"], capture_output=True, text=True, timeout=120)
+# a pair collapse (c = 0.3, no TC model) stops the run with exit code 3 and names the remedy
+# (the wall's collapse is not one: grazing particles slide)
+r = subprocess.run([exe, scene, "--set", "hard.tc=0", "--set", "particle.restitution=0.3",
+                    "--set", "run.equilibrate=50", "--quiet", "--out", work + "/collapse"],
+                   capture_output=True, text=True, timeout=120)
 assert r.returncode == 3 and "[hard] tc" in r.stderr, (r.returncode, r.stderr)
 for v in ("-5", "nan", "soon"):
     r = subprocess.run([exe, scene, "--stop-at", v, "--out", work + "/bad"], capture_output=True,

@@ -112,10 +112,34 @@ TEST(Physics, AveragingWindowIsWholeBasePeriods)
   EXPECT_NE(e.summary_json(1.0, 1, 1).find("\"periods_per_block\": 6"), std::string::npos);
 }
 
+// The wall needs no TC model: grazing particles slide (slide.h). The run ends, the ledger closes
+// at round-off, the sliding particles are on the circle and the base's mean force is N m g.
+TEST(Physics, WallGrazingSlidesWithoutTC)
+{
+  Scene s = small_scene();
+  s.tc = 0.0;
+  Engine e(s);
+  ASSERT_TRUE(e.run_until(kInf));
+  const Results r = e.results();
+  EXPECT_GT(r.n_slide, 5u);
+  EXPECT_EQ(r.n_tc_wall, 0u);
+  EXPECT_LT(std::fabs(r.par_residual), 1e-12);
+  EXPECT_LT(std::fabs(r.perp_residual), 1e-12);
+  EXPECT_NEAR(r.base_force_mean / 200.0, 1.0, 0.03);
+  for (int i = 0; i < int(e.particles().size()); ++i)
+    if (sliding(e.particles()[size_t(i)])) {
+      const Particle a = e.state_at(i, e.now());
+      EXPECT_NEAR(std::hypot(a.x, a.y), 4.5, 1e-12);
+      EXPECT_NEAR(a.x * a.vx + a.y * a.vy, 0.0, 1e-11);
+    }
+}
+
+// A pair collapse (strongly inelastic particles, no TC model) stops the run with the remedy
 TEST(Physics, CollapseStopsRunWithoutTC)
 {
   Scene s = small_scene();
   s.tc = 0.0;
+  s.restitution = 0.3;
   Engine e(s);
   try {
     e.run_until(kInf);

@@ -1,0 +1,370 @@
+// Sliding on the wall (tools/edmd/slide.h): the pair predictor of sliding particles against a
+// brute-force search on random helix-parabola and helix-helix configurations, the cell crossings
+// on the circle against sampled positions, the shortcut of a chord sequence against the sequence
+// followed to round-off, and the fast scheduler against the brute-force reference and a
+// checkpoint resume with particles sliding.
+#include "test_util.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <cstdio>
+#include <gtest/gtest.h>
+#include <random>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+using namespace granvib::edmd;
+using namespace granvib::edmd::test;
+
+namespace {
+
+// A configuration in closed form, independent of the engine's rotation arithmetic: a slides on
+// the circle of radius rw (azimuth phi + w t), b slides too or flies freely; both fall with g.
+struct Config {
+  double rw, g;
+  double phia, wa, za, vza;
+  bool b_slides;
+  double phib, wb;           // b sliding
+  double xb, yb, vxb, vyb;   // b free
+  double zb, vzb;
+};
+
+void positions(const Config &c, double t, double ra[3], double rb[3])
+{
+  ra[0] = c.rw * std::cos(c.phia + c.wa * t);
+  ra[1] = c.rw * std::sin(c.phia + c.wa * t);
+  ra[2] = c.za + c.vza * t - 0.5 * c.g * t * t;
+  if (c.b_slides) {
+    rb[0] = c.rw * std::cos(c.phib + c.wb * t);
+    rb[1] = c.rw * std::sin(c.phib + c.wb * t);
+  } else {
+    rb[0] = c.xb + c.vxb * t;
+    rb[1] = c.yb + c.vyb * t;
+  }
+  rb[2] = c.zb + c.vzb * t - 0.5 * c.g * t * t;
+}
+double gap(const Config &c, double t)    // |r_b - r_a| - 1
+{
+  double ra[3], rb[3];
+  positions(c, t, ra, rb);
+  return std::sqrt((rb[0] - ra[0]) * (rb[0] - ra[0]) + (rb[1] - ra[1]) * (rb[1] - ra[1]) +
+                   (rb[2] - ra[2]) * (rb[2] - ra[2])) -
+         1.0;
+}
+
+// Brute force: samples of step dt; an interval whose gap might dip below 0 between its ends (the
+// gap changes at most at speed V) is split into ten, down to 1e-10; the first sign change is
+// bisected. Returns the first contact in [0, tmax] or inf; *graze: the contact is a tangency
+// (the gap's minimum near it is above -1e-9), where round-off decides.
+double brute(const Config &c, double V, double tmax, bool *graze)
+{
+  *graze = false;
+  struct Rec {
+    static double first(const Config &c, double V, double t0, double t1, double g0, double g1,
+                        double dt, bool *graze)
+    {
+      double ta = t0, ga = g0;
+      const int n = int(std::ceil((t1 - t0) / dt - 1e-9));
+      for (int k = 1; k <= n; ++k) {
+        const double tb = k == n ? t1 : t0 + k * dt, gb = k == n ? g1 : gap(c, tb);
+        if (gb <= 0.0) {    // bisect the crossing
+          double lo = ta, hi = tb;
+          for (int it = 0; it < 200 && hi - lo > 0; ++it) {
+            const double m = 0.5 * (lo + hi);
+            if (m <= lo || m >= hi) break;
+            (gap(c, m) > 0.0 ? lo : hi) = m;
+          }
+          // a tangency: the gap does not go below -1e-9 just after the crossing
+          const double probe = std::min(t1, hi + 1e-5);
+          if (std::min(gap(c, probe), gap(c, 0.5 * (hi + probe))) > -1e-9 && gb > -1e-9)
+            *graze = true;
+          return hi;
+        }
+        if (ga + gb < V * (tb - ta) && dt > 1e-10) {    // might dip below 0 inside
+          const double t = first(c, V, ta, tb, ga, gb, dt / 10, graze);
+          if (t < kInf) return t;
+        }
+        ta = tb, ga = gb;
+      }
+      return kInf;
+    }
+  };
+  return Rec::first(c, V, 0.0, tmax, gap(c, 0.0), gap(c, tmax), 1e-3, graze);
+}
+
+Particle slide_particle(double rw, double phi, double w, double z, double vz)
+{
+  return make_particle(rw * std::cos(phi), rw * std::sin(phi), z, -w * rw * std::sin(phi),
+                       w * rw * std::cos(phi), vz);
+}
+
+void check_random_pairs(int n, uint64_t seed)
+{
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  int found = 0, grazes = 0, none = 0;
+  for (int k = 0; k < n; ++k) {
+    Config c{};
+    c.rw = 2.0 + 18.0 * U(rng);
+    c.g = U(rng) < 0.2 ? 0.0 : 1.0;
+    c.b_slides = U(rng) < 0.5;
+    const double sa = 6.0 * (U(rng) - 0.5);    // tangential speeds up to 3
+    c.phia = 6.283 * U(rng);
+    c.wa = sa / c.rw;
+    c.za = 10.0 * U(rng);
+    c.vza = 6.0 * (U(rng) - 0.5);
+    c.zb = c.za + 3.0 * (U(rng) - 0.5);
+    c.vzb = 6.0 * (U(rng) - 0.5);
+    if (c.b_slides) {
+      c.phib = c.phia + (3.0 / c.rw) * (U(rng) - 0.5);
+      c.wb = 6.0 * (U(rng) - 0.5) / c.rw;
+    } else {
+      const double r = c.rw * (1.0 - 2.0 * U(rng) / c.rw), ph = c.phia + (3.0 / c.rw) * (U(rng) - 0.5);
+      c.xb = r * std::cos(ph), c.yb = r * std::sin(ph);
+      c.vxb = 6.0 * (U(rng) - 0.5), c.vyb = 6.0 * (U(rng) - 0.5);
+    }
+    if (gap(c, 0.0) <= 1e-6) {
+      --k;
+      continue;
+    }
+    const Particle a = slide_particle(c.rw, c.phia, c.wa, c.za, c.vza);
+    Particle b = c.b_slides ? slide_particle(c.rw, c.phib, c.wb, c.zb, c.vzb)
+                            : make_particle(c.xb, c.yb, c.zb, c.vxb, c.vyb, c.vzb);
+    Particle as = a;
+    as.count |= kSlideBit;
+    if (c.b_slides) b.count |= kSlideBit;
+    const double tmax = 1.0;
+    const double V = std::fabs(c.vzb - c.vza) + std::fabs(sa) +
+                     (c.b_slides ? std::fabs(c.wb) * c.rw : std::hypot(c.vxb, c.vyb));
+    bool graze = false;
+    const double tb = brute(c, V, tmax, &graze);
+    const double tp = predict_pair_slide(as, b, c.g, tmax, nullptr);
+    const double tq = predict_pair_slide(b, as, c.g, tmax, nullptr);
+    ASSERT_EQ(tp, tq) << "not symmetric, case " << k;
+    if (tb < kInf && graze) {
+      ++grazes;
+      continue;
+    }
+    if (tb < kInf) {
+      ++found;
+      // none missed, none early beyond round-off (the brute force bisects to 1e-15 and its
+      // closed form differs from the engine's rotations by round-off)
+      ASSERT_LT(tp, kInf) << "missed, case " << k << ", brute force " << tb;
+      ASSERT_NEAR(tp, tb, 1e-9 * (1.0 + tb)) << "case " << k;
+    } else {
+      ++none;
+      ASSERT_FALSE(tp < tmax - 1e-9) << "early, case " << k << ": " << tp;
+    }
+  }
+  EXPECT_GT(found, n / 10);
+  EXPECT_GT(none, n / 10);
+  EXPECT_LT(grazes, n / 100 + 5);
+}
+
+}    // namespace
+
+// 2e4 configurations in the unit tier; the validation tier runs 1e5 (GRANVIB_SLIDE_CASES)
+TEST(Slide, PairPredictionsAgainstBruteForce)
+{
+  const char *env = std::getenv("GRANVIB_SLIDE_CASES");
+  check_random_pairs(env ? std::atoi(env) : 20000, 2024);
+}
+
+// A sliding particle's cell crossings: at each predicted crossing it is at the face, and between
+// crossings its sampled positions stay in the cell the engine holds
+TEST(Slide, CellCrossingsOnTheCircle)
+{
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  for (int k = 0; k < 300; ++k) {
+    Scene s = quiet_scene(3.0 + 12.0 * U(rng));
+    CellGrid grid;
+    grid.setup(s);
+    const double rw = s.radius - 0.5, w = (U(rng) < 0.5 ? -1.0 : 1.0) * (0.2 + 3.0 * U(rng)) / rw;
+    Particle q = slide_particle(rw, 6.283 * U(rng), w, 1.0, 0.0);
+    q.count |= kSlideBit;
+    grid.coords_of(q.x, q.y, q.z, &q.ix, &q.iy, &q.iz);
+    double now = 0.0;
+    for (int step = 0; step < 40; ++step) {
+      int face = -1;
+      const double tc = slide_cell_crossing(q, now, grid, &face);
+      ASSERT_GE(face, 0);
+      ASSERT_GT(tc, now - 1e-12);
+      // sampled positions before the crossing are in the cell
+      for (int j = 1; j < 20; ++j) {
+        const Motion m = slide_motion_at(q, now + (tc - now) * j / 20.0, 1.0);
+        int ix, iy, iz;
+        grid.coords_of(m.x, m.y, 1.0, &ix, &iy, &iz);
+        ASSERT_EQ(ix, q.ix) << k << " " << step;
+        ASSERT_EQ(iy, q.iy) << k << " " << step;
+      }
+      // at the crossing the particle is on the face it names
+      const Motion m = slide_motion_at(q, tc, 1.0);
+      const double plane = face == 0 ? grid.x0 + q.ix * grid.cx
+                           : face == 1 ? grid.x0 + (q.ix + 1) * grid.cx
+                           : face == 2 ? grid.y0 + q.iy * grid.cy
+                                       : grid.y0 + (q.iy + 1) * grid.cy;
+      ASSERT_NEAR(face < 2 ? m.x : m.y, plane, 1e-9);
+      q.ix += face == 0 ? -1 : face == 1 ? 1 : 0;
+      q.iy += face == 2 ? -1 : face == 3 ? 1 : 0;
+      now = tc;
+    }
+  }
+}
+
+namespace {
+// one particle grazing the wall of a cylinder (R = 5) with c_w = 0.68, high above the base
+Engine grazing(double slide_alpha)
+{
+  Scene s = quiet_scene(5.0);
+  s.equilibrate = 0.0;
+  s.average = 20.0;
+  s.blocks = 2;
+  s.tc = 0.0;
+  s.zmax = 500;
+  const double rw = 4.5, th = 0.3, vt = 2.0, vn = 0.1;    // at (rw cos th, rw sin th)
+  Particle p = make_particle(rw * std::cos(th), rw * std::sin(th), 400.0,
+                             -vt * std::sin(th) + vn * std::cos(th),
+                             vt * std::cos(th) + vn * std::sin(th), 0.0);
+  Engine e(s, {p});
+  e.slide_alpha = slide_alpha;
+  return e;
+}
+}    // namespace
+
+// The shortcut (sliding from an angle of 1e-6) against the chord sequence followed to round-off
+// (the default): the same state and ledger to 1e-12 once both slide
+TEST(Slide, ShortcutMatchesTheChordSequence)
+{
+  Engine full = grazing(kSlideAlpha), cut = grazing(1e-6);
+  ASSERT_FALSE(full.run_until(3.0));
+  ASSERT_FALSE(cut.run_until(3.0));
+  ASSERT_EQ(full.sliding_now(), 1);
+  ASSERT_EQ(cut.sliding_now(), 1);
+  const Particle a = full.state_at(0, 3.0), b = cut.state_at(0, 3.0);
+  EXPECT_NEAR(a.x, b.x, 1e-12 * 4.5);
+  EXPECT_NEAR(a.y, b.y, 1e-12 * 4.5);
+  EXPECT_NEAR(a.vx, b.vx, 1e-12 * 2.0);
+  EXPECT_NEAR(a.vy, b.vy, 1e-12 * 2.0);
+  EXPECT_EQ(a.z, b.z);
+  EXPECT_NEAR(std::hypot(a.x, a.y), 4.5, 1e-13);
+  const Ledger &la = full.ledger(), &lb = cut.ledger();
+  EXPECT_NEAR(la.pw.value(), lb.pw.value(), 1e-12 * std::fabs(la.pw.value()));
+  // the normal energy 0.1^2 / 2 is dissipated, the tangential kept
+  EXPECT_NEAR(la.pw.value(), -0.005, 1e-15);
+  EXPECT_GE(la.n_wall, lb.n_wall + 9);    // the shortcut skipped ln(1e-6 / 2.1e-8) / ln(1 / 0.68) hits
+  EXPECT_EQ(la.n_slide, 1u);
+  EXPECT_NEAR(a.vx * a.vx + a.vy * a.vy, 4.0, 1e-13);
+}
+
+// With the wall collapse handled by sliding, no TC model is needed at the wall: a small bed of
+// c_w = 0.5 runs with tc = 0, and the fast scheduler matches the brute-force reference through
+// slides, pair collisions that end them, and base collisions of sliding particles
+TEST(Slide, FastMatchesBruteForceReferenceWithSliding)
+{
+  Scene s;
+  s.particles = 30;
+  s.radius = 2.5;
+  s.wall_restitution = 0.5;
+  s.seed = 3;
+  s.equilibrate = 1e9;
+  s.average = 1.0;
+  s.tc = 0.0;
+  s.zmax = 5;
+  s.restitution = 0.95;
+  Engine fast(s);
+  const std::vector<Particle> init(fast.particles().begin(), fast.particles().end());
+  fast.tuning.reorder_every = 0;
+  std::vector<CollisionRec> flog;
+  fast.hooks.on_collision = log_collision;
+  fast.hooks.on_collision_ctx = &flog;
+  int most_sliding = 0;
+  while (flog.size() < 2000) {
+    fast.run_events(50);
+    most_sliding = std::max(most_sliding, fast.sliding_now());
+  }
+  fast.hooks.on_collision = nullptr;
+  EXPECT_GT(most_sliding, 2);
+  EXPECT_GT(fast.sched_stats().slide_ends, 20u);
+
+  Engine ref(s, init);
+  std::vector<CollisionRec> rlog;
+  ref.hooks.on_collision = log_collision;
+  ref.hooks.on_collision_ctx = &rlog;
+  const int n = int(init.size());
+  double now = 0.0;
+  while (rlog.size() < flog.size()) {
+    double best = kInf, vb_best = 0;
+    int type = 0, bi = -1, bj = -1;
+    for (int i = 0; i < n; ++i) {
+      const double tw = ref.predict_wall(i);
+      if (tw < best) best = tw, type = kWall, bi = i, bj = -1;
+      double vb = 0;
+      const double tb = ref.predict_base(i, &vb);
+      if (tb < best) best = tb, type = kBase, bi = i, bj = -1, vb_best = vb;
+      for (int j = i + 1; j < n; ++j) {
+        const double tp = ref.predict_pair(i, j);
+        if (tp < best) best = tp, type = kPair, bi = i, bj = j;
+      }
+    }
+    ASSERT_LT(best, kInf);
+    if (best < now) best = now;
+    now = best;
+    if (type == kPair)
+      ref.apply_pair(bi, bj, now);
+    else if (type == kWall)
+      ref.apply_wall(bi, now);
+    else
+      ref.apply_base(bi, now, vb_best);
+  }
+  const size_t same = same_prefix(flog, rlog);
+  EXPECT_EQ(same, flog.size()) << "first difference at collision " << same;
+  for (int i = 0; i < n; ++i) {
+    const Particle a = fast.state_at(i, now), b = ref.state_at(i, now);
+    EXPECT_EQ(a.x, b.x);
+    EXPECT_EQ(a.vz, b.vz);
+  }
+}
+
+// A checkpoint taken while particles slide resumes bit for bit; the ledger closes at round-off
+TEST(Slide, ResumeWithSlidingParticlesIsBitForBit)
+{
+  Scene s;
+  s.particles = 120;
+  s.radius = 4.0;
+  s.seed = 8;
+  s.equilibrate = 3;
+  s.average = 8;
+  s.sample_interval = 0.25;
+  s.blocks = 4;
+  s.zmax = 15;
+  s.tc = 0.0;
+  s.wall_restitution = 0.5;
+  s.frequency = 4.0;    // v_b = 5.6: a dilute bed, many particles on the wall
+  Engine full(s);
+  ASSERT_TRUE(full.run_until(kInf));
+  const Results R = full.results();
+  EXPECT_GT(R.n_slide, 30u);
+  EXPECT_LT(std::fabs(R.par_residual), 1e-12);
+  EXPECT_LT(std::fabs(R.perp_residual), 1e-12);
+  const std::string path = "edmd_slide_ck_" + std::to_string(::getpid()) + ".bin";
+  for (double split : {1.5, 6.0}) {
+    Engine first(s);
+    ASSERT_FALSE(first.run_until(split));
+    while (first.sliding_now() == 0) ASSERT_FALSE(first.run_until(first.now() + 0.01));
+    first.save(path);
+    Engine second = Engine::load(path);
+    EXPECT_EQ(second.sliding_now(), first.sliding_now());
+    ASSERT_TRUE(second.run_until(kInf));
+    const Results Q = second.results();
+    EXPECT_EQ(Q.n_wall, R.n_wall);
+    EXPECT_EQ(Q.n_slide, R.n_slide);
+    EXPECT_EQ(Q.D_pw, R.D_pw);
+    EXPECT_EQ(Q.D_pp_perp, R.D_pp_perp);
+    EXPECT_EQ(Q.T[0], R.T[0]);
+    EXPECT_EQ(second.profiles_rz_csv(), full.profiles_rz_csv());
+    EXPECT_EQ(second.events(), full.events());
+  }
+  std::remove(path.c_str());
+}
