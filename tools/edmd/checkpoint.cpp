@@ -14,7 +14,7 @@ namespace {
 constexpr char kMagic[8] = {'G', 'V', 'E', 'D', 'M', 'D', 'C', 'K'};
 // the format's version: raised with every change of the layout of what is written (records,
 // cell heads, bins); older files are refused by name
-constexpr uint32_t kVersion = 14;
+constexpr uint32_t kVersion = 15;
 
 struct Writer {
   std::ofstream &f;

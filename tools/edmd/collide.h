@@ -99,7 +99,7 @@ inline bool pair_collision(Particle &a, Particle &b, double t, double g, double 
 inline double wall_collision(Particle &a, double t, double g, double rw, double c,
                              double slide_alpha, bool *slide)
 {
-  advance(a, t, g);
+  advance_any(a, t, g, rw);    // (not sliding; it may be riding)
   const double r = std::sqrt(a.x * a.x + a.y * a.y);
   const double rhat[3] = {a.x / r, a.y / r, 0.0};
   double v[3] = {a.vx, a.vy, a.vz};

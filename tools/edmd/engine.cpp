@@ -213,8 +213,19 @@ Particle Engine::state_at(int i, double t) const
 
 void Engine::count_sliding()
 {
-  n_sliding_ = 0;
-  for (const auto &a : p_) n_sliding_ += sliding(a);
+  n_sliding_ = n_riding_ = 0;
+  for (const auto &a : p_) n_sliding_ += sliding(a), n_riding_ += riding(a);
+}
+
+// The base carries a riding particle's weight: the work m g dz of that force (m = 1) and its
+// impulse m g dt since ride_t, booked inside the averaging window
+void Engine::book_ride(Particle &a, double t)
+{
+  if (in_window() && t > a.ride_t) {
+    const double dt = t - a.ride_t;
+    tally_.ride(t, g_ * a.vz * dt, g_ * dt);
+  }
+  a.ride_t = t;
 }
 
 Energies Engine::energies_at(double t) const
@@ -437,11 +448,15 @@ void Engine::apply_pair(int i, int j, double t)
   Particle &a = p_[size_t(i)], &b = p_[size_t(j)];
   const double c = rules_.restitution(a, &b, rules_.c, t, kPair);
   EnergySplit de;
+  for (Particle *q : {&a, &b})    // a rider's base work up to the collision, at its velocity then
+    if (riding(*q)) book_ride(*q, t);
   const bool ok = pair_collision(a, b, t, g_, rw_, c, &de);
-  // a pair collision ends sliding: the particle is free at the contact on the wall (an outward
-  // radial velocity hits the wall at once, an inward one flies off)
-  for (Particle *q : {&a, &b})
+  // a pair collision ends sliding and riding: the particle is free at the contact on the wall or
+  // the base (a velocity into it hits it at once, one away from it flies off)
+  for (Particle *q : {&a, &b}) {
     if (sliding(*q)) q->count &= ~kSlideBit, --n_sliding_, ++stats_.slide_ends;
+    if (riding(*q)) q->count &= ~kRideBit, --n_riding_, ++stats_.ride_ends;
+  }
   note_collision(i, t, kPair);
   note_collision(j, t, kPair);
   if (in_window()) tally_.pair(t, a, b, ok, c != rules_.c, de);
@@ -463,11 +478,40 @@ void Engine::apply_wall(int i, double t)
 void Engine::apply_base(int i, double t, double vb)
 {
   Particle &a = p_[size_t(i)];
+  if (riding(a)) {    // the end of its stroke
+    book_ride(a, t);
+    advance_any(a, t, g_, rw_);
+    a.count &= ~kRideBit, --n_riding_, ++stats_.ride_ends;
+    if (vb < 0.0) {    // the top: the base drops away, the particle flies on at the base's speed
+      ++a.count;
+      single_[size_t(i)].tw = kNaN;
+      return;
+    }
+    // the bottom: the base turns upwards and hits the particle (at relative speed 2 v_b)
+  }
   const double cr = rules_.restitution(a, nullptr, rules_.cb, t, kBase);
   double impulse;
-  const double de = base_collision(a, t, g_, rw_, cr, vb, &impulse);
+  double de = base_collision(a, t, g_, rw_, cr, vb, &impulse);
+  const double vz0 = a.vz - impulse;    // at the contact
+  // ride when the rest of the bounces is within round-off of the base and ends in this stroke
+  const double u = a.vz - vb;
+  bool ride = false;
+  if (ride_u > 0.0 && base_.waveform == Waveform::Sawtooth && g_ > 0.0 && cr < 1.0 &&
+      u <= ride_u * std::sqrt(g_)) {
+    double vnext;
+    Particle probe = a;
+    probe.vz = vb;
+    ride = t + 2.0 * u / (g_ * (1.0 - cr)) < ride_end(probe, base_, &vnext);
+  }
+  if (ride) {
+    a.vz = vb;
+    a.z = base_.z(t) + 0.5;
+    de = 0.5 * (vb * vb - vz0 * vz0);
+    impulse = vb - vz0;
+  }
   note_collision(i, t, kBase);
-  if (in_window()) tally_.base(t, cr != rules_.cb, de, impulse);
+  if (ride) a.count |= kRideBit, ++n_riding_, a.ride_t = t;
+  if (in_window()) tally_.base(t, cr != rules_.cb, de, impulse, ride);
   if (hooks.on_collision) hooks.on_collision(hooks.on_collision_ctx, kBase, i, -1, t);
 }
 
@@ -505,13 +549,19 @@ void Engine::handle_global(double t)
     started_ = true;
     tally_.e_start = energies_at(t);
     next_sample_ = t;
+    if (n_riding_ > 0)    // riders' base work counts from the window's start
+      for (auto &a : p_)
+        if (riding(a)) a.ride_t = t;
     return;
   }
   if (next_sample_ < t_end()) {
-    tally_.sample(p_.data(), int(p_.size()), t, g_, n_sliding_ > 0);
+    tally_.sample(p_.data(), int(p_.size()), t, g_, curved_now());
     next_sample_ = win_.start + double(tally_.samples()) * scene_.sample_interval;
     return;
   }
+  if (n_riding_ > 0)    // and up to its end
+    for (auto &a : p_)
+      if (riding(a)) book_ride(a, t);
   tally_.e_end = energies_at(t);
   ended_ = true;
 }

@@ -70,7 +70,11 @@ public:
     return sliding(p_[i]) ? kInf : edmd::predict_wall(p_[i], rw_);
   }
   // earliest base contact of i from t_i; *vb receives the base velocity at contact
-  double predict_base(int i, double *vb) const { return edmd::predict_base(p_[i], base_, g_, vb); }
+  // (riding: the end of its stroke, and the base's velocity after it)
+  double predict_base(int i, double *vb) const
+  {
+    return predict_base_any(p_[i], base_, g_, vb);
+  }
   // apply a collision at time t (advances the particles, updates ledger and counters)
   void apply_pair(int i, int j, double t);
   void apply_wall(int i, double t);
@@ -124,6 +128,11 @@ public:
   // checkpoints: the tests set it.
   double slide_alpha = kSlideAlpha;
   int sliding_now() const { return n_sliding_; }    // particles sliding at now
+  // Riding on the base (slide.h): a base hit whose relative rebound speed is below this times
+  // sqrt(g) (kRideU: the rest of the bounces within round-off of the base), and whose remaining
+  // bounces end within the stroke, starts riding; 0: never. Not stored in checkpoints.
+  double ride_u = kRideU;
+  int riding_now() const { return n_riding_; }    // particles riding at now
 
   // how the scheduler re-predicted after stale events and cell crossings (all events since
   // construction; diagnostics and tests, not part of the state)
@@ -139,6 +148,7 @@ public:
     uint64_t dead_entries = 0;    // calendar: dead entries skipped (lazy removal)
     uint64_t grid_grows = 0;      // cells: layers added during the run (heads re-laid out)
     uint64_t slide_ends = 0;      // pair collisions that ended a particle's sliding
+    uint64_t ride_ends = 0;       // rides ended (pair collisions and stroke ends)
   };
   SchedStats sched_stats() const;
 
@@ -177,7 +187,7 @@ private:
   const SingleCache &singles(int i)
   {
     SingleCache &sc = single_[size_t(i)];
-    if (std::isnan(sc.tw)) fill_singles(sc, p_[size_t(i)], rw_, base_.amplitude, g_);
+    if (std::isnan(sc.tw)) fill_singles(sc, p_[size_t(i)], rw_, base_, g_);
     return sc;
   }
   void predict(int i);
@@ -186,9 +196,11 @@ private:
   bool finish_memo(int i, const PairMemo &m);
   void scan(int i, int n, double bound, PairMemo *m)
   {
-    scan_.scan(p_.data(), i, n, bound, now_, g_, tuning.simd_scan, n_sliding_ > 0, m);
+    scan_.scan(p_.data(), i, n, bound, now_, g_, tuning.simd_scan, curved_now(), m);
   }
   void count_sliding();
+  bool curved_now() const { return n_sliding_ + n_riding_ > 0; }
+  void book_ride(Particle &a, double t);    // a riding particle's base work up to t
   void queue(int i) { cal_.update(i, tuning.prefetch_depth >= 2); }
   // events
   void apply_cell(int i, int face);
@@ -223,6 +235,7 @@ private:
   double next_sample_ = 0.0;
   uint64_t events_ = 0, collisions_ = 0;
   int n_sliding_ = 0;    // particles sliding (their flag in the counter: kSlideBit)
+  int n_riding_ = 0;     // particles riding (kRideBit)
   // collapse detector (simulated time stopped advancing)
   uint64_t stuck_events_ = 0;
   double stuck_t_ = -1.0;

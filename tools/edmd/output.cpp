@@ -44,6 +44,7 @@ std::string summary_json(const Engine &e, double wall_seconds, uint64_t events, 
     << ", \"total\": " << (coll + R.n_cell) << ", \"tc_elastic_pp\": " << R.n_tc_pp
     << ", \"tc_elastic_wall\": " << R.n_tc_wall << ", \"tc_elastic_base\": " << R.n_tc_base
     << ", \"slide_starts\": " << R.n_slide << ", \"sliding_at_end\": " << e.sliding_now()
+    << ", \"ride_starts\": " << R.n_ride << ", \"riding_at_end\": " << e.riding_now()
     << "},\n  \"P_b\": " << num(R.P_b)
     << ",\n  \"D_pp\": " << num(R.D_pp) << ",\n  \"D_pp_par\": " << num(R.D_pp_par)
     << ",\n  \"D_pp_perp\": " << num(R.D_pp_perp) << ",\n  \"D_pw\": " << num(R.D_pw)

@@ -67,12 +67,21 @@ inline double first_descent(double h0, double u, double g)
 // earliest base contact from t_a; *vb receives the base velocity at contact
 double predict_base(const Particle &a, const BaseMotion &base, double g, double *vb);
 
-// the wall prediction and the base's lower bound ts of an invalid cache entry (tb unknown)
-inline void fill_singles(SingleCache &sc, const Particle &a, double rw, double amplitude, double g)
+// the base event of any particle: its base contact, or a riding particle's stroke end
+inline double predict_base_any(const Particle &a, const BaseMotion &base, double g, double *vb)
+{
+  return riding(a) ? ride_end(a, base, vb) : predict_base(a, base, g, vb);
+}
+
+// the wall prediction and the base's lower bound ts of an invalid cache entry (tb unknown; a
+// riding particle's ts is its stroke's end)
+inline void fill_singles(SingleCache &sc, const Particle &a, double rw, const BaseMotion &base,
+                         double g)
 {
   sc.tw = sliding(a) ? kInf : predict_wall(a, rw);
-  const double h0 = a.z - 0.5 - amplitude;
-  sc.ts = h0 > 0.0 ? a.t + first_descent(h0, a.vz, g) : a.t;
+  const double h0 = a.z - 0.5 - base.amplitude;
+  double vb;
+  sc.ts = riding(a) ? ride_end(a, base, &vb) : h0 > 0.0 ? a.t + first_descent(h0, a.vz, g) : a.t;
   sc.tb = kInf;    // not known yet (Engine::finish_memo)
 }
 
@@ -86,6 +95,7 @@ inline double predict_cell(const Particle &q, double now, const CellGrid &grid, 
     double x, y, z, vx, vy, vz;
     int ix, iy, iz;
   } a;
+  if (riding(q)) g = 0.0;    // z moves with the base (slide.h)
   {
     const double d = now - q.t;
     a.x = q.x + q.vx * d;
@@ -152,11 +162,11 @@ inline double predict_cell(const Particle &q, double now, const CellGrid &grid, 
   return f < 0 ? kInf : now + best;
 }
 
-// earliest collision of a pair of either kinds of motion (kInf if none before t_max)
+// earliest collision of a pair of any kinds of motion (kInf if none before t_max)
 inline double predict_pair_any(const Particle &a, const Particle &b, double g,
                                double t_max = kInf, double *reached = nullptr)
 {
-  if (!sliding(a) && !sliding(b)) return predict_pair(a, b, g);
+  if (!curved(a) && !curved(b)) return predict_pair(a, b, g);
   return predict_pair_slide(a, b, g, t_max, reached);
 }
 

@@ -54,6 +54,8 @@ struct alignas(64) Particle {
   // collapse detector: collisions in the current burst window
   double burst_t;
   uint32_t burst_n;
+  // riding on the base (slide.h): from when its base work is not booked yet
+  double ride_t;
 };
 static_assert(sizeof(Particle) == 128, "Particle: a hot and a cold cache line");
 

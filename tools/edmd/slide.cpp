@@ -12,15 +12,17 @@ constexpr int kMaxSteps = 400;
 struct Kin {
   double x, y, z, vx, vy, vz;
 };
-inline Kin kin_at(const Particle &q, double t, double g, double w)
+// the state at t of a particle with angular speed w (0: not sliding) and vertical acceleration
+// gz (0: riding)
+inline Kin kin_at(const Particle &q, double t, double gz, double w)
 {
   const double d = t - q.t;
-  if (w == 0.0 && !sliding(q))
-    return {q.x + q.vx * d, q.y + q.vy * d, q.z + (q.vz * d - 0.5 * g * d * d),
-            q.vx,           q.vy,           q.vz - g * d};
+  if (!sliding(q))
+    return {q.x + q.vx * d, q.y + q.vy * d, q.z + (q.vz * d - 0.5 * gz * d * d),
+            q.vx,           q.vy,           q.vz - gz * d};
   const double th = w * d, c = std::cos(th), s = std::sin(th);
-  return {q.x * c - q.y * s,   q.x * s + q.y * c,   q.z + (q.vz * d - 0.5 * g * d * d),
-          q.vx * c - q.vy * s, q.vx * s + q.vy * c, q.vz - g * d};
+  return {q.x * c - q.y * s,   q.x * s + q.y * c,   q.z + (q.vz * d - 0.5 * gz * d * d),
+          q.vx * c - q.vy * s, q.vx * s + q.vy * c, q.vz - gz * d};
 }
 }    // namespace
 
@@ -29,29 +31,32 @@ double predict_pair_slide(const Particle &a, const Particle &b, double g, double
 {
   const double tr = a.t >= b.t ? a.t : b.t;
   const double wa = sliding(a) ? slide_omega(a) : 0.0, wb = sliding(b) ? slide_omega(b) : 0.0;
-  // bounds: relative speed V (the horizontal speeds and the relative v_z are constant) and the
-  // relative horizontal acceleration A (centripetal, w^2 r)
+  const double ga = fall_g(a, g), gb = fall_g(b, g);
+  // bounds: the horizontal speeds are constant, the relative v_z changes at the relative
+  // vertical acceleration gr (0 unless one of the two rides); the relative acceleration's size is
+  // at most A (centripetal w^2 r, and gr)
   const double ua = std::sqrt(a.vx * a.vx + a.vy * a.vy), ub = std::sqrt(b.vx * b.vx + b.vy * b.vy);
-  const Kin ka0 = kin_at(a, tr, g, wa), kb0 = kin_at(b, tr, g, wb);
-  const double V = std::fabs(kb0.vz - ka0.vz) + (ua + ub);    // (grouped: symmetric in a, b)
-  const double A = std::fabs(wa) * ua + std::fabs(wb) * ub;
+  const double gr = std::fabs(gb - ga), uab = ua + ub;    // (grouped: symmetric in a, b)
+  const double A = std::fabs(wa) * ua + std::fabs(wb) * ub + gr;
   double tau = 0.0;
   const double limit = t_max - tr;
   if (reached) *reached = t_max;
   for (int it = 0; it < kMaxSteps; ++it) {
-    const Kin ka = it == 0 ? ka0 : kin_at(a, tr + tau, g, wa);
-    const Kin kb = it == 0 ? kb0 : kin_at(b, tr + tau, g, wb);
+    const Kin ka = kin_at(a, tr + tau, ga, wa), kb = kin_at(b, tr + tau, gb, wb);
     const double dx = kb.x - ka.x, dy = kb.y - ka.y, dz = kb.z - ka.z;
     const double dvx = kb.vx - ka.vx, dvy = kb.vy - ka.vy, dvz = kb.vz - ka.vz;
     const double D2 = dx * dx + dy * dy + dz * dz, f = D2 - 1.0;
     const double f1 = 2.0 * (dx * dvx + dy * dvy + dz * dvz);
     if (f <= 0.0 && f1 < 0.0) return tr + tau;    // touching (by round-off) and approaching
-    if (V == 0.0) return kInf;                    // no relative motion
+    const double V = std::fabs(dvz) + uab;          // relative speed now (bound)
+    if (V == 0.0 && gr == 0.0) return kInf;         // no relative motion
     const double D = std::sqrt(D2);
-    // certainly no contact before the limit: the distance shrinks at most at speed V
-    if (D - 1.0 > V * (limit - tau)) return kInf;
-    const double H = (D + 1.0) / V;    // the step's cap (the bound below holds over it)
-    const double F = 2.0 * (D + V * H) * A;
+    // certainly no contact before the limit: the distance shrinks at most by V s + gr s^2 / 2
+    const double rest = limit - tau;
+    if (D - 1.0 > (V + 0.5 * gr * rest) * rest) return kInf;
+    // the step's cap (the bound below holds over it): the distance changes by about D + 1
+    const double H = V > 0.0 ? (D + 1.0) / V : std::sqrt(2.0 * (D + 1.0) / gr);
+    const double F = 2.0 * (D + (V + gr * H) * H) * A;
     const double fp = f > 0.0 ? f : 0.0;
     const double disc = std::sqrt(f1 * f1 + 2.0 * F * fp);
     double s;

@@ -99,6 +99,7 @@ Results Tally::results(double T, bool started, const Energies &e1, size_t n) con
   R.n_tc_wall = led.n_tc_wall;
   R.n_tc_base = led.n_tc_base;
   R.n_slide = led.n_slide;
+  R.n_ride = led.n_ride;
   const double spar = led.pp_par.value(), sperp = led.pp_perp.value();
   const double spw = led.pw.value(), spb = led.pb.value();
   if (T > 0) {

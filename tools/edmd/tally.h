@@ -20,6 +20,7 @@ struct Ledger {
   uint64_t n_pp = 0, n_wall = 0, n_base = 0, n_cell = 0, n_stale = 0;
   uint64_t n_tc_pp = 0, n_tc_wall = 0, n_tc_base = 0;    // collisions the TC model made elastic
   uint64_t n_slide = 0;    // wall hits that started sliding
+  uint64_t n_ride = 0;     // base hits that started riding
 };
 
 struct Energies {
@@ -29,7 +30,7 @@ struct Energies {
 struct Results {
   double time = 0;    // averaging window length
   uint64_t n_pp = 0, n_wall = 0, n_base = 0, n_cell = 0, n_stale = 0;
-  uint64_t n_tc_pp = 0, n_tc_wall = 0, n_tc_base = 0, n_slide = 0;
+  uint64_t n_tc_pp = 0, n_tc_wall = 0, n_tc_base = 0, n_slide = 0, n_ride = 0;
   double P_b = 0, D_pp = 0, D_pp_par = 0, D_pp_perp = 0, D_pw = 0;
   double delta_Phi = 0, delta_K_par = 0, delta_K_perp = 0;
   double beta = 0, beta_err = 0, beta_wall = 0, beta_wall_err = 0;
@@ -81,13 +82,21 @@ public:
     led.pw.add(de);
     blk_pw_[size_t(block_of(t))] += de;
   }
-  void base(double t, bool elastic, double de, double impulse)
+  void base(double t, bool elastic, double de, double impulse, bool ride)
   {
     ++led.n_base;
+    led.n_ride += ride;
     if (elastic) ++led.n_tc_base;
     led.pb.add(de);
     led.base_impulse.add(impulse);
     blk_pb_[size_t(block_of(t))] += de;
+  }
+  // a riding particle's base work and impulse (no collision)
+  void ride(double t, double work, double impulse)
+  {
+    led.pb.add(work);
+    led.base_impulse.add(impulse);
+    blk_pb_[size_t(block_of(t))] += work;
   }
   // one sample of the n particles' states at t (slides: some may be sliding)
   void sample(const Particle *p, int n, double t, double g, bool slides);
