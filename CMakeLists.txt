@@ -33,7 +33,6 @@ endif()
 add_library(granvib_physics INTERFACE)
 target_include_directories(granvib_physics INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src/GRANVIB)
 
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
 if(GRANVIB_WITH_TESTS)

@@ -22,14 +22,18 @@ if [ -z "$cxx" ] || [ -z "$rt" ]; then
 fi
 mkdir -p "$out/corpus" "$out/artifacts"
 bin=$out/scene_fuzzer
-srcs=("$here/fuzz/scene_fuzzer.cpp" "$here/tools/edmd/scene.cpp" "$here/tools/edmd/scene.h")
+srcs=("$here/fuzz/scene_fuzzer.cpp" "$here/tools/edmd/scene.cpp" "$here/tools/edmd/scene.h"
+      "$here/python/granvib/scene_schema.toml" "$here/tools/gen_scene_schema.py")
 rebuild=0
 [ -x "$bin" ] || rebuild=1
 for s in "${srcs[@]}"; do [ "$s" -nt "$bin" ] && rebuild=1; done
 if [ $rebuild -eq 1 ]; then
   echo "[fuzz] building $bin with $cxx" >&2
+  mkdir -p "$out/generated"
+  /usr/bin/python3 "$here/tools/gen_scene_schema.py" "$here/python/granvib/scene_schema.toml" \
+                   "$out/generated/scene_schema.h"
   "$cxx" -std=c++17 -g -O1 -fno-omit-frame-pointer -fsanitize=fuzzer,address,undefined \
-         -fno-sanitize-recover=undefined -I"$here/tools/edmd" -I"$here/src/GRANVIB" \
+         -fno-sanitize-recover=undefined -I"$here/tools/edmd" -I"$here/src/GRANVIB" -I"$out/generated" \
          "$here/fuzz/scene_fuzzer.cpp" "$here/tools/edmd/scene.cpp" -o "$bin.tmp"
   mv "$bin.tmp" "$bin"
 fi

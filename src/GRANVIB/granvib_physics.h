@@ -45,19 +45,11 @@ struct BaseMotion {
       return 2.0 * kPi * frequency * amplitude * std::cos(2.0 * kPi * s);
     return (s < 0.25 || s >= 0.75) ? 4.0 * amplitude * frequency : -4.0 * amplitude * frequency;
   }
-  // sawtooth only: the base speed magnitude |v_b| = 4 A nu
-  double speed() const { return 4.0 * amplitude * frequency; }
-  // sawtooth only: time of the next velocity reversal strictly after t (segments of the
-  // piecewise-linear path end at phases 1/4 and 3/4)
-  double next_reversal(double t) const
+  // the peak base speed: 4 A nu (sawtooth, the speed of every segment) or 2 pi A nu (sine)
+  double peak_speed() const
   {
-    const double x = frequency * t + phase;
-    const double k = std::floor(x);
-    const double s = x - k;
-    double target = (s < 0.25) ? 0.25 : (s < 0.75 ? 0.75 : 1.25);
-    double tr = (k + target - phase) / frequency;
-    if (tr <= t) tr = (k + target + 0.5 - phase) / frequency;
-    return tr;
+    return waveform == Waveform::Sine ? 2.0 * kPi * amplitude * frequency
+                                      : 4.0 * amplitude * frequency;
   }
   static double tri(double s)
   {
@@ -75,16 +67,6 @@ struct EnergySplit {
   double perp = 0.0;
   double total() const { return par + perp; }
 };
-
-// Kinetic energy change of a particle of mass m whose velocity changes by dv, split by direction:
-// dE_alpha = m (v_alpha dv_alpha + dv_alpha^2 / 2).
-inline EnergySplit kinetic_change(double m, const double v[3], const double dv[3])
-{
-  EnergySplit e;
-  e.perp = m * (v[0] * dv[0] + 0.5 * dv[0] * dv[0] + v[1] * dv[1] + 0.5 * dv[1] * dv[1]);
-  e.par = m * (v[2] * dv[2] + 0.5 * dv[2] * dv[2]);
-  return e;
-}
 
 // Particle-particle collision, Eq. (1): n is the unit vector from i to j, c the restitution.
 // Applies the impulse to vi, vj (equal masses m) and returns the energy change split as in
@@ -109,12 +91,6 @@ inline bool collide_pp(double m, double c, const double n[3], double vi[3], doub
     de->perp = e[0] + e[1];
   }
   return true;
-}
-
-// Total energy change of a pair collision, Eq. (4): -m (1-c^2)/4 (vr.n)^2.
-inline double pp_energy_change(double m, double c, double vn)
-{
-  return -0.25 * m * (1.0 - c * c) * vn * vn;
 }
 
 // Particle-wall collision, Eq. (2): rhat is the horizontal unit vector from the centre to the

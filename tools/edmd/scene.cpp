@@ -1,6 +1,8 @@
 // GRANVIB EDMD: scene parsing and validation (toml11).
 #include "scene.h"
 
+#include "granvib_physics.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -12,48 +14,38 @@
 namespace granvib::edmd {
 namespace {
 
-enum class Kind { Int, Float, String };
-
-struct KeyDef {
-  const char *section;
-  const char *key;
-  Kind kind;
-  long long Scene::*ival;
-  double Scene::*dval;
-  std::string Scene::*sval;
-};
-
-const std::vector<KeyDef> &keys()
+// the sections, in schema order
+const std::vector<std::string> &sections()
 {
-  static const std::vector<KeyDef> k = {
-      {"system", "particles", Kind::Int, &Scene::particles, nullptr, nullptr},
-      {"system", "radius", Kind::Float, nullptr, &Scene::radius, nullptr},
-      {"system", "gravity", Kind::Float, nullptr, &Scene::gravity, nullptr},
-      {"base", "waveform", Kind::String, nullptr, nullptr, &Scene::waveform},
-      {"base", "amplitude", Kind::Float, nullptr, &Scene::amplitude, nullptr},
-      {"base", "frequency", Kind::Float, nullptr, &Scene::frequency, nullptr},
-      {"base", "restitution", Kind::Float, nullptr, &Scene::base_restitution, nullptr},
-      {"particle", "restitution", Kind::Float, nullptr, &Scene::restitution, nullptr},
-      {"wall", "restitution", Kind::Float, nullptr, &Scene::wall_restitution, nullptr},
-      {"run", "seed", Kind::Int, &Scene::seed, nullptr, nullptr},
-      {"run", "temperature", Kind::Float, nullptr, &Scene::temperature, nullptr},
-      {"run", "equilibrate", Kind::Float, nullptr, &Scene::equilibrate, nullptr},
-      {"run", "average", Kind::Float, nullptr, &Scene::average, nullptr},
-      {"run", "sample_interval", Kind::Float, nullptr, &Scene::sample_interval, nullptr},
-      {"run", "blocks", Kind::Int, &Scene::blocks, nullptr, nullptr},
-      {"run", "checkpoint_interval", Kind::Float, nullptr, &Scene::checkpoint_interval, nullptr},
-      {"run", "init_height", Kind::Float, nullptr, &Scene::init_height, nullptr},
-      {"bins", "dr", Kind::Float, nullptr, &Scene::dr, nullptr},
-      {"bins", "dz", Kind::Float, nullptr, &Scene::dz, nullptr},
-      {"bins", "zmax", Kind::Float, nullptr, &Scene::zmax, nullptr},
-      {"bins", "attribution", Kind::String, nullptr, nullptr, &Scene::attribution},
-      {"hard", "tc", Kind::Float, nullptr, &Scene::tc, nullptr},
-      {"hard", "tc_clocks", Kind::String, nullptr, nullptr, &Scene::tc_clocks},
-  };
-  return k;
+  static const std::vector<std::string> v = [] {
+    std::vector<std::string> out;
+    for (const KeyInfo &k : scene_keys())
+      if (std::find(out.begin(), out.end(), k.section) == out.end()) out.push_back(k.section);
+    return out;
+  }();
+  return v;
 }
 
-const char *const kSoftKeys[] = {"tc", "dt_fraction", "level"};
+bool known_section(const std::string &sec)
+{
+  const auto &v = sections();
+  return std::find(v.begin(), v.end(), sec) != v.end();
+}
+
+const KeyInfo *find_key(const std::string &sec, const std::string &key)
+{
+  for (const KeyInfo &k : scene_keys())
+    if (sec == k.section && key == k.name) return &k;
+  return nullptr;
+}
+
+std::string known_keys(const std::string &sec)
+{
+  std::string out;
+  for (const KeyInfo &k : scene_keys())
+    if (sec == k.section) out += (out.empty() ? "" : ", ") + std::string(k.name);
+  return out;
+}
 
 std::string fmt(double v)
 {
@@ -110,39 +102,39 @@ std::string where(const std::string &file, const std::string &sec, const std::st
 void set_value(Scene &s, const std::string &file, const std::string &sec, const std::string &key,
                const toml::value &v)
 {
-  if (sec == "soft") {
-    for (const char *k : kSoftKeys)
-      if (key == k) {
-        if (!(v.is_integer() || v.is_floating() || v.is_string() || v.is_boolean()))
-          throw SceneError(where(file, sec, key) + " = " + literal(v) + ": must be a scalar");
-        s.soft[key] = literal(v);
-        return;
-      }
-    throw SceneError(where(file, sec, key) + " = " + literal(v) +
-                     ": unknown key (known in [soft]: tc, dt_fraction, level)");
+  const KeyInfo *d = find_key(sec, key);
+  if (!d) {
+    if (sec == "soft")
+      throw SceneError(where(file, sec, key) + " = " + literal(v) +
+                       ": unknown key (known in [soft]: " + known_keys(sec) + ")");
+    throw SceneError(where(file, sec, key) + " = " + literal(v) + ": unknown key");
   }
-  for (const KeyDef &d : keys()) {
-    if (sec != d.section || key != d.key) continue;
-    switch (d.kind) {
-    case Kind::Int:
-      if (!v.is_integer())
-        throw SceneError(where(file, sec, key) + " = " + literal(v) + ": must be an integer");
-      s.*(d.ival) = v.as_integer();
-      return;
-    case Kind::Float:
-      if (v.is_integer())
-        s.*(d.dval) = static_cast<double>(v.as_integer());
-      else if (v.is_floating())
-        s.*(d.dval) = v.as_floating();
-      else
-        throw SceneError(where(file, sec, key) + " = " + literal(v) + ": must be a number");
-      return;
-    case Kind::String:
-      if (!v.is_string())
-        throw SceneError(where(file, sec, key) + " = " + literal(v) + ": must be a string");
-      s.*(d.sval) = v.as_string().str;
-      return;
-    }
+  if (!d->ival && !d->dval && !d->sval) {    // [soft]: any scalar, kept verbatim
+    if (!(v.is_integer() || v.is_floating() || v.is_string() || v.is_boolean()))
+      throw SceneError(where(file, sec, key) + " = " + literal(v) + ": must be a scalar");
+    s.soft[key] = literal(v);
+    return;
+  }
+  switch (d->type) {
+  case KeyType::Int:
+    if (!v.is_integer())
+      throw SceneError(where(file, sec, key) + " = " + literal(v) + ": must be an integer");
+    s.*(d->ival) = v.as_integer();
+    return;
+  case KeyType::Float:
+    if (v.is_integer())
+      s.*(d->dval) = static_cast<double>(v.as_integer());
+    else if (v.is_floating())
+      s.*(d->dval) = v.as_floating();
+    else
+      throw SceneError(where(file, sec, key) + " = " + literal(v) + ": must be a number");
+    return;
+  case KeyType::String:
+    if (!v.is_string())
+      throw SceneError(where(file, sec, key) + " = " + literal(v) + ": must be a string");
+    s.*(d->sval) = v.as_string().str;
+    return;
+  case KeyType::Bool: break;    // only in [soft]
   }
   throw SceneError(where(file, sec, key) + " = " + literal(v) + ": unknown key");
 }
@@ -151,11 +143,7 @@ void apply_table(Scene &s, const toml::value &root, const std::string &file)
 {
   if (!root.is_table()) throw SceneError(file + ": not a TOML table");
   for (const auto &[sec, tab] : root.as_table()) {
-    static const char *const sections[] = {"system", "base", "particle", "wall",
-                                           "run",    "bins", "hard",     "soft"};
-    bool known = false;
-    for (const char *k : sections) known = known || sec == k;
-    if (!known) throw SceneError(file + ": unknown section [" + sec + "]");
+    if (!known_section(sec)) throw SceneError(file + ": unknown section [" + sec + "]");
     if (!tab.is_table()) throw SceneError(file + ": [" + sec + "] must be a table");
     for (const auto &[key, v] : tab.as_table()) set_value(s, file, sec, key, v);
   }
@@ -164,6 +152,69 @@ void apply_table(Scene &s, const toml::value &root, const std::string &file)
 [[noreturn]] void bad(const Scene &s, const char *sec, const char *key, double v, const char *why)
 {
   throw SceneError(where(s.source, sec, key) + " = " + fmt(v) + ": " + why);
+}
+
+// "in [0, 1]", "> 0.5", "<= 1e8": a key's bounds as a message says them
+std::string bounds_text(const KeyInfo &k)
+{
+  if (k.has_min && k.has_max)
+    return std::string("in ") + (k.min_open ? "(" : "[") + k.min_text + ", " + k.max_text +
+           (k.max_open ? ")" : "]");
+  if (k.has_min) return std::string(k.min_open ? "> " : ">= ") + k.min_text;
+  return std::string(k.max_open ? "< " : "<= ") + k.max_text;
+}
+
+bool within(const KeyInfo &k, double v)
+{
+  if (k.has_min && (k.min_open ? !(v > k.min) : !(v >= k.min))) return false;
+  if (k.has_max && (k.max_open ? !(v < k.max) : !(v <= k.max))) return false;
+  return true;
+}
+
+double number(const Scene &s, const KeyInfo &k)
+{
+  return k.ival ? double(s.*(k.ival)) : s.*(k.dval);
+}
+
+std::string value_text(const Scene &s, const KeyInfo &k)
+{
+  if (k.ival) return std::to_string(s.*(k.ival));
+  if (k.dval) return fmt(s.*(k.dval));
+  return "\"" + s.*(k.sval) + "\"";
+}
+
+// one key against its schema entry
+void check_key(const Scene &s, const KeyInfo &k)
+{
+  const std::string at = where(s.source, k.section, k.name) + " = " + value_text(s, k) + ": ";
+  if (k.sval) {
+    const std::string &v = s.*(k.sval);
+    if (k.choices.empty() || std::find(k.choices.begin(), k.choices.end(), v) != k.choices.end())
+      return;
+    std::string one;
+    for (size_t i = 0; i < k.choices.size(); ++i)
+      one += (i ? (i + 1 == k.choices.size() ? " or " : ", ") : "") + ("\"" + k.choices[i] + "\"");
+    throw SceneError(at + "must be " + one);
+  }
+  const double v = number(s, k);
+  if (k.dval && !std::isfinite(v)) throw SceneError(at + "must be a finite number (" + k.help + ")");
+  if (!within(k, v)) throw SceneError(at + "must be " + bounds_text(k) + " (" + k.help + ")");
+}
+
+// a key whose value must not exceed another's ([run] sample_interval <= [run] average)
+void check_max_key(const Scene &s, const KeyInfo &k)
+{
+  if (!*k.max_key) return;
+  const std::string mk = k.max_key;
+  const auto dot = mk.find('.');
+  const KeyInfo *o = find_key(mk.substr(0, dot), mk.substr(dot + 1));
+  if (!o || !(o->ival || o->dval) || !(k.ival || k.dval))
+    throw std::logic_error("scene schema: max_key " + mk + " of [" + k.section + "] " + k.name +
+                           " is not a number key");
+  if (number(s, k) > number(s, *o))
+    throw SceneError(where(s.source, k.section, k.name) + " = " + value_text(s, k) +
+                     ": must not exceed [" + o->section + "] " + o->name + " = " +
+                     value_text(s, *o));
 }
 
 // Offset of the first byte where `t` is not valid UTF-8 (overlong forms, surrogates and code
@@ -253,11 +304,7 @@ void apply_override(Scene &s, const std::string &a)
     v = toml::value(val);    // bare word, e.g. waveform=sine
   }
   const std::string file = "--set";
-  static const char *const sections[] = {"system", "base", "particle", "wall",
-                                         "run",    "bins", "hard",     "soft"};
-  bool known = false;
-  for (const char *k : sections) known = known || sec == k;
-  if (!known) throw SceneError("--set " + a + ": unknown section [" + sec + "]");
+  if (!known_section(sec)) throw SceneError("--set " + a + ": unknown section [" + sec + "]");
   const std::string saved = s.source;
   set_value(s, file, sec, key, v);
   s.source = "--set " + a;
@@ -267,24 +314,15 @@ void apply_override(Scene &s, const std::string &a)
 
 void validate(const Scene &s)
 {
-  auto unit = [&](const char *sec, const char *key, double v) {
-    if (!(v >= 0.0 && v <= 1.0)) bad(s, sec, key, v, "restitution must be in [0, 1]");
-  };
-  if (s.particles < 1) bad(s, "system", "particles", double(s.particles), "must be >= 1");
-  if (s.particles > 100000000)
-    bad(s, "system", "particles", double(s.particles), "too many (> 1e8)");
-  if (!(s.radius > 0.5) || !std::isfinite(s.radius))
-    bad(s, "system", "radius", s.radius, "must be > 0.5 (a particle of diameter 1 must fit)");
-  if (!(s.gravity > 0.0) || !std::isfinite(s.gravity))
-    bad(s, "system", "gravity", s.gravity, "must be > 0");
-  if (s.waveform != "sawtooth" && s.waveform != "sine")
-    throw SceneError(where(s.source, "base", "waveform") + " = \"" + s.waveform +
-                     "\": must be \"sawtooth\" or \"sine\"");
+  for (const KeyInfo &k : scene_keys())
+    if (k.ival || k.dval || k.sval) check_key(s, k);
+  for (const KeyInfo &k : scene_keys())
+    if (k.ival || k.dval || k.sval) check_max_key(s, k);
   {
     // the base predictor resolves base segments in time; beyond this speed (the paper's largest
     // is 15.7) round-off in the base phase exceeds the collision tolerance
-    const double vb = (s.waveform == "sine" ? 2.0 * M_PI : 4.0) * s.amplitude * s.frequency;
-    if (vb > 1e4 && std::isfinite(s.frequency) && std::isfinite(s.amplitude)) {
+    const double vb = base_speed(s);
+    if (vb > 1e4) {
       char why[200];
       std::snprintf(why, sizeof why,
                     "the base speed (4 or 2 pi) A nu = %.6g (with [base] amplitude = %.6g) must be "
@@ -292,42 +330,6 @@ void validate(const Scene &s)
       bad(s, "base", "frequency", s.frequency, why);
     }
   }
-  if (s.attribution != "contact" && s.attribution != "particles")
-    throw SceneError(where(s.source, "bins", "attribution") + " = \"" + s.attribution +
-                     "\": must be \"contact\" or \"particles\"");
-  if (s.tc_clocks != "per-kind" && s.tc_clocks != "shared")
-    throw SceneError(where(s.source, "hard", "tc_clocks") + " = \"" + s.tc_clocks +
-                     "\": must be \"per-kind\" or \"shared\"");
-  if (!(s.amplitude >= 0.0) || !std::isfinite(s.amplitude))
-    bad(s, "base", "amplitude", s.amplitude, "must be >= 0");
-  if (!(s.frequency > 0.0) || !std::isfinite(s.frequency))
-    bad(s, "base", "frequency", s.frequency, "must be > 0");
-  unit("base", "restitution", s.base_restitution);
-  unit("particle", "restitution", s.restitution);
-  unit("wall", "restitution", s.wall_restitution);
-  if (!(s.temperature >= 0.0) || !std::isfinite(s.temperature))
-    bad(s, "run", "temperature", s.temperature, "must be >= 0");
-  // initial speeds up to ~1e4 sqrt(g d), the base speed bound (the predictors resolve base
-  // segments and cell crossings in time; 1e12 ended in an internal predict_base error)
-  if (s.temperature > 1e8)
-    bad(s, "run", "temperature", s.temperature, "must be <= 1e8 m g d");
-  if (s.seed < 0) bad(s, "run", "seed", double(s.seed), "must be >= 0 (as granvib requires)");
-  if (!(s.equilibrate >= 0.0) || !std::isfinite(s.equilibrate))
-    bad(s, "run", "equilibrate", s.equilibrate, "must be a time >= 0");
-  if (!(s.average > 0.0) || !std::isfinite(s.average))
-    bad(s, "run", "average", s.average, "must be a time > 0");
-  if (!(s.sample_interval > 0.0) || !std::isfinite(s.sample_interval))
-    bad(s, "run", "sample_interval", s.sample_interval, "must be a time > 0");
-  if (s.sample_interval > s.average)
-    bad(s, "run", "sample_interval", s.sample_interval, "must not exceed [run] average");
-  if (s.blocks < 1 || s.blocks > 100000) bad(s, "run", "blocks", double(s.blocks), "must be in [1, 1e5]");
-  if (!(s.checkpoint_interval >= 0.0))
-    bad(s, "run", "checkpoint_interval", s.checkpoint_interval, "must be >= 0 (seconds)");
-  if (!(s.init_height >= 0.0) || !std::isfinite(s.init_height))
-    bad(s, "run", "init_height", s.init_height, "must be >= 0 (0 = automatic)");
-  if (s.init_height > 1e5)
-    bad(s, "run", "init_height", s.init_height,
-        "must be <= 1e5 (the cell grid keeps a layer of cells per particle diameter of height)");
   if (s.init_height > 0.0) {
     // random sequential placement jams near packing 0.38; allow up to 0.3 of the fill volume
     const double rw = s.radius - 0.5;
@@ -337,11 +339,16 @@ void validate(const Scene &s)
       bad(s, "system", "particles", double(s.particles),
           "cannot fit in the initial fill region ([run] init_height too small for N)");
   }
-  if (!(s.dr > 0.0) || !std::isfinite(s.dr)) bad(s, "bins", "dr", s.dr, "must be > 0");
-  if (!(s.dz > 0.0) || !std::isfinite(s.dz)) bad(s, "bins", "dz", s.dz, "must be > 0");
-  if (!(s.zmax > 0.0) || !std::isfinite(s.zmax)) bad(s, "bins", "zmax", s.zmax, "must be > 0");
   if (s.zmax / s.dz * (s.radius / s.dr) > 5e7) bad(s, "bins", "dz", s.dz, "too many bins (> 5e7)");
-  if (!(s.tc >= 0.0) || !std::isfinite(s.tc)) bad(s, "hard", "tc", s.tc, "must be a time >= 0");
+}
+
+double base_speed(const Scene &s)
+{
+  BaseMotion b;
+  b.waveform = s.waveform == "sine" ? Waveform::Sine : Waveform::Sawtooth;
+  b.amplitude = s.amplitude;
+  b.frequency = s.frequency;
+  return b.peak_speed();
 }
 
 Window Scene::window() const
@@ -360,18 +367,15 @@ Window Scene::window() const
 std::string Scene::to_toml() const
 {
   std::ostringstream o;
-  o << "[system]\nparticles = " << particles << "\nradius = " << fmt(radius)
-    << "\ngravity = " << fmt(gravity) << "\n\n[base]\nwaveform = \"" << waveform
-    << "\"\namplitude = " << fmt(amplitude) << "\nfrequency = " << fmt(frequency)
-    << "\nrestitution = " << fmt(base_restitution) << "\n\n[particle]\nrestitution = "
-    << fmt(restitution) << "\n\n[wall]\nrestitution = " << fmt(wall_restitution)
-    << "\n\n[run]\nseed = " << seed << "\ntemperature = " << fmt(temperature)
-    << "\nequilibrate = " << fmt(equilibrate) << "\naverage = " << fmt(average)
-    << "\nsample_interval = " << fmt(sample_interval) << "\nblocks = " << blocks
-    << "\ncheckpoint_interval = " << fmt(checkpoint_interval)
-    << "\ninit_height = " << fmt(init_height) << "\n\n[bins]\ndr = " << fmt(dr)
-    << "\ndz = " << fmt(dz) << "\nzmax = " << fmt(zmax) << "\nattribution = \"" << attribution
-    << "\"\n\n[hard]\ntc = " << fmt(tc) << "\ntc_clocks = \"" << tc_clocks << "\"\n";
+  std::string sec;
+  for (const KeyInfo &k : scene_keys()) {
+    if (!(k.ival || k.dval || k.sval)) continue;
+    if (k.section != sec) {
+      o << (sec.empty() ? "" : "\n") << "[" << k.section << "]\n";
+      sec = k.section;
+    }
+    o << k.name << " = " << value_text(*this, k) << "\n";
+  }
   if (!soft.empty()) {
     o << "\n[soft]\n";
     for (const auto &[k, v] : soft) o << k << " = " << v << "\n";
@@ -389,25 +393,86 @@ std::string Scene::to_json() const
     return v;
   };
   std::ostringstream o;
-  o << "{\"system\": {\"particles\": " << particles << ", \"radius\": " << fmt(radius)
-    << ", \"gravity\": " << fmt(gravity) << "}, \"base\": {\"waveform\": \"" << waveform
-    << "\", \"amplitude\": " << fmt(amplitude) << ", \"frequency\": " << fmt(frequency)
-    << ", \"restitution\": " << fmt(base_restitution) << "}, \"particle\": {\"restitution\": "
-    << fmt(restitution) << "}, \"wall\": {\"restitution\": " << fmt(wall_restitution)
-    << "}, \"run\": {\"seed\": " << seed << ", \"temperature\": " << fmt(temperature)
-    << ", \"equilibrate\": " << fmt(equilibrate) << ", \"average\": " << fmt(average)
-    << ", \"sample_interval\": " << fmt(sample_interval) << ", \"blocks\": " << blocks
-    << ", \"checkpoint_interval\": " << fmt(checkpoint_interval)
-    << ", \"init_height\": " << fmt(init_height) << "}, \"bins\": {\"dr\": " << fmt(dr)
-    << ", \"dz\": " << fmt(dz) << ", \"zmax\": " << fmt(zmax) << ", \"attribution\": \""
-    << attribution << "\"}, \"hard\": {\"tc\": "
-    << fmt(tc) << ", \"tc_clocks\": \"" << tc_clocks << "\"}, \"soft\": {";
+  o << "{";
+  std::string sec;
+  for (const KeyInfo &k : scene_keys()) {
+    if (!(k.ival || k.dval || k.sval)) continue;
+    if (k.section != sec) {
+      o << (sec.empty() ? "\"" : "}, \"") << k.section << "\": {";
+      sec = k.section;
+    } else {
+      o << ", ";
+    }
+    o << "\"" << k.name << "\": " << value_text(*this, k);
+  }
+  o << "}, \"soft\": {";
   bool first = true;
   for (const auto &[k, v] : soft) {
     o << (first ? "" : ", ") << "\"" << k << "\": " << js(v);
     first = false;
   }
   o << "}}";
+  return o.str();
+}
+
+namespace {
+std::string json_string(const std::string &t)
+{
+  std::string o = "\"";
+  for (const unsigned char ch : t) {
+    if (ch == '"' || ch == '\\') {
+      o += '\\';
+      o += char(ch);
+    } else if (ch < 0x20) {
+      char b[8];
+      std::snprintf(b, sizeof b, "\\u%04x", unsigned(ch));
+      o += b;
+    } else {
+      o += char(ch);
+    }
+  }
+  return o + "\"";
+}
+
+const char *type_name(KeyType t)
+{
+  switch (t) {
+  case KeyType::Int: return "int";
+  case KeyType::Float: return "float";
+  case KeyType::String: return "string";
+  case KeyType::Bool: return "bool";
+  }
+  return "?";
+}
+}    // namespace
+
+std::string schema_json()
+{
+  const Scene d;    // the compiled defaults
+  std::ostringstream o;
+  o << "{\"keys\": [";
+  bool first = true;
+  for (const KeyInfo &k : scene_keys()) {
+    o << (first ? "\n  " : ",\n  ") << "{\"section\": " << json_string(k.section)
+      << ", \"name\": " << json_string(k.name) << ", \"type\": \"" << type_name(k.type)
+      << "\", \"field\": " << (*k.field ? json_string(k.field) : "null") << ", \"default\": ";
+    first = false;
+    if (k.ival || k.dval || k.sval)
+      o << value_text(d, k);
+    else if (*k.default_toml)
+      o << k.default_toml;    // [soft]: a TOML literal of a finite number, string or bool
+    else
+      o << "null";
+    o << ", \"unit\": " << json_string(k.unit) << ", \"help\": " << json_string(k.help)
+      << ", \"min\": " << (k.has_min ? fmt(k.min) : "null")
+      << ", \"min_open\": " << (k.min_open ? "true" : "false")
+      << ", \"max\": " << (k.has_max ? fmt(k.max) : "null")
+      << ", \"max_open\": " << (k.max_open ? "true" : "false")
+      << ", \"max_key\": " << (*k.max_key ? json_string(k.max_key) : "null") << ", \"choices\": [";
+    for (size_t i = 0; i < k.choices.size(); ++i) o << (i ? ", " : "") << json_string(k.choices[i]);
+    o << "]}";
+  }
+  o << "\n]}\n";
   return o.str();
 }
 
