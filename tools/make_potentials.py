@@ -2,9 +2,10 @@
 """Generate potentials/granvib_*.inc: contact parameters for the GRANVIB LAMMPS styles.
 
 Linear spring-dashpot contact, F_n = kn delta - m_eff gamma_n v_n (pair gran/hooke form).
-For a restitution coefficient e in (0, 1] and a contact duration t_c (exact relations):
-    gamma_n = -2 ln(e) / t_c,        kn = m_eff (pi^2 / t_c^2 + gamma_n^2 / 4),
-the same as granvib::SpringDashpot::from_e_tc in src/GRANVIB/granvib_physics.h.
+For a restitution coefficient e in (0, 1] and a contact duration t_c (exact relations, from
+python/granvib/physics.py, which matches granvib::SpringDashpot::from_e_tc in
+src/GRANVIB/granvib_physics.h):
+    gamma_n = -2 ln(e) / t_c,        kn = m_eff (pi^2 / t_c^2 + gamma_n^2 / 4).
 Pair contacts of equal spheres (m = 1) have m_eff = m/2; wall and base contacts have m_eff = m
 (the fixes granvib/wall and granvib/base derive their damping from (e, kn, m) themselves).
 Units: d = m = g = 1 (LAMMPS units lj), times in sqrt(d/g).
@@ -13,32 +14,16 @@ Usage: /usr/bin/python3 tools/make_potentials.py [--out potentials] [--check]
   --check: regenerate in memory and fail if a shipped file differs (used by the tests).
 """
 import argparse
-import math
 import os
 import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "python"))
+from granvib.physics import restitution, spring_dashpot  # noqa: E402,F401
 
 C_PAIR, C_WALL, C_BASE = 0.91, 0.68, 0.88      # Krouskop & Talbot
 TC_LEVELS = ["1e-2", "3e-3", "1e-3", "3e-4", "1e-4"]
 DT_PER_TC = 100                                 # recommended timestep t_c / 100
 MASS = 1.0
-
-
-def spring_dashpot(e, tc, meff):
-    """(kn, gamma_n) for restitution e, contact time tc and effective mass meff."""
-    if not (0.0 < e <= 1.0):
-        raise ValueError(f"restitution must be in (0,1], got {e}")
-    if tc <= 0.0 or meff <= 0.0:
-        raise ValueError("t_c and m_eff must be > 0")
-    gamma = -2.0 * math.log(e) / tc
-    kn = meff * (math.pi ** 2 / tc ** 2 + 0.25 * gamma ** 2)
-    return kn, gamma
-
-
-def restitution(kn, gamma, meff):
-    """Inverse: (e, t_c) of a linear spring-dashpot."""
-    omega = math.sqrt(kn / meff - 0.25 * gamma ** 2)
-    tc = math.pi / omega
-    return math.exp(-0.5 * gamma * tc), tc
 
 
 def file_name(tc):

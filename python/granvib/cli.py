@@ -47,8 +47,8 @@ def scene_line(scene: dict) -> str:
     try:
         s = scene
         b = s["base"]
-        vb = 4 * b["amplitude"] * b["frequency"] if b.get("waveform", "sawtooth") == "sawtooth" \
-            else 2 * math.pi * b["amplitude"] * b["frequency"]
+        vb = sc.base_speed({"base": {"waveform": b.get("waveform", "sawtooth"),
+                                     "amplitude": b["amplitude"], "frequency": b["frequency"]}})
         return (f"N = {s['system']['particles']}, R = {s['system']['radius']}, A = "
                 f"{b['amplitude']}, nu = {b['frequency']} (v_b = {vb:.4g}, {b.get('waveform')}), "
                 f"c = {s['particle']['restitution']}, c_w = {s['wall']['restitution']}, c_b = "

@@ -1,24 +1,32 @@
 """Scenes: small TOML files describing one vibrofluidized bed, read by both engines.
 
-A scene has the sections and keys of the hard-sphere engine (issue 3) plus a ``[soft]`` section
-for the LAMMPS (soft-sphere) engine. Units: d = m = g = 1 (lengths in d, times in sqrt(d/g),
-energies in m g d). Every key, its type, default, range and unit is in ``SCHEMA``;
-``granvib scene --help-keys`` (``describe()``) prints them.
+A scene has the sections and keys of the hard-sphere engine plus a ``[soft]`` section for the
+LAMMPS (soft-sphere) engine. Units: d = m = g = 1 (lengths in d, times in sqrt(d/g), energies in
+m g d). Every key, its type, default, bounds, unit and help is in ``scene_schema.toml`` (next to
+this file), the one schema the hard engine's parser is also generated from; ``SCHEMA`` is that
+file read here, and ``granvib keys`` (``describe()``) prints it.
 
     scene = load("examples/scenes/headline.toml", overrides=["system.particles=700"])
     scene["system"]["particles"]  -> 700
 
 Errors (unknown section or key, wrong type, out of range, impossible scene) raise
-``SceneError`` with a message naming the file, the key and the value.
+``SceneError`` with a message naming the file, the key and the value. The hard engine also
+checks its own limits across keys (base speed, initial fill, number of bins) when it runs.
 """
 from __future__ import annotations
 
 import copy
+import functools
+import json
 import math
+import os
+import subprocess
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+SCHEMA_FILE = Path(__file__).with_name("scene_schema.toml")
 
 
 class SceneError(ValueError):
@@ -35,85 +43,32 @@ class Key:
     hi: float | None = None       # inclusive upper bound
     lo_open: bool = False         # lower bound exclusive
     choices: tuple | None = None
+    hi_open: bool = False         # upper bound exclusive
+    max_key: str | None = None    # "section.key" whose value this one must not exceed
+    field: str | None = None      # the hard engine's Scene member (None for [soft])
 
 
-# Sections shared with the hard-sphere engine (issue 3). Defaults: the paper's headline scene.
-SCHEMA: dict[str, dict[str, Key]] = {
-    "system": {
-        "particles": Key(int, 2100, "-", "number of spheres N", lo=1),
-        "radius": Key(float, 14.5, "d", "cylinder radius R (a centre touches the wall at R - d/2)",
-                      lo=0.5, lo_open=True),
-        "gravity": Key(float, 1.0, "g", "gravitational acceleration (along -z)", lo=0.0,
-                       lo_open=True),
-    },
-    "base": {
-        "waveform": Key(str, "sawtooth", "-", "base motion: symmetric triangle wave or sine",
-                        choices=("sawtooth", "sine")),
-        "amplitude": Key(float, 0.348, "d", "base amplitude A", lo=0.0),
-        "frequency": Key(float, 1.13, "sqrt(g/d)", "base frequency nu (sawtooth speed 4 A nu)",
-                         lo=0.0, lo_open=True),
-        "restitution": Key(float, 0.88, "-", "particle-base restitution c_b", lo=0.0, hi=1.0),
-    },
-    "particle": {
-        "restitution": Key(float, 0.91, "-", "particle-particle restitution c", lo=0.0, hi=1.0),
-    },
-    "wall": {
-        "restitution": Key(float, 0.68, "-", "particle-wall restitution c_w", lo=0.0, hi=1.0),
-    },
-    "run": {
-        "seed": Key(int, 1, "-", "random seed (positions and Maxwell velocities)", lo=0),
-        "temperature": Key(float, 1.0, "m g d", "temperature of the initial Maxwell velocities",
-                           lo=0.0, hi=1e8),
-        "equilibrate": Key(float, 100.0, "sqrt(d/g)", "transient before averaging starts", lo=0.0),
-        "average": Key(float, 200.0, "sqrt(d/g)", "averaging window t", lo=0.0, lo_open=True),
-        "sample_interval": Key(float, 0.1, "sqrt(d/g)",
-                               "interval of the uniform-time samples of T and eta",
-                               lo=0.0, lo_open=True),
-        "blocks": Key(int, 10, "-", "blocks for the statistical errors (beta, maps)",
-                      lo=1, hi=100000),
-        "checkpoint_interval": Key(float, 600.0, "s (wall clock)",
-                                   "hard engine: seconds between checkpoints, 0 = off", lo=0.0),
-        "init_height": Key(float, 0.0, "d",
-                           "top of the initial fill region, 0 = automatic", lo=0.0),
-    },
-    "bins": {
-        "dr": Key(float, 0.5, "d", "radial bin width of the (r, z) maps", lo=0.0, lo_open=True),
-        "dz": Key(float, 0.25, "d", "height bin width of the (r, z) maps", lo=0.0, lo_open=True),
-        "zmax": Key(float, 30.0, "d", "top of the maps, z from the mean base height",
-                    lo=0.0, lo_open=True),
-        "attribution": Key(str, "contact", "-",
-                           "hard engine: pair energy binned at the contact point ('contact') or "
-                           "half at each centre ('particles', as the soft engine's per-atom power)",
-                           choices=("contact", "particles")),
-    },
-    "hard": {
-        "tc": Key(float, 0.0, "sqrt(d/g)", "TC model duration (Luding & McNamara), 0 = off",
-                  lo=0.0),
-        "tc_clocks": Key(str, "per-kind", "-",
-                         "TC clocks: 'per-kind' (a pair collision is elastic after a recent pair "
-                         "collision, a wall/base one after a recent wall/base one) or 'shared' "
-                         "(any recent collision, the original model)",
-                         choices=("per-kind", "shared")),
-    },
-    # Soft-sphere (LAMMPS) engine only; the hard engine never sees this section.
-    "soft": {
-        "level": Key(str, None, "-",
-                     "stiffness level from potentials/ (overrides tc); see doc/granvib-command.md"),
-        "tc": Key(float, 0.01, "sqrt(d/g)",
-                  "contact time t_c of every contact (pair, wall, base); sets kn and damping",
-                  lo=0.0, lo_open=True),
-        "dt_fraction": Key(float, 0.02, "t_c", "timestep dt = dt_fraction * t_c",
-                           lo=0.0, hi=0.2, lo_open=True),
-        "np": Key(int, 1, "-", "MPI ranks for lmp_granvib", lo=1),
-        "maps": Key(bool, True, "-", "bin the (r, z) maps (compute chunk/atom + fix ave/chunk)"),
-        "skin": Key(float, 0.3, "d", "neighbour-list skin", lo=0.0, lo_open=True),
-        "power_every": Key(int, 0, "steps",
-                           "sample the contact power for the maps every this many steps "
-                           "(0 = about 10 samples per contact time)", lo=0),
-        "fill": Key(float, 0.15, "-", "packing fraction of the random initial placement",
-                    lo=0.0, hi=0.3, lo_open=True),
-    },
-}
+_TYPES = {"int": int, "float": float, "string": str, "bool": bool}
+
+
+def read_schema(path: Path = SCHEMA_FILE) -> dict[str, dict[str, Key]]:
+    """The scene schema file as {section: {name: Key}}, in its order."""
+    with open(path, "rb") as f:
+        raw = tomllib.load(f)
+    out: dict[str, dict[str, Key]] = {}
+    for section, keys in raw.items():
+        out[section] = {}
+        for name, k in keys.items():
+            out[section][name] = Key(
+                type=_TYPES[k["type"]], default=k.get("default"), unit=k["unit"], doc=k["help"],
+                lo=k.get("min"), hi=k.get("max"), lo_open=k.get("min_open", False),
+                choices=tuple(k["choices"]) if "choices" in k else None,
+                hi_open=k.get("max_open", False), max_key=k.get("max_key"),
+                field=None if section == "soft" else k.get("field", name))
+    return out
+
+
+SCHEMA: dict[str, dict[str, Key]] = read_schema()
 
 HARD_SECTIONS = ("system", "base", "particle", "wall", "run", "bins", "hard")
 
@@ -150,8 +105,9 @@ def _check_value(where: str, name: str, key: Key, value: Any) -> Any:
         if key.lo is not None and (value < key.lo or (key.lo_open and value == key.lo)):
             op = ">" if key.lo_open else ">="
             raise SceneError(f"{where}: key {name} = {value}: must be {op} {key.lo} ({key.doc})")
-        if key.hi is not None and value > key.hi:
-            raise SceneError(f"{where}: key {name} = {value}: must be <= {key.hi} ({key.doc})")
+        if key.hi is not None and (value > key.hi or (key.hi_open and value == key.hi)):
+            op = "<" if key.hi_open else "<="
+            raise SceneError(f"{where}: key {name} = {value}: must be {op} {key.hi} ({key.doc})")
     return value
 
 
@@ -197,23 +153,16 @@ def validate(raw: dict, where: str = "<scene>") -> dict:
 
 
 def _check_scene(s: dict, where: str) -> None:
-    """Cross-key checks: impossible scenes."""
-    R = s["system"]["radius"]
-    N = s["system"]["particles"]
-    zmax = s["bins"]["zmax"]
-    if s["bins"]["dr"] > R:
-        raise SceneError(f"{where}: key bins.dr = {s['bins']['dr']}: larger than the cylinder "
-                         f"radius system.radius = {R}")
-    if s["bins"]["dz"] > zmax:
-        raise SceneError(f"{where}: key bins.dz = {s['bins']['dz']}: larger than bins.zmax = "
-                         f"{zmax}")
-    if s["run"]["sample_interval"] > s["run"]["average"]:
-        raise SceneError(f"{where}: key run.sample_interval = {s['run']['sample_interval']}: "
-                         f"longer than the averaging window run.average = {s['run']['average']}")
-    # a cross-section that cannot hold one sphere in a plane is fine (tall cylinder), but the
-    # spheres must fit side by side at least once: R - d/2 >= 0 is checked by the schema.
-    if N > 10_000_000:
-        raise SceneError(f"{where}: key system.particles = {N}: more than 1e7 spheres")
+    """Checks across keys: a key that must not exceed another (schema max_key)."""
+    for section, keys in SCHEMA.items():
+        for name, key in keys.items():
+            if key.max_key is None:
+                continue
+            other_section, other = key.max_key.split(".")
+            limit = s[other_section][other]
+            if s[section][name] > limit:
+                raise SceneError(f"{where}: key {section}.{name} = {s[section][name]}: must not "
+                                 f"exceed {key.max_key} = {limit}")
     level = s["soft"]["level"]
     if level is not None and not level.strip():
         raise SceneError(f"{where}: key soft.level = '': empty level name")
@@ -308,27 +257,52 @@ def get(scene: dict, dotted: str) -> Any:
     return scene[section][name]
 
 
+def scene_tool() -> Path:
+    """granvib-scene (the hard engine's scene parser as a command): $GRANVIB_SCENE, else
+    <build>/bin/granvib-scene."""
+    env = os.environ.get("GRANVIB_SCENE")
+    if env:
+        return Path(env)
+    from . import build_dir
+    return build_dir() / "bin" / "granvib-scene"
+
+
+@functools.lru_cache(maxsize=256)
+def _derived(text: str) -> dict:
+    exe = scene_tool()
+    if not exe.exists():
+        raise SceneError(f"{exe}: granvib-scene not built (run tools/build.sh, or set "
+                         "GRANVIB_SCENE)")
+    p = subprocess.run([str(exe), "-"], input=text, capture_output=True, text=True, timeout=60)
+    if p.returncode != 0:
+        raise SceneError(p.stderr.strip() or f"{exe}: exit {p.returncode}")
+    return json.loads(p.stdout)
+
+
+def derived(scene: dict, keys: dict[str, tuple[str, ...]] | None = None) -> dict:
+    """What the hard engine's parser derives from the scene (granvib-scene): "window",
+    "base_speed", "soft_contact". With `keys` ({section: names}), only those keys are passed
+    (the rest at their defaults)."""
+    sections = keys if keys is not None else {s: tuple(SCHEMA[s]) for s in SCHEMA}
+    return copy.deepcopy(_derived(to_toml({s: {k: scene[s][k] for k in names}
+                                           for s, names in sections.items()})))
+
+
 def averaging_window(scene: dict) -> dict:
-    """The averaging window both engines use: whole base periods.
+    """The averaging window both engines use: whole base periods, the hard engine's rule
+    (Scene::window in tools/edmd/scene.cpp, asked of granvib-scene).
 
     The energy flows are locked to the base phase (the pair transfer par -> perp happens mostly
     while the base drives the bed, and reverses higher up in free flight), so a window or block
     that ends mid-period biases beta and aliases the block errors. The window is `blocks' blocks
     of kb = round(average nu / blocks') whole periods (blocks' = min(blocks, round(average nu)),
     at least 1 period each), starting at the first block boundary (a multiple of the block length
-    from t = 0) not before `equilibrate`. The same rule is in tools/edmd/scene.cpp
-    (Scene::window); the hard engine's summary.json reports t_start, t_end and block.
+    from t = 0) not before `equilibrate`; the hard engine's summary.json reports t_start, t_end
+    and block. Keys: start, end, block, blocks, periods_per_block, start_blocks, period.
     """
-    nu = scene["base"]["frequency"]
-    run = scene["run"]
-    n = run["average"] * nu
-    half_up = lambda x: math.floor(x + 0.5)    # as C++ llround for x >= 0 (not round-half-even)
-    blocks = min(run["blocks"], max(1, half_up(n)))
-    kb = max(1, half_up(n / blocks))
-    block = kb / nu
-    j0 = math.ceil(run["equilibrate"] / block - 1e-9)
-    return {"start": j0 * block, "end": (j0 + blocks) * block, "block": block, "blocks": blocks,
-            "periods_per_block": kb, "start_blocks": j0, "period": 1.0 / nu}
+    return derived(scene, {"base": ("waveform", "amplitude", "frequency"),
+                           "run": ("equilibrate", "average", "blocks", "sample_interval")}
+                   )["window"]
 
 
 def base_speed(scene: dict) -> float:

@@ -7,7 +7,7 @@ needed and plain fix nve integrates), the GRANVIB base (fix granvib/base) and cy
 granvib/wall), gravity. Every contact (pair, wall, base) has the same contact time t_c, from
 [soft] tc or [soft] level; with the exact linear spring-dashpot relations for the restitution c
 and the effective mass m_eff (m/2 for a pair, m for the wall and the base):
-    gamma_n = -2 ln(c) / t_c,    k_n = m_eff ((pi / t_c)^2 + (ln(c) / t_c)^2),
+    gamma_n = -2 ln(c) / t_c,    k_n = m_eff (pi^2 / t_c^2 + gamma_n^2 / 4)  (granvib.physics),
 and the timestep is dt = dt_fraction * t_c, shortened slightly so that a base period is a whole
 number of steps (the averaging window and its blocks are whole base periods, as in the hard
 engine: scene.averaging_window).
@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import die_with_parent, stop_process
+from . import die_with_parent, physics, stop_process
 from . import results as res
 from . import scene as sc
 
@@ -49,14 +49,12 @@ class SoftError(RuntimeError):
 # ------------------------------------------------------------------------------------------
 def spring_dashpot(c: float, tc: float, meff: float) -> tuple[float, float]:
     """(k_n, gamma_n) of a linear spring-dashpot contact with restitution c and contact time tc
-    for effective mass meff; force = k_n delta - meff gamma_n v_n (gran/hooke convention)."""
+    for effective mass meff; force = k_n delta - meff gamma_n v_n (gran/hooke convention); the
+    relation is granvib.physics.spring_dashpot."""
     if not 0.0 < c <= 1.0:
         raise SoftError(f"restitution {c}: the soft engine needs 0 < c <= 1 (a linear dashpot "
                         "cannot give c = 0)")
-    lnc = math.log(c)
-    gamma = -2.0 * lnc / tc
-    kn = meff * ((math.pi / tc) ** 2 + (lnc / tc) ** 2)
-    return kn, gamma
+    return physics.spring_dashpot(c, tc, meff)
 
 
 def potentials_dir() -> Path:

@@ -7,7 +7,8 @@
 //   granvib-scene SCENE.toml|- [--set section.key=value ...]
 //       {"scene": the resolved scene, "window": the averaging window (Scene::window),
 //        "base_speed": peak |v_b|, "soft_contact": the linear spring-dashpot of each contact kind
-//        at the contact time [soft] tc (granvib::SpringDashpot::from_e_tc)}
+//        at the contact time [soft] tc (granvib::SpringDashpot::from_e_tc, and the damping and
+//        contact time from_e_kn gives back for that kn)}
 // Exit status: 0, or 2 with the message on stderr for a scene or usage error.
 #include <cmath>
 #include <cstdio>
@@ -36,8 +37,11 @@ std::string contact(double e, double tc, double meff)
 {
   if (!(e > 0.0 && e <= 1.0) || !(tc > 0.0) || !std::isfinite(tc)) return "null";
   const auto sd = granvib::SpringDashpot::from_e_tc(e, tc, meff);
+  // and back, as the LAMMPS fixes derive their damping from (e, kn, m)
+  const auto back = granvib::SpringDashpot::from_e_kn(e, sd.kn, meff);
   return "{\"restitution\": " + num(e) + ", \"meff\": " + num(meff) + ", \"kn\": " + num(sd.kn) +
-         ", \"gamma_n\": " + num(sd.gamma_n) + "}";
+         ", \"gamma_n\": " + num(sd.gamma_n) + ", \"gamma_n_from_kn\": " + num(back.gamma_n) +
+         ", \"tc_from_kn\": " + num(back.tc) + "}";
 }
 
 int usage(const char *why)

@@ -1,6 +1,6 @@
 """Both engines average over the same whole-period window: the hard engine's summary.json
-(Scene::window in C++) against granvib.scene.averaging_window (Python, used by the soft
-engine's plan)."""
+against granvib.scene.averaging_window (the soft engine's plan), which asks granvib-scene for
+Scene::window, the rule the engine runs."""
 import json
 import subprocess
 
