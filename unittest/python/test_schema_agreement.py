@@ -134,3 +134,21 @@ def test_soft_engine_contact_parameters_are_the_shared_relation():
     c = sc.derived(scene)["soft_contact"]
     assert (cp["kn_pp"], cp["gamma_pp"]) == (c["pair"]["kn"], c["pair"]["gamma_n"])
     assert (cp["kn_wall"], cp["kn_base"]) == (c["wall"]["kn"], c["base"]["kn"])
+
+
+def test_the_scene_key_reference_in_doc_edmd_has_every_key_and_default():
+    from granvib import repo_root
+    rows = {}
+    for line in (repo_root() / "doc" / "edmd.md").read_text().splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) >= 2 and cells[0].startswith("`[") and "]" in cells[0]:
+            rows[cells[0].strip("`")] = cells[1]
+    for s in sc.HARD_SECTIONS:
+        for n, k in sc.SCHEMA[s].items():
+            doc = rows.get(f"[{s}] {n}")
+            assert doc is not None, f"doc/edmd.md: no row for [{s}] {n}"
+            value = doc.strip('`"') if k.type is str else k.type(float(doc))
+            assert value == k.default, f"doc/edmd.md: [{s}] {n} default {doc}, schema {k.default}"
+    soft_row = next(key for key in rows if key.startswith("[soft]"))    # one row lists them
+    names = {n.strip(" `") for n in soft_row.removeprefix("[soft]").split(",")}
+    assert names == set(sc.SCHEMA["soft"]), f"doc/edmd.md [soft] row: {soft_row}"
