@@ -1,5 +1,12 @@
-// GRANVIB shared physics: no LAMMPS, no Eigen; used by the LAMMPS styles (src/GRANVIB) and by the
+// GRANVIB shared physics: no LAMMPS; used by the LAMMPS styles (src/GRANVIB) and by the
 // event-driven engine (tools/edmd). Units: d = m = g = 1 unless the caller says otherwise.
+//   BaseMotion      the base of both engines (fix granvib/base; the engine's base predictor and
+//                   collisions); peak_speed() bounds a scene's base speed (tools/edmd/scene.cpp)
+//   collide_*       the hard engine's collision rules with the paper's directional energy split
+//   SpringDashpot   the soft contacts: from_e_kn gives the fixes their damping and contact time;
+//                   from_e_tc is the relation python/granvib/physics.py uses for the soft
+//                   engine's kn (granvib-scene prints it; unittest/python/test_schema_agreement.py
+//                   checks that the two agree)
 //
 // Reference: P. E. Krouskop and J. Talbot, "Anisotropic energy distribution in three-dimensional
 // vibrofluidized granular systems" (../shared/seed/), Eqs. (1)-(6) and (13).
