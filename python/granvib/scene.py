@@ -321,7 +321,9 @@ def describe() -> str:
             if k.lo is not None:
                 rng.append(f"{'>' if k.lo_open else '>='} {k.lo}")
             if k.hi is not None:
-                rng.append(f"<= {k.hi}")
+                rng.append(f"{'<' if k.hi_open else '<='} {k.hi}")
+            if k.max_key:
+                rng.append(f"<= {k.max_key}")
             if k.choices:
                 rng.append("|".join(k.choices))
             d = "none" if k.default is None else _fmt(k.default)
