@@ -18,7 +18,7 @@ import os
 import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "python"))
-from granvib.physics import restitution, spring_dashpot  # noqa: E402,F401
+from granvib.physics import spring_dashpot  # noqa: E402
 
 C_PAIR, C_WALL, C_BASE = 0.91, 0.68, 0.88      # Krouskop & Talbot
 TC_LEVELS = ["1e-2", "3e-3", "1e-3", "3e-4", "1e-4"]
