@@ -27,7 +27,8 @@ add_executable(granvib-edmd main.cpp)
 target_link_libraries(granvib-edmd PRIVATE granvib_edmd_core granvib_options)
 set_target_properties(granvib-edmd PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
-# the scene schema and derived values as JSON (granvib keys, the soft engine's window)
+# the compiled scene schema and a scene's derived values as JSON (the soft engine asks it for
+# the averaging window; unittest/python/test_schema_agreement.py compares it with the schema)
 add_executable(granvib-scene scene_main.cpp)
 target_link_libraries(granvib-scene PRIVATE granvib_edmd_core granvib_options)
 set_target_properties(granvib-scene PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
