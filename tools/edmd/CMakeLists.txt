@@ -1,4 +1,4 @@
-# GRANVIB event-driven hard-sphere engine (issue 3)
+# GRANVIB event-driven hard-sphere engine
 find_path(GRANVIB_TOML11_INCLUDE toml.hpp REQUIRED)
 
 # The scene keys: generated from the one schema the granvib command also reads
@@ -12,7 +12,9 @@ add_custom_command(OUTPUT ${_schema_h}
   COMMENT "Generating scene_schema.h from scene_schema.toml" VERBATIM)
 add_custom_target(granvib_scene_schema DEPENDS ${_schema_h})
 
-add_library(granvib_edmd_core STATIC engine.cpp scene.cpp ${_schema_h})
+add_library(granvib_edmd_core STATIC engine.cpp calendar.cpp cell_grid.cpp checkpoint.cpp collide.cpp
+                                     output.cpp predict.cpp records.cpp scene.cpp tally.cpp
+                                     ${_schema_h})
 add_dependencies(granvib_edmd_core granvib_scene_schema)
 target_include_directories(granvib_edmd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                                     ${CMAKE_CURRENT_BINARY_DIR}/generated
