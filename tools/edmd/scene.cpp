@@ -1,4 +1,5 @@
-// GRANVIB EDMD: scene parsing and validation (toml11).
+// GRANVIB EDMD: scene parsing and validation (toml11); the keys, their defaults and bounds are
+// scene_schema.h, generated from python/granvib/scene_schema.toml.
 #include "scene.h"
 
 #include "granvib_physics.h"

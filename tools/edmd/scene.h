@@ -43,7 +43,7 @@ struct Scene : SceneKeys {
 
   Window window() const;
 
-  // serialised resolved scene (TOML), read back by from_toml_string
+  // serialised resolved scene (TOML), read back by parse_scene
   std::string to_toml() const;
   // JSON object of the resolved scene
   std::string to_json() const;
