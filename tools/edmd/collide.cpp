@@ -12,6 +12,7 @@ void CollisionRules::setup(const Scene &s)
   cb = s.base_restitution;
   tc = s.tc;
   tc_shared = s.tc_clocks == "shared";
+  tc_pairs = s.tc_clocks == "pairs";
 }
 
 void CollisionRules::collapse(const Particle &a, int i, double t) const

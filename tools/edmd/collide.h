@@ -22,6 +22,7 @@ public:
   double c = 1.0, cw = 1.0, cb = 1.0;    // restitution: pairs, wall, base
   double tc = 0.0;                       // TC model time (0 = off)
   bool tc_shared = false;                // [hard] tc_clocks = "shared"
+  bool tc_pairs = true;    // [hard] tc_clocks = "pairs": pairs and the base, never the wall
 
   void setup(const Scene &s);
 
@@ -30,7 +31,11 @@ public:
   // collisions, a wall (base) collision at the particle's last wall (base) collision, so that a
   // particle sliding along the wall (a wall hit every ~tc) still collides inelastically with
   // others. Shared clock ("shared"): any collision of either partner counts, as in the original
-  // model; it turns the pair collisions of every wall-sliding particle elastic.
+  // model; it turns the pair collisions of every wall-sliding particle elastic. "pairs" (the
+  // default): per-kind clocks for pairs and the base, none for the wall, where a grazing particle
+  // slides exactly (slide.h). The base keeps its clock: a sphere pressed into the base by others
+  // (a stack) collapses between them, which riding does not resolve; with tc = 0 a lone sphere's
+  // bounces end in riding.
   double Particle::*clock(EventType kind) const
   {
     if (tc_shared || kind == kPair) return &Particle::t_last;
@@ -40,7 +45,7 @@ public:
   double restitution(const Particle &a, const Particle *b, double cr, double t,
                      EventType kind) const
   {
-    if (tc > 0.0) {
+    if (tc > 0.0 && (kind != kWall || !tc_pairs)) {
       const auto clk = clock(kind);
       if (t - a.*clk < tc) return 1.0;
       if (b && t - b->*clk < tc) return 1.0;

@@ -494,14 +494,17 @@ void Engine::apply_base(int i, double t, double vb)
   double de = base_collision(a, t, g_, rw_, cr, vb, &impulse);
   const double vz0 = a.vz - impulse;    // at the contact
   // ride when the rest of the bounces is within round-off of the base and ends in this stroke
+  // (an elastic hit of the TC model, or the round-off guard's rebound, bounces below round-off
+  // for the rest of the stroke: riding too)
   const double u = a.vz - vb;
   bool ride = false;
-  if (ride_u > 0.0 && base_.waveform == Waveform::Sawtooth && g_ > 0.0 && cr < 1.0 &&
+  if (ride_u > 0.0 && base_.waveform == Waveform::Sawtooth && g_ > 0.0 &&
       u <= ride_u * std::sqrt(g_)) {
     double vnext;
     Particle probe = a;
     probe.vz = vb;
-    ride = t + 2.0 * u / (g_ * (1.0 - cr)) < ride_end(probe, base_, &vnext);
+    ride = cr == 1.0 || u <= kMinRebound ||
+           t + 2.0 * u / (g_ * (1.0 - cr)) < ride_end(probe, base_, &vnext);
   }
   if (ride) {
     a.vz = vb;

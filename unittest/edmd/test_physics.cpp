@@ -159,9 +159,10 @@ TEST(Physics, FullyInelasticStopsEvenWithTC)
   EXPECT_THROW(e.run_until(kInf), CollapseError);
 }
 
-// The TC model's clocks, counted independently through the collision hook: with per-kind
-// clocks (default) a pair collision is elastic iff a partner had a pair collision less than tc
-// ago, a wall (base) collision iff the particle had a wall (base) collision less than tc ago;
+// The TC model's clocks, counted independently through the collision hook: with "pairs" (the
+// default) a pair collision is elastic iff a partner had a pair collision less than tc ago, and
+// no wall or base collision is (grazing particles slide); with per-kind clocks also a wall (base)
+// collision iff the particle had a wall (base) collision less than tc ago;
 // with the shared clock any earlier collision of either partner counts. Strong driving
 // (v_b = 7.86), where particles slide along the wall with a wall hit every ~tc: the shared
 // clock makes many more pair collisions elastic (a bias of D_pp, doc/edmd.md "TC clocks").
@@ -195,14 +196,15 @@ struct TcCount {
 
 TEST(Physics, TCClocksPerKindAndShared)
 {
-  uint64_t elastic_pp[2] = {0, 0}, n_pp[2] = {0, 0};
-  for (int shared = 0; shared < 2; ++shared) {
+  uint64_t elastic_pp[3] = {0, 0, 0}, n_pp[3] = {0, 0, 0};
+  for (int mode = 0; mode < 3; ++mode) {
+    const bool shared = mode == 1, pairs = mode == 2;
     Scene s = small_scene();
     s.frequency = 5.65;    // v_b = 7.86
     s.equilibrate = 10;
     s.average = 20;
     s.tc = 1e-3;
-    s.tc_clocks = shared ? "shared" : "per-kind";
+    s.tc_clocks = shared ? "shared" : pairs ? "pairs" : "per-kind";
     Engine e(s);
     e.tuning.reorder_every = 0;    // the hook's clocks are indexed by particle number
     TcCount c;
@@ -216,11 +218,18 @@ TEST(Physics, TCClocksPerKindAndShared)
     const Results r = e.results();
     EXPECT_EQ(r.n_pp, c.n_pp) << s.tc_clocks;
     EXPECT_EQ(r.n_tc_pp, c.pp) << s.tc_clocks;
-    EXPECT_EQ(r.n_tc_wall, c.pw) << s.tc_clocks;
-    EXPECT_EQ(r.n_tc_base, c.pb) << s.tc_clocks;
-    EXPECT_GT(r.n_tc_wall, r.n_wall / 2) << s.tc_clocks;    // sliding: most wall hits elastic
-    elastic_pp[shared] = r.n_tc_pp;
-    n_pp[shared] = r.n_pp;
+    if (pairs) {    // walls and base exact: slides instead of elastic grazing hits
+      EXPECT_EQ(r.n_tc_wall, 0u);
+      EXPECT_EQ(r.n_tc_base, 0u);
+      EXPECT_GT(r.n_slide, 20u);
+      EXPECT_LT(r.n_wall, 50 * r.n_pp);
+    } else {
+      EXPECT_EQ(r.n_tc_wall, c.pw) << s.tc_clocks;
+      EXPECT_EQ(r.n_tc_base, c.pb) << s.tc_clocks;
+      EXPECT_GT(r.n_tc_wall, r.n_wall / 2) << s.tc_clocks;    // sliding: most wall hits elastic
+    }
+    elastic_pp[mode] = r.n_tc_pp;
+    n_pp[mode] = r.n_pp;
   }
   // (with reordering, as in production runs: shared 163 of 2871 pair collisions elastic,
   // per-kind 26 of 3112; small.toml, same settings)

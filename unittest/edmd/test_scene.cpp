@@ -37,7 +37,7 @@ TEST(Scene, DefaultsAreTheHeadlineSystem)
   EXPECT_EQ(s.base_restitution, 0.88);
   EXPECT_EQ(s.waveform, "sawtooth");
   EXPECT_EQ(s.tc, 0.0);
-  EXPECT_EQ(s.tc_clocks, "per-kind");
+  EXPECT_EQ(s.tc_clocks, "pairs");
 }
 
 TEST(Scene, ParsesAllSectionsAndRoundTrips)
@@ -99,7 +99,7 @@ TEST(Scene, ErrorsNameKeyAndValue)
   expect_error("[base]\nwaveform = \"square\"\n", {"[base] waveform", "square"});
   expect_error("[base]\nfrequency = 0\n", {"[base] frequency"});
   expect_error("[hard]\ntc = -1\n", {"[hard] tc", "-1"});
-  expect_error("[hard]\ntc_clocks = \"one\"\n", {"[hard] tc_clocks", "one", "per-kind"});
+  expect_error("[hard]\ntc_clocks = \"one\"\n", {"[hard] tc_clocks", "one", "pairs"});
   expect_error("[soft]\nfoo = 1\n", {"[soft] foo", "unknown key"});
   expect_error("[nonsense]\nx = 1\n", {"[nonsense]", "unknown section"});
   expect_error("[system\nparticles = 1\n", {"syntax"});

@@ -394,7 +394,7 @@ TEST(Slide, ResumeWithSlidingParticlesIsBitForBit)
   for (double split : {1.5, 6.0}) {
     Engine first(s);
     ASSERT_FALSE(first.run_until(split));
-    while (first.sliding_now() == 0) ASSERT_FALSE(first.run_until(first.now() + 0.01));
+    for (double t = split; first.sliding_now() == 0;) ASSERT_FALSE(first.run_until(t += 0.01));
     first.save(path);
     Engine second = Engine::load(path);
     EXPECT_EQ(second.sliding_now(), first.sliding_now());
@@ -462,34 +462,30 @@ TEST(Slide, RidingMatchesTheBounces)
   EXPECT_NEAR(ra.base_force_mean, 1.0, 0.1);
 }
 
-// The same while particles ride on the base (and the riders' base work up to the window's end)
-TEST(Slide, DISABLED_ResumeWithRidingParticlesIsBitForBit)
+// The same while particles ride on the base (and the riders' base work up to the window's end):
+// three spheres dropped apart on the slow base, no TC model
+TEST(Slide, ResumeWithRidingParticlesIsBitForBit)
 {
-  Scene s;
-  s.particles = 60;
-  s.radius = 3.0;
-  s.seed = 4;
-  s.equilibrate = 4;
-  s.average = 12;
-  s.sample_interval = 0.25;
-  s.blocks = 3;
-  s.zmax = 10;
-  s.tc = 0.0;
-  s.frequency = 0.2;
-  s.base_restitution = 0.3;
-  s.wall_restitution = 0.5;
-  s.temperature = 0.2;
-  Engine full(s);
+  const auto make = [] {
+    Engine e = dropped(kRideU, 40.0);
+    Scene s = e.scene();
+    std::vector<Particle> init = {make_particle(0.5, -0.3, 2.0, 0.2, 0.1, 0.0),
+                                  make_particle(-2.0, 1.0, 3.0, -0.1, 0.3, 0.5),
+                                  make_particle(1.5, 2.0, 1.5, 0.0, -0.2, -1.0)};
+    return Engine(s, init);
+  };
+  Engine full = make();
   ASSERT_TRUE(full.run_until(kInf));
   const Results R = full.results();
   EXPECT_GT(R.n_ride, 5u);
-  EXPECT_LT(std::fabs(R.par_residual), 1e-12);
-  EXPECT_LT(std::fabs(R.perp_residual), 1e-12);
+  EXPECT_LT(std::fabs(R.par_residual), 1e-13);
+  EXPECT_LT(std::fabs(R.perp_residual), 1e-13);
+  EXPECT_LT(std::fabs(R.par_residual_abs), 1e-13);
   const std::string path = "edmd_ride_ck_" + std::to_string(::getpid()) + ".bin";
-  for (double split : {2.0, 9.0}) {
-    Engine first(s);
+  for (double split : {2.0, 21.0}) {
+    Engine first = make();
     ASSERT_FALSE(first.run_until(split));
-    while (first.riding_now() == 0) ASSERT_FALSE(first.run_until(first.now() + 0.01));
+    for (double t = split; first.riding_now() == 0;) ASSERT_FALSE(first.run_until(t += 0.01));
     first.save(path);
     Engine second = Engine::load(path);
     EXPECT_EQ(second.riding_now(), first.riding_now());
