@@ -16,8 +16,10 @@
 #include "error.h"
 #include "granvib_compat.h"
 #include "granvib_contact.h"
+#include "group.h"
 #include "update.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -48,12 +50,16 @@ FixGranvibBase::FixGranvibBase(LAMMPS *lmp_, int narg, char **arg) :
   motion.z0 = 0.0;
   motion.phase = 0.0;
   int iarg = 7;
+  int seen[3] = {0, 0, 0};
   while (iarg < narg) {
-    if (strcmp(arg[iarg], "waveform") != 0 && strcmp(arg[iarg], "z0") != 0 &&
-        strcmp(arg[iarg], "phase") != 0)
-      error->all(FLERR, "Unknown fix granvib/base keyword '{}'", arg[iarg]);
+    const int k = (strcmp(arg[iarg], "waveform") == 0) ? 0
+        : (strcmp(arg[iarg], "z0") == 0)               ? 1
+        : (strcmp(arg[iarg], "phase") == 0)            ? 2
+                                                       : -1;
+    if (k < 0) error->all(FLERR, "Unknown fix granvib/base keyword '{}'", arg[iarg]);
     if (iarg + 1 >= narg)
       error->all(FLERR, "Fix granvib/base keyword {} needs a value", arg[iarg]);
+    if (seen[k]++) error->all(FLERR, "Fix granvib/base keyword {} is given twice", arg[iarg]);
     if (strcmp(arg[iarg], "waveform") == 0) {
       if (strcmp(arg[iarg + 1], "sawtooth") == 0)
         motion.waveform = granvib::Waveform::Sawtooth;
@@ -94,6 +100,61 @@ void FixGranvibBase::init_geometry()
 {
   if (domain->zperiodic)
     error->all(FLERR, "Fix granvib/base requires a non-periodic z boundary");
+  // a fixed lower z boundary: the base must stay inside the box
+  const double zlow = motion.z0 - motion.amplitude;
+  if (domain->boundary[2][0] == 1 && zlow < domain->boxlo[2])
+    error->all(FLERR,
+               "Fix granvib/base: the base goes down to z0 - A = {}, below the fixed ('f') lower "
+               "z boundary of the box at {}; atoms on it would be lost",
+               zlow, domain->boxlo[2]);
+  // the motion must be resolved by the timestep
+  if (motion.amplitude > 0.0 && update->dt * motion.frequency > 0.05)
+    error->all(FLERR,
+               "Fix granvib/base timestep {} resolves the base period 1/nu = {} with only {:.3g} "
+               "steps (at least 20 are needed; nu is in 1/time units of units {})",
+               update->dt, 1.0 / motion.frequency, 1.0 / (update->dt * motion.frequency),
+               update->unit_style);
+}
+
+/* ----------------------------------------------------------------------
+   setup(): no atom below the base or overlapping it more than a contact can
+------------------------------------------------------------------------- */
+
+void FixGranvibBase::check_atoms()
+{
+  double **x = atom->x;
+  double **v = atom->v;
+  double *radius = atom->radius;
+  double *rmass = atom->rmass;
+  int *mask = atom->mask;
+  const int nlocal = atom->nlocal;
+  const double zb = motion.z(current_time());
+
+  double vloc = 0.0;
+  for (int i = 0; i < nlocal; i++)
+    if (mask[i] & groupbit) vloc = std::max(vloc, std::fabs(v[i][2]));
+  double vmax = 0.0;
+  MPI_Allreduce(&vloc, &vmax, 1, MPI_DOUBLE, MPI_MAX, world);
+  vmax += 2.0 * granvib::kPi * motion.amplitude * motion.frequency;    // >= |v_b|
+
+  double loc[2] = {0.0, 0.0};    // count, largest overlap
+  for (int i = 0; i < nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    const double delta = radius[i] - (x[i][2] - zb);
+    if (delta > overlap_allowed(radius[i], rmass[i], vmax)) {
+      loc[0] += 1.0;
+      loc[1] = std::max(loc[1], delta);
+    }
+  }
+  double all[2];
+  MPI_Allreduce(&loc[0], &all[0], 1, MPI_DOUBLE, MPI_SUM, world);
+  MPI_Allreduce(&loc[1], &all[1], 1, MPI_DOUBLE, MPI_MAX, world);
+  if (all[0] > 0.0)
+    error->all(FLERR,
+               "Fix granvib/base: {} of {} atoms in group {} lie below the base or overlap it "
+               "(z_b = {} now, r - (z - z_b) up to {:.6g}, more than a contact overlaps); every atom "
+               "must start above z_b + r",
+               (bigint) all[0], group->count(igroup), group->names[igroup], zb, all[1]);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -184,19 +245,39 @@ void FixGranvibBase::vector_values(const double *sum, double *out)
 }
 
 /* ----------------------------------------------------------------------
-   restart: the time of the base clock (its phase) before the work
+   restart: the time of the base clock (its phase) and the parameters
 ------------------------------------------------------------------------- */
 
 int FixGranvibBase::pack_restart_head(double *list)
 {
   list[0] = current_time();
-  return 1;
+  list[1] = motion.amplitude;
+  list[2] = motion.frequency;
+  list[3] = (motion.waveform == granvib::Waveform::Sine) ? 1.0 : 0.0;
+  list[4] = motion.z0;
+  list[5] = motion.phase;
+  list[6] = restitution;
+  list[7] = kn;
+  return 8;
 }
 
 int FixGranvibBase::unpack_restart_head(const double *list)
 {
+  check_restored("amplitude A", motion.amplitude, list[1]);
+  check_restored("frequency nu", motion.frequency, list[2]);
+  if ((motion.waveform == granvib::Waveform::Sine ? 1.0 : 0.0) != list[3])
+    error->all(FLERR,
+               "Fix granvib/base {}: waveform {} differs from {} in the restart file; a fix "
+               "restored from a restart file continues with its values (or use another fix ID "
+               "to start anew)",
+               id, motion.waveform == granvib::Waveform::Sine ? "sine" : "sawtooth",
+               list[3] != 0.0 ? "sine" : "sawtooth");
+  check_restored("z0", motion.z0, list[4]);
+  check_restored("phase", motion.phase, list[5]);
+  check_restored("restitution c_b", restitution, list[6]);
+  check_restored("kn", kn, list[7]);
   t_ref = list[0];
   step_ref = update->ntimestep;
   dt_ref = update->dt;
-  return 1;
+  return 8;
 }

@@ -24,6 +24,9 @@ class FixGranvibBase : public FixGranvibContact {
   void reset_dt() override;
 
   double current_time() const;
+  // for fix granvib/ledger
+  double frequency() const { return motion.frequency; }
+  double amplitude() const { return motion.amplitude; }
 
  private:
   granvib::BaseMotion motion;
@@ -33,6 +36,7 @@ class FixGranvibBase : public FixGranvibContact {
   void contact_forces() override;
   double local_power() const override;
   void init_geometry() override;
+  void check_atoms() override;
   void vector_values(const double *sum, double *out) override;
   int pack_restart_head(double *) override;
   int unpack_restart_head(const double *) override;

@@ -9,7 +9,10 @@
 
 #include "atom.h"
 #include "comm.h"
+#include "domain.h"
 #include "error.h"
+#include "force.h"
+#include "granvib_compat.h"
 #include "granvib_contact.h"
 #include "granvib_physics.h"
 #include "group.h"
@@ -17,18 +20,25 @@
 #include "update.h"
 #include "utils.h"
 
+#include <cmath>
+
 using namespace LAMMPS_NS;
 using namespace FixConst;
 
 static constexpr double BIG = 1.0e300;
+// first value of a restart record: marks the record format with parameters
+static constexpr double RESTART_TAG = -4.0e300;
+static constexpr int RESTART_MAX = 16;
 
 /* ---------------------------------------------------------------------- */
 
 FixGranvibContact::FixGranvibContact(LAMMPS *lmp_, int narg, char **arg) :
     Fix(lmp_, narg, arg), name(std::string("Fix ") + style), ename(""), kn(0.0), restitution(1.0),
-    gamma1(0.0), ncomp(1), nmax(0), ncontact(0), clist(nullptr), cforce(nullptr), power_now(0.0),
-    elastic_now(0.0), reduced_step(-1)
+    gamma1(0.0), ftm2v(1.0), restored(0), pair_ld_saved(-1), ncomp(1), nmax(0), ncontact(0),
+    clist(nullptr), cforce(nullptr), power_now(0.0), elastic_now(0.0), reduced_step(-1)
 {
+  if (domain->dimension != 3)
+    error->all(FLERR, "{} requires a 3d simulation (dimension 2 is not supported)", name);
   vector_flag = 1;
   global_freq = 1;
   extvector = 0;
@@ -51,8 +61,49 @@ void FixGranvibContact::set_contact(double e, double kn_)
 {
   restitution = e;
   kn = kn_;
-  // damping rate for unit mass; gamma scales as 1/sqrt(m) at fixed kn and e
-  gamma1 = granvib::SpringDashpot::from_e_kn(e, kn, 1.0).gamma_n;
+  ftm2v = force->ftm2v;
+  // damping of a unit mass; gamma scales as 1/sqrt(m) at fixed kn and e. The physical rate
+  // (velocity units) over ftm2v is the coefficient of F = m gamma u (force units)
+  gamma1 = granvib_contact::contact_in_units(e, kn, 1.0, ftm2v).gamma_n / ftm2v;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixGranvibContact::check_index(int n) const
+{
+  if (n < 0 || n >= size_vector)
+    error->all(FLERR, "{} global vector index {} is out of range (1-{})", name, n + 1,
+               size_vector);
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixGranvibContact::pair_limit_damping() const
+{
+  if (!force->pair || !force->pair_style) return -1;
+  // gran/hooke, gran/hooke/history, gran/hertz/history (+ suffixes): PairGranHookeHistory
+  if (!utils::strmatch(force->pair_style, "^gran/hooke") &&
+      !utils::strmatch(force->pair_style, "^gran/hertz"))
+    return -1;
+  return granvib_compat::GranHookeAccess::get(force->pair).limit_damping;
+}
+
+/* ---------------------------------------------------------------------- */
+
+double FixGranvibContact::overlap_allowed(double r, double m, double vmax) const
+{
+  return 0.02 * r + 2.0 * vmax * std::sqrt(m / (kn * ftm2v));
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixGranvibContact::check_restored(const char *what, double now, double saved) const
+{
+  if (now != saved)
+    error->all(FLERR,
+               "{} {}: {} {} differs from {} in the restart file; a fix restored from a restart "
+               "file continues with its values (or use another fix ID to start anew)",
+               name, id, what, now, saved);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -82,6 +133,20 @@ void FixGranvibContact::init()
     error->all(FLERR, "{} does not support run_style respa", name);
   init_geometry();
 
+  // LAMMPS 29Sep2021 does not restore limit_damping of gran/hooke in read_restart
+  const int ld = pair_limit_damping();
+  if (ld != -1 && ld != 0 && ld != 1)
+    error->all(FLERR,
+               "{}: pair style {} has limit_damping = {}, an uninitialised value (read_restart "
+               "does not restore it): restate pair_style after read_restart",
+               name, force->pair_style, ld);
+  if (restored && ld >= 0 && pair_ld_saved >= 0 && ld != pair_ld_saved)
+    error->all(FLERR,
+               "{}: pair style {} has limit_damping = {} but had {} when the restart file was "
+               "written (read_restart does not restore it): restate pair_style after "
+               "read_restart as it was",
+               name, force->pair_style, ld, pair_ld_saved);
+
   // every particle in the group must have a radius
   {
     int bad = 0;
@@ -106,13 +171,14 @@ void FixGranvibContact::init()
   init_sizes();
   if (mall < BIG)
     granvib_contact::check_timestep(error, comm->me, name.c_str(), ename, restitution, kn, mall,
-                                    update->dt);
+                                    update->dt, ftm2v);
 }
 
 /* ---------------------------------------------------------------------- */
 
 void FixGranvibContact::setup(int vflag)
 {
+  check_atoms();
   post_force(vflag);
   power_now = local_power();
   tally.start(power_now, update->dt);
@@ -165,6 +231,7 @@ void FixGranvibContact::vector_values(const double *sum, double *out)
 
 double FixGranvibContact::compute_vector(int n)
 {
+  check_index(n);
   if (reduced_step != update->ntimestep) {
     double loc[2] = {tally.value(), (double) ncontact};
     double all[2];
@@ -176,15 +243,19 @@ double FixGranvibContact::compute_vector(int n)
 }
 
 /* ----------------------------------------------------------------------
-   global state: the geometry's head values, then the cumulative work
+   global state: a tag, the pair's limit_damping, the geometry's head values
+   (clock, parameters), then the cumulative work
 ------------------------------------------------------------------------- */
 
 void FixGranvibContact::write_restart(FILE *fp)
 {
   double loc = tally.value(), all = 0.0;
   MPI_Allreduce(&loc, &all, 1, MPI_DOUBLE, MPI_SUM, world);
-  double list[4];
-  int n = pack_restart_head(list);
+  double list[RESTART_MAX];
+  int n = 0;
+  list[n++] = RESTART_TAG;
+  list[n++] = pair_limit_damping();
+  n += pack_restart_head(list + n);
   list[n++] = all;
   granvib_tally::write_restart_record(fp, list, n, comm->me);
 }
@@ -194,7 +265,14 @@ void FixGranvibContact::write_restart(FILE *fp)
 void FixGranvibContact::restart(char *buf)
 {
   auto *list = (double *) buf;
-  const int n = unpack_restart_head(list);
+  if (list[0] != RESTART_TAG)
+    error->all(FLERR,
+               "{} {}: the restart file holds its state in an older format without its "
+               "parameters; use another fix ID to start anew",
+               name, id);
+  restored = 1;
+  pair_ld_saved = (int) list[1];
+  const int n = 2 + unpack_restart_head(list + 2);
   tally.set(comm->me == 0 ? list[n] : 0.0);
 }
 

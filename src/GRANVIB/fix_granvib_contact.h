@@ -3,8 +3,10 @@
    (not a style of its own). One wall geometry touching the atoms of the
    group with a linear spring-dashpot of exact restitution: the per-contact
    list and forces (post_force -> end_of_step), the work tally with
-   full-step velocities (granvib_tally.h), its restart, the global vector
-   reduced once per step, and the checks every such wall makes in init().
+   full-step velocities (granvib_tally.h), its restart (with the parameters,
+   checked against those of the fix restored from it), the global vector
+   reduced once per step, and the checks every such wall makes in init()
+   and setup().
    A geometry supplies contact_forces() and local_power().
 ------------------------------------------------------------------------- */
 
@@ -42,7 +44,10 @@ class FixGranvibContact : public Fix {
   std::string name;     // "Fix granvib/base", the start of every message
   const char *ename;    // the restitution's name in messages ("c_b")
   double kn, restitution;
-  double gamma1;    // damping rate of a unit mass (gamma = gamma1 / sqrt(m))
+  double gamma1;    // damping coefficient of a unit mass (gamma = gamma1 / sqrt(m)), force units
+  double ftm2v;     // force->ftm2v: the spring acts as kn ftm2v in every unit style
+  int restored;         // the state came from a restart file
+  int pair_ld_saved;    // limit_damping of the gran/hooke pair when that file was written
   int ncomp;        // force components stored per contact
 
   int nmax, ncontact;
@@ -60,15 +65,26 @@ class FixGranvibContact : public Fix {
   void check_sphere();
   // clist and cforce for atom->nmax atoms
   void grow_contacts();
+  // an out-of-range index of the global vector (extract_fix) is an error
+  void check_index(int n) const;
+  // the limit_damping flag of a gran/hooke-family pair style, -1 for other pair styles
+  int pair_limit_damping() const;
+  // the overlap a contact of a particle of mass m can reach at approach speed vmax, plus
+  // 2% of its radius r for resting contacts: larger overlaps at setup are input errors
+  double overlap_allowed(double r, double m, double vmax) const;
+  // a restored value that differs from the one given now is an error
+  void check_restored(const char *what, double now, double saved) const;
 
   // the geometry
   virtual void contact_forces() = 0;         // adds to f; sets clist, cforce, ncontact, elastic_now
   virtual double local_power() const = 0;    // sum over contacts of cforce . v
   virtual void init_geometry() {}            // init(): checks before the atom radius check
   virtual void init_sizes() {}               // init(): checks before the timestep check
+  virtual void check_atoms() {}              // setup(): every atom on the right side
   // the global vector from the sums over ranks of (work, contacts)
   virtual void vector_values(const double *sum, double *out);
-  // restart: values stored before the work (returns how many)
+  // restart: values stored before the work (returns how many); the parameters too, which
+  // unpack checks against the fix's own (check_restored)
   virtual int pack_restart_head(double *) { return 0; }
   virtual int unpack_restart_head(const double *) { return 0; }
 };

@@ -12,11 +12,14 @@
 #include "fix_granvib_wall.h"
 
 #include "atom.h"
+#include "domain.h"
 #include "error.h"
 #include "granvib_compat.h"
 #include "granvib_contact.h"
+#include "group.h"
 #include "update.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -42,8 +45,10 @@ FixGranvibWall::FixGranvibWall(LAMMPS *lmp_, int narg, char **arg) :
 
   xc = yc = 0.0;
   int iarg = 6;
+  int seen = 0;
   while (iarg < narg) {
     if (strcmp(arg[iarg], "center") == 0) {
+      if (seen++) error->all(FLERR, "Fix granvib/wall keyword center is given twice");
       if (iarg + 2 >= narg)
         error->all(FLERR, "Fix granvib/wall keyword center needs 2 values (xc yc)");
       xc = granvib_compat::numeric(lmp, sty, "center xc", arg[iarg + 1]);
@@ -77,6 +82,99 @@ void FixGranvibWall::init_sizes()
   if (rmax > 0.0 && radius_wall <= rmax)
     error->all(FLERR, "Fix granvib/wall radius R = {} is not larger than the particle radius {}",
                radius_wall, rmax);
+}
+
+/* ----------------------------------------------------------------------
+   init(): an orthogonal box that holds the cylinder along x and y (unless
+   that side of the box is shrink-wrapped)
+------------------------------------------------------------------------- */
+
+void FixGranvibWall::init_geometry()
+{
+  if (domain->triclinic)
+    error->all(FLERR, "Fix granvib/wall requires an orthogonal simulation box");
+  const double c[2] = {xc, yc};
+  const char *axis[2] = {"x", "y"};
+  const double eps = 1.0e-12 * radius_wall;
+  for (int d = 0; d < 2; d++) {
+    const bool lo_fixed = domain->boundary[d][0] <= 1;    // p or f
+    const bool hi_fixed = domain->boundary[d][1] <= 1;
+    if ((lo_fixed && c[d] - radius_wall < domain->boxlo[d] - eps) ||
+        (hi_fixed && c[d] + radius_wall > domain->boxhi[d] + eps))
+      error->all(FLERR,
+                 "Fix granvib/wall: the cylinder ({} from {} to {}) does not fit in the box "
+                 "({} from {} to {}); R = {}, center ({}, {})",
+                 axis[d], c[d] - radius_wall, c[d] + radius_wall, axis[d], domain->boxlo[d],
+                 domain->boxhi[d], radius_wall, xc, yc);
+  }
+}
+
+/* ----------------------------------------------------------------------
+   setup(): no atom outside the cylinder or overlapping it more than a contact can
+------------------------------------------------------------------------- */
+
+void FixGranvibWall::check_atoms()
+{
+  double **x = atom->x;
+  double **v = atom->v;
+  double *radius = atom->radius;
+  double *rmass = atom->rmass;
+  int *mask = atom->mask;
+  const int nlocal = atom->nlocal;
+
+  double vloc = 0.0;
+  for (int i = 0; i < nlocal; i++)
+    if (mask[i] & groupbit)
+      vloc = std::max(vloc, std::sqrt(v[i][0] * v[i][0] + v[i][1] * v[i][1]));
+  double vmax = 0.0;
+  MPI_Allreduce(&vloc, &vmax, 1, MPI_DOUBLE, MPI_MAX, world);
+
+  double loc[3] = {0.0, 0.0, 0.0};    // count, largest overlap, largest rho + r
+  for (int i = 0; i < nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    const double dx = x[i][0] - xc, dy = x[i][1] - yc;
+    const double reach = std::sqrt(dx * dx + dy * dy) + radius[i];
+    loc[2] = std::max(loc[2], reach);
+    const double delta = reach - radius_wall;
+    if (delta > overlap_allowed(radius[i], rmass[i], vmax)) {
+      loc[0] += 1.0;
+      loc[1] = std::max(loc[1], delta);
+    }
+  }
+  double all[3];
+  MPI_Allreduce(&loc[0], &all[0], 1, MPI_DOUBLE, MPI_SUM, world);
+  MPI_Allreduce(&loc[1], &all[1], 2, MPI_DOUBLE, MPI_MAX, world);
+  if (all[0] > 0.0)
+    error->all(FLERR,
+               "Fix granvib/wall: {} of {} atoms in group {} lie outside the cylinder R = {} or "
+               "overlap it (rho + r - R up to {:.6g}, more than a contact overlaps); the wall must "
+               "enclose the bed: R >= {:.6g}",
+               (bigint) all[0], group->count(igroup), group->names[igroup], radius_wall, all[1],
+               all[2]);
+}
+
+/* ----------------------------------------------------------------------
+   restart: the parameters (checked against the fix restored from it)
+------------------------------------------------------------------------- */
+
+int FixGranvibWall::pack_restart_head(double *list)
+{
+  list[0] = radius_wall;
+  list[1] = xc;
+  list[2] = yc;
+  list[3] = restitution;
+  list[4] = kn;
+  return 5;
+}
+
+int FixGranvibWall::unpack_restart_head(const double *list)
+{
+  check_restored("radius R", radius_wall, list[0]);
+  check_restored("center xc", xc, list[1]);
+  check_restored("center yc", yc, list[2]);
+  check_restored("restitution c_w", restitution, list[3]);
+  check_restored("kn", kn, list[4]);
+  return 5;
 }
 
 /* ---------------------------------------------------------------------- */

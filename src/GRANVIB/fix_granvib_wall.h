@@ -26,6 +26,10 @@ class FixGranvibWall : public FixGranvibContact {
   void contact_forces() override;
   double local_power() const override;
   void init_sizes() override;
+  void init_geometry() override;
+  void check_atoms() override;
+  int pack_restart_head(double *) override;
+  int unpack_restart_head(const double *) override;
 };
 
 }    // namespace LAMMPS_NS

@@ -50,14 +50,23 @@ namespace granvib_contact {
     return (kn * integral + mgam * u * len) / dt;
   }
 
+  // The contact in any LAMMPS unit style: a force F changes the velocity of mass m by
+  // ftm2v F dt / m, so the spring acts as kn ftm2v and the damping rate (1/time) of
+  // F = m gamma u is ftm2v gamma. The exact restitution e needs the physical rate of
+  // SpringDashpot::from_e_kn(e, kn ftm2v, m); the coefficient in force units is that / ftm2v.
+  inline granvib::SpringDashpot contact_in_units(double e, double kn, double mass, double ftm2v)
+  {
+    return granvib::SpringDashpot::from_e_kn(e, kn * ftm2v, mass);
+  }
+
   // The timestep against the contact time that kn, the restitution e and the lightest mass
   // imply: an error above t_c/5, a warning (rank 0) above t_c/20. style: "Fix granvib/base",
-  // ename: the restitution's name in the message ("c_b").
+  // ename: the restitution's name in the message ("c_b"); ftm2v: force->ftm2v.
   inline void check_timestep(Error *error, int me, const char *style, const char *ename,
-                             double e, double kn, double mass, double dt)
+                             double e, double kn, double mass, double dt, double ftm2v)
   {
     if (mass <= 0.0) error->all(FLERR, "{}: a particle has mass {} <= 0", style, mass);
-    const auto sd = granvib::SpringDashpot::from_e_kn(e, kn, mass);
+    const auto sd = contact_in_units(e, kn, mass, ftm2v);
     if (dt > sd.tc / 5.0)
       error->all(FLERR,
                  "{} timestep {} exceeds t_c/5 = {} (contact time t_c = {} for kn = {}, {} = {}, "
