@@ -24,11 +24,13 @@
 #include "atom.h"
 #include "comm.h"
 #include "compute_granvib_power.h"
+#include "domain.h"
 #include "error.h"
 #include "fix_granvib_base.h"
 #include "fix_granvib_wall.h"
 #include "force.h"
 #include "granvib_compat.h"
+#include "group.h"
 #include "modify.h"
 #include "update.h"
 #include "utils.h"
@@ -39,11 +41,18 @@
 using namespace LAMMPS_NS;
 using namespace FixConst;
 
+// first value of the restart record: the format with the end-of-run state
+static constexpr double RESTART_TAG = -4.0e300;
+// a window shorter than this many base periods gets a warning at the end of a run
+static constexpr double MIN_PERIODS = 20.0;
+
 /* ---------------------------------------------------------------------- */
 
 FixGranvibLedger::FixGranvibLedger(LAMMPS *lmp_, int narg, char **arg) :
     Fix(lmp_, narg, arg), base(nullptr), wall(nullptr), power(nullptr)
 {
+  if (domain->dimension != 3)
+    error->all(FLERR, "Fix granvib/ledger requires a 3d simulation (dimension 2 is not supported)");
   int iarg = 3;
   while (iarg < narg) {
     if (strcmp(arg[iarg], "base") != 0 && strcmp(arg[iarg], "wall") != 0 &&
@@ -51,6 +60,11 @@ FixGranvibLedger::FixGranvibLedger(LAMMPS *lmp_, int narg, char **arg) :
       error->all(FLERR, "Unknown fix granvib/ledger keyword '{}'", arg[iarg]);
     if (iarg + 1 >= narg)
       error->all(FLERR, "Fix granvib/ledger keyword {} needs a value", arg[iarg]);
+    const std::string &prev = (strcmp(arg[iarg], "base") == 0)   ? id_base
+        : (strcmp(arg[iarg], "wall") == 0)                       ? id_wall
+                                                                 : id_power;
+    if (!prev.empty())
+      error->all(FLERR, "Fix granvib/ledger keyword {} is given twice", arg[iarg]);
     if (strcmp(arg[iarg], "base") == 0)
       id_base = arg[iarg + 1];
     else if (strcmp(arg[iarg], "wall") == 0)
@@ -60,7 +74,6 @@ FixGranvibLedger::FixGranvibLedger(LAMMPS *lmp_, int narg, char **arg) :
     iarg += 2;
   }
   if (id_base.empty()) error->all(FLERR, "Fix granvib/ledger requires keyword base BASE-ID");
-  if (id_wall.empty()) error->all(FLERR, "Fix granvib/ledger requires keyword wall WALL-ID");
   if (id_power.empty())
     error->all(FLERR, "Fix granvib/ledger requires keyword power POWER-ID");
   if (!atom->rmass_flag)
@@ -85,6 +98,9 @@ FixGranvibLedger::FixGranvibLedger(LAMMPS *lmp_, int narg, char **arg) :
   dt_seg = update->dt;
   reduced_step = -1;
   for (double &v : vector_all) v = 0.0;
+  snap_valid = 0;
+  for (double &v : snap) v = 0.0;
+  natoms_run = count_run = 0;
 }
 
 /* ----------------------------------------------------------------------
@@ -98,11 +114,17 @@ void FixGranvibLedger::resolve(bool strict)
   if (strcmp(fb->style, "granvib/base") != 0)
     error->all(FLERR, "Fix granvib/ledger: fix {} is of style {}, not granvib/base", id_base,
                fb->style);
-  Fix *fw = granvib_compat::fix_by_id(lmp, id_wall);
-  if (!fw) error->all(FLERR, "Fix granvib/ledger: wall fix ID {} does not exist", id_wall);
-  if (strcmp(fw->style, "granvib/wall") != 0)
-    error->all(FLERR, "Fix granvib/ledger: fix {} is of style {}, not granvib/wall", id_wall,
-               fw->style);
+  Fix *fw = nullptr;
+  if (!id_wall.empty()) {
+    fw = granvib_compat::fix_by_id(lmp, id_wall);
+    if (!fw) error->all(FLERR, "Fix granvib/ledger: wall fix ID {} does not exist", id_wall);
+    if (strcmp(fw->style, "granvib/wall") != 0)
+      error->all(FLERR, "Fix granvib/ledger: fix {} is of style {}, not granvib/wall", id_wall,
+                 fw->style);
+  } else if (!domain->xperiodic || !domain->yperiodic)
+    error->all(FLERR,
+               "Fix granvib/ledger without keyword wall requires periodic x and y boundaries "
+               "(a bed without a side wall)");
   Compute *cp = granvib_compat::compute_by_id(lmp, id_power);
   if (!cp)
     error->all(FLERR, "Fix granvib/ledger: power compute ID {} does not exist", id_power);
@@ -110,7 +132,7 @@ void FixGranvibLedger::resolve(bool strict)
     error->all(FLERR, "Fix granvib/ledger: compute {} is of style {}, not granvib/power",
                id_power, cp->style);
   base = static_cast<FixGranvibBase *>(fb);
-  wall = static_cast<FixGranvibWall *>(fw);
+  wall = fw ? static_cast<FixGranvibWall *>(fw) : nullptr;
   power = static_cast<ComputeGranvibPower *>(cp);
 
   gravity.clear();
@@ -128,15 +150,38 @@ void FixGranvibLedger::resolve(bool strict)
   if (!strict) return;
 
   const int me = granvib_compat::fix_index(lmp, this);
-  if (granvib_compat::fix_index(lmp, fb) > me || granvib_compat::fix_index(lmp, fw) > me)
-    error->all(FLERR, "Fix granvib/ledger must be defined after fixes {} and {}", id_base,
-               id_wall);
+  if (granvib_compat::fix_index(lmp, fb) > me)
+    error->all(FLERR, "Fix granvib/ledger must be defined after fix {}", id_base);
+  if (fw && granvib_compat::fix_index(lmp, fw) > me)
+    error->all(FLERR, "Fix granvib/ledger must be defined after fix {}", id_wall);
   for (auto *g : gravity)
     if (granvib_compat::fix_index(lmp, g) > me)
       error->all(FLERR, "Fix granvib/ledger must be defined after fix gravity {}", g->id);
-  if (fb->igroup != igroup || fw->igroup != igroup)
-    error->all(FLERR, "Fix granvib/ledger must use the same group as fixes {} and {}", id_base,
-               id_wall);
+  if (fb->igroup != igroup)
+    error->all(FLERR, "Fix granvib/ledger must use the same group as fix {}", id_base);
+  if (fw && fw->igroup != igroup)
+    error->all(FLERR, "Fix granvib/ledger must use the same group as fix {}", id_wall);
+  if (cp->igroup != igroup)
+    error->all(FLERR, "Fix granvib/ledger must use the same group as compute {}", id_power);
+  for (int i = 0; i < modify->nfix; i++) {
+    Fix *f = modify->fix[i];
+    if (f != fb && strcmp(f->style, "granvib/base") == 0)
+      error->all(FLERR,
+                 "Fix granvib/ledger: fix {} is a second granvib/base besides {}; the ledger "
+                 "books the work of one base",
+                 f->id, id_base);
+    if (f != fw && strcmp(f->style, "granvib/wall") == 0) {
+      if (fw)
+        error->all(FLERR,
+                   "Fix granvib/ledger: fix {} is a second granvib/wall besides {}; the ledger "
+                   "books the work of one wall",
+                   f->id, id_wall);
+      error->all(FLERR,
+                 "Fix granvib/ledger: fix {} (granvib/wall) acts, but the ledger has no keyword "
+                 "wall",
+                 f->id);
+    }
+  }
   for (int i = 0; i < modify->nfix; i++) {
     Fix *f = modify->fix[i];
     if (f == this || f == fb || f == fw || strcmp(f->style, "gravity") == 0) continue;
@@ -165,10 +210,136 @@ void FixGranvibLedger::init()
   if (utils::strmatch(update->integrate_style, "^respa"))
     error->all(FLERR, "Fix granvib/ledger does not support run_style respa");
   resolve(true);
-  for (auto *g : gvec)
+}
+
+/* ----------------------------------------------------------------------
+   at setup, after fix gravity has set its vector (a variable one only then)
+------------------------------------------------------------------------- */
+
+void FixGranvibLedger::check_gravity_direction() const
+{
+  for (auto *g : gvec) {
     if (g[0] != 0.0 || g[1] != 0.0)
       error->all(FLERR, "Fix granvib/ledger requires gravity along z, got ({}, {}, {})", g[0],
                  g[1], g[2]);
+    if (g[2] > 0.0)
+      error->all(FLERR,
+                 "Fix granvib/ledger: gravity points up (+z, got ({}, {}, {})); the base pushes "
+                 "along +z, so gravity must point along -z",
+                 g[0], g[1], g[2]);
+  }
+}
+
+/* ----------------------------------------------------------------------
+   the state a run ends with, global (group count and mass, kinetic energies,
+   sum f_g . x, base and wall work, sum of the gravity z components)
+------------------------------------------------------------------------- */
+
+void FixGranvibLedger::take_snapshot(double *sn) const
+{
+  sn[S_COUNT] = (double) group->count(igroup);
+  sn[S_MASS] = group->mass(igroup);
+  double k[2];
+  kinetic(k);
+  sn[S_KPAR] = k[0];
+  sn[S_KPERP] = k[1];
+  sn[S_GRAV] = gravity_sum();
+  double loc[2] = {base->energy_local(), wall_energy_local()}, all[2];
+  MPI_Allreduce(loc, all, 2, MPI_DOUBLE, MPI_SUM, world);
+  sn[S_EBASE] = all[0];
+  sn[S_EWALL] = all[1];
+  double gz = 0.0;
+  for (auto *g : gvec) gz += g[2];
+  sn[S_GZ] = gz;
+}
+
+/* ----------------------------------------------------------------------
+   setup of a later run: the state must be the one the last run ended with
+------------------------------------------------------------------------- */
+
+void FixGranvibLedger::check_snapshot() const
+{
+  double now[NSNAP];
+  take_snapshot(now);
+  const char *gname = group->names[igroup];
+  if (now[S_COUNT] != snap[S_COUNT])
+    error->all(FLERR,
+               "Fix granvib/ledger: the number of atoms in group {} changed from {} to {} "
+               "while the ledger integrates (delete_atoms, create_atoms, lost atoms?); it "
+               "cannot book atoms that leave or enter: unfix it and define a new ledger",
+               gname, (bigint) snap[S_COUNT], (bigint) now[S_COUNT]);
+  auto differs = [](double a, double b, double scale) {
+    return std::fabs(a - b) > 1.0e-9 * scale + 1.0e-300;
+  };
+  if (differs(now[S_MASS], snap[S_MASS], std::fabs(snap[S_MASS])))
+    error->all(FLERR,
+               "Fix granvib/ledger: the mass of group {} changed from {} to {} while the ledger "
+               "integrates (set mass/density?): unfix it and define a new ledger",
+               gname, snap[S_MASS], now[S_MASS]);
+  if (now[S_GZ] != snap[S_GZ])
+    error->all(FLERR,
+               "Fix granvib/ledger: gravity changed while the ledger integrates (sum of g_z "
+               "from {} to {}): unfix it and define a new ledger",
+               snap[S_GZ], now[S_GZ]);
+  const double scale =
+      std::fabs(snap[S_KPAR]) + std::fabs(snap[S_KPERP]) + std::fabs(snap[S_GRAV]);
+  if (differs(now[S_KPAR], snap[S_KPAR], scale) || differs(now[S_KPERP], snap[S_KPERP], scale))
+    error->all(FLERR,
+               "Fix granvib/ledger: the kinetic energy changed between runs (par {} -> {}, "
+               "perp {} -> {}: a velocity command?); the ledger cannot book it: unfix it and "
+               "define a new ledger",
+               snap[S_KPAR], now[S_KPAR], snap[S_KPERP], now[S_KPERP]);
+  if (differs(now[S_GRAV], snap[S_GRAV], scale))
+    error->all(FLERR,
+               "Fix granvib/ledger: the potential energy changed between runs (sum m g z "
+               "{} -> {}: displace_atoms or set?); the ledger cannot book it: unfix it and "
+               "define a new ledger",
+               -snap[S_GRAV], -now[S_GRAV]);
+  const double escale = std::fabs(snap[S_EBASE]) + std::fabs(snap[S_EWALL]) + scale;
+  if (differs(now[S_EBASE], snap[S_EBASE], escale))
+    error->all(FLERR,
+               "Fix granvib/ledger: the work of fix {} is {}, not {} as the ledger has it: the "
+               "fix was redefined, or not restored from the restart file (it must have the same "
+               "ID and values as before)",
+               id_base, now[S_EBASE], snap[S_EBASE]);
+  if (differs(now[S_EWALL], snap[S_EWALL], escale))
+    error->all(FLERR,
+               "Fix granvib/ledger: the work of fix {} is {}, not {} as the ledger has it: the "
+               "fix was redefined, or not restored from the restart file (it must have the same "
+               "ID and values as before)",
+               id_wall, now[S_EWALL], snap[S_EWALL]);
+}
+
+/* ----------------------------------------------------------------------
+   every step, without communication: the atom count and gravity unchanged
+------------------------------------------------------------------------- */
+
+void FixGranvibLedger::check_during_run()
+{
+  if (atom->natoms != natoms_run) {
+    const bigint c = group->count(igroup);
+    if (c != count_run)
+      error->all(FLERR,
+                 "Fix granvib/ledger: the number of atoms in group {} changed from {} to {} "
+                 "during the run (atoms lost, evaporated or deposited?); it cannot book atoms "
+                 "that leave or enter",
+                 group->names[igroup], count_run, c);
+    natoms_run = atom->natoms;
+  }
+  for (std::size_t k = 0; k < gvec.size(); k++)
+    for (int a = 0; a < 3; a++)
+      if (gvec[k][a] != gvec_run[3 * k + a])
+        error->all(FLERR,
+                   "Fix granvib/ledger: the vector of fix gravity {} changed during the run "
+                   "(g_{} {} -> {}); the ledger needs constant gravity",
+                   gravity[k]->id, "xyz"[a], gvec_run[3 * k + a], gvec[k][a]);
+}
+
+/* ---------------------------------------------------------------------- */
+
+double FixGranvibLedger::wall_energy_local() const
+{
+  return wall ? wall->energy_local() : 0.0;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -241,7 +412,7 @@ void FixGranvibLedger::pp_power_local(double *p) const
     }
   }
   p[0] = ppar - base->power_local();
-  p[1] = pperp - wall->power_local();
+  p[1] = pperp - (wall ? wall->power_local() : 0.0);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -296,7 +467,7 @@ double FixGranvibLedger::gravity_sum() const
 
 double FixGranvibLedger::elastic_here() const
 {
-  return base->elastic_local() + wall->elastic_local() + power->elastic_local();
+  return base->elastic_local() + (wall ? wall->elastic_local() : 0.0) + power->elastic_local();
 }
 
 double FixGranvibLedger::elastic_all() const
@@ -342,8 +513,14 @@ void FixGranvibLedger::setup(int /*vflag*/)
   // every force fix has done its setup (the ledger is defined after them): f = f(t_0)
   reduced_step = -1;
   dt_seg = update->dt;
+  check_gravity_direction();
+  if (started && snap_valid) check_snapshot();
+  natoms_run = atom->natoms;
+  count_run = group->count(igroup);
+  gvec_run.clear();
+  for (auto *g : gvec) gvec_run.insert(gvec_run.end(), g, g + 3);
   if (!started) {
-    double loc[2] = {base->energy_local(), wall->energy_local()}, all[2];
+    double loc[2] = {base->energy_local(), wall_energy_local()}, all[2];
     MPI_Allreduce(loc, all, 2, MPI_DOUBLE, MPI_SUM, world);
     eb0 = all[0];
     ew0 = all[1];
@@ -367,6 +544,7 @@ void FixGranvibLedger::setup(int /*vflag*/)
 
 void FixGranvibLedger::end_of_step()
 {
+  check_during_run();
   double p[2];
   pp_power_local(p);
   epp[0].add(p[0]);
@@ -385,17 +563,29 @@ void FixGranvibLedger::post_run()
   epp[0].close();
   epp[1].close();
   segment_open = 0;
+  take_snapshot(snap);
+  snap_valid = 1;
+
+  const double periods = elapsed() * base->frequency();
+  if (periods < MIN_PERIODS && comm->me == 0)
+    error->warning(FLERR,
+                   "Fix granvib/ledger: its window t = {:.6g} is only {:.3g} base periods; beta and "
+                   "beta_wall are steady-state values only over many periods (see the doc page)",
+                   elapsed(), periods);
 }
 
 /* ---------------------------------------------------------------------- */
 
 double FixGranvibLedger::compute_vector(int n)
 {
+  if (n < 0 || n >= size_vector)
+    error->all(FLERR, "Fix granvib/ledger global vector index {} is out of range (1-{})", n + 1,
+               size_vector);
   if (!started) return 0.0;
   if (reduced_step != update->ntimestep) {
     // one reduction: base, wall and pair work, kinetic energies, end-point terms, gravity,
     // elastic energy
-    double loc[10] = {base->energy_local(), wall->energy_local(), epp[0].value(), epp[1].value()};
+    double loc[10] = {base->energy_local(), wall_energy_local(), epp[0].value(), epp[1].value()};
     kinetic_local(loc + 4);
     if (segment_open)
       correction_local(loc + 6);
@@ -440,8 +630,11 @@ void FixGranvibLedger::write_restart(FILE *fp)
   MPI_Allreduce(loc, all, 2, MPI_DOUBLE, MPI_SUM, world);
   double c[2] = {0.0, 0.0};
   if (segment_open) correction_now(c);
-  double list[13];
+  double now[NSNAP];
+  take_snapshot(now);
+  double list[14 + NSNAP];
   int n = 0;
+  list[n++] = RESTART_TAG;
   list[n++] = started;
   list[n++] = elapsed();
   list[n++] = eb0;
@@ -454,6 +647,7 @@ void FixGranvibLedger::write_restart(FILE *fp)
   list[n++] = corr_closed[1] + (segment_open ? c[1] - c_start[1] : 0.0);
   list[n++] = all[0];
   list[n++] = all[1];
+  for (double v : now) list[n++] = v;
   granvib_tally::write_restart_record(fp, list, n, comm->me);
 }
 
@@ -462,7 +656,12 @@ void FixGranvibLedger::write_restart(FILE *fp)
 void FixGranvibLedger::restart(char *buf)
 {
   auto *list = (double *) buf;
-  int n = 0;
+  if (list[0] != RESTART_TAG)
+    error->all(FLERR,
+               "Fix granvib/ledger {}: the restart file holds its state in an older format; use "
+               "another fix ID to start a new ledger",
+               id);
+  int n = 1;
   started = (int) list[n++];
   t_ref = list[n++];
   step_ref = update->ntimestep;
@@ -478,5 +677,7 @@ void FixGranvibLedger::restart(char *buf)
   const double e0 = list[n++], e1 = list[n++];
   epp[0].set(comm->me == 0 ? e0 : 0.0);
   epp[1].set(comm->me == 0 ? e1 : 0.0);
+  for (double &v : snap) v = list[n++];
+  snap_valid = 1;
   segment_open = 0;
 }

@@ -46,6 +46,14 @@ class FixGranvibLedger : public Fix {
   class ComputeGranvibPower *power;
   std::vector<class Fix *> gravity;
   std::vector<double *> gvec;
+  std::vector<double> gvec_run;    // the gravity vectors at setup (constant during a run)
+
+  // the state at the end of the last run (or at write_restart): what the next run must start
+  // from; a difference is a change the ledger cannot book (delete_atoms, velocity, ...)
+  enum { S_COUNT, S_MASS, S_KPAR, S_KPERP, S_GRAV, S_EBASE, S_EWALL, S_GZ, NSNAP };
+  int snap_valid;
+  double snap[NSNAP];
+  bigint natoms_run, count_run;
 
   int started, segment_open;
   double t_ref, dt_ref;
@@ -62,6 +70,11 @@ class FixGranvibLedger : public Fix {
   double vector_all[NVALUES];
 
   void resolve(bool strict);
+  void take_snapshot(double *s) const;
+  void check_snapshot() const;
+  void check_during_run();
+  void check_gravity_direction() const;
+  double wall_energy_local() const;
   double elapsed() const;
   void pp_power_local(double *p) const;
   // global values (one MPI_Allreduce each, for setup, post_run, restart) and their local parts
