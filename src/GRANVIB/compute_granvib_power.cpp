@@ -132,7 +132,8 @@ void ComputeGranvibPower::init()
   MPI_Allreduce(&mmin, &mall, 1, MPI_DOUBLE, MPI_MIN, world);
   if (mall < BIG && kn > 0.0) {
     const double meff = 0.5 * mall;
-    const double w2 = kn / meff - 0.25 * gamman * gamman;
+    const double f = force->ftm2v;    // acceleration = ftm2v F / m in every unit style
+    const double w2 = f * kn / meff - 0.25 * (f * gamman) * (f * gamman);
     if (w2 <= 0.0)
       error->all(FLERR,
                  "Compute granvib/power: pair contact is overdamped (kn = {}, gamma_n = {}, "
