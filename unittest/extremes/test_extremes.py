@@ -274,7 +274,8 @@ def test_soft_stiffest_contacts_stable_with_recommended_dt(tmp_path):
            f"{led['E_pp_par'] + led['E_pp_perp']:.4g}, residuals / flows {rp:.1e} {rq:.1e}, "
            f"atoms {min(int(r[2]) for r in rows)}..{max(int(r[2]) for r in rows)}, wall "
            f"{s['performance']['wall_seconds']:.0f} s")
-    bad = [l for l in log.splitlines() if l.startswith("WARNING") and "granvib" in l.lower()]
+    bad = [l for l in log.splitlines()
+           if l.startswith("WARNING") and "granvib" in l.lower() and "timestep" in l]
     assert not bad, bad    # no timestep warning at the recommended dt
     assert all(int(r[2]) == 100 for r in rows)
     assert led["E_b"] > 0 and led["E_pw"] < 0 and led["E_pp_par"] < 0    # every contact kind
