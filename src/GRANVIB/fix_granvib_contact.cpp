@@ -17,10 +17,12 @@
 #include "granvib_physics.h"
 #include "group.h"
 #include "memory.h"
+#include "modify.h"
 #include "update.h"
 #include "utils.h"
 
 #include <cmath>
+#include <cstring>
 
 using namespace LAMMPS_NS;
 using namespace FixConst;
@@ -35,7 +37,8 @@ static constexpr int RESTART_MAX = 16;
 FixGranvibContact::FixGranvibContact(LAMMPS *lmp_, int narg, char **arg) :
     Fix(lmp_, narg, arg), name(std::string("Fix ") + style), ename(""), kn(0.0), restitution(1.0),
     gamma1(0.0), ftm2v(1.0), restored(0), pair_ld_saved(-1), ncomp(1), nmax(0), ncontact(0),
-    clist(nullptr), cforce(nullptr), power_now(0.0), elastic_now(0.0), reduced_step(-1)
+    clist(nullptr), cforce(nullptr), power_now(0.0), elastic_now(0.0), reduced_step(-1),
+    static_overlap(0.0)
 {
   if (domain->dimension != 3)
     error->all(FLERR, "{} requires a 3d simulation (dimension 2 is not supported)", name);
@@ -92,7 +95,31 @@ int FixGranvibContact::pair_limit_damping() const
 
 double FixGranvibContact::overlap_allowed(double r, double m, double vmax) const
 {
-  return 0.02 * r + 2.0 * vmax * std::sqrt(m / (kn * ftm2v));
+  return 0.02 * r + 2.0 * vmax * std::sqrt(m / (kn * ftm2v)) + static_overlap;
+}
+
+/* ----------------------------------------------------------------------
+   the overlap of a resting contact is at most the weight of the whole group over kn
+------------------------------------------------------------------------- */
+
+void FixGranvibContact::set_static_overlap()
+{
+  double g = 0.0;
+  for (int k = 0; k < modify->nfix; k++) {
+    Fix *f = modify->fix[k];
+    if (strcmp(f->style, "gravity") != 0) continue;
+    int dim = 0;
+    auto *gv = (double *) f->extract("gvec", dim);
+    if (!gv) continue;
+    const double gk = std::sqrt(gv[0] * gv[0] + gv[1] * gv[1] + gv[2] * gv[2]);
+    if (std::isfinite(gk)) g += gk;
+  }
+  double mloc = 0.0;
+  for (int i = 0; i < atom->nlocal; i++)
+    if (atom->mask[i] & groupbit) mloc += atom->rmass[i];
+  double mall = 0.0;
+  MPI_Allreduce(&mloc, &mall, 1, MPI_DOUBLE, MPI_SUM, world);
+  static_overlap = mall * g / kn;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -178,6 +205,7 @@ void FixGranvibContact::init()
 
 void FixGranvibContact::setup(int vflag)
 {
+  set_static_overlap();
   check_atoms();
   post_force(vflag);
   power_now = local_power();

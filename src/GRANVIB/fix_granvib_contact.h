@@ -70,8 +70,11 @@ class FixGranvibContact : public Fix {
   // the limit_damping flag of a gran/hooke-family pair style, -1 for other pair styles
   int pair_limit_damping() const;
   // the overlap a contact of a particle of mass m can reach at approach speed vmax, plus
-  // 2% of its radius r for resting contacts: larger overlaps at setup are input errors
+  // 2% of its radius r, plus the overlap under the weight of the whole group (resting
+  // contacts): larger overlaps at setup are input errors
   double overlap_allowed(double r, double m, double vmax) const;
+  double static_overlap;
+  void set_static_overlap();
   // a restored value that differs from the one given now is an error
   void check_restored(const char *what, double now, double saved) const;
 
