@@ -567,7 +567,7 @@ void FixGranvibLedger::post_run()
   snap_valid = 1;
 
   const double periods = elapsed() * base->frequency();
-  if (periods < MIN_PERIODS && comm->me == 0)
+  if (periods > 0.0 && periods < MIN_PERIODS && comm->me == 0)
     error->warning(FLERR,
                    "Fix granvib/ledger: its window t = {:.6g} is only {:.3g} base periods; beta and "
                    "beta_wall are steady-state values only over many periods (see the doc page)",
