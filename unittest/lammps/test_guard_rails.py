@@ -413,3 +413,26 @@ def test_ledger_closes_in_real_units(tmp_path, lmp_exists):
     assert scale > 0.0
     assert abs(led[RPAR]) < 1e-9 * scale
     assert abs(led[RPERP]) < 1e-9 * scale
+
+
+# --------------------------------------------------------------------------------------------
+# the checks that reduce over ranks give the same message on 2 MPI ranks
+# --------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("name", ["wall_inside_bed_R4", "delete_atoms", "atoms_below_base"])
+def test_error_two_ranks(tmp_path, lmp_exists, name):
+    text, msg = {c[0]: (c[1], c[2]) for c in ERRORS}[name]
+    if "create_box" not in text:
+        text = ONE + text
+    expect_error(tmp_path, text, msg, np=2)
+
+
+def test_continued_runs_pass_every_check(tmp_path, lmp_exists):
+    """Positive control: a fluidizing bed run in three pieces (with a timestep change) passes
+    the start-of-run checks of base, wall and ledger, and the ledger still closes."""
+    text = (bed() + BASE_HIGH + wall(5.0) + POW + LEDGER + "run 1500\nrun 1500\n"
+            + "timestep $(0.5*v_gv_dt)\nrun 1000\n" + LEDGER_PRINT)
+    _, out = run_lmp(text, tmp_path)
+    led = tagged(out, "LEDGER")
+    assert led[EB] > 0.0
+    assert abs(led[RPAR]) < 1e-9 * abs(led[EB]) + 1e-9
+    assert abs(led[RPERP]) < 1e-9 * abs(led[EB]) + 1e-9
