@@ -171,6 +171,9 @@ ERRORS = [
      "run 10\n", "Fix granvib/ledger: the potential energy changed between runs"),
     ("density_between_runs", FULL + "run 10\nset group all density 3.0\nrun 10\n",
      "Fix granvib/ledger: the mass of group all changed from"),
+    ("gravity_redefined_between_runs", FULL + "run 10\nfix grav all gravity 2.0 vector 0 0 -1\n"
+     "run 10\n", "Fix granvib/ledger: gravity changed while the ledger integrates (sum of g_z "
+     "from -1 to -2)"),
     ("base_redefined_between_runs", bed() + BASE_HIGH + wall(5.0) + POW + LEDGER + "run 300\n"
      + BASE_HIGH + "run 10\n",
      "Fix granvib/ledger: the work of fix base is 0, not"),
