@@ -3,7 +3,8 @@
    A planar floor at z_b(t) (granvib::BaseMotion), normal +z. A particle i of
    radius r_i and mass m_i overlapping it by delta = r_i - (z_i - z_b) > 0 feels
      F_z = kn delta - m_i gamma_i (v_z - v_b),
-   gamma_i from granvib::SpringDashpot::from_e_kn(c_b, kn, m_i), so that the
+   gamma_i from granvib::SpringDashpot::from_e_kn(c_b, kn ftm2v, m_i) / ftm2v
+   (granvib_contact::contact_in_units, any unit style), so that the
    restitution against the base is exactly c_b. The work done by the base is
    tallied with full-step velocities (granvib_tally.h, FixGranvibContact),
    see doc/src/fix_granvib_base.rst.

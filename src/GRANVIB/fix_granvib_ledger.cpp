@@ -17,6 +17,11 @@
    f_gravity (at end_of_step f holds the total force of the step); summed
    over atoms this equals the sum over contacts of F_ij . (v_i - v_j), the
    global vector of compute granvib/power.
+
+   Whatever the ledger cannot book is an error: a change of the atom count
+   (every step), a gravity vector that changes, and a run that does not start
+   from the state the previous one ended with (or the restart file holds):
+   atom count, mass, kinetic energies, gravitational energy, base and wall work.
 ------------------------------------------------------------------------- */
 
 #include "fix_granvib_ledger.h"

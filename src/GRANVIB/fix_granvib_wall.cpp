@@ -4,7 +4,8 @@
    at horizontal distance rho from the axis overlaps the wall by
    delta = rho + r_i - R > 0 and feels, with n the outward horizontal normal,
      F = -(kn delta + m_i gamma_i (v . n)) n,
-   gamma_i from granvib::SpringDashpot::from_e_kn(c_w, kn, m_i): restitution
+   gamma_i from granvib::SpringDashpot::from_e_kn(c_w, kn ftm2v, m_i) / ftm2v
+   (granvib_contact::contact_in_units, any unit style): restitution
    exactly c_w. The work is tallied as for the base (FixGranvibContact).
    See doc/src/fix_granvib_wall.rst.
 ------------------------------------------------------------------------- */
