@@ -4,11 +4,13 @@ the same summary.json and profile CSVs as the hard-sphere engine.
 Model (doc/granvib-command.md): smooth spheres d = m = 1 with a linear spring-dashpot normal
 contact (pair gran/hooke with no tangential force: xmu = 0, so no history and no rotation are
 needed and plain fix nve integrates), the GRANVIB base (fix granvib/base) and cylinder wall (fix
-granvib/wall), gravity. Every contact (pair, wall, base) has the same contact time t_c, from
-[soft] tc or [soft] level; with the exact linear spring-dashpot relations for the restitution c
-and the effective mass m_eff (m/2 for a pair, m for the wall and the base):
+granvib/wall), gravity. The pair contacts have the contact time t_c of [soft] tc or [soft]
+level, the wall and base contacts the same unless [soft] tc_wall, tc_base give them their own;
+with the exact linear spring-dashpot relations for the restitution c and the effective mass
+m_eff (m/2 for a pair, m for the wall and the base):
     gamma_n = -2 ln(c) / t_c,    k_n = m_eff (pi^2 / t_c^2 + gamma_n^2 / 4)  (granvib.physics),
-and the timestep is dt = dt_fraction * t_c, shortened slightly so that a base period is a whole
+and the timestep is dt = dt_fraction * (the shortest contact time), shortened slightly so that a
+base period is a whole
 number of steps (the averaging window and its blocks are whole base periods, as in the hard
 engine: scene.averaging_window).
 
@@ -110,15 +112,18 @@ def level_file(scene: dict, level: str) -> Path | None:
 
 
 def contact_parameters(scene: dict) -> dict:
-    """Contact time, timestep, kn and damping. [soft] level = '1e-3' takes them from the shipped
+    """Contact times, timestep, kn and damping. [soft] level = '1e-3' takes them from the shipped
     potentials/granvib_c<c>_cw<c_w>_cb<c_b>_tc<level>.inc (tools/make_potentials.py); a level
     whose file is not shipped for these restitution values (or [soft] tc) is computed here
-    with the same exact relations."""
+    with the same exact relations. [soft] tc_wall and tc_base (when > 0) give the wall and base
+    contacts their own contact times (their kn from the same relation); the timestep follows the
+    shortest contact."""
     soft = scene["soft"]
     c = scene["particle"]["restitution"]
     cw = scene["wall"]["restitution"]
     cb = scene["base"]["restitution"]
     source = None
+    p = None
     if soft["level"]:
         f = level_file(scene, soft["level"])
         if f is not None:
@@ -126,26 +131,36 @@ def contact_parameters(scene: dict) -> dict:
             need = ("tc", "kn_pp", "gamma_pp", "kn_wall", "kn_base")
             if all(k in v for k in need):
                 tc = v["tc"]
-                return {"tc": tc, "dt": soft["dt_fraction"] * tc, "kn_pp": v["kn_pp"],
-                        "gamma_pp": v["gamma_pp"], "kn_wall": v["kn_wall"],
-                        "kn_base": v["kn_base"], "level": soft["level"],
-                        "level_file": str(f)}
-        try:
-            tc = float(soft["level"])
-        except ValueError:
-            known = shipped_levels(scene) or shipped_levels()
-            raise SoftError(f"[soft] level = {soft['level']!r}: not a shipped level for c = {c}, "
-                            f"c_w = {cw}, c_b = {cb} (levels in {potentials_dir()}: "
-                            f"{', '.join(known) or 'none'}); a level is a contact time like 1e-3")
-        source = "computed (no shipped file for these restitution values)"
+                p = {"tc": tc, "dt": soft["dt_fraction"] * tc, "kn_pp": v["kn_pp"],
+                     "gamma_pp": v["gamma_pp"], "kn_wall": v["kn_wall"],
+                     "kn_base": v["kn_base"], "level": soft["level"], "level_file": str(f)}
+        if p is None:
+            try:
+                tc = float(soft["level"])
+            except ValueError:
+                known = shipped_levels(scene) or shipped_levels()
+                raise SoftError(f"[soft] level = {soft['level']!r}: not a shipped level for "
+                                f"c = {c}, c_w = {cw}, c_b = {cb} (levels in {potentials_dir()}: "
+                                f"{', '.join(known) or 'none'}); a level is a contact time like "
+                                f"1e-3")
+            source = "computed (no shipped file for these restitution values)"
     else:
         tc = soft["tc"]
-    dt = soft["dt_fraction"] * tc
-    kn_pp, g_pp = spring_dashpot(c, tc, 0.5)
-    kn_w, _ = spring_dashpot(cw, tc, 1.0)
-    kn_b, _ = spring_dashpot(cb, tc, 1.0)
-    return {"tc": tc, "dt": dt, "kn_pp": kn_pp, "gamma_pp": g_pp, "kn_wall": kn_w,
-            "kn_base": kn_b, "level": soft["level"], "level_file": source}
+    if p is None:
+        kn_pp, g_pp = spring_dashpot(c, tc, 0.5)
+        kn_w, _ = spring_dashpot(cw, tc, 1.0)
+        kn_b, _ = spring_dashpot(cb, tc, 1.0)
+        p = {"tc": tc, "dt": soft["dt_fraction"] * tc, "kn_pp": kn_pp, "gamma_pp": g_pp,
+             "kn_wall": kn_w, "kn_base": kn_b, "level": soft["level"], "level_file": source}
+    tw = soft.get("tc_wall", 0.0) or p["tc"]
+    tb = soft.get("tc_base", 0.0) or p["tc"]
+    if tw != p["tc"]:
+        p["kn_wall"] = spring_dashpot(cw, tw, 1.0)[0]
+    if tb != p["tc"]:
+        p["kn_base"] = spring_dashpot(cb, tb, 1.0)[0]
+    p["tc_wall"], p["tc_base"] = tw, tb
+    p["dt"] = soft["dt_fraction"] * min(p["tc"], tw, tb)
+    return p
 
 
 # ------------------------------------------------------------------------------------------
@@ -296,8 +311,13 @@ def input_script(scene: dict, p: dict) -> str:
     a(f"# N = {s['system']['particles']}, R = {R}, A = {b['amplitude']}, nu = {b['frequency']} "
       f"({b['waveform']}), c = {s['particle']['restitution']}, c_w = "
       f"{s['wall']['restitution']}, c_b = {b['restitution']}; units d = m = g = 1 (lj)")
-    a(f"# contact time t_c = {p['tc']:.6g} (all contacts), dt = {p['dt']:.6g} "
-      f"(<= {s['soft']['dt_fraction']} t_c: a base period is {p['period_steps']} steps)")
+    if p["tc_wall"] == p["tc"] and p["tc_base"] == p["tc"]:
+        a(f"# contact time t_c = {p['tc']:.6g} (all contacts), dt = {p['dt']:.6g} "
+          f"(<= {s['soft']['dt_fraction']} t_c: a base period is {p['period_steps']} steps)")
+    else:
+        a(f"# contact times: pairs {p['tc']:.6g}, wall {p['tc_wall']:.6g}, base "
+          f"{p['tc_base']:.6g}; dt = {p['dt']:.6g} (<= {s['soft']['dt_fraction']} of the "
+          f"shortest: a base period is {p['period_steps']} steps)")
     if p["level"]:
         a(f"# stiffness level {p['level']}: {p['level_file']}")
     a("")
@@ -566,7 +586,8 @@ def collect(scene: dict, out: Path, p: dict, wall: float, np_: int) -> dict:
         "base_force_mean": None,
         "T": {"x": float(mv2[0]), "y": float(mv2[1]), "z": float(mv2[2])},
         "ledger_fix": led,
-        "soft": {"tc": p["tc"], "dt": p["dt"], "kn_pp": p["kn_pp"], "gamma_pp": p["gamma_pp"],
+        "soft": {"tc": p["tc"], "tc_wall": p["tc_wall"], "tc_base": p["tc_base"], "dt": p["dt"],
+                 "kn_pp": p["kn_pp"], "gamma_pp": p["gamma_pp"],
                  "kn_wall": p["kn_wall"], "kn_base": p["kn_base"], "level": p["level"],
                  "level_file": p["level_file"], "np": np_},
         "performance": {"wall_seconds": wall, "steps": p["neq"] + p["navg"],

@@ -170,6 +170,26 @@ def test_level_from_potentials(scene):
         soft.contact_parameters(scene)
 
 
+def test_separate_wall_and_base_contact_times(scene):
+    """[soft] tc_wall / tc_base: the wall's and the base's kn from their own contact times (the
+    same exact relation), the pairs' unchanged, dt from the shortest contact."""
+    scene["soft"]["tc"] = 3e-3
+    same = soft.contact_parameters(scene)
+    assert same["tc_wall"] == same["tc_base"] == 3e-3
+    scene["soft"]["tc_wall"] = 3e-2
+    cp = soft.contact_parameters(scene)
+    assert cp["kn_pp"] == same["kn_pp"] and cp["kn_base"] == same["kn_base"]
+    assert cp["kn_wall"] == soft.spring_dashpot(0.68, 3e-2, 1.0)[0]
+    assert cp["kn_wall"] < same["kn_wall"] / 50    # 10x slower: ~100x softer
+    assert cp["dt"] == same["dt"]
+    scene["soft"]["tc_base"] = 1e-3                # shorter than the pairs': dt follows it
+    cp = soft.contact_parameters(scene)
+    assert cp["tc_base"] == 1e-3 and cp["dt"] == pytest.approx(scene["soft"]["dt_fraction"] * 1e-3)
+    assert cp["kn_base"] == soft.spring_dashpot(0.88, 1e-3, 1.0)[0]
+    assert "contact times: pairs 0.003, wall 0.03, base 0.001" in soft.input_script(
+        scene, soft.plan(scene))
+
+
 def fake_outputs(scene, out, p):
     """ledger.dat and map files as LAMMPS would write them, with known contents."""
     bb = soft.bins(scene)
