@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# libFuzzer on the hard engine's scene parser (fuzz/scene_fuzzer.cpp), issue 6.
+# libFuzzer on the hard engine's scene parser (fuzz/scene_fuzzer.cpp).
 #   tools/fuzz.sh              build in build-fuzz/ and fuzz for $GRANVIB_FUZZ_TIME s (default 60)
 #   tools/fuzz.sh FILE...      run the target once on each FILE (reproduce a crash artifact)
 # Installs clang and libclang-rt-14-dev (Debian) when missing. The corpus grows in

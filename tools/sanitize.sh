@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # ASan + UBSan build of both engines (granvib-edmd and the LAMMPS styles) in build-asan/, then the
-# unit tier of the tests there (issue 6). Usage: tools/sanitize.sh [ctest args, default -L unit]
+# unit tier of the tests there. Usage: tools/sanitize.sh [ctest args, default -L unit]
 #
 # Notes
 # - GRANVIB_SANITIZE="address;undefined" adds -fsanitize=address,undefined -fno-sanitize-recover

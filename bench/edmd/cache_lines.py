@@ -4,7 +4,7 @@
 Timings on this VM drift by up to 1.5x within minutes; the number of lines an event needs from
 beyond each cache level does not. This runs one bench command under callgrind with its cache
 simulator, the first level set to the size of the machine's L2 and the last to the cache it has
-beyond L2 (granvib-memlat: ~6 MB here), collecting only the bench's timed windows (its client
+beyond L2 (granvib-memlat finds it: ~6 MB on the 2-core VM), collecting only the bench's timed windows (its client
 requests), and prints per event: instructions, and read / write lines missing each level.
 
   bench/edmd/cache_lines.py -- build-edmd/bin/granvib-edmd-bench --repeat 1 --no-headline \\
@@ -13,10 +13,10 @@ requests), and prints per event: instructions, and read / write lines missing ea
 Notes: valgrind does not model software prefetches or the hardware prefetchers, so these are the
 lines the loads and stores need (a prefetched line still counts); the simulated caches are
 LRU. The per-source-line split: callgrind_annotate --auto=yes --show=D1mr,DLmr --sort=D1mr OUT
-with --keep OUT. doc/edmd.md "Eighth round" has the figures. The misses no prefetch covers
+with --keep OUT (bench/edmd/README.md). The misses no prefetch covers
 (the ones an event waits for): run a build configured with
 -DCMAKE_CXX_FLAGS_RELEASE="-O3 -DNDEBUG -g -DGRANVIB_PREFETCH_AS_LOAD", where each prefetch is a
-one-byte load; the prefetches' lines then appear on the prefetch's source line ("Ninth round").
+one-byte load; the prefetches' lines then appear on the prefetch's source line.
 """
 import argparse
 import os

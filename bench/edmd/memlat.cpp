@@ -2,8 +2,8 @@
 // load (pointer chase over one random cycle of 64-byte lines) against the working-set size, and
 // the throughput of K independent chases at once (memory-level parallelism). The arrays are 2 MB
 // aligned and advised as huge pages, as the engine's (huge_alloc), so page walks are not
-// measured. Used to explain the cost per event at large N (doc/edmd.md "Seventh round"). Then
-// the engine's own pattern (doc/edmd.md "Tenth round"): bursts of software prefetches
+// measured. It explains the cost per event at large N (doc/performance.md). Then the engine's
+// own pattern: bursts of software prefetches
 // (prefetcht0 on x86) of lines at random places, one at a time or in groups of g adjacent
 // lines (g = 2, 3, 4: a particle's hot and cold lines, a stack of cell heads), each burst
 // timed by itself; so the cost of a line that is fetched next to another can be compared with

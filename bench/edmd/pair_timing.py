@@ -6,7 +6,7 @@ host), so before/after numbers taken one after the other are not comparable. Thi
 cpu 0 and B on cpu 1 simultaneously, then swapped (and with the other process started first:
 at N = 210000 the first-started one is ~10 % faster), and reports B/A per seed as the geometric
 mean of the two runs, which cancels a per-core and a start-order bias. An A/A run gives the
-method's own spread (doc/edmd.md, "Fourth round").
+method's own spread (bench/edmd/README.md).
 
   bench/edmd/pair_timing.py --passes 5 --a "build/bin/granvib-edmd-bench" \\
       --b "build/bin/granvib-edmd-bench --prefetch 0" -- --repeat 3 --measure 40 --sizes '' --no-strong

@@ -1,4 +1,4 @@
-"""Run directories: summary.json and the profile CSVs (the output contract of issue 3).
+"""Run directories: summary.json and the profile CSVs (the output contract both engines follow).
 
 Both engines write, into a run directory DIR:
   summary.json       engine, scene, time, counts, P_b, D_pp, D_pp_par, D_pp_perp, D_pw,

@@ -36,7 +36,7 @@ from . import die_with_parent, physics, stop_process
 from . import results as res
 from . import scene as sc
 
-# ledger global vector (fix granvib/ledger, issue 4), 1-based LAMMPS indices
+# ledger global vector (fix granvib/ledger), 1-based LAMMPS indices
 LEDGER = ["time", "E_b", "E_pw", "E_pp_par", "E_pp_perp", "delta_Phi", "delta_K_par",
           "delta_K_perp", "delta_U_elastic", "par_residual", "perp_residual", "beta",
           "beta_wall"]

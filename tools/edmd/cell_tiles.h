@@ -5,7 +5,7 @@
 // then y): a 27-cell neighbourhood reads 6 - 12 lines of heads (6.75 on average) instead of the
 // 9 - 18 (10.1) of rows along x. The layers of a tile are consecutive lines (a stack; stacks
 // x-major, then y), so the three layers of a neighbourhood are adjacent lines, which memory
-// delivers at about the cost of one (doc/edmd.md "Tenth round"); the grid grows upwards by
+// delivers at about the cost of one (doc/performance.md); the grid grows upwards by
 // re-laying the stacks out (Engine::grow_z). The step to a neighbour along x or y depends on
 // where the cell lies in its tile (xstep, ystep); along z it is one line (layer). A stack holds
 // one layer more than the grid (empty: the top layer's neighbours above exist), and one more

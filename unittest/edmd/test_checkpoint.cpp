@@ -152,11 +152,11 @@ TEST(Scheduler, ParticlesAreNumberedInCellOrder)
 // and pair memos, recomputes the pending base events' base velocities (they live in the wall/base
 // cache, which is not stored) and starts with every other wall/base cache invalid, and the
 // continued run must give the uninterrupted run's collisions bit for bit (fails if the loaded
-// base events lose their base velocity: checked). It does not reach the window of the c852f6d
-// bug (a stale event decided from the memo with an invalid cache): a memo from a full scan has
-// its horizon at or below the wall time, so a skipped wall contact is always rescanned; only a
-// memo whose scans dropped no candidate can hide it, which neither this scene nor 10 / 20
-// particles with a load every 10 / 25 events produced (the reverted fix passes them all).
+// base events lose their base velocity: checked). It does not reach one failure mode, a stale
+// event decided from the memo with an invalid wall/base cache: a memo from a full scan has its
+// horizon at or below the wall time, so a skipped wall contact is always rescanned; only a memo
+// whose scans dropped no candidate can hide it, which neither this scene nor 10 / 20 particles
+// with a load every 10 / 25 events produce (an engine with that fault passes them all).
 TEST(Checkpoint, FrequentReloadsKeepTheTrajectory)
 {
   Scene s;

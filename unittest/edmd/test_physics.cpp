@@ -165,7 +165,7 @@ TEST(Physics, FullyInelasticStopsEvenWithTC)
 // collision iff the particle had a wall (base) collision less than tc ago;
 // with the shared clock any earlier collision of either partner counts. Strong driving
 // (v_b = 7.86), where particles slide along the wall with a wall hit every ~tc: the shared
-// clock makes many more pair collisions elastic (a bias of D_pp, doc/edmd.md "TC clocks").
+// clock makes many more pair collisions elastic (a bias of D_pp, doc/edmd.md "TC model").
 namespace {
 struct TcCount {
   const Engine *e = nullptr;

@@ -98,7 +98,7 @@ TEST(Scheduler, FastMatchesBruteForceReference)
   EXPECT_GT(kinds[kWall], 100);
   EXPECT_GT(kinds[kBase], 100);
   // the pair memo decided stale events and cell crossings, and fell back to full scans, during
-  // the comparison (so the reference checks those paths, doc/edmd.md "Fourth round")
+  // the comparison (so the reference checks those paths; doc/edmd.md "Pair memo")
   const Engine::SchedStats &st = fast.sched_stats();
   EXPECT_GT(st.stale_memo, 100u);
   EXPECT_GT(st.stale_rescan, 10u);

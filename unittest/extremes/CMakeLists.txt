@@ -1,4 +1,4 @@
-# GRANVIB extremes, faults, bad input, fuzz (issue 6). Labels: "unit" (bad input, < 60 s),
+# GRANVIB extremes, faults, bad input, fuzz. Labels: "unit" (bad input, < 60 s),
 # "validation" (physics at the extremes, faults), "fuzz" (bounded libFuzzer run, also validation).
 set(_py /usr/bin/python3)
 if(NOT EXISTS ${_py})

@@ -1,4 +1,4 @@
-"""Helpers for the extremes/faults/bad-input tests (issue 6): paths of the two engines and of the
+"""Helpers for the extremes/faults/bad-input tests: paths of the two engines and of the
 `granvib` command, a runner that fails on any crash (signal, sanitizer report, traceback) or hang.
 
 Environment (set by CTest, defaults for a plain `pytest unittest/extremes`):

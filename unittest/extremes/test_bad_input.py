@@ -1,4 +1,4 @@
-"""Bad input (issue 6), as the user meets it: through the process interfaces of both engines and
+"""Bad input, as the user meets it: through the process interfaces of both engines and
 of the `granvib` command. Each malformed scene, option or LAMMPS command must give its own clear
 message and a non-zero exit, never a crash (signal, sanitizer report, traceback) or a hang.
 
@@ -306,8 +306,8 @@ def test_lammps_zero_amplitude_is_valid(tmp_path):
 
 
 def test_hard_engine_scene_with_quoted_soft_string_resumes(tmp_path):
-    """A [soft] string with a quote survives DIR/scene.toml and the checkpoint (was a bug in
-    scene.cpp literal(), found by fuzz/scene_fuzzer.cpp, fixed in a92ba08)."""
+    """A [soft] string with a quote survives DIR/scene.toml and the checkpoint (scene.cpp literal()
+    escapes it; fuzz/regressions/soft_string_with_quote.toml)."""
     need(EDMD)
     scene = tmp_path / "q.toml"
     scene.write_text('[system]\nparticles = 20\nradius = 3.0\n[run]\nequilibrate = 1.0\n'

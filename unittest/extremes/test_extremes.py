@@ -1,4 +1,4 @@
-"""Physics at the extremes through the user's interface (`granvib run`, lmp_granvib), issue 6.
+"""Physics at the extremes through the user's interface (`granvib run`, lmp_granvib).
 Label "validation". Every test prints one "[measured]" line (collected in doc/extremes.md).
 
 The in-process hard-engine extremes (energy over 1e7 events, long-run invariants, the elastic

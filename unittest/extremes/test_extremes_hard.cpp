@@ -1,4 +1,4 @@
-// Hard-engine extremes (issue 6), label "validation": in process, so the exact energy and every
+// Hard-engine extremes, label "validation": in process, so the exact energy and every
 // particle's state can be checked. Each test prints what it measured (doc/extremes.md).
 //
 //  - ElasticStillBaseConservesEnergy1e7: c = c_w = c_b = 1, A = 0: |E(t) - E(0)| / E(0) < 1e-10
@@ -119,7 +119,7 @@ TEST(ExtremesHard, LongDrivenRunKeepsInvariants)
   s.zmax = 40;
   s.tc = 1e-4;
   Engine e(s);
-  // GRANVIB_LONG_EVENTS raises the count (e.g. 1e9 for the issue's long run: about 15 min of
+  // GRANVIB_LONG_EVENTS raises the count (e.g. 1e9 for a long run by hand: about 15 min of
   // CPU at ~1.5e6 events/s); the validation tier runs 2e7
   const char *env = std::getenv("GRANVIB_LONG_EVENTS");
   const uint64_t total = env ? uint64_t(std::atof(env)) : 20000000ull, chunk = 1000000;

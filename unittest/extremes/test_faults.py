@@ -1,4 +1,4 @@
-"""Faults (issue 6): killed runs resume to the same result; an interrupted sweep resumes without
+"""Faults: killed runs resume to the same result; an interrupted sweep resumes without
 rerunning finished points and without corrupt partial outputs.
 
 - hard engine: SIGTERM and SIGINT mid-run (the engine checkpoints and exits 130), and SIGKILL
@@ -229,8 +229,9 @@ def test_sweep_interrupted_resumes_without_rerunning(tmp_path, how):
     assert "Traceback" not in text, text
     time.sleep(0.5)
     if how == "SIGKILL-group":
-        # a SIGKILL cannot be forwarded: the points run in sessions of their own (8a50b93) and
-        # survive it (test_sweep_sigkill_leaves_no_orphans); stop them as a user would
+        # a SIGKILL cannot be forwarded: the points run in sessions of their own and stop
+        # through their parent-death signal (test_sweep_sigkill_leaves_no_orphans); clean up
+        # whatever is left as a user would
         _kill_leftovers(out)
     else:
         assert not _descendants_alive(f"--out {out}/"), "point runs survived the interrupt"

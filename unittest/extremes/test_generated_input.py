@@ -1,5 +1,5 @@
-"""The soft engine's generated LAMMPS input keeps its safety settings through every run (issue 6:
-strong driving must never lose atoms silently). Pure Python: the input text only, no LAMMPS."""
+"""The soft engine's generated LAMMPS input keeps its safety settings through every run (strong
+driving must never lose atoms silently). Pure Python: the input text only, no LAMMPS."""
 import os
 import sys
 
@@ -29,10 +29,10 @@ def _runs_and_settings(text):
 
 
 def test_thermo_modify_survives_the_second_thermo_style():
-    """Was a bug in python/granvib/soft.py input_script() (fixed in 7c58c79): `thermo_modify
-    lost error norm no flush yes` came before the averaging run's new thermo_style, which resets
-    it (LAMMPS: "WARNING: New thermo_style command, previous thermo_modify settings will be
-    lost"): in the averaging run the thermo ke was per atom (norm yes in lj units), flush off."""
+    """`thermo_modify lost error norm no flush yes` must follow every thermo_style of
+    python/granvib/soft.py input_script(): a new thermo_style resets it (LAMMPS: "WARNING: New
+    thermo_style command, previous thermo_modify settings will be lost"), and the averaging
+    run's thermo ke would be per atom (norm yes in lj units) with flush off."""
     scene = sc.load(os.path.join(SCENES, "small.toml"), ["soft.maps=false"])
     text = soft.input_script(scene, soft.plan(scene))
     runs = _runs_and_settings(text)

@@ -23,7 +23,7 @@ def test_ledger_closes(tmp_path, lmp_exists, newton):
     led, _, _ = small(tmp_path, nequil=2000, nsteps=8000, newton=newton)
     assert led[EB] > 10.0, "the base must have done work"
     for r in (led[RPAR], led[RPERP]):
-        assert abs(r) < 0.01 * abs(led[EB])        # the bound
+        assert abs(r) < 0.01 * abs(led[EB])        # the ledger must close to 1 % of the base energy
         assert abs(r) < 1e-9 * abs(led[EB]) + 1e-9  # round-off, in fact
     # the parts: par balance has base, pair par, gravity and kinetic; perp has wall and pair perp
     assert led[EW] < 0.0 and led[EPAR] < 0.0

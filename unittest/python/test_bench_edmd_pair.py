@@ -39,7 +39,7 @@ def test_pair_timing_rejects_output_without_seed_lines():
                     reason="granvib-edmd-bench missing or one core")
 def test_pair_timing_cost_ratio_of_two_sizes():
     # --metric ns: A and B at two sizes, the ratio of their ns/event under the same machine state
-    # (how the flatness of the cost per event is measured, doc/edmd.md "Fifth round")
+    # (how the flatness of the cost per event is measured, bench/edmd/README.md)
     out = subprocess.run(
         [sys.executable, os.path.join(ROOT, "bench", "edmd", "pair_timing.py"), "--passes", "1",
          "--metric", "ns", "--a", f"{BENCH} --sizes 700", "--b", f"{BENCH} --sizes 2100", "--",

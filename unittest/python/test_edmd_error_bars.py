@@ -1,9 +1,9 @@
 """Validation tier: the hard engine's block-average error bars are honest. Sixteen seeds of the
 headline scene (examples/scenes/headline.toml, the paper's N = 2100, v_b = 1.57 system, 100 + 400
 time units, about 30 s on two cores): the scatter of beta (and beta_wall) between seeds must be
-comparable with the block error of one run. With blocks that were not whole base periods (before
-f110214) the block errors were 3 - 5x the scatter (the energy flows are locked to the base phase
-and the blocks aliased it). With whole-period blocks the ratio sd / block error is 0.44 for beta
+comparable with the block error of one run. Blocks that are not whole base periods would give
+block errors 3 - 5x the scatter (the energy flows are locked to the base phase and such blocks
+alias it). With whole-period blocks the ratio sd / block error is 0.44 for beta
 and 0.61 for beta_wall (per-kind TC clocks; 0.75 / 1.28 over 8 seeds with the shared clock): the
 block errors are conservative by up to 2x, because each block carries its own stored-energy
 change, which cancels over the window (adjacent blocks are anticorrelated)."""

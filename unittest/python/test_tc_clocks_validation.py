@@ -2,8 +2,9 @@
 (which has no TC model). N = 700 in the headline cylinder, v_b = 7.86 (nu = 5.65), equilibrate
 50, average 100, one run each (about 80 s). With one shared clock per particle, a particle
 sliding along the wall (a wall hit every ~tc) has elastic pair collisions, and beta comes out
-11 % high (0.773 against the soft engine's 0.69 - 0.70, doc/edmd.md "TC clocks"); with per-kind
-clocks (the default) the engines agree within their errors."""
+11 % high (0.773 against the soft engine's 0.69 - 0.70, doc/edmd.md "TC model"); with the default
+clocks ("pairs": a pair collision looks at the partners' pair clocks only) the engines agree
+within their errors."""
 import math
 
 import pytest
