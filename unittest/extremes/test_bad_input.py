@@ -320,8 +320,8 @@ def test_hard_engine_scene_with_quoted_soft_string_resumes(tmp_path):
 
 
 def test_hard_engine_wide_dilute_cylinder_stays_small(tmp_path):
-    """R = 3000 with N = 200 once allocated a 2.4 GB cell grid (dense over [-R, R]^2): the
-    cross-section now has at most max(1024, 8 N) cell columns."""
+    """R = 3000 with N = 200: the cross-section has at most max(1024, 8 N) cell columns, so the
+    run stays small (a grid dense over [-R, R]^2 would take 2.4 GB)."""
     import resource
     need(EDMD)
     scene = tmp_path / "wide.toml"
