@@ -1,4 +1,4 @@
-# GRANVIB EDMD benchmark (run by hand: build-edmd/bin/granvib-edmd-bench; not a test)
+# GRANVIB EDMD benchmark (run by hand: build/bin/granvib-edmd-bench; not a test)
 add_executable(granvib-edmd-bench bench_edmd.cpp)
 target_link_libraries(granvib-edmd-bench PRIVATE granvib_edmd_core granvib_options)
 set_target_properties(granvib-edmd-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

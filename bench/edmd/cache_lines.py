@@ -7,7 +7,7 @@ simulator, the first level set to the size of the machine's L2 and the last to t
 beyond L2 (granvib-memlat finds it: ~6 MB on the 2-core VM), collecting only the bench's timed windows (its client
 requests), and prints per event: instructions, and read / write lines missing each level.
 
-  bench/edmd/cache_lines.py -- build-edmd/bin/granvib-edmd-bench --repeat 1 --no-headline \\
+  bench/edmd/cache_lines.py -- build/bin/granvib-edmd-bench --repeat 1 --no-headline \\
       --sizes 210000 --warm 4 --measure 0.1
 
 Notes: valgrind does not model software prefetches or the hardware prefetchers, so these are the
