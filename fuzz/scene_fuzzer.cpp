@@ -1,4 +1,4 @@
-// libFuzzer target for the hard engine's scene parser (tools/edmd/scene.cpp), issue 6.
+// libFuzzer target for the hard engine's scene parser (tools/edmd/scene.cpp).
 // Build and run: tools/fuzz.sh (clang, -fsanitize=fuzzer,address,undefined, build-fuzz/).
 //
 // What counts as a failure (besides the sanitizers' crashes, leaks, hangs and OOMs):

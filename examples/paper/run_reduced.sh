@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The reduced runs behind examples/paper/report.md: every figure's sweep file as it is, but on a
-# 2-core machine shared with other work, in one session. The v_b = 1.57 figures (maps, D(z) vs
+# Reduced variants of the paper's sweeps, for a quick look: every figure's sweep file as it is,
+# with shorter windows or fewer points. The v_b = 1.57 figures (maps, D(z) vs
 # N, c, c_w) use the paper-like window of the headline scene (equilibrate 100, average 400);
 # the beta sweeps use fewer N values and a shorter window (equilibrate 50, average 100).
 # The full figures: tools/granvib sweep examples/paper/<file>.toml (no --vary/--set).
@@ -17,10 +17,7 @@ $G sweep examples/paper/fig10_profiles_vs_cw.toml --quiet --out $out/fig10_profi
 $G sweep examples/paper/fig04_beta_vs_c.toml      --quiet --out $out/fig04_beta_vs_c  --vary $Ns "${short[@]}"
 $G sweep examples/paper/fig05_beta_vs_cw.toml     --quiet --out $out/fig05_beta_vs_cw --vary $Ns "${short[@]}"
 $G sweep examples/paper/fig03_beta_vs_vb.toml     --quiet --out $out/fig03_all --vary system.particles=700,1400,2100,4200 "${short[@]}"
-# (in this session the N = 1400 row was run afterwards into $out/fig03_N1400 and the finished
-#  point folders copied under their new names into $out/fig03_all; the command above gives the
-#  same points and figure)
 $G sweep examples/paper/fig08_profiles_vs_vb.toml --quiet --out $out/fig08_profiles_vs_vb "${short[@]}"
-# hard against soft (issue 5), at v_b = 1.57; tables/plots in runs/tradeoff-N*/ (copied to tradeoff/)
+# hard against soft at v_b = 1.57; tables/plots in runs/tradeoff-N*/ (copied to tradeoff/)
 $G tradeoff examples/scenes/headline.toml --set system.particles=700 "${short[@]}" --levels 1e-2 3e-3 1e-3 --out runs/tradeoff-N700
 $G tradeoff examples/scenes/headline.toml "${short[@]}" --levels 1e-2 3e-3 1e-3 --out runs/tradeoff-N2100
