@@ -1,12 +1,17 @@
 /* -*- c++ -*- ----------------------------------------------------------
    GRANVIB package: every LAMMPS-version-specific call in one place.
 
-   Built and tested against LAMMPS 29 Sep 2021 (Debian). Newer LAMMPS (from the
-   2022 stable release on) define LAMMPS_VERSION_NUMBER in version.h and use
-   neighbor->add_request(), comm->forward_comm(this) / reverse_comm(this) and
-   modify->get_fix_by_id(); the 2021 API uses neighbor->request() +
-   neighbor->requests[], comm->forward_comm_compute() and modify->find_fix().
-   Define GRANVIB_LAMMPS_NEW_API to force the new branch.
+   The LAMMPS API in use is detected by the compiler from the headers it is
+   given, so the same sources build inside and against any LAMMPS from
+   29 Sep 2021 on (tested: 29 Sep 2021, 4 Feb 2025, 4 Jul 2026) with nothing
+   to configure. LAMMPS' version.h carries no number that could be compared,
+   so each call is chosen by whether the API it needs exists (a C++11
+   detection of a member function; the branch not taken is a template that
+   is never instantiated):
+     neighbor->add_request(Compute *, flags)       else neighbor->request()
+                                                         + requests[] fields
+     comm->forward_comm(Compute *) / reverse_comm   else *_comm_compute()
+     modify->get_fix_by_id() / get_compute_by_id()  else find_fix() / fix[]
 ------------------------------------------------------------------------- */
 
 #ifndef LMP_GRANVIB_COMPAT_H
@@ -22,15 +27,10 @@
 #include "neighbor.h"
 #include "pair.h"
 #include "utils.h"
-#include "version.h"
 
 #include <string>
-
-#if defined(LAMMPS_VERSION_NUMBER) && (LAMMPS_VERSION_NUMBER >= 20220324)
-#ifndef GRANVIB_LAMMPS_NEW_API
-#define GRANVIB_LAMMPS_NEW_API
-#endif
-#endif
+#include <type_traits>
+#include <utility>
 
 // the gran/hooke coefficients are protected members of PairGranHookeHistory
 #if defined(__has_include)
@@ -43,49 +43,124 @@
 #include "pair_gran_hooke_history.h"
 #endif
 
+// NeighConst::REQ_SIZE exists only where add_request() does. Qualified lookup consults a
+// namespace's using-directives only when the namespace itself has no such member, so this
+// placeholder is seen only by LAMMPS versions without the flag (which never use it).
+namespace granvib_compat_fallback {
+enum { REQ_SIZE = 0 };
+}
+namespace LAMMPS_NS {
+namespace NeighConst {
+  using namespace ::granvib_compat_fallback;
+}
+}    // namespace LAMMPS_NS
+
 namespace LAMMPS_NS {
 namespace granvib_compat {
+
+  namespace detail {
+    template <class...> struct voider {
+      using type = void;
+    };
+    template <class... T> using void_t = typename voider<T...>::type;
+
+    template <class N, class = void> struct has_add_request : std::false_type {};
+    template <class N>
+    struct has_add_request<
+        N, void_t<decltype(std::declval<N &>().add_request(std::declval<Compute *>(), 0))>>
+        : std::true_type {};
+
+    template <class C, class = void> struct has_comm_compute : std::false_type {};
+    template <class C>
+    struct has_comm_compute<
+        C, void_t<decltype(std::declval<C &>().forward_comm_compute(std::declval<Compute *>()))>>
+        : std::true_type {};
+
+    template <class M, class = void> struct has_get_by_id : std::false_type {};
+    template <class M>
+    struct has_get_by_id<M,
+                         void_t<decltype(std::declval<M &>().get_fix_by_id(std::string()))>>
+        : std::true_type {};
+
+    template <class N> void request_size_list(N *nb, Compute *c, int, std::true_type)
+    {
+      nb->add_request(c, NeighConst::REQ_SIZE);
+    }
+    template <class N> void request_size_list(N *nb, Compute *c, int instance, std::false_type)
+    {
+      int irequest = nb->request(c, instance);
+      nb->requests[irequest]->pair = 0;
+      nb->requests[irequest]->compute = 1;
+      nb->requests[irequest]->size = 1;
+    }
+
+    template <class C> void forward_comm(C *comm, Compute *c, std::false_type)
+    {
+      comm->forward_comm(c);
+    }
+    template <class C> void forward_comm(C *comm, Compute *c, std::true_type)
+    {
+      comm->forward_comm_compute(c);
+    }
+    template <class C> void reverse_comm(C *comm, Compute *c, std::false_type)
+    {
+      comm->reverse_comm(c);
+    }
+    template <class C> void reverse_comm(C *comm, Compute *c, std::true_type)
+    {
+      comm->reverse_comm_compute(c);
+    }
+
+    template <class M> Fix *fix_by_id(M *modify, const std::string &id, std::true_type)
+    {
+      return modify->get_fix_by_id(id);
+    }
+    template <class M> Fix *fix_by_id(M *modify, const std::string &id, std::false_type)
+    {
+      int i = modify->find_fix(id);
+      return (i < 0) ? nullptr : modify->fix[i];
+    }
+    template <class M> Compute *compute_by_id(M *modify, const std::string &id, std::true_type)
+    {
+      return modify->get_compute_by_id(id);
+    }
+    template <class M>
+    Compute *compute_by_id(M *modify, const std::string &id, std::false_type)
+    {
+      int i = modify->find_compute(id);
+      return (i < 0) ? nullptr : modify->compute[i];
+    }
+  }    // namespace detail
+
+  // which API this build uses (for messages and tests): 1 = add_request() era, 0 = 2021
+  constexpr int new_api = detail::has_add_request<Neighbor>::value ? 1 : 0;
 
   // a perpetual half neighbor list with per-particle (size) cutoffs for a compute
   // instance_me is protected in Compute: the caller passes it
   inline void request_size_list(LAMMPS *lmp, Compute *c, int instance_me)
   {
-#ifdef GRANVIB_LAMMPS_NEW_API
-    lmp->neighbor->add_request(c, NeighConst::REQ_SIZE);
-#else
-    int irequest = lmp->neighbor->request(c, instance_me);
-    lmp->neighbor->requests[irequest]->pair = 0;
-    lmp->neighbor->requests[irequest]->compute = 1;
-    lmp->neighbor->requests[irequest]->size = 1;
-#endif
+    detail::request_size_list(lmp->neighbor, c, instance_me,
+                              detail::has_add_request<Neighbor>());
   }
 
   inline void forward_comm(LAMMPS *lmp, Compute *c)
   {
-#ifdef GRANVIB_LAMMPS_NEW_API
-    lmp->comm->forward_comm(c);
-#else
-    lmp->comm->forward_comm_compute(c);
-#endif
+    detail::forward_comm(lmp->comm, c, detail::has_comm_compute<Comm>());
   }
 
   inline void reverse_comm(LAMMPS *lmp, Compute *c)
   {
-#ifdef GRANVIB_LAMMPS_NEW_API
-    lmp->comm->reverse_comm(c);
-#else
-    lmp->comm->reverse_comm_compute(c);
-#endif
+    detail::reverse_comm(lmp->comm, c, detail::has_comm_compute<Comm>());
   }
 
   inline Fix *fix_by_id(LAMMPS *lmp, const std::string &id)
   {
-#ifdef GRANVIB_LAMMPS_NEW_API
-    return lmp->modify->get_fix_by_id(id);
-#else
-    int i = lmp->modify->find_fix(id);
-    return (i < 0) ? nullptr : lmp->modify->fix[i];
-#endif
+    return detail::fix_by_id(lmp->modify, id, detail::has_get_by_id<Modify>());
+  }
+
+  inline Compute *compute_by_id(LAMMPS *lmp, const std::string &id)
+  {
+    return detail::compute_by_id(lmp->modify, id, detail::has_get_by_id<Modify>());
   }
 
   inline int fix_index(LAMMPS *lmp, const Fix *f)
@@ -93,16 +168,6 @@ namespace granvib_compat {
     for (int i = 0; i < lmp->modify->nfix; i++)
       if (lmp->modify->fix[i] == f) return i;
     return -1;
-  }
-
-  inline Compute *compute_by_id(LAMMPS *lmp, const std::string &id)
-  {
-#ifdef GRANVIB_LAMMPS_NEW_API
-    return lmp->modify->get_compute_by_id(id);
-#else
-    int i = lmp->modify->find_compute(id);
-    return (i < 0) ? nullptr : lmp->modify->compute[i];
-#endif
   }
 
   // number parsing with a style-specific message for each argument
