@@ -15,6 +15,9 @@ option(GRANVIB_WITH_BENCH "Build the benchmarks" ON)
 option(GRANVIB_NATIVE "Build the EDMD engine for this CPU only (-march=native, FMA; not portable)"
        OFF)
 set(GRANVIB_SANITIZE "" CACHE STRING "Sanitizers, e.g. address;undefined (empty = off)")
+set(GRANVIB_LAMMPS_BUILD "" CACHE PATH
+    "A LAMMPS CMake build folder (or install prefix) with PLUGIN and GRANULAR: build the GRANVIB \
+plugin granvibplugin.so for it instead of lmp_granvib against Debian's LAMMPS")
 set(GRANVIB_LAMMPS_SOURCE "${CMAKE_BINARY_DIR}/lammps-src/tree" CACHE PATH
     "Unpacked Debian LAMMPS source tree (internal headers); tools/setup.sh fetches it")
 

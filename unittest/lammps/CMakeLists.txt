@@ -1,16 +1,18 @@
-# GRANVIB LAMMPS styles: pytest files run against lmp_granvib (unit = fast, validation = long)
+# GRANVIB LAMMPS styles: pytest files run against lmp_granvib, or against a LAMMPS build loading
+# the plugin (cmake/granvib_plugin.cmake sets GRANVIB_TEST_LMP / GRANVIB_TEST_ENV).
+# Labels: unit = fast, validation = long; "lammps" = the LAMMPS suite (the current-LAMMPS tier).
 set(_py /usr/bin/python3)
 if(NOT EXISTS ${_py})
   set(_py ${Python3_EXECUTABLE})
 endif()
-set(_env "GRANVIB_LMP=$<TARGET_FILE:lmp_granvib>" "GRANVIB_ROOT=${PROJECT_SOURCE_DIR}"
+set(_env "GRANVIB_LMP=${GRANVIB_TEST_LMP}" ${GRANVIB_TEST_ENV} "GRANVIB_ROOT=${PROJECT_SOURCE_DIR}"
          "PYTHONDONTWRITEBYTECODE=1")
 
 foreach(t potentials collisions base_motion ledger errors)
   add_test(NAME lammps_${t}
            COMMAND ${_py} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.py
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-  set_tests_properties(lammps_${t} PROPERTIES ENVIRONMENT "${_env}" LABELS "unit" TIMEOUT 300)
+  set_tests_properties(lammps_${t} PROPERTIES ENVIRONMENT "${_env}" LABELS "unit;lammps" TIMEOUT 300)
 endforeach()
 
 add_test(NAME lammps_validation

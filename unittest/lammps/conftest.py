@@ -1,6 +1,8 @@
 """Helpers for the GRANVIB LAMMPS tests: run lmp_granvib (serial or mpirun) on an input text.
 
-Environment: GRANVIB_LMP = path of lmp_granvib (set by CTest), GRANVIB_ROOT = repository root.
+Environment: GRANVIB_LMP = path of lmp_granvib or of a LAMMPS loading the plugin (set by CTest),
+GRANVIB_ROOT = repository root, GRANVIB_LMP_SERIAL = 1 for a LAMMPS built without MPI (runs on
+more than one rank are skipped: mpirun would start independent serial copies).
 """
 import os
 import re
@@ -27,6 +29,8 @@ def run_lmp(text, tmpdir, np=1, variables=None, check=True, name="in.test", time
     with open(path, "w") as f:
         f.write(text)
     cmd = [LMP, "-in", path, "-log", "none", "-echo", "screen"]
+    if np > 1 and os.environ.get("GRANVIB_LMP_SERIAL") == "1":
+        pytest.skip("serial LAMMPS build: runs on several ranks need an MPI build")
     if np > 1:
         mpirun = shutil.which("mpirun")
         cmd = [mpirun, "--allow-run-as-root", "--oversubscribe", "-np", str(np)] + cmd
