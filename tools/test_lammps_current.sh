@@ -1,0 +1,225 @@
+#!/usr/bin/env bash
+# The current-LAMMPS tier: GRANVIB against the LAMMPS releases Debian ships as sources
+# (trixie: 4 Feb 2025, sid: 4 Jul 2026), by every install route, with the LAMMPS pytest suite
+# (unittest/lammps: collisions, restitution, ledger closure, 1 vs 2 ranks, restart, chunk maps,
+# errors) and the ledger of examples/vibrobed/in.vibrobed_small.
+#
+#   tools/test_lammps_current.sh [--suites "trixie sid"] [--kinds "serial mpi"]
+#                                [--routes "plugin package make"]
+#
+# For each suite: the orig tarball of Debian's lammps source package (apt-get source
+# --download-only with a private apt configuration made from the machine's own apt sources;
+# cached under build/, never committed), unpacked; for each kind (serial, MPI): LAMMPS built with
+# CMake (GRANULAR, PLUGIN, shared library; ccache and a kept build folder make reruns cheap), then
+#   plugin   the project's CMake builds granvibplugin.so against that build folder; lmp loads it
+#            from LAMMPS_PLUGIN_PATH
+#   package  tools/install_lammps_package.sh puts GRANVIB into the source tree, the same build
+#            folder is reconfigured with -DPKG_GRANVIB=on (only what changes is recompiled)
+#   make     (serial only) a copy of the tree built with LAMMPS' make: make yes-granular
+#            yes-granvib serial
+# Results: build/current/results.txt (one line per version, kind and route) and the exit status
+# (non-zero if any suite failed). Run as root on Debian (installs ccache).
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+build=${GRANVIB_BUILD:-$here/build}
+suites="trixie sid"
+kinds="serial mpi"
+routes="plugin package make"
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --suites) suites=$2; shift 2 ;;
+    --kinds) kinds=$2; shift 2 ;;
+    --routes) routes=$2; shift 2 ;;
+    -h|--help) sed -n '2,22p' "$0"; exit 0 ;;
+    *) echo "unknown option $1" >&2; exit 2 ;;
+  esac
+done
+jobs=${GRANVIB_JOBS:-2}
+cur=$build/current
+srcroot=$build/current-src
+apt=$build/apt-current
+mkdir -p "$cur" "$srcroot" "$apt"/{lists/partial,cache/archives/partial,parts}
+export CCACHE_DIR=${CCACHE_DIR:-$build/ccache}
+results=$cur/results.txt
+: >"$results"
+fail=0
+log() { echo "[lammps-current] $*" >&2; }
+
+# what the tier needs besides the default set-up
+"$here/tools/setup.sh" "$build" >/dev/null 2>&1 || "$here/tools/setup.sh" "$build"
+if ! command -v ccache >/dev/null; then
+  log "installing ccache"
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends ccache >/dev/null
+fi
+
+# private apt configuration: deb-src entries for the wanted suites on the machine's own mirror
+aptopts=(-o "Dir::Etc::SourceList=$apt/sources.list" -o "Dir::Etc::SourceParts=$apt/parts"
+         -o "Dir::State::Lists=$apt/lists" -o "Dir::Cache=$apt/cache" -o "APT::Sandbox::User=root")
+make_sources() {
+  local f uri key
+  : >"$apt/sources.list"
+  for f in /etc/apt/sources.list.d/*.sources; do
+    [ -f "$f" ] || continue
+    case "$f" in *granvib*) continue ;; esac
+    # the first stanza of type deb with component main whose suites are not -security
+    read -r uri key < <(awk 'BEGIN{RS=""} /(^|\n)Types:[^\n]*deb/ && /Components:[^\n]*main/ &&
+        !/Suites:[^\n]*-security/ { u=""; k="";
+        n=split($0, L, "\n"); for (i=1;i<=n;i++) { if (L[i] ~ /^URIs:/) { split(L[i], a, " "); u=a[2] }
+                                                  if (L[i] ~ /^Signed-By:/) { split(L[i], b, " "); k=b[2] } }
+        if (u != "") { print u, k; exit } }' "$f") || true
+    [ -n "${uri:-}" ] && break
+  done
+  if [ -z "${uri:-}" ] && [ -f /etc/apt/sources.list ]; then
+    uri=$(awk '$1=="deb" && $0 ~ / main/ && $0 !~ /security/ { for (i=2;i<=NF;i++) if ($i ~ /^[a-z]+:\/\//) { print $i; exit } }' /etc/apt/sources.list)
+  fi
+  [ -n "${uri:-}" ] || { log "no Debian mirror found in the apt sources"; exit 1; }
+  local opt=""
+  [ -n "${key:-}" ] && opt="[signed-by=$key] "
+  for s in $suites; do echo "deb-src ${opt}$uri $s main" >>"$apt/sources.list"; done
+}
+make_sources
+if [ -z "$(find "$apt/lists" -name '*Sources*' -mmin -1440 2>/dev/null | head -1)" ] ||
+   [ "$(cat "$apt/.suites" 2>/dev/null)" != "$suites" ]; then
+  log "apt-get update (private lists, suites: $suites)"
+  apt-get "${aptopts[@]}" update -qq
+  echo "$suites" >"$apt/.suites"
+fi
+
+# version of lammps in a suite, from the private lists
+suite_version() {
+  apt-cache "${aptopts[@]}" madison lammps 2>/dev/null |
+    awk -F' *[|] *' -v s="$1/main" '$NF ~ " "s" Sources$" { print $2 }' | sort -V | tail -1 | grep .
+}
+
+# orig tarball downloaded and unpacked into $srcroot/<YYYYMMDD> (without doc, examples, bench,
+# potentials); prints the tree
+get_tree() {
+  local ver=$1 date dl tb tmp
+  date=${ver%%[+.~-]*}
+  local tree=$srcroot/$date
+  if [ ! -f "$tree/.version" ] || [ "$(cat "$tree/.version")" != "$ver" ]; then
+    dl=$srcroot/$ver
+    mkdir -p "$dl"
+    if ! ls "$dl"/lammps_*.orig.tar.* >/dev/null 2>&1; then
+      log "downloading lammps $ver (source package)"
+      # the .dsc may be missing from the mirror; the orig tarball is all that is needed
+      (cd "$dl" && apt-get "${aptopts[@]}" source --download-only -qq "lammps=$ver" >/dev/null 2>&1) || true
+    fi
+    tb=$(ls "$dl"/lammps_*.orig.tar.* 2>/dev/null | head -1)
+    [ -n "$tb" ] || { log "no orig tarball for lammps $ver"; return 1; }
+    log "unpacking $(basename "$tb")"
+    rm -rf "$tree" "$tree.tmp"; mkdir -p "$tree.tmp"
+    tar xf "$tb" -C "$tree.tmp" --exclude=doc --exclude=examples --exclude=bench --exclude=potentials
+    # some tarballs have a top folder, some not
+    if [ "$(ls "$tree.tmp" | wc -l)" -eq 1 ] && [ -d "$tree.tmp/$(ls "$tree.tmp")/src" ]; then
+      mv "$tree.tmp/$(ls "$tree.tmp")" "$tree"; rmdir "$tree.tmp"
+    else
+      mv "$tree.tmp" "$tree"
+    fi
+    echo "$ver" >"$tree/.version"
+  fi
+  echo "$tree"
+}
+
+# LAMMPS built with CMake in $cur/<date>-<kind>, GRANVIB package on or off
+build_lammps() {
+  local tree=$1 bdir=$2 kind=$3 pkg=$4 mpi=off
+  [ "$kind" = mpi ] && mpi=on
+  cmake -S "$tree/cmake" -B "$bdir" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O2 -DNDEBUG" \
+    -DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache \
+    -DBUILD_SHARED_LIBS=on -DBUILD_MPI=$mpi -DBUILD_OMP=off -DPKG_GRANULAR=on -DPKG_PLUGIN=on \
+    -DPKG_GRANVIB=$pkg -DBUILD_TOOLS=off -DBUILD_LAMMPS_SHELL=off -DWITH_JPEG=off -DWITH_PNG=off \
+    -DWITH_FFMPEG=off -DWITH_GZIP=off -DWITH_CURL=off -DLAMMPS_MACHINE= >"$bdir.cmake.log" 2>&1 ||
+    { tail -20 "$bdir.cmake.log" >&2; return 1; }
+  cmake --build "$bdir" -j "$jobs" >"$bdir.build.log" 2>&1 || { grep -B2 -A8 'error' "$bdir.build.log" | head -40 >&2; return 1; }
+}
+
+# the LAMMPS pytest suite and the small example's ledger; one line into $results
+run_suite() {
+  local label=$1 lmp=$2 kind=$3; shift 3    # remaining: VAR=value environment entries
+  local envs=("GRANVIB_LMP=$lmp" "GRANVIB_ROOT=$here" "PYTHONDONTWRITEBYTECODE=1" "$@")
+  [ "$kind" = serial ] && envs+=("GRANVIB_LMP_SERIAL=1")
+  local out rc=0 summary led1 led2=""
+  out=$(cd "$here/unittest/lammps" && env "${envs[@]}" /usr/bin/python3 -m pytest -q -p no:cacheprovider \
+        test_potentials.py test_collisions.py test_base_motion.py test_ledger.py test_errors.py 2>&1) || rc=$?
+  summary=$(echo "$out" | tail -1)
+  [ $rc -eq 0 ] || { fail=1; echo "$out" | grep -E '^(FAILED|ERROR)' | head -20 >&2; }
+  local tmp; tmp=$(mktemp -d)
+  led1=$(cd "$tmp" && env "${envs[@]}" "$lmp" -in "$here/examples/vibrobed/in.vibrobed_small" \
+         -var potdir "$here/potentials" -log none 2>&1 | grep '^LEDGER' | tail -1) || true
+  if [ "$kind" = mpi ]; then
+    led2=$(cd "$tmp" && env "${envs[@]}" mpirun --allow-run-as-root --oversubscribe -np 2 "$lmp" \
+           -in "$here/examples/vibrobed/in.vibrobed_small" -var potdir "$here/potentials" -log none 2>&1 |
+           grep '^LEDGER' | tail -1) || true
+  fi
+  rm -rf "$tmp"
+  [ -n "$led1" ] || { fail=1; led1="LEDGER (none: the example failed)"; }
+  {
+    echo "$label: pytest: $summary"
+    echo "$label: 1 rank  $led1"
+    [ -z "$led2" ] || echo "$label: 2 ranks $led2"
+  } | tee -a "$results"
+}
+
+# the 2021 reference: Debian's LAMMPS with lmp_granvib (the default build)
+if [ -x "$build/bin/lmp_granvib" ]; then
+  tmp=$(mktemp -d)
+  led=$(cd "$tmp" && "$build/bin/lmp_granvib" -in "$here/examples/vibrobed/in.vibrobed_small" \
+        -var potdir "$here/potentials" -log none 2>&1 | grep '^LEDGER' | tail -1) || true
+  rm -rf "$tmp"
+  echo "29 Sep 2021 (Debian lmp_granvib): 1 rank  $led" | tee -a "$results"
+fi
+
+for suite in $suites; do
+  ver=$(suite_version "$suite") || { log "no lammps source in $suite"; fail=1; continue; }
+  tree=$(get_tree "$ver") || { fail=1; continue; }
+  date=$(basename "$tree")
+  lver=$(sed -n 's/^#define LAMMPS_VERSION "\(.*\)"/\1/p' "$tree/src/version.h")
+  for kind in $kinds; do
+    bdir=$cur/$date-$kind
+    if [[ " $routes " == *" plugin "* ]]; then
+      log "$lver $kind: LAMMPS (CMake) without GRANVIB"
+      if build_lammps "$tree" "$bdir" "$kind" off; then
+        pdir=$cur/plugin-$date-$kind
+        log "$lver $kind: plugin"
+        if cmake -S "$here" -B "$pdir" -DGRANVIB_LAMMPS_BUILD="$bdir" -DGRANVIB_WITH_BENCH=OFF \
+             -DCMAKE_CXX_COMPILER_LAUNCHER=ccache >"$pdir.cmake.log" 2>&1 &&
+           cmake --build "$pdir" --target granvibplugin -j "$jobs" >"$pdir.build.log" 2>&1; then
+          run_suite "$lver $kind plugin" "$bdir/lmp" "$kind" "LAMMPS_PLUGIN_PATH=$pdir/plugin"
+        else
+          tail -30 "$pdir.cmake.log" "$pdir.build.log" >&2
+          echo "$lver $kind plugin: BUILD FAILED" | tee -a "$results"; fail=1
+        fi
+      else
+        echo "$lver $kind: LAMMPS BUILD FAILED" | tee -a "$results"; fail=1
+      fi
+    fi
+    if [[ " $routes " == *" package "* ]]; then
+      log "$lver $kind: package route (CMake, -DPKG_GRANVIB=on)"
+      "$here/tools/install_lammps_package.sh" "$tree" >/dev/null
+      if build_lammps "$tree" "$bdir" "$kind" on; then
+        run_suite "$lver $kind package" "$bdir/lmp" "$kind"
+      else
+        echo "$lver $kind package: BUILD FAILED" | tee -a "$results"; fail=1
+      fi
+    fi
+    if [[ " $routes " == *" make "* ]] && [ "$kind" = serial ]; then
+      log "$lver serial: package route (make yes-granvib serial)"
+      mtree=$srcroot/$date-make
+      if [ ! -f "$mtree/.version" ] || [ "$(cat "$mtree/.version")" != "$ver" ]; then
+        rm -rf "$mtree"; cp -a "$tree" "$mtree"
+      fi
+      "$here/tools/install_lammps_package.sh" "$mtree" >/dev/null
+      if (cd "$mtree/src" && make -s yes-granular yes-granvib >/dev/null &&
+          make -j "$jobs" serial CC="ccache g++" CCFLAGS="-O2 -std=c++17" LINK="g++" \
+            LINKFLAGS="-O -std=c++17" >"$cur/$date-make.build.log" 2>&1); then
+        run_suite "$lver serial make" "$mtree/src/lmp_serial" serial
+      else
+        grep -B2 -A8 'error' "$cur/$date-make.build.log" | head -40 >&2
+        echo "$lver serial make: BUILD FAILED" | tee -a "$results"; fail=1
+      fi
+    fi
+  done
+done
+log "results in $results"
+exit $fail
