@@ -111,6 +111,9 @@ def main():
     ap.add_argument("--sizes", default="2100,20000", help="systems to run (2100, 20000)")
     ap.add_argument("--no-control", action="store_true", help="skip the two-process control")
     ap.add_argument("--quick", action="store_true", help="small runs (smoke test)")
+    ap.add_argument("--stock-wall", choices=["region", "zcylinder"], default="region",
+                    help="stock cylinder wall: fix wall/gran/region (every LAMMPS version) or "
+                    "fix wall/gran zcylinder (LAMMPS that still has the keyword)")
     ap.add_argument("--out", default=os.path.join(HERE, "results.md"), help="the table (Markdown)")
     a = ap.parse_args()
     modes = [m.strip() for m in a.modes.split(",")]
@@ -139,7 +142,8 @@ def main():
              "-var", "nsettle", str(nsettle), "-var", "out", rst, "-var", "potdir", pot],
             a.lmp, np=1, cwd=tmp)
         run = ["-in", os.path.join(HERE, "in.bench_run"), "-var", "R", r, "-var", "nsteps",
-               str(nsteps), "-var", "in", rst, "-var", "potdir", pot]
+               str(nsteps), "-var", "in", rst, "-var", "potdir", pot,
+               "-var", "stockwall", a.stock_wall]
         res = {(c, m): [] for c in cfgs for m in modes}
         ctrl = []
         for _ in range(a.repeat):
