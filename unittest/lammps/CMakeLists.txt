@@ -20,3 +20,8 @@ add_test(NAME lammps_validation
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(lammps_validation PROPERTIES ENVIRONMENT "${_env}" LABELS "validation"
                                                   TIMEOUT 7200)
+
+# the sources compile against the headers of 29 Sep 2021 and of the current releases (syntax only;
+# the current-LAMMPS tier, tools/test_lammps_current.sh, builds and runs them)
+add_test(NAME lammps_api_current COMMAND ${PROJECT_SOURCE_DIR}/tools/check_lammps_api.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(lammps_api_current PROPERTIES LABELS "unit" TIMEOUT 300)
