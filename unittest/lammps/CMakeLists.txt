@@ -23,5 +23,8 @@ set_tests_properties(lammps_validation PROPERTIES ENVIRONMENT "${_env}" LABELS "
 
 # the sources compile against the headers of 29 Sep 2021 and of the current releases (syntax only;
 # the current-LAMMPS tier, tools/test_lammps_current.sh, builds and runs them)
-add_test(NAME lammps_api_current COMMAND ${PROJECT_SOURCE_DIR}/tools/check_lammps_api.sh ${CMAKE_BINARY_DIR})
-set_tests_properties(lammps_api_current PROPERTIES LABELS "unit" TIMEOUT 300)
+if(TARGET lmp_granvib)
+  add_test(NAME lammps_api_current
+           COMMAND ${PROJECT_SOURCE_DIR}/tools/check_lammps_api.sh ${CMAKE_BINARY_DIR})
+  set_tests_properties(lammps_api_current PROPERTIES LABELS "unit" TIMEOUT 300)
+endif()
