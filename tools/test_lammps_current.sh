@@ -74,7 +74,8 @@ run_suite() {
   [ "$kind" = serial ] && envs+=("GRANVIB_LMP_SERIAL=1")
   local out rc=0 summary led1 led2=""
   out=$(cd "$here/unittest/lammps" && env "${envs[@]}" /usr/bin/python3 -m pytest -q -p no:cacheprovider \
-        test_potentials.py test_collisions.py test_base_motion.py test_ledger.py test_errors.py 2>&1) || rc=$?
+        test_potentials.py test_collisions.py test_base_motion.py test_ledger.py test_errors.py \
+        test_pair_styles.py 2>&1) || rc=$?
   summary=$(echo "$out" | tail -1)
   [ $rc -eq 0 ] || { fail=1; echo "$out" | grep -E '^(FAILED|ERROR)' | head -20 >&2; }
   local tmp; tmp=$(mktemp -d)

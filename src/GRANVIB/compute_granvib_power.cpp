@@ -1,8 +1,11 @@
 /* ----------------------------------------------------------------------
    GRANVIB package: compute granvib/power
 
-   For every overlapping pair (i,j) the gran/hooke normal contact force F_ij on
-   i is re-evaluated exactly as the pair style did (positions at t_n, the
+   Two ways to the same totals, chosen by the pair style:
+
+   per contact (gran/hooke and gran/hooke/history with normal forces only):
+   for every overlapping pair (i,j) the gran/hooke normal contact force F_ij
+   on i is re-evaluated exactly as the pair style did (positions at t_n, the
    velocities the force was computed with: v(t_n) - f dt/(2m), the half-step
    velocity, on every step after the first; v itself at the setup step), and
      P_par  = F_ij,z (v_i - v_j)_z,
@@ -10,17 +13,23 @@
    with full-step velocities v(t_n); half of each goes to i and half to j.
    Ghost velocities are refreshed by one forward communication; per-atom
    values on ghosts are summed back (newton on). Pairs of the list are counted
-   once on each side with newton off.
+   once on each side with newton off. P_rot = 0 (no torques).
 
-   Within one step of a run the pair loop runs once when the per-atom array
+   per atom (every other granular pair style, with tangential friction,
+   rolling and twisting: gran/hooke, gran/hooke/history, gran/hertz/history,
+   granular, and their OPENMP variants): the pair force F_i and torque tau_i
+   on each atom, copied right after the pair computation by the internal fix
+   GRANVIB/PAIRFORCE, give the power on the atom's own kinetic energy,
+     P_par,i = F_i,z v_i,z,  P_perp,i = F_i,x v_i,x + F_i,y v_i,y,
+     P_rot,i = tau_i . omega_i,
+   with full-step velocities. Summed over atoms, P_par and P_perp equal the
+   per-contact sums above (F_ji = -F_ij), and P_rot is the rate of change of
+   the rotational kinetic energy due to contacts.
+
+   Within one step of a run the evaluation runs once when the per-atom array
    is requested first: the global vector then reduces the totals of that
    evaluation (the same sums); only the global vector is reduced over ranks.
-
-   Pair styles: gran/hooke and gran/hooke/history whose tangential force
-   vanishes (xmu = 0, or gamma_t = 0 for gran/hooke, or kt = gamma_t = 0 for
-   gran/hooke/history); anything else is refused: its tangential force is
-   not re-evaluated here. Coefficients are read from the pair
-   (granvib_compat.h).
+   Coefficients of gran/hooke are read from the pair (granvib_compat.h).
 ------------------------------------------------------------------------- */
 
 #include "compute_granvib_power.h"
@@ -28,6 +37,7 @@
 #include "atom.h"
 #include "comm.h"
 #include "error.h"
+#include "fix_granvib_pairforce.h"
 #include "force.h"
 #include "granvib_compat.h"
 #include "granvib_physics.h"
@@ -48,7 +58,7 @@ static constexpr double BIG = 1.0e300;
 /* ---------------------------------------------------------------------- */
 
 ComputeGranvibPower::ComputeGranvibPower(LAMMPS *lmp_, int narg, char **arg) :
-    Compute(lmp_, narg, arg), list(nullptr), power(nullptr), vel(nullptr)
+    Compute(lmp_, narg, arg), list(nullptr), fixpair(nullptr), power(nullptr), vel(nullptr)
 {
   if (narg != 3)
     error->all(FLERR, "Compute granvib/power takes no arguments, got {}", narg - 3);
@@ -57,28 +67,36 @@ ComputeGranvibPower::ComputeGranvibPower(LAMMPS *lmp_, int narg, char **arg) :
                       "(atom_style sphere)");
 
   vector_flag = 1;
-  size_vector = 2;
+  size_vector = 3;
   extvector = 0;
   peratom_flag = 1;
-  size_peratom_cols = 2;
+  size_peratom_cols = 3;
   comm_forward = 6;
-  comm_reverse = 2;
+  comm_reverse = 3;
 
   kn = gamman = 0.0;
   limit_damping = 0;
   freeze_group_bit = 0;
+  hooke_normal = 0;
+  contact_mode = 1;
+
+  // the pair forces and torques of each step, for the per-atom evaluation (idle otherwise)
+  id_fix = std::string("GRANVIB_PAIRFORCE_") + id;
+  granvib_compat::add_fix(lmp, id_fix + " all GRANVIB/PAIRFORCE");
+  fixpair = static_cast<FixGranvibPairForce *>(granvib_compat::fix_by_id(lmp, id_fix));
   nmax = 0;
-  tot_local[0] = tot_local[1] = 0.0;
+  tot_local[0] = tot_local[1] = tot_local[2] = 0.0;
   eval_step = -1;
   eval_setup = eval_peratom = 0;
-  vector = new double[2];
-  vector[0] = vector[1] = 0.0;
+  vector = new double[3];
+  vector[0] = vector[1] = vector[2] = 0.0;
 }
 
 /* ---------------------------------------------------------------------- */
 
 ComputeGranvibPower::~ComputeGranvibPower()
 {
+  if (modify && granvib_compat::fix_by_id(lmp, id_fix)) modify->delete_fix(id_fix);
   memory->destroy(power);
   memory->destroy(vel);
   delete[] vector;
@@ -89,27 +107,36 @@ ComputeGranvibPower::~ComputeGranvibPower()
 void ComputeGranvibPower::check_pair()
 {
   if (force->pair == nullptr)
-    error->all(FLERR, "Compute granvib/power requires a pair style (gran/hooke)");
+    error->all(FLERR, "Compute granvib/power requires a granular pair style (gran/hooke, "
+                      "gran/hooke/history, gran/hertz/history, granular)");
   const char *ps = force->pair_style;
-  const bool hooke = (strcmp(ps, "gran/hooke") == 0);
-  const bool history = (strcmp(ps, "gran/hooke/history") == 0);
-  if (!hooke && !history)
+  // OPENMP variants compute the same forces into f and torque; KOKKOS keeps them on the device
+  const std::string name(ps);
+  const std::string base = utils::strmatch(name, "/omp$") ? name.substr(0, name.size() - 4) : name;
+  if (base != "gran/hooke" && base != "gran/hooke/history" && base != "gran/hertz/history" &&
+      base != "granular")
     error->all(FLERR,
-               "Compute granvib/power requires pair_style gran/hooke or gran/hooke/history, "
-               "got {} (its contact force is not re-evaluated here)",
+               "Compute granvib/power does not support pair_style {} (supported: gran/hooke, "
+               "gran/hooke/history, gran/hertz/history, granular, and their /omp variants)",
                ps);
-  auto c = granvib_compat::GranHookeAccess::get(force->pair);
-  bool tangential = (c.xmu > 0.0) && (c.gammat > 0.0 || (history && c.kt > 0.0));
-  if (tangential)
-    error->all(FLERR,
-               "Compute granvib/power supports only normal contact forces, but pair_style {} "
-               "has tangential forces (kt = {}, gamma_t = {}, xmu = {}); use xmu = 0 for "
-               "smooth spheres",
-               ps, c.kt, c.gammat, c.xmu);
-  kn = c.kn;
-  gamman = c.gamman;
-  limit_damping = c.limit_damping;
-  freeze_group_bit = c.freeze_group_bit;
+  const bool hooke = (base == "gran/hooke");
+  const bool history = (base == "gran/hooke/history");
+  hooke_normal = 0;
+  kn = gamman = 0.0;
+  if (hooke || history) {
+    auto c = granvib_compat::GranHookeAccess::get(force->pair);
+    const bool tangential = (c.xmu > 0.0) && (c.gammat > 0.0 || (history && c.kt > 0.0));
+    hooke_normal = tangential ? 0 : 1;
+    kn = c.kn;
+    gamman = c.gamman;
+    limit_damping = c.limit_damping;
+    freeze_group_bit = c.freeze_group_bit;
+  }
+  contact_mode = hooke_normal;
+  fixpair->active = contact_mode ? 0 : 1;
+  if (!contact_mode && !atom->torque_flag)
+    error->all(FLERR, "Compute granvib/power with pair_style {} requires atom attribute torque "
+                      "(atom_style sphere)", ps);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -130,7 +157,7 @@ void ComputeGranvibPower::init()
     if (atom->rmass[i] < mmin) mmin = atom->rmass[i];
   double mall;
   MPI_Allreduce(&mmin, &mall, 1, MPI_DOUBLE, MPI_MIN, world);
-  if (mall < BIG && kn > 0.0) {
+  if (mall < BIG && kn > 0.0 && hooke_normal) {
     const double meff = 0.5 * mall;
     const double w2 = kn / meff - 0.25 * gamman * gamman;
     if (w2 <= 0.0)
@@ -178,7 +205,7 @@ void ComputeGranvibPower::compute_vector()
 {
   invoked_vector = update->ntimestep;
   if (!evaluated(0)) evaluate(0);
-  MPI_Allreduce(tot_local, vector, 2, MPI_DOUBLE, MPI_SUM, world);
+  MPI_Allreduce(tot_local, vector, 3, MPI_DOUBLE, MPI_SUM, world);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -193,13 +220,17 @@ void ComputeGranvibPower::compute_peratom()
 
 void ComputeGranvibPower::evaluate(int peratom)
 {
+  if (!contact_mode) {
+    evaluate_atoms(peratom);
+    return;
+  }
   const int nlocal = atom->nlocal;
   const int nall = nlocal + atom->nghost;
   if (atom->nmax > nmax) {
     memory->destroy(power);
     memory->destroy(vel);
     nmax = atom->nmax;
-    memory->create(power, nmax, 2, "granvib/power:power");
+    memory->create(power, nmax, 3, "granvib/power:power");
     memory->create(vel, nmax, 6, "granvib/power:vel");
     array_atom = power;
   }
@@ -226,7 +257,8 @@ void ComputeGranvibPower::evaluate(int peratom)
   granvib_compat::forward_comm(lmp, this);
 
   if (peratom)
-    for (int i = 0; i < (newton_pair ? nall : nlocal); i++) power[i][0] = power[i][1] = 0.0;
+    for (int i = 0; i < (newton_pair ? nall : nlocal); i++)
+      power[i][0] = power[i][1] = power[i][2] = 0.0;
 
   double tot[2] = {0.0, 0.0};
   const int inum = list->inum;
@@ -290,17 +322,70 @@ void ComputeGranvibPower::evaluate(int peratom)
   if (peratom && newton_pair) granvib_compat::reverse_comm(lmp, this);
   tot_local[0] = tot[0];
   tot_local[1] = tot[1];
+  tot_local[2] = 0.0;
   eval_step = update->ntimestep;
   eval_setup = update->setupflag;
   eval_peratom = peratom;
 }
 
 /* ----------------------------------------------------------------------
-   pair elastic energy kn delta^2 / 2 on this rank (each pair once overall)
+   per atom, from the pair forces and torques of this step (fix GRANVIB/PAIRFORCE)
+------------------------------------------------------------------------- */
+
+void ComputeGranvibPower::evaluate_atoms(int peratom)
+{
+  if (fixpair->step != update->ntimestep)
+    error->all(FLERR,
+               "Compute granvib/power: no pair forces of step {} (pair_style {} is evaluated "
+               "from the pair forces of the current step, available after a run or run 0)",
+               update->ntimestep, force->pair_style);
+  const int nlocal = atom->nlocal;
+  if (atom->nmax > nmax) {
+    memory->destroy(power);
+    memory->destroy(vel);
+    nmax = atom->nmax;
+    memory->create(power, nmax, 3, "granvib/power:power");
+    memory->create(vel, nmax, 6, "granvib/power:vel");
+    array_atom = power;
+  }
+  double **v = atom->v;
+  double **omega = atom->omega;
+  double **fp = fixpair->fpair;
+  int *mask = atom->mask;
+  double tot[3] = {0.0, 0.0, 0.0};
+  for (int i = 0; i < nlocal; i++) {
+    double ppar = 0.0, pperp = 0.0, prot = 0.0;
+    if (mask[i] & groupbit) {
+      ppar = fp[i][2] * v[i][2];
+      pperp = fp[i][0] * v[i][0] + fp[i][1] * v[i][1];
+      prot = fp[i][3] * omega[i][0] + fp[i][4] * omega[i][1] + fp[i][5] * omega[i][2];
+    }
+    tot[0] += ppar;
+    tot[1] += pperp;
+    tot[2] += prot;
+    if (peratom) {
+      power[i][0] = ppar;
+      power[i][1] = pperp;
+      power[i][2] = prot;
+    }
+  }
+  tot_local[0] = tot[0];
+  tot_local[1] = tot[1];
+  tot_local[2] = tot[2];
+  eval_step = update->ntimestep;
+  eval_setup = update->setupflag;
+  eval_peratom = peratom;
+}
+
+/* ----------------------------------------------------------------------
+   pair elastic energy kn delta^2 / 2 on this rank (each pair once overall): the normal
+   springs of gran/hooke and gran/hooke/history (0 for other pair styles)
 ------------------------------------------------------------------------- */
 
 double ComputeGranvibPower::elastic_local()
 {
+  // the normal springs of gran/hooke(/history); other force laws are not re-evaluated here
+  if (kn <= 0.0 || list == nullptr) return 0.0;
   double **x = atom->x;
   double *radius = atom->radius;
   int *mask = atom->mask;
@@ -357,6 +442,7 @@ int ComputeGranvibPower::pack_reverse_comm(int n, int first, double *buf)
   for (int i = first; i < first + n; i++) {
     buf[m++] = power[i][0];
     buf[m++] = power[i][1];
+    buf[m++] = power[i][2];
   }
   return m;
 }
@@ -370,6 +456,7 @@ void ComputeGranvibPower::unpack_reverse_comm(int n, int *list_, double *buf)
     const int j = list_[k];
     power[j][0] += buf[m++];
     power[j][1] += buf[m++];
+    power[j][2] += buf[m++];
   }
 }
 
@@ -377,5 +464,5 @@ void ComputeGranvibPower::unpack_reverse_comm(int n, int *list_, double *buf)
 
 double ComputeGranvibPower::memory_usage()
 {
-  return (double) nmax * 8 * sizeof(double);
+  return (double) nmax * 9 * sizeof(double);
 }

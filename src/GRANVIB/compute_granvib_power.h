@@ -1,6 +1,7 @@
 /* -*- c++ -*- ----------------------------------------------------------
    GRANVIB package: power that pair contacts put into the z (par) and the
-   x, y (perp) kinetic energy, per atom and in total.
+   x, y (perp) kinetic energy and into the rotational kinetic energy (rot),
+   per atom and in total.
 ------------------------------------------------------------------------- */
 
 #ifdef COMPUTE_CLASS
@@ -13,6 +14,8 @@ ComputeStyle(granvib/power,ComputeGranvibPower);
 #define LMP_COMPUTE_GRANVIB_POWER_H
 
 #include "compute.h"
+
+#include <string>
 
 namespace LAMMPS_NS {
 
@@ -37,19 +40,24 @@ class ComputeGranvibPower : public Compute {
   class NeighList *list;
   double kn, gamman;
   int limit_damping, freeze_group_bit;
+  int hooke_normal;    // gran/hooke(/history) with normal forces only: pair re-evaluation
+  int contact_mode;    // 1: per contact, half to each atom; 0: per atom from the pair forces
+  std::string id_fix;
+  class FixGranvibPairForce *fixpair;
 
   int nmax;
-  double **power;    // per-atom (par, perp)
+  double **power;    // per-atom (par, perp, rot)
   double **vel;      // per owned+ghost atom: full-step v (0..2) and force-step v (3..5)
 
   // the last evaluation: this rank's totals, its step, whether in setup, whether per atom
-  double tot_local[2];
+  double tot_local[3];
   bigint eval_step;
   int eval_setup, eval_peratom;
 
   void check_pair();
   bool evaluated(int peratom) const;
   void evaluate(int peratom);
+  void evaluate_atoms(int peratom);
 };
 
 }    // namespace LAMMPS_NS

@@ -11,6 +11,7 @@
      neighbor->add_request(Compute *, flags)       else neighbor->request()
                                                          + requests[] fields
      comm->forward_comm(Compute *) / reverse_comm   else *_comm_compute()
+     comm->reverse_comm(Fix *)                      else reverse_comm_fix()
      modify->get_fix_by_id() / get_compute_by_id()  else find_fix() / fix[]
 ------------------------------------------------------------------------- */
 
@@ -111,6 +112,15 @@ namespace granvib_compat {
       comm->reverse_comm_compute(c);
     }
 
+    template <class C> void reverse_comm_fix(C *comm, Fix *f, std::false_type)
+    {
+      comm->reverse_comm(f);
+    }
+    template <class C> void reverse_comm_fix(C *comm, Fix *f, std::true_type)
+    {
+      comm->reverse_comm_fix(f);
+    }
+
     template <class M> Fix *fix_by_id(M *modify, const std::string &id, std::true_type)
     {
       return modify->get_fix_by_id(id);
@@ -153,6 +163,11 @@ namespace granvib_compat {
     detail::reverse_comm(lmp->comm, c, detail::has_comm_compute<Comm>());
   }
 
+  inline void reverse_comm(LAMMPS *lmp, Fix *f)
+  {
+    detail::reverse_comm_fix(lmp->comm, f, detail::has_comm_compute<Comm>());
+  }
+
   inline Fix *fix_by_id(LAMMPS *lmp, const std::string &id)
   {
     return detail::fix_by_id(lmp->modify, id, detail::has_get_by_id<Modify>());
@@ -161,6 +176,12 @@ namespace granvib_compat {
   inline Compute *compute_by_id(LAMMPS *lmp, const std::string &id)
   {
     return detail::compute_by_id(lmp->modify, id, detail::has_get_by_id<Modify>());
+  }
+
+  // a fix from its command line, without trying a suffix (internal fixes)
+  inline void add_fix(LAMMPS *lmp, const std::string &args)
+  {
+    lmp->modify->add_fix(args, 0);
   }
 
   inline int fix_index(LAMMPS *lmp, const Fix *f)

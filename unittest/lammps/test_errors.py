@@ -58,15 +58,14 @@ CASES = [
     # compute granvib/power
     ("power_args", "compute p all granvib/power extra\n",
      "Compute granvib/power takes no arguments, got 1"),
-    ("power_tangential",
-     "pair_style gran/hooke ${gv_kn_pp} 0.0 ${gv_gamma_pp} 10.0 0.5 1\npair_coeff * *\n"
-     + OK_POW + "run 0\n",
-     "Compute granvib/power supports only normal contact forces"),
+    ("power_pair_hybrid",
+     "pair_style hybrid gran/hooke ${gv_kn_pp} 0.0 ${gv_gamma_pp} 0.0 0.0 0\n"
+     "pair_coeff * * gran/hooke\n" + OK_POW + "run 0\n",
+     "Compute granvib/power does not support pair_style hybrid"),
     ("power_pair_style",
-     "pair_style gran/hertz/history ${gv_kn_pp} 0.0 ${gv_gamma_pp} 0.0 0.0 0\npair_coeff * *\n"
-     + OK_POW + "run 0\n",
-     "Compute granvib/power requires pair_style gran/hooke or gran/hooke/history, got "
-     "gran/hertz/history"),
+     "pair_style lj/cut 2.5\npair_coeff * * 1.0 1.0\n" + OK_POW + "run 0\n",
+     "Compute granvib/power does not support pair_style lj/cut (supported: gran/hooke, "
+     "gran/hooke/history, gran/hertz/history, granular"),
     ("power_dt_error", OK_POW + "timestep $(v_gv_tc/2)\nrun 0\n",
      "Compute granvib/power timestep 0.005 exceeds t_c/5"),
     # fix granvib/ledger
