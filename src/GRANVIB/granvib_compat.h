@@ -33,12 +33,14 @@
 #include <type_traits>
 #include <utility>
 
-// the gran/hooke coefficients are protected members of PairGranHookeHistory
+// the gran/hooke coefficients are protected members of PairGranHookeHistory: on the include
+// path in a LAMMPS build (CMake: src/GRANULAR; make: copied into src/), under src/GRANULAR in a
+// bare source tree (the lmp_granvib and syntax-check builds have only src/ on the path)
 #if defined(__has_include)
-#if __has_include("GRANULAR/pair_gran_hooke_history.h")
-#include "GRANULAR/pair_gran_hooke_history.h"
-#else
+#if __has_include("pair_gran_hooke_history.h")
 #include "pair_gran_hooke_history.h"
+#else
+#include "GRANULAR/pair_gran_hooke_history.h"
 #endif
 #else
 #include "pair_gran_hooke_history.h"
