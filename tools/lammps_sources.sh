@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Current LAMMPS sources from Debian: the orig tarball of the lammps source package of each apt
-# suite named (default: trixie sid), fetched with apt-get source --download-only through a
+# suite named (default: bookworm trixie sid), fetched with apt-get source --download-only through a
 # private apt configuration made from the machine's own apt sources (deb-src entries on the same
 # mirror; lists, downloads and trees under BUILD, never committed), unpacked without doc,
 # examples, bench and potentials. Cached: a second call neither downloads nor unpacks.
@@ -10,7 +10,9 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 build=${GRANVIB_BUILD:-$here/build}
 if [ "${1:-}" = "--build" ]; then build=$2; shift 2; fi
-suites=${*:-trixie sid}
+suites=${*:-bookworm trixie sid}
+# the private lists always hold these suites (and any other asked for): one update serves all
+aptsuites=$(echo bookworm trixie sid $suites | tr ' ' '\n' | awk '!seen[$0]++' | tr '\n' ' ')
 srcroot=$build/current-src
 apt=$build/apt-current
 mkdir -p "$srcroot" "$apt"/{lists/partial,cache/archives/partial,parts}
@@ -39,14 +41,14 @@ make_sources() {
   [ -n "${uri:-}" ] || { log "no Debian mirror found in the apt sources"; exit 1; }
   local opt=""
   [ -n "${key:-}" ] && opt="[signed-by=$key] "
-  for s in $suites; do echo "deb-src ${opt}$uri $s main" >>"$apt/sources.list"; done
+  for s in $aptsuites; do echo "deb-src ${opt}$uri $s main" >>"$apt/sources.list"; done
 }
 make_sources
 if [ -z "$(find "$apt/lists" -name '*Sources*' -mmin -1440 2>/dev/null | head -1)" ] ||
-   [ "$(cat "$apt/.suites" 2>/dev/null)" != "$suites" ]; then
-  log "apt-get update (private lists, suites: $suites)"
+   [ "$(cat "$apt/.suites" 2>/dev/null)" != "$aptsuites" ]; then
+  log "apt-get update (private lists, suites: $aptsuites)"
   apt-get "${aptopts[@]}" update -qq
-  echo "$suites" >"$apt/.suites"
+  echo "$aptsuites" >"$apt/.suites"
 fi
 
 # version of lammps in a suite, from the private lists

@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # The current-LAMMPS tier: GRANVIB against the LAMMPS releases Debian ships as sources
-# (trixie: 4 Feb 2025, sid: 4 Jul 2026), by every install route, with the LAMMPS pytest suite
+# (trixie: 4 Feb 2025, sid: 4 Jul 2026; bookworm: 29 Sep 2021, the version of route 1, here
+# built from source with PLUGIN), by every install route, with the LAMMPS pytest suite
 # (unittest/lammps: collisions, restitution, ledger closure, 1 vs 2 ranks, restart, chunk maps,
 # errors) and the ledger of examples/vibrobed/in.vibrobed_small.
 #
-#   tools/test_lammps_current.sh [--suites "trixie sid"] [--kinds "serial mpi"]
+#   tools/test_lammps_current.sh [--suites "bookworm trixie sid"] [--kinds "serial mpi"]
 #                                [--routes "plugin package make"]
 #
 # For each suite: the orig tarball of Debian's lammps source package (apt-get source
@@ -22,7 +23,7 @@
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 build=${GRANVIB_BUILD:-$here/build}
-suites="trixie sid"
+suites="bookworm trixie sid"
 kinds="serial mpi"
 routes="plugin package make"
 while [ $# -gt 0 ]; do
