@@ -70,7 +70,14 @@ set_target_properties(granvibplugin PROPERTIES PREFIX "" SUFFIX ".so"
 
 # what the LAMMPS tests run: the LAMMPS binary, loading the plugin from LAMMPS_PLUGIN_PATH
 set(GRANVIB_TEST_LMP "${GRANVIB_LAMMPS_LMP}")
-set(GRANVIB_TEST_ENV "LAMMPS_PLUGIN_PATH=${CMAKE_BINARY_DIR}/plugin")
+# LAMMPS loads the plugins on LAMMPS_PLUGIN_PATH at start-up from 2022 on; before, the tests put
+# a "plugin load" before each input
+file(STRINGS "${_lsrc}/PLUGIN/plugin.cpp" _autoload REGEX "plugin_auto_load")
+if(_autoload)
+  set(GRANVIB_TEST_ENV "LAMMPS_PLUGIN_PATH=${CMAKE_BINARY_DIR}/plugin")
+else()
+  set(GRANVIB_TEST_ENV "GRANVIB_LMP_PRELUDE=plugin load ${CMAKE_BINARY_DIR}/plugin/granvibplugin.so")
+endif()
 if(NOT _mpi)
   list(APPEND GRANVIB_TEST_ENV "GRANVIB_LMP_SERIAL=1")
 endif()

@@ -78,14 +78,17 @@ run_suite() {
         test_potentials.py test_collisions.py test_base_motion.py test_ledger.py test_errors.py \
         test_pair_styles.py 2>&1) || rc=$?
   summary=$(echo "$out" | tail -1)
-  [ $rc -eq 0 ] || { fail=1; echo "$out" | grep -E '^(FAILED|ERROR)' | head -20 >&2; }
+  [ $rc -eq 0 ] || { fail=1; echo "$out" | grep -E '^(FAILED|ERROR)' | head -20 >&2 || true; }
   local tmp; tmp=$(mktemp -d)
-  led1=$(cd "$tmp" && env "${envs[@]}" "$lmp" -in "$here/examples/vibrobed/in.vibrobed_small" \
-         -var potdir "$here/potentials" -log none 2>&1 | grep '^LEDGER' | tail -1) || true
+  # the example as it ships, after the prelude if there is one
+  local prelude=""
+  for e in "$@"; do case "$e" in GRANVIB_LMP_PRELUDE=*) prelude=${e#GRANVIB_LMP_PRELUDE=} ;; esac; done
+  printf '%s\ninclude %s\n' "$prelude" "$here/examples/vibrobed/in.vibrobed_small" >"$tmp/in.small"
+  led1=$(cd "$tmp" && env "${envs[@]}" "$lmp" -in in.small -var potdir "$here/potentials" \
+         -log none 2>&1 | grep '^LEDGER' | tail -1) || true
   if [ "$kind" = mpi ]; then
     led2=$(cd "$tmp" && env "${envs[@]}" mpirun --allow-run-as-root --oversubscribe -np 2 "$lmp" \
-           -in "$here/examples/vibrobed/in.vibrobed_small" -var potdir "$here/potentials" -log none 2>&1 |
-           grep '^LEDGER' | tail -1) || true
+           -in in.small -var potdir "$here/potentials" -log none 2>&1 | grep '^LEDGER' | tail -1) || true
   fi
   rm -rf "$tmp"
   [ -n "$led1" ] || { fail=1; led1="LEDGER (none: the example failed)"; }
@@ -119,7 +122,14 @@ while read -r suite ver tree; do
         if cmake -S "$here" -B "$pdir" -DGRANVIB_LAMMPS_BUILD="$bdir" -DGRANVIB_WITH_BENCH=OFF \
              -DCMAKE_CXX_COMPILER_LAUNCHER=ccache >"$pdir.cmake.log" 2>&1 &&
            cmake --build "$pdir" --target granvibplugin -j "$jobs" >"$pdir.build.log" 2>&1; then
-          run_suite "$lver $kind plugin" "$bdir/lmp" "$kind" "LAMMPS_PLUGIN_PATH=$pdir/plugin"
+          # LAMMPS loads plugins from LAMMPS_PLUGIN_PATH at start-up from 2022 on; 2021 needs
+          # a "plugin load" in the input
+          if grep -q plugin_auto_load "$tree/src/PLUGIN/plugin.cpp"; then
+            run_suite "$lver $kind plugin" "$bdir/lmp" "$kind" "LAMMPS_PLUGIN_PATH=$pdir/plugin"
+          else
+            run_suite "$lver $kind plugin" "$bdir/lmp" "$kind" \
+              "GRANVIB_LMP_PRELUDE=plugin load $pdir/plugin/granvibplugin.so"
+          fi
         else
           tail -30 "$pdir.cmake.log" "$pdir.build.log" >&2
           echo "$lver $kind plugin: BUILD FAILED" | tee -a "$results"; fail=1

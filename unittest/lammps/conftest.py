@@ -2,7 +2,9 @@
 
 Environment: GRANVIB_LMP = path of lmp_granvib or of a LAMMPS loading the plugin (set by CTest),
 GRANVIB_ROOT = repository root, GRANVIB_LMP_SERIAL = 1 for a LAMMPS built without MPI (runs on
-more than one rank are skipped: mpirun would start independent serial copies).
+more than one rank are skipped: mpirun would start independent serial copies),
+GRANVIB_LMP_PRELUDE = a line put before every input (a "plugin load ..." for LAMMPS versions that
+do not load plugins from LAMMPS_PLUGIN_PATH at start-up).
 """
 import os
 import re
@@ -26,6 +28,9 @@ def potential_file(tc):
 def run_lmp(text, tmpdir, np=1, variables=None, check=True, name="in.test", timeout=600):
     """Write text to tmpdir/name and run it; returns (returncode, combined output)."""
     path = os.path.join(str(tmpdir), name)
+    prelude = os.environ.get("GRANVIB_LMP_PRELUDE")
+    if prelude:
+        text = prelude + "\n" + text
     with open(path, "w") as f:
         f.write(text)
     cmd = [LMP, "-in", path, "-log", "none", "-echo", "screen"]
