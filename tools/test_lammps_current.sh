@@ -108,8 +108,11 @@ if [ -x "$build/bin/lmp_granvib" ]; then
   echo "29 Sep 2021 (Debian lmp_granvib): 1 rank  $led" | tee -a "$results"
 fi
 
-while read -r suite ver tree; do
+ndone=0
+# (the loop reads the list from fd 3: LAMMPS, mpirun and pytest inside it read stdin)
+while read -r suite ver tree <&3; do
   [ -n "$tree" ] || continue
+  ndone=$((ndone + 1))
   date=$(basename "$tree")
   lver=$(sed -n 's/^#define LAMMPS_VERSION "\(.*\)"/\1/p' "$tree/src/version.h")
   for kind in $kinds; do
@@ -164,6 +167,9 @@ while read -r suite ver tree; do
       fi
     fi
   done
-done <<<"$sources"
+done 3<<<"$sources"
+if [ "$ndone" -ne "$(echo $suites | wc -w)" ]; then
+  log "only $ndone of the suites $suites were tested"; fail=1
+fi
 log "results in $results"
 exit $fail
