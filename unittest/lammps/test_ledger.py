@@ -58,7 +58,7 @@ atom_style sphere
 boundary p p m
 comm_modify vel yes
 read_restart {rst}
-# LAMMPS 29Sep2021 leaves limit_damping of gran/hooke uninitialised after read_restart:
+# LAMMPS (2021, 2025, 2026) leaves limit_damping of gran/hooke uninitialised after read_restart:
 # restate the pair style
 pair_style gran/hooke ${{gv_kn_pp}} 0.0 ${{gv_gamma_pp}} 0.0 0.0 0
 pair_coeff * *
