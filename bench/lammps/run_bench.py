@@ -134,7 +134,7 @@ def main():
         systems = [("2100", "14.5", 2000, 500, ["1"]),
                    ("20000", "30.0", 500, 100, ["1", "2", "2:nocma"])]
     systems = [x for x in systems if x[0] in a.sizes.split(",")]
-    started = datetime.datetime.utcnow().strftime("%d %b %Y %H:%M UTC")
+    started = datetime.datetime.utcnow().strftime("%d %b %Y")
     rows, notes, loads = [], [], []
     for n, r, nsettle, nsteps, cfgs in systems:
         rst = os.path.join(tmp, f"bed{n}.rst")

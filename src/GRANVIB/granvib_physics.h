@@ -9,7 +9,7 @@
 //                   checks that the two agree)
 //
 // Reference: P. E. Krouskop and J. Talbot, "Anisotropic energy distribution in three-dimensional
-// vibrofluidized granular systems" (../shared/seed/), Eqs. (1)-(6) and (13).
+// vibrofluidized granular systems", Eqs. (1)-(6) and (13).
 #ifndef GRANVIB_PHYSICS_H
 #define GRANVIB_PHYSICS_H
 
