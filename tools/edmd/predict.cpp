@@ -90,6 +90,22 @@ double predict_base(const Particle &a, const BaseMotion &base, double g, double 
 }
 
 
+void fill_singles_curved(SingleCache &sc, const Particle &a, double rw, const BaseMotion &base,
+                         double g)
+{
+  sc.tw = sliding(a) ? kInf : predict_wall(a, rw);
+  const double h0 = a.z - 0.5 - base.amplitude;
+  double vb;
+  sc.ts = riding(a) ? ride_end(a, base, &vb) : h0 > 0.0 ? a.t + first_descent(h0, a.vz, g) : a.t;
+  sc.tb = kInf;
+}
+
+double predict_cell_curved(const Particle &q, double now, const CellGrid &grid, double g,
+                           int *face)
+{
+  return predict_cell_t<true>(q, now, grid, g, face);
+}
+
 void PairScan::resize(size_t n)
 {
   // + 1: CellGrid::gather writes one entry ahead; + 3: the vector screen pads the list to a

@@ -75,27 +75,33 @@ inline double predict_base_any(const Particle &a, const BaseMotion &base, double
 
 // the wall prediction and the base's lower bound ts of an invalid cache entry (tb unknown; a
 // riding particle's ts is its stroke's end)
+void fill_singles_curved(SingleCache &sc, const Particle &a, double rw, const BaseMotion &base,
+                         double g);
 inline void fill_singles(SingleCache &sc, const Particle &a, double rw, const BaseMotion &base,
                          double g)
 {
-  sc.tw = sliding(a) ? kInf : predict_wall(a, rw);
+  if (curved(a)) {    // one test on the free particles' path (slide.h)
+    fill_singles_curved(sc, a, rw, base, g);
+    return;
+  }
+  sc.tw = predict_wall(a, rw);
   const double h0 = a.z - 0.5 - base.amplitude;
-  double vb;
-  sc.ts = riding(a) ? ride_end(a, base, &vb) : h0 > 0.0 ? a.t + first_descent(h0, a.vz, g) : a.t;
+  sc.ts = h0 > 0.0 ? a.t + first_descent(h0, a.vz, g) : a.t;
   sc.tb = kInf;    // not known yet (Engine::finish_memo)
 }
 
 // the next crossing of a face of the particle's cell after `now` (face 0..5 = -x, +x, -y, +y,
 // -z, +z; kInf and -1 if none: the outer columns and rows are not left, the bottom layer not
 // downwards); a sliding particle's x and y faces: slide_cell_crossing
-inline double predict_cell(const Particle &q, double now, const CellGrid &grid, double g,
-                           int *face)
+template <bool kCurved>
+inline double predict_cell_t(const Particle &q, double now, const CellGrid &grid, double g,
+                             int *face)
 {
   struct {
     double x, y, z, vx, vy, vz;
     int ix, iy, iz;
   } a;
-  if (riding(q)) g = 0.0;    // z moves with the base (slide.h)
+  if (kCurved && riding(q)) g = 0.0;    // z moves with the base (slide.h)
   {
     const double d = now - q.t;
     a.x = q.x + q.vx * d;
@@ -110,7 +116,7 @@ inline double predict_cell(const Particle &q, double now, const CellGrid &grid, 
   }
   double best = kInf;
   int f = -1;
-  if (sliding(q)) {
+  if (kCurved && sliding(q)) {
     best = slide_cell_crossing(q, now, grid, &f) - now;
   } else if (a.vx > 0.0 && a.ix < grid.nx - 1) {
     const double t = std::max(0.0, (grid.x0 + (a.ix + 1) * grid.cx - a.x) / a.vx);
@@ -119,7 +125,7 @@ inline double predict_cell(const Particle &q, double now, const CellGrid &grid, 
     const double t = std::max(0.0, (grid.x0 + a.ix * grid.cx - a.x) / a.vx);
     if (t < best) best = t, f = 0;
   }
-  if (sliding(q)) {
+  if (kCurved && sliding(q)) {
     // (x and y faces above)
   } else if (a.vy > 0.0 && a.iy < grid.ny - 1) {
     const double t = std::max(0.0, (grid.y0 + (a.iy + 1) * grid.cy - a.y) / a.vy);
@@ -160,6 +166,15 @@ inline double predict_cell(const Particle &q, double now, const CellGrid &grid, 
   }
   *face = f;
   return f < 0 ? kInf : now + best;
+}
+
+double predict_cell_curved(const Particle &q, double now, const CellGrid &grid, double g,
+                           int *face);
+inline double predict_cell(const Particle &q, double now, const CellGrid &grid, double g,
+                           int *face)
+{
+  if (curved(q)) return predict_cell_curved(q, now, grid, g, face);    // one test (slide.h)
+  return predict_cell_t<false>(q, now, grid, g, face);
 }
 
 // earliest collision of a pair of any kinds of motion (kInf if none before t_max)
