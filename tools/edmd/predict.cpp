@@ -106,6 +106,23 @@ double predict_cell_curved(const Particle &q, double now, const CellGrid &grid, 
   return predict_cell_t<true>(q, now, grid, g, face);
 }
 
+// merge a pair event at t < r.h with partner k into the memo: the two earliest are kept (first
+// strict minimum first), an entry pushed out or not stored lowers the horizon to its time
+inline void memo_merge(PairMemo &r, double t, int k, uint32_t count)
+{
+  if (t < r.t2) {
+    if (r.k2 >= 0) r.h = r.t2;    // pushed out (t2 < h)
+    if (t < r.t1) {
+      r.t2 = r.t1, r.k2 = r.k1, r.c2 = r.c1;
+      r.t1 = t, r.k1 = k, r.c1 = count;
+    } else {
+      r.t2 = t, r.k2 = k, r.c2 = count;
+    }
+  } else {
+    r.h = t;    // t2 <= t < h: not stored
+  }
+}
+
 void PairScan::resize(size_t n)
 {
   // + 1: CellGrid::gather writes one entry ahead; + 3: the vector screen pads the list to a
@@ -285,17 +302,7 @@ void PairScan::scan_slides(const Particle *p, int i, int n, double bound, double
       if (reached < r.h) r.h = reached;
       continue;
     }
-    if (t < r.t2) {
-      if (r.k2 >= 0) r.h = r.t2;    // pushed out (t2 < h)
-      if (t < r.t1) {
-        r.t2 = r.t1, r.k2 = r.k1, r.c2 = r.c1;
-        r.t1 = t, r.k1 = k, r.c1 = p[k].count;
-      } else {
-        r.t2 = t, r.k2 = k, r.c2 = p[k].count;
-      }
-    } else {
-      r.h = t;    // t2 <= t < h: not stored
-    }
+    memo_merge(r, t, k, p[k].count);
   }
   *m = r;
 }
@@ -362,18 +369,7 @@ void PairScan::scan_t(const Particle *p, int i, int n, double bound, double g, b
   for (int q = 0; q < ns; ++q) {
     const double t = scc[q] <= 0.0 ? str[q] : str[q] + scc[q] / (-sbb[q] + std::sqrt(sds[q]));
     if (!(t < r.h)) continue;
-    if (t < r.t2) {
-      if (r.k2 >= 0) r.h = r.t2;    // pushed out (t2 < h)
-      const int k = sel[q];
-      if (t < r.t1) {
-        r.t2 = r.t1, r.k2 = r.k1, r.c2 = r.c1;
-        r.t1 = t, r.k1 = k, r.c1 = p[k].count;
-      } else {
-        r.t2 = t, r.k2 = k, r.c2 = p[k].count;
-      }
-    } else {
-      r.h = t;    // t2 <= t < h: not stored
-    }
+    memo_merge(r, t, sel[q], p[sel[q]].count);
   }
   *m = r;
 }

@@ -43,37 +43,11 @@ std::vector<Rec> expect_matches_reference(Engine &fast, const Scene &s,
   while (flog.size() < target) fast.run_events(100);
   fast.hooks.on_collision = nullptr;
 
-  Engine ref(s, init);    // used only for its predictors and collision rules
   std::vector<Rec> rlog;
-  ref.hooks.on_collision = log_collision;
-  ref.hooks.on_collision_ctx = &rlog;
-  const int n = int(init.size());
   double now = 0.0;
-  while (rlog.size() < flog.size()) {
-    double best = kInf, vb_best = 0;
-    int type = 0, bi = -1, bj = -1;
-    for (int i = 0; i < n; ++i) {
-      const double tw = ref.predict_wall(i);
-      if (tw < best) best = tw, type = kWall, bi = i, bj = -1;
-      double vb = 0;
-      const double tb = ref.predict_base(i, &vb);
-      if (tb < best) best = tb, type = kBase, bi = i, bj = -1, vb_best = vb;
-      for (int j = i + 1; j < n; ++j) {
-        const double tp = ref.predict_pair(i, j);
-        if (tp < best) best = tp, type = kPair, bi = i, bj = j;
-      }
-    }
-    EXPECT_LT(best, kInf);
-    if (!(best < kInf)) break;
-    if (best < now) best = now;
-    now = best;
-    if (type == kPair)
-      ref.apply_pair(bi, bj, now);
-    else if (type == kWall)
-      ref.apply_wall(bi, now);
-    else
-      ref.apply_base(bi, now, vb_best);
-  }
+  const Engine ref = reference_run(s, init, flog.size(), &rlog, &now);
+  EXPECT_EQ(rlog.size(), flog.size());
+  const int n = int(init.size());
   const size_t same = same_prefix(flog, rlog);
   EXPECT_EQ(same, flog.size()) << "first difference at collision " << same;
   // final states identical bit for bit

@@ -281,38 +281,11 @@ void expect_matches_reference(const Scene &s, size_t target, int *most_sliding, 
   fast.hooks.on_collision = nullptr;
   *ends = fast.sched_stats().slide_ends + fast.sched_stats().ride_ends;
 
-  Engine ref(s, init);
   std::vector<CollisionRec> rlog;
-  ref.hooks.on_collision = log_collision;
-  ref.hooks.on_collision_ctx = &rlog;
-  const int n = int(init.size());
   double now = 0.0;
-  while (rlog.size() < flog.size()) {
-    double best = kInf, vb_best = 0;
-    int type = 0, bi = -1, bj = -1;
-    // per particle the engine's tie order: its pair event, then wall, then base (a sandwiched
-    // particle meets them at one instant); across particles the lowest index
-    for (int i = 0; i < n; ++i) {
-      for (int j = i + 1; j < n; ++j) {
-        const double tp = ref.predict_pair(i, j);
-        if (tp < best) best = tp, type = kPair, bi = i, bj = j;
-      }
-      const double tw = ref.predict_wall(i);
-      if (tw < best) best = tw, type = kWall, bi = i, bj = -1;
-      double vb = 0;
-      const double tb = ref.predict_base(i, &vb);
-      if (tb < best) best = tb, type = kBase, bi = i, bj = -1, vb_best = vb;
-    }
-    ASSERT_LT(best, kInf);
-    if (best < now) best = now;
-    now = best;
-    if (type == kPair)
-      ref.apply_pair(bi, bj, now);
-    else if (type == kWall)
-      ref.apply_wall(bi, now);
-    else
-      ref.apply_base(bi, now, vb_best);
-  }
+  const Engine ref = reference_run(s, init, flog.size(), &rlog, &now);
+  ASSERT_EQ(rlog.size(), flog.size());
+  const int n = int(init.size());
   // (a stroke end at the top is a base event but no collision: the logs hold collisions)
   const size_t same = same_prefix(flog, rlog);
   EXPECT_EQ(same, flog.size()) << "first difference at collision " << same;

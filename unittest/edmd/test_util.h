@@ -51,5 +51,46 @@ inline size_t same_prefix(const std::vector<CollisionRec> &a, const std::vector<
   return k;
 }
 
+// The brute-force reference scheduler: from `init`, each time the earliest event over all
+// particles and all pairs (per particle the engine's tie order: its pair event, then wall, then
+// base; across particles the lowest index), applied with the engine's own predictors and
+// collision rules, until `count` collisions are logged. Returns the engine whose states it
+// advanced; *now: the last event's time.
+inline Engine reference_run(const Scene &s, const std::vector<Particle> &init, size_t count,
+                            std::vector<CollisionRec> *log, double *now)
+{
+  Engine ref(s, init);    // used only for its predictors and collision rules
+  ref.hooks.on_collision = log_collision;
+  ref.hooks.on_collision_ctx = log;
+  const int n = int(init.size());
+  *now = 0.0;
+  while (log->size() < count) {
+    double best = kInf, vb_best = 0;
+    int type = 0, bi = -1, bj = -1;
+    for (int i = 0; i < n; ++i) {
+      for (int j = i + 1; j < n; ++j) {
+        const double tp = ref.predict_pair(i, j);
+        if (tp < best) best = tp, type = kPair, bi = i, bj = j;
+      }
+      const double tw = ref.predict_wall(i);
+      if (tw < best) best = tw, type = kWall, bi = i, bj = -1;
+      double vb = 0;
+      const double tb = ref.predict_base(i, &vb);
+      if (tb < best) best = tb, type = kBase, bi = i, bj = -1, vb_best = vb;
+    }
+    if (!(best < kInf)) break;
+    if (best < *now) best = *now;
+    *now = best;
+    if (type == kPair)
+      ref.apply_pair(bi, bj, best);
+    else if (type == kWall)
+      ref.apply_wall(bi, best);
+    else
+      ref.apply_base(bi, best, vb_best);
+  }
+  ref.hooks.on_collision = nullptr;
+  return ref;
+}
+
 }    // namespace granvib::edmd::test
 #endif
