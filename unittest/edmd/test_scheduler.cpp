@@ -30,34 +30,6 @@ Scene scene50()
   s.zmax = 5;
   return s;
 }
-// Runs the fast engine from `init` until `target` collisions, then the brute-force reference
-// from the same state; expects the same collision log and final states bit for bit. Returns the
-// log.
-std::vector<Rec> expect_matches_reference(Engine &fast, const Scene &s,
-                                          const std::vector<Particle> &init, size_t target)
-{
-  fast.tuning.reorder_every = 0;    // keep the particle numbering fixed for the comparison
-  std::vector<Rec> flog;
-  fast.hooks.on_collision = log_collision;
-  fast.hooks.on_collision_ctx = &flog;
-  while (flog.size() < target) fast.run_events(100);
-  fast.hooks.on_collision = nullptr;
-
-  std::vector<Rec> rlog;
-  double now = 0.0;
-  const Engine ref = reference_run(s, init, flog.size(), &rlog, &now);
-  EXPECT_EQ(rlog.size(), flog.size());
-  const int n = int(init.size());
-  const size_t same = same_prefix(flog, rlog);
-  EXPECT_EQ(same, flog.size()) << "first difference at collision " << same;
-  // final states identical bit for bit
-  for (int i = 0; i < n; ++i) {
-    const Particle a = fast.state_at(i, now), b = ref.state_at(i, now);
-    EXPECT_EQ(a.x, b.x);
-    EXPECT_EQ(a.vz, b.vz);
-  }
-  return flog;
-}
 }    // namespace
 
 TEST(Scheduler, FastMatchesBruteForceReference)

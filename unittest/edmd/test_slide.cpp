@@ -260,40 +260,21 @@ TEST(Slide, ShortcutMatchesTheChordSequence)
 }
 
 namespace {
-// The fast engine against the brute-force reference from the same initial state for `target`
-// collisions (same log, same final states bit for bit); returns the most particles sliding and
-// riding at once during the fast run
+// The fast engine against the brute-force reference (test_util.h) from the scene's initial
+// state for `target` collisions; the most particles sliding and riding at once during the fast
+// run, and the slides and rides pair collisions or stroke ends ended (a stroke end at the top is a
+// base event but no collision: the logs hold collisions)
 void expect_matches_reference(const Scene &s, size_t target, int *most_sliding, int *most_riding,
                               uint64_t *ends)
 {
   Engine fast(s);
   const std::vector<Particle> init(fast.particles().begin(), fast.particles().end());
-  fast.tuning.reorder_every = 0;
-  std::vector<CollisionRec> flog;
-  fast.hooks.on_collision = log_collision;
-  fast.hooks.on_collision_ctx = &flog;
   *most_sliding = *most_riding = 0;
-  while (flog.size() < target) {
-    fast.run_events(50);
+  test::expect_matches_reference(fast, s, init, target, [&] {
     *most_sliding = std::max(*most_sliding, fast.sliding_now());
     *most_riding = std::max(*most_riding, fast.riding_now());
-  }
-  fast.hooks.on_collision = nullptr;
+  });
   *ends = fast.sched_stats().slide_ends + fast.sched_stats().ride_ends;
-
-  std::vector<CollisionRec> rlog;
-  double now = 0.0;
-  const Engine ref = reference_run(s, init, flog.size(), &rlog, &now);
-  ASSERT_EQ(rlog.size(), flog.size());
-  const int n = int(init.size());
-  // (a stroke end at the top is a base event but no collision: the logs hold collisions)
-  const size_t same = same_prefix(flog, rlog);
-  EXPECT_EQ(same, flog.size()) << "first difference at collision " << same;
-  for (int i = 0; i < n; ++i) {
-    const Particle a = fast.state_at(i, now), b = ref.state_at(i, now);
-    EXPECT_EQ(a.x, b.x);
-    EXPECT_EQ(a.vz, b.vz);
-  }
 }
 }    // namespace
 

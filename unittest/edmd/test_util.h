@@ -2,6 +2,8 @@
 #define GRANVIB_EDMD_TEST_UTIL_H
 #include "engine.h"
 
+#include <gtest/gtest.h>
+
 #include <utility>
 #include <vector>
 
@@ -90,6 +92,45 @@ inline Engine reference_run(const Scene &s, const std::vector<Particle> &init, s
   }
   ref.hooks.on_collision = nullptr;
   return ref;
+}
+
+// Runs the fast engine from `init` (its state at construction) until `target` collisions,
+// calling after_chunk() after every 100 events, then the brute-force reference from the same
+// state; expects the same collision log and final states bit for bit. Returns the log.
+template <class F>
+std::vector<CollisionRec> expect_matches_reference(Engine &fast, const Scene &s,
+                                                   const std::vector<Particle> &init,
+                                                   size_t target, F &&after_chunk)
+{
+  fast.tuning.reorder_every = 0;    // keep the particle numbering fixed for the comparison
+  std::vector<CollisionRec> flog;
+  fast.hooks.on_collision = log_collision;
+  fast.hooks.on_collision_ctx = &flog;
+  while (flog.size() < target) {
+    fast.run_events(100);
+    after_chunk();
+  }
+  fast.hooks.on_collision = nullptr;
+
+  std::vector<CollisionRec> rlog;
+  double now = 0.0;
+  const Engine ref = reference_run(s, init, flog.size(), &rlog, &now);
+  EXPECT_EQ(rlog.size(), flog.size());
+  const size_t same = same_prefix(flog, rlog);
+  EXPECT_EQ(same, flog.size()) << "first difference at collision " << same;
+  // final states identical bit for bit
+  for (int i = 0; i < int(init.size()); ++i) {
+    const Particle a = fast.state_at(i, now), b = ref.state_at(i, now);
+    EXPECT_EQ(a.x, b.x);
+    EXPECT_EQ(a.vz, b.vz);
+  }
+  return flog;
+}
+inline std::vector<CollisionRec> expect_matches_reference(Engine &fast, const Scene &s,
+                                                          const std::vector<Particle> &init,
+                                                          size_t target)
+{
+  return expect_matches_reference(fast, s, init, target, [] {});
 }
 
 }    // namespace granvib::edmd::test
