@@ -104,6 +104,21 @@ ComputeGranvibPower::~ComputeGranvibPower()
 
 /* ---------------------------------------------------------------------- */
 
+// the per-atom arrays (power, and the velocities the contacts read) sized for atom->nmax
+void ComputeGranvibPower::grow_peratom()
+{
+  if (atom->nmax > nmax) {
+    memory->destroy(power);
+    memory->destroy(vel);
+    nmax = atom->nmax;
+    memory->create(power, nmax, 3, "granvib/power:power");
+    memory->create(vel, nmax, 6, "granvib/power:vel");
+    array_atom = power;
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
 void ComputeGranvibPower::check_pair()
 {
   if (force->pair == nullptr)
@@ -227,14 +242,7 @@ void ComputeGranvibPower::evaluate(int peratom)
   }
   const int nlocal = atom->nlocal;
   const int nall = nlocal + atom->nghost;
-  if (atom->nmax > nmax) {
-    memory->destroy(power);
-    memory->destroy(vel);
-    nmax = atom->nmax;
-    memory->create(power, nmax, 3, "granvib/power:power");
-    memory->create(vel, nmax, 6, "granvib/power:vel");
-    array_atom = power;
-  }
+  grow_peratom();
 
   double **x = atom->x;
   double **v = atom->v;
@@ -341,14 +349,7 @@ void ComputeGranvibPower::evaluate_atoms(int peratom)
                "from the pair forces of the current step, available after a run or run 0)",
                update->ntimestep, force->pair_style);
   const int nlocal = atom->nlocal;
-  if (atom->nmax > nmax) {
-    memory->destroy(power);
-    memory->destroy(vel);
-    nmax = atom->nmax;
-    memory->create(power, nmax, 3, "granvib/power:power");
-    memory->create(vel, nmax, 6, "granvib/power:vel");
-    array_atom = power;
-  }
+  grow_peratom();
   double **v = atom->v;
   double **omega = atom->omega;
   double **fp = fixpair->fpair;

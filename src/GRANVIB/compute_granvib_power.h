@@ -37,6 +37,7 @@ class ComputeGranvibPower : public Compute {
   double elastic_local();
 
  private:
+  void grow_peratom();
   class NeighList *list;
   double kn, gamman;
   int limit_damping, freeze_group_bit;
