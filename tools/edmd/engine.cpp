@@ -307,8 +307,19 @@ void Engine::predict(int i)
   const Particle *pp = p_.data();
   grid_.tiles.each_neighbour(p_[size_t(i)].cell, [&](int k) { n = grid_.gather(pp, k, idx, n); });
   scan(i, n, bound, &m);
-  // the chosen event is <= t1 <= h, or (no entry) <= tw = h: always accepted
-  if (!finish_memo(i, m)) throw std::logic_error("edmd: full scan beyond its horizon");
+  // the chosen event is <= t1 <= h, or (no entry) <= tw = h: accepted, unless a curved pair's
+  // search stopped short of the bound (its step cap, near a grazing contact), which lowers h:
+  // then the particle re-predicts at h (a kNone event: its state advanced to h, so that the
+  // search goes on from there)
+  if (!finish_memo(i, m)) {
+    ++stats_.search_stops;
+    Sched &r = sched_[size_t(i)];
+    r.memo = kNoMemo;
+    r.ev = Event{};
+    r.ev.t = m.h > now_ ? m.h : now_;
+    r.ev.cell = p_[size_t(i)].cell;
+    queue(i);
+  }
 }
 
 // a popped pair event whose partner collided since: the next stored pair, if any, or the
@@ -612,7 +623,10 @@ int Engine::step(double t_stop)
     predict(i);
     break;
   case kCell: apply_cell(i, e.partner); break;
-  default: predict(i); break;
+  default:    // re-prediction after a search stop (predict)
+    advance_any(p_[size_t(i)], now_, g_, rw_);
+    predict(i);
+    break;
   }
   if (tuning.reorder_every && events_ % tuning.reorder_every == 0) reorder();
   if ((events_ & 0xFFFFF) == 0) {

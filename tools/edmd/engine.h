@@ -149,6 +149,7 @@ public:
     uint64_t grid_grows = 0;      // cells: layers added during the run (heads re-laid out)
     uint64_t slide_ends = 0;      // pair collisions that ended a particle's sliding
     uint64_t ride_ends = 0;       // rides ended (pair collisions and stroke ends)
+    uint64_t search_stops = 0;    // a curved pair search stopped at its step cap: re-predicted
   };
   SchedStats sched_stats() const;
 

@@ -55,16 +55,32 @@ double predict_pair_slide(const Particle &a, const Particle &b, double g, double
     const double rest = limit - tau;
     if (D - 1.0 > (V + 0.5 * gr * rest) * rest) return kInf;
     // the step's cap (the bound below holds over it): the distance changes by about D + 1
-    const double H = V > 0.0 ? (D + 1.0) / V : std::sqrt(2.0 * (D + 1.0) / gr);
-    const double F = 2.0 * (D + (V + gr * H) * H) * A;
+    double H = V > 0.0 ? (D + 1.0) / V : std::sqrt(2.0 * (D + 1.0) / gr);
     const double fp = f > 0.0 ? f : 0.0;
-    const double disc = std::sqrt(f1 * f1 + 2.0 * F * fp);
-    double s;
-    if (f1 <= 0.0)
-      s = disc - f1 > 0.0 ? 2.0 * fp / (disc - f1) : 0.0;
-    else
-      s = F > 0.0 ? (f1 + disc) / F : kInf;
-    if (!(s <= H)) s = H;
+    // the first root of the lower bound whose curvature F bounds -f'' over a window h
+    const auto root = [&](double h) {
+      const double F = 2.0 * (D + (V + gr * h) * h) * A;
+      const double disc = std::sqrt(f1 * f1 + 2.0 * F * fp);
+      double r;
+      if (f1 <= 0.0)
+        r = disc - f1 > 0.0 ? 2.0 * fp / (disc - f1) : 0.0;
+      else
+        r = F > 0.0 ? (f1 + disc) / F : kInf;
+      return r <= h ? r : h;
+    };
+    double s = root(H);
+    // A step much shorter than the window needs the bound only over a shorter one, whose
+    // curvature is smaller (the distance changes less): retried over 4 s while that lengthens
+    // the step. Without it a pair just separated by the round-off guard, touching within
+    // round-off (f <= 0) and receding slowly (f1 ~ 1e-11), crept towards the maximum of f by
+    // geometric steps (the large window's curvature 10 - 30 times the true one) and never
+    // reached the contact beyond it within the step cap.
+    for (int r = 0; r < 4 && s > 0.0 && s < 0.25 * H; ++r) {
+      const double h = 4.0 * s, sh = root(h);
+      if (!(sh > s)) break;
+      s = sh;
+      H = h;
+    }
     const double next = tau + s;
     if (f1 < 0.0 && !(tr + next > tr + tau)) return tr + tau;    // converged to the root
     if (!(s > 0.0)) s = 1e-15 * (1.0 + std::fabs(tr + tau));    // a tangency: step over it

@@ -455,3 +455,58 @@ TEST(Slide, ResumeWithRidingParticlesIsBitForBit)
   }
   std::remove(path.c_str());
 }
+
+// A sphere pressed into the wall by another: b slides on the wall, a flies along beside it at
+// the same velocity, touching it on the inside, so that b's curved path turns into a at once.
+// The hard-sphere model has no continuation of this persistent three-body contact (it would be
+// constrained motion of the two on the wall); the run must end promptly in the collapse
+// detector's message, which names the remedy ([hard] tc), and not crawl or hang.
+TEST(Slide, PressedPairEndsInTheCollapseDetector)
+{
+  Scene s = quiet_scene(5.0);
+  s.tc = 0.0;
+  s.zmax = 500;
+  s.wall_restitution = 0.68;
+  s.restitution = 0.91;
+  for (const double vt : {1.0, 2.7, 5.4}) {
+    const double rw = 4.5;
+    Particle b = make_particle(rw, 0.0, 400.0, 0.0, vt, 0.0);
+    b.count |= kSlideBit;
+    Particle a = make_particle(rw - 1.0, 0.0, 400.0, 0.0, vt, 0.0);
+    Engine e(s, {a, b});
+    std::string what;
+    try {
+      e.run_events(400000);
+    } catch (const CollapseError &x) {
+      what = x.what();
+    }
+    EXPECT_NE(what.find("[hard] tc"), std::string::npos) << "vt " << vt << ": " << what;
+    EXPECT_LT(e.now(), 1e-3) << "vt " << vt;
+  }
+}
+
+// The paper's N = 700, v_b = 15.7 point, seed 7, without the TC model: at t = 22.23 two spheres
+// high on the wall press into each other (above). Near their grazing contacts the curved pair
+// search once crept to its step cap (it now shortens its bound's window), which ended the run in
+// a scheduler error; it must end in the collapse detector's message.
+TEST(Slide, StrongDrivingPressedPairEndsInTheCollapseDetector)
+{
+  Scene s;
+  s.particles = 700;
+  s.frequency = 11.3;
+  s.seed = 7;
+  s.equilibrate = 20.0;
+  s.average = 80.0;
+  s.tc = 0.0;
+  s.zmax = 30.0;
+  Engine e(s);
+  std::string what;
+  try {
+    e.run_until(23.0);
+  } catch (const CollapseError &x) {
+    what = x.what();
+  }
+  EXPECT_NE(what.find("inelastic collapse"), std::string::npos) << what;
+  EXPECT_GT(e.now(), 22.2);
+  EXPECT_EQ(e.sched_stats().search_stops, 0u);
+}

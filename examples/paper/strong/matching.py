@@ -1,0 +1,202 @@
+#!/usr/bin/python3
+"""Hard against soft at strong driving, in the limit that matches the hard engine.
+
+The paper's system (examples/scenes/headline.toml: R = 14.5, A = 0.348, c = 0.91, c_w = 0.68,
+c_b = 0.88) at N = 700 and 2100, v_b = 7.86 (nu = 5.65) and 15.7 (nu = 11.3). For each point:
+the exact hard engine (no TC model) over several seeds, and the soft engine (LAMMPS) at levels
+PAIR_TC:RATIO: the pair contact time t_c, the wall contact RATIO times slower, the base contact
+as short as the pairs'. Both engines average over the same window (equilibrate, average), since
+at v_b = 15.7 beta still drifts over hundreds of time units; errors are the seed-to-seed
+standard errors (granvib merge). The soft limit in which the hard engine's sequence of binary
+collisions is exact: t_c -> 0 with the wall slower than the pairs (a pair collision onto a
+sliding particle is a three-body contact, whose soft outcome depends on the ratio).
+
+  examples/paper/strong/matching.py run [--jobs J] [--only N:NU ...]   missing runs, merged
+  examples/paper/strong/matching.py report [--out FILE]                the tables (markdown)
+
+Runs go to runs/strong/N<N>-nu<NU>/{hard,soft-<tc>-w<ratio>}/s<seed> (from the repo root).
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[3]
+sys.path.insert(0, str(ROOT / "python"))
+from granvib import results as res  # noqa: E402
+from granvib.compare import profile_diff  # noqa: E402
+
+SCENE = "examples/scenes/headline.toml"
+# (N, nu, equilibrate, average, seeds, soft levels "pair_tc:ratio")
+POINTS = [
+    (700, 11.3, 20, 80, 4, ["3e-3:1", "3e-3:3.33", "3e-3:10", "3e-3:30", "2e-3:10", "1e-3:10",
+                            "1e-3:1"]),
+    (700, 5.65, 20, 40, 4, ["3e-3:10", "2e-3:10", "1e-3:10", "1e-3:1"]),
+    (2100, 11.3, 20, 40, 2, ["3e-3:10", "1e-3:10", "1e-3:1"]),
+    (2100, 5.65, 20, 40, 2, ["3e-3:10", "1e-3:10"]),
+]
+HARD_SEEDS = 8    # the hard engine is cheap: more seeds than the soft levels
+EDMD = os.environ.get("GRANVIB_EDMD", str(ROOT / "build/bin/granvib-edmd"))
+
+
+def point_dir(n, nu):
+    return ROOT / "runs" / "strong" / f"N{n}-nu{nu:g}"
+
+
+def level_name(lv):
+    tc, ratio = lv.split(":")
+    return f"soft-{tc}-w{ratio}"
+
+
+def common(n, nu, eq, av, seed):
+    return ["--set", f"system.particles={n}", "--set", f"base.frequency={nu}",
+            "--set", f"run.seed={seed}", "--set", f"run.equilibrate={eq}",
+            "--set", f"run.average={av}", "--set", "bins.attribution=particles"]
+
+
+def jobs_of(point):
+    n, nu, eq, av, seeds, levels = point
+    d = point_dir(n, nu)
+    out = []
+    for s in range(1, HARD_SEEDS + 1):
+        for name, tc in (("hard", "1e-4"), ("hard-exact", "0")):
+            o = d / name / f"s{s}"
+            out.append((o, [EDMD, SCENE, "--out", str(o),
+                            "--quiet", "--set", f"hard.tc={tc}"] + common(n, nu, eq, av, s)))
+    for lv in levels:
+        tc, ratio = lv.split(":")
+        tw = f"{float(tc) * float(ratio):.6g}"
+        for s in range(1, seeds + 1):
+            o = d / level_name(lv) / f"s{s}"
+            out.append((o, [str(ROOT / "tools/granvib"), "run", SCENE, "--engine", "soft",
+                            "--out", str(o), "--quiet"] + common(n, nu, eq, av, s)
+                        + ["--set", f"soft.tc={tc}", "--set", f"soft.tc_wall={tw}",
+                           "--set", f"soft.tc_base={tc}"]))
+    return out
+
+
+def merge_point(point):
+    n, nu, eq, av, seeds, levels = point
+    d = point_dir(n, nu)
+    for name in ["hard", "hard-exact"] + [level_name(lv) for lv in levels]:
+        runs = sorted(p.parent for p in (d / name).glob("s*/summary.json"))
+        if runs:
+            res.merge(runs, d / name / "merged")
+
+
+def cmd_run(args):
+    points = [p for p in POINTS if not args.only or f"{p[0]}:{p[1]:g}" in args.only]
+    todo = [(o, c) for p in points for o, c in jobs_of(p)
+            if not (o / "summary.json").exists() and not (o / "failed.txt").exists()]
+    todo.sort(key=lambda j: "soft" in j[0].parent.name)    # the cheap hard runs first
+    print(f"{len(todo)} runs to do", flush=True)
+
+    def one(job):
+        o, c = job
+        r = subprocess.run(["nice", "-n", "5"] + c, cwd=ROOT, stdout=subprocess.DEVNULL,
+                           stderr=subprocess.PIPE, text=True)
+        if r.returncode:    # the exact hard engine stops at a collapse (exit 3): recorded
+            o.mkdir(parents=True, exist_ok=True)
+            (o / "failed.txt").write_text(r.stderr)
+            print(f"FAILED {o.relative_to(ROOT)}: {r.stderr.strip()[:200]}", flush=True)
+        else:
+            print(f"done {o.relative_to(ROOT)}", flush=True)
+
+    with ThreadPoolExecutor(args.jobs) as ex:
+        list(ex.map(one, todo))
+    for p in points:
+        merge_point(p)
+
+
+def load(d):
+    s = d / "merged" / "summary.json"
+    if not s.exists():
+        return None
+    return res.load_run(d / "merged")
+
+
+def fit_line(x, y, e):
+    """Weighted least squares y = a + b x: a, its error, b."""
+    w = [1 / v ** 2 for v in e]
+    S, Sx, Sy = sum(w), sum(wi * xi for wi, xi in zip(w, x)), sum(wi * yi for wi, yi in zip(w, y))
+    Sxx = sum(wi * xi * xi for wi, xi in zip(w, x))
+    Sxy = sum(wi * xi * yi for wi, xi, yi in zip(w, x, y))
+    D = S * Sxx - Sx * Sx
+    a, b = (Sxx * Sy - Sx * Sxy) / D, (S * Sxy - Sx * Sy) / D
+    return a, math.sqrt(Sxx / D), b
+
+
+def cmd_report(args):
+    lines = []
+    a = lines.append
+    for point in POINTS:
+        n, nu, eq, av, seeds, levels = point
+        d = point_dir(n, nu)
+        hard = load(d / "hard")
+        if hard is None:
+            continue
+        hs = hard["summary"]
+        hb, he = hs["beta"], hs["beta_err"]
+        K = len(hs.get("beta_runs", []))
+        a(f"**N = {n}, v_b = {4 * 0.348 * nu:.3g}** (equilibrate {eq}, average {av}; hard: {K} "
+          f"seeds, soft: {seeds} seeds per level)")
+        a("")
+        a(f"hard engine (exact, no TC): beta = {hb:.4f} +- {he:.4f}, beta_wall = "
+          f"{hs['beta_wall']:.4f}")
+        a("")
+        a("| soft level (pair t_c : wall/pair) | t_c wall | beta | vs hard | combined sigma "
+          "| beta_wall | D_par(z) chi2/bin | D_perp(z) chi2/bin | wall s per seed |")
+        a("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+        ten = []
+        for lv in levels:
+            r = load(d / level_name(lv))
+            if r is None:
+                a(f"| {lv} | | not run | | | | | | |")
+                continue
+            s = r["summary"]
+            b, e = s["beta"], s["beta_err"]
+            tc, ratio = (float(v) for v in lv.split(":"))
+            if ratio == 10:
+                ten.append((tc, b, e))
+            chis = []
+            for q in ("D_pp_par", "D_pp_perp"):
+                pd = profile_diff(hard["z"], r["z"], q, smooth=1.0, zmin=0.0)
+                chis.append(f"{pd['chi2']:.2f}" if "chi2" in pd else "-")
+            ws = s["performance"]["wall_seconds"] / max(1, s["performance"].get("runs", 1))
+            a(f"| {lv} | {tc * ratio:.3g} | {b:.4f} +- {e:.4f} | {100 * (b / hb - 1):+.2f} % | "
+              f"{(b - hb) / math.hypot(e, he):+.2f} | {s['beta_wall']:.4f} | {chis[0]} | "
+              f"{chis[1]} | {ws:.0f} |")
+        a("")
+        if len(ten) >= 2:
+            x, y, e = zip(*ten)
+            b0, e0, b1 = fit_line(x, y, e)
+            a(f"wall 10x slower, fit beta = beta_0 + b1 t_c over t_c = "
+              f"{', '.join(f'{v:g}' for v in x)}: beta_0 = {b0:.4f} +- {e0:.4f} "
+              f"({100 * (b0 / hb - 1):+.2f} % vs hard, {(b0 - hb) / math.hypot(e0, he):+.2f} "
+              f"combined sigma), b1 = {b1:.3g}")
+            a("")
+    text = "\n".join(lines) + "\n"
+    if args.out:
+        Path(args.out).write_text(text)
+    print(text)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("run")
+    r.add_argument("--jobs", type=int, default=1)
+    r.add_argument("--only", nargs="*", default=[], help="points N:NU, e.g. 700:11.3")
+    p = sub.add_parser("report")
+    p.add_argument("--out")
+    args = ap.parse_args()
+    {"run": cmd_run, "report": cmd_report}[args.cmd](args)
+
+
+if __name__ == "__main__":
+    main()
