@@ -2,7 +2,9 @@
 // at v_b = 1.57 and 15.7, and the cost per event for N = 700 ... 210000 (wider cylinders at the
 // headline areal density, so the bed height stays the same).
 //   granvib-edmd-bench [--repeat K] [--sizes 700,2100,21000,210000] [--measure T] [--warm T]
-//                      [--reorder K] [--prefetch K] [--no-headline] [--no-strong] [--verbose]
+//                      [--reorder K] [--prefetch K] [--tail-alpha A] [--no-headline] [--no-strong]
+//                      [--verbose]
+// (--tail-alpha: Engine::Tuning::tail_alpha; 0 = no tails, every wall hit an event)
 // (--no-strong: without the v_b = 15.7 headline case)
 // Each case: equilibrate, then time run_until over `measure` simulated time units (includes the
 // averaging bookkeeping: ledger, binning, sampling). Process CPU time; medians over K repeats
@@ -36,6 +38,7 @@ struct Sample {
 
 double g_reorder = 0;    // --reorder K: renumber every K N events (0 = engine default)
 int g_prefetch = -1;     // --prefetch K: Engine::prefetch_depth (-1 = engine default)
+double g_tail_alpha = -1;    // --tail-alpha A: Engine::Tuning::tail_alpha (0: no tails)
 bool g_verbose = false;  // --verbose: one line per repeat
 
 Sample run_case(Scene s, double warm, double measure)
@@ -48,6 +51,8 @@ Sample run_case(Scene s, double warm, double measure)
   Engine &e = *ep;
   if (g_reorder > 0) e.tuning.reorder_every = uint64_t(g_reorder * double(s.particles));
   if (g_prefetch >= 0) e.tuning.prefetch_depth = g_prefetch;
+  if (g_tail_alpha == 0) e.tuning.wall_tails = false;
+  if (g_tail_alpha > 0) e.tuning.tail_alpha = g_tail_alpha;
   e.run_until(warm + 0.25 * measure);
   const uint64_t ev0 = e.events(), co0 = e.collisions();
   // process CPU time: less sensitive than wall time to the other jobs on this shared machine
@@ -106,6 +111,8 @@ int main(int argc, char **argv)
       g_reorder = std::atof(argv[++i]);
     else if (a == "--prefetch" && i + 1 < argc)
       g_prefetch = std::atoi(argv[++i]);
+    else if (a == "--tail-alpha" && i + 1 < argc)
+      g_tail_alpha = std::atof(argv[++i]);
     else if (a == "--verbose")
       g_verbose = true;
     else if (a == "--no-headline")
@@ -120,7 +127,8 @@ int main(int argc, char **argv)
     } else {
       std::fprintf(stderr,
                    "usage: %s [--repeat K] [--measure T] [--warm T] [--sizes a,b,c] "
-                   "[--reorder K] [--prefetch K] [--no-headline] [--no-strong] [--verbose]\n",
+                   "[--reorder K] [--prefetch K] [--tail-alpha A] [--no-headline] [--no-strong] "
+                   "[--verbose]\n",
                    argv[0]);
       return 2;
     }

@@ -14,7 +14,7 @@ namespace {
 constexpr char kMagic[8] = {'G', 'V', 'E', 'D', 'M', 'D', 'C', 'K'};
 // the format's version: raised with every change of the layout of what is written (records,
 // cell heads, bins); older files are refused by name
-constexpr uint32_t kVersion = 15;
+constexpr uint32_t kVersion = 16;
 
 struct Writer {
   std::ofstream &f;
@@ -169,6 +169,7 @@ Engine Checkpoint::load(const std::string &path)
     throw std::runtime_error(path + ": inconsistent checkpoint");
   check(e, path);
   e.count_sliding();
+  e.setup_tails();
   // a pending base event's base velocity is in the wall/base cache, which is not stored:
   // recomputed from the particle's state (the same bits as when it was predicted)
   for (size_t i = 0; i < e.p_.size(); ++i)

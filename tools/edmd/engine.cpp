@@ -45,8 +45,11 @@ Engine::Engine(const Scene &scene, std::vector<Particle> init) : scene_(scene)
 // no wall/base prediction known yet (singles() computes them)
 void Engine::reset_singles() { single_.assign(p_.size(), kNoSingles); }
 
+void Engine::setup_tails() { tails_.setup(p_.size(), rw_, g_, rules_.cw, slide_alpha); }
+
 void Engine::predict_all()
 {
+  setup_tails();
   sched_.assign(p_.size(), Sched{Event{}, kNoMemo});
   reset_singles();
   for (int i = 0; i < int(p_.size()); ++i) predict(i);
@@ -87,6 +90,10 @@ void Engine::init_common()
   // N = 210000 depth 2 beats 1 and 0; at N = 21000 depth 1 beats 0 by 9 %; at N = 2100 no
   // prefetching is 2.5 % faster than depth 1)
   tuning.prefetch_depth = s.particles > 50000 ? 2 : s.particles > 4000 ? 1 : 0;
+  // tails where grazing sequences are long and common: strong driving (N = 700, v_b = 15.7:
+  // wall events per pair collision 34 -> 5, the same speed); at v_b = 1.57 they save nothing
+  // (the headline: 66 hits in tails of 20295) and cost 6 % (bench/edmd, paired)
+  tuning.wall_tails = base_speed(s) >= 4.0;
 }
 
 void Engine::build_cells()
@@ -117,6 +124,7 @@ void Engine::reorder()
   p_.swap(q);
   sched_.swap(e);
   single_.swap(sc);
+  tails_.invalidate();    // (keyed by the stored states: recomputed, the same bits)
   grid_.relink(p_);
   rebuild_calendar();
 }
@@ -207,14 +215,44 @@ void Engine::random_start()
 Particle Engine::state_at(int i, double t) const
 {
   Particle a = p_[size_t(i)];
-  set_motion(a, motion_of(a, t, g_), t);
+  set_motion(a, in_tail(a) ? tails_.motion(i, a, t, g_) : motion_of(a, t, g_), t);
   return a;
 }
 
 void Engine::count_sliding()
 {
-  n_sliding_ = n_riding_ = 0;
-  for (const auto &a : p_) n_sliding_ += sliding(a), n_riding_ += riding(a);
+  n_sliding_ = n_riding_ = n_tail_ = 0;
+  for (const auto &a : p_) n_sliding_ += sliding(a), n_riding_ += riding(a), n_tail_ += in_tail(a);
+}
+
+// A tail's hits before t, as the explicit wall events would have applied them (tail.h): state,
+// counter, TC clock, collapse detector, ledger (at the hit's own time), collision hook. Ends
+// the tail; the caller starts a new one where the chords go on.
+void Engine::land_tail(int i, double t)
+{
+  Particle &a = p_[size_t(i)];
+  a.count &= ~kTailBit, --n_tail_;
+  for (;;) {
+    const double th = edmd::predict_wall(a, rw_);
+    if (!(th < t)) break;
+    bool slide = false;    // (false before the tail's end, its explicit event)
+    const double de = wall_collision(a, th, g_, rw_, rules_.cw, slide_alpha, &slide);
+    rules_.note(a, i, th, kWall);
+    ++collisions_, ++stats_.tail_hits;
+    if (started_ && !ended_ && th >= win_.start) tally_.wall(th, false, de, false, true);
+    if (hooks.on_collision) hooks.on_collision(hooks.on_collision_ctx, kWall, i, -1, th);
+  }
+  single_[size_t(i)].tw = kNaN;
+}
+
+void Engine::land_tails()
+{
+  for (int i = 0; i < int(p_.size()); ++i)
+    if (in_tail(p_[size_t(i)])) {
+      land(i, now_);
+      start_tail(p_[size_t(i)]);
+      predict(i);
+    }
 }
 
 // The base carries a riding particle's weight: the work m g dz of that force (m = 1) and its
@@ -270,7 +308,9 @@ bool Engine::finish_memo(int i, const PairMemo &m)
     best.type = kWall;
   }
   int face = -1;
-  const double tcl = predict_cell(p_[size_t(i)], now_, grid_, g_, &face);
+  const Particle &a = p_[size_t(i)];
+  const double tcl = in_tail(a) ? tails_.cell(i, a, now_, grid_, g_, &face)
+                                : predict_cell(a, now_, grid_, g_, &face);
   // the exact base contact only when its lower bound ts does not exceed the other candidates
   // (ts > them means tb > them: the base event could not be chosen; <= keeps the tie order)
   if (sc.tb == kInf && sc.ts <= std::min(best.t, tcl)) sc.tb = predict_base(i, &sc.vb);
@@ -457,6 +497,8 @@ inline void Engine::note_collision(int i, double t, EventType kind)
 void Engine::apply_pair(int i, int j, double t)
 {
   Particle &a = p_[size_t(i)], &b = p_[size_t(j)];
+  land(i, t);
+  land(j, t);
   const double c = rules_.restitution(a, &b, rules_.c, t, kPair);
   EnergySplit de;
   for (Particle *q : {&a, &b})    // a rider's base work up to the collision, at its velocity then
@@ -477,11 +519,13 @@ void Engine::apply_pair(int i, int j, double t)
 void Engine::apply_wall(int i, double t)
 {
   Particle &a = p_[size_t(i)];
+  land(i, t);    // (the tail's end: its hits before this one)
   const double cr = rules_.restitution(a, nullptr, rules_.cw, t, kWall);
   bool slide = false;
   const double de = wall_collision(a, t, g_, rw_, cr, slide_alpha, &slide);
   note_collision(i, t, kWall);
   if (slide) a.count |= kSlideBit, ++n_sliding_;
+  else if (tails_allowed() && grazing(a, tuning.tail_alpha)) start_tail(a);
   if (in_window()) tally_.wall(t, cr != rules_.cw, de, slide);
   if (hooks.on_collision) hooks.on_collision(hooks.on_collision_ctx, kWall, i, -1, t);
 }
@@ -489,12 +533,15 @@ void Engine::apply_wall(int i, double t)
 void Engine::apply_base(int i, double t, double vb)
 {
   Particle &a = p_[size_t(i)];
+  const bool tail = in_tail(a);    // its chords go on after a base event (v_z only changes)
+  land(i, t);
   if (riding(a)) {    // the end of its stroke
     book_ride(a, t);
     advance_any(a, t, g_, rw_);
     a.count &= ~kRideBit, --n_riding_, ++stats_.ride_ends;
     if (vb < 0.0) {    // the top: the base drops away, the particle flies on at the base's speed
       ++a.count;
+      if (tail) start_tail(a);
       single_[size_t(i)].tw = kNaN;
       return;
     }
@@ -524,6 +571,7 @@ void Engine::apply_base(int i, double t, double vb)
     impulse = vb - vz0;
   }
   note_collision(i, t, kBase);
+  if (tail) start_tail(a);
   if (ride) a.count |= kRideBit, ++n_riding_, a.ride_t = t;
   if (in_window()) tally_.base(t, cr != rules_.cb, de, impulse, ride);
   if (hooks.on_collision) hooks.on_collision(hooks.on_collision_ctx, kBase, i, -1, t);
@@ -569,13 +617,14 @@ void Engine::handle_global(double t)
     return;
   }
   if (next_sample_ < t_end()) {
-    tally_.sample(p_.data(), int(p_.size()), t, g_, curved_now());
+    tally_.sample(p_.data(), int(p_.size()), t, g_, curved_now(), &tails_);
     next_sample_ = win_.start + double(tally_.samples()) * scene_.sample_interval;
     return;
   }
   if (n_riding_ > 0)    // and up to its end
     for (auto &a : p_)
       if (riding(a)) book_ride(a, t);
+  if (n_tail_ > 0) land_tails();    // the tails' hits inside the window, booked
   tally_.e_end = energies_at(t);
   ended_ = true;
 }
@@ -623,10 +672,14 @@ int Engine::step(double t_stop)
     predict(i);
     break;
   case kCell: apply_cell(i, e.partner); break;
-  default:    // re-prediction after a search stop (predict)
+  default: {    // re-prediction after a search stop (predict)
+    const bool tail = in_tail(p_[size_t(i)]);
+    land(i, now_);
     advance_any(p_[size_t(i)], now_, g_, rw_);
+    if (tail) start_tail(p_[size_t(i)]);
     predict(i);
     break;
+  }
   }
   if (tuning.reorder_every && events_ % tuning.reorder_every == 0) reorder();
   if ((events_ & 0xFFFFF) == 0) {
@@ -648,6 +701,7 @@ struct BinFlush {    // flushes the bins on every way out of run_until / run_eve
 
 bool Engine::run_until(double t_stop)
 {
+  tails_.set_slide_alpha(slide_alpha);
   const BinFlush guard{tally_};    // also when step throws (collapse)
   uint64_t since_poll = 0;
   for (;;) {
@@ -663,6 +717,7 @@ bool Engine::run_until(double t_stop)
 
 void Engine::run_events(uint64_t n)
 {
+  tails_.set_slide_alpha(slide_alpha);
   const BinFlush guard{tally_};
   const uint64_t target = events_ + n;
   while (events_ < target && step(kInf) != 0) {

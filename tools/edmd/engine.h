@@ -25,6 +25,7 @@
 #include "predict.h"
 #include "records.h"
 #include "scene.h"
+#include "tail.h"
 #include "tally.h"
 
 #include <cstdint>
@@ -64,16 +65,19 @@ public:
   // --- building blocks shared with the reference scheduler in the tests ---
   // earliest collision time of pair (i, j) (kInf if none), canonical reference time
   double predict_pair(int i, int j) const { return predict_pair_any(p_[i], p_[j], g_); }
-  // earliest wall contact of i (kInf if none, or sliding), from t_i
+  // earliest wall contact of i (kInf if none, or sliding), from t_i (in a tail: its end)
   double predict_wall(int i) const
   {
-    return sliding(p_[i]) ? kInf : edmd::predict_wall(p_[i], rw_);
+    return sliding(p_[i]) ? kInf
+           : in_tail(p_[i]) ? tails_.end(i, p_[i])
+                            : edmd::predict_wall(p_[i], rw_);
   }
   // earliest base contact of i from t_i; *vb receives the base velocity at contact
   // (riding: the end of its stroke, and the base's velocity after it)
   double predict_base(int i, double *vb) const
   {
-    return predict_base_any(p_[i], base_, g_, vb);
+    return in_tail(p_[i]) ? tails_.base(i, p_[i], base_, g_, now_, vb)
+                          : predict_base_any(p_[i], base_, g_, vb);
   }
   // apply a collision at time t (advances the particles, updates ledger and counters)
   void apply_pair(int i, int j, double t);
@@ -117,6 +121,14 @@ public:
     // screen a neighbour scan's candidates four at a time (AVX2, where the CPU has it and the
     // build has no FMA contraction): the same values bit for bit (tests compare both)
     bool simd_scan = true;
+    // follow a wall hit's further hits inside the predictions (tail.h) instead of as events;
+    // the same trajectory bit for bit (tests). Used only where the wall's restitution does not
+    // depend on the particle's history (no TC model at the wall); false: every hit an event.
+    // Default: on for base speeds >= 4 sqrt(g d) (strong driving), where they cut the events.
+    bool wall_tails = true;
+    // a tail starts at a hit whose rebound makes an angle below this with the wall (a grazing
+    // sequence, many hits to follow); a steeper rebound crosses the bed and meets others first
+    double tail_alpha = 0.05;
   };
   Tuning tuning;
   void rebuild_calendar();
@@ -133,6 +145,9 @@ public:
   // bounces end within the stroke, starts riding; 0: never. Not stored in checkpoints.
   double ride_u = kRideU;
   int riding_now() const { return n_riding_; }    // particles riding at now
+  int tails_now() const { return n_tail_; }        // particles in a tail at now
+  // apply every tail's hits before now (the trajectory is unchanged; tests compare logs)
+  void land_tails();
 
   // how the scheduler re-predicted after stale events and cell crossings (all events since
   // construction; diagnostics and tests, not part of the state)
@@ -150,6 +165,7 @@ public:
     uint64_t slide_ends = 0;      // pair collisions that ended a particle's sliding
     uint64_t ride_ends = 0;       // rides ended (pair collisions and stroke ends)
     uint64_t search_stops = 0;    // a curved pair search stopped at its step cap: re-predicted
+    uint64_t tail_hits = 0;       // wall hits followed inside the predictions (tail.h)
   };
   SchedStats sched_stats() const;
 
@@ -188,7 +204,16 @@ private:
   const SingleCache &singles(int i)
   {
     SingleCache &sc = single_[size_t(i)];
-    if (std::isnan(sc.tw)) fill_singles(sc, p_[size_t(i)], rw_, base_, g_);
+    if (std::isnan(sc.tw)) {
+      const Particle &a = p_[size_t(i)];
+      if (in_tail(a)) {
+        sc.tw = tails_.end(i, a);
+        sc.ts = tails_.base_bound(a, base_, g_);
+        sc.tb = kInf;
+      } else {
+        fill_singles(sc, a, rw_, base_, g_);
+      }
+    }
     return sc;
   }
   void predict(int i);
@@ -197,10 +222,19 @@ private:
   bool finish_memo(int i, const PairMemo &m);
   void scan(int i, int n, double bound, PairMemo *m)
   {
-    scan_.scan(p_.data(), i, n, bound, now_, g_, tuning.simd_scan, curved_now(), m);
+    scan_.scan(p_.data(), i, n, bound, now_, g_, tuning.simd_scan, curved_now(), &tails_, m);
   }
   void count_sliding();
-  bool curved_now() const { return n_sliding_ + n_riding_ > 0; }
+  bool curved_now() const { return n_sliding_ + n_riding_ + n_tail_ > 0; }
+  void setup_tails();
+  bool tails_allowed() const { return tuning.wall_tails && (rules_.tc <= 0.0 || rules_.tc_pairs); }
+  // a tail's hits before t applied, the tail ended (nothing for a particle not in a tail)
+  void land(int i, double t)
+  {
+    if (in_tail(p_[size_t(i)])) land_tail(i, t);
+  }
+  void land_tail(int i, double t);
+  void start_tail(Particle &a) { a.count |= kTailBit, ++n_tail_; }
   void book_ride(Particle &a, double t);    // a riding particle's base work up to t
   void queue(int i) { cal_.update(i, tuning.prefetch_depth >= 2); }
   // events
@@ -237,6 +271,8 @@ private:
   uint64_t events_ = 0, collisions_ = 0;
   int n_sliding_ = 0;    // particles sliding (their flag in the counter: kSlideBit)
   int n_riding_ = 0;     // particles riding (kRideBit)
+  int n_tail_ = 0;       // particles in a tail (kTailBit)
+  Tails tails_;
   // collapse detector (simulated time stopped advancing)
   uint64_t stuck_events_ = 0;
   double stuck_t_ = -1.0;

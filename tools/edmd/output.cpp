@@ -43,6 +43,7 @@ std::string summary_json(const Engine &e, double wall_seconds, uint64_t events, 
     << ", \"base\": " << R.n_base << ", \"cell\": " << R.n_cell << ", \"stale\": " << R.n_stale
     << ", \"total\": " << (coll + R.n_cell) << ", \"tc_elastic_pp\": " << R.n_tc_pp
     << ", \"tc_elastic_wall\": " << R.n_tc_wall << ", \"tc_elastic_base\": " << R.n_tc_base
+    << ", \"wall_in_tails\": " << R.n_tail << ", \"wall_events\": " << (R.n_wall - R.n_tail)
     << ", \"slide_starts\": " << R.n_slide << ", \"sliding_at_end\": " << e.sliding_now()
     << ", \"ride_starts\": " << R.n_ride << ", \"riding_at_end\": " << e.riding_now()
     << "},\n  \"P_b\": " << num(R.P_b)

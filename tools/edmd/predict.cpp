@@ -1,6 +1,8 @@
 // GRANVIB EDMD: the base predictor and the neighbour scan's screen (predict.h).
 #include "predict.h"
 
+#include "tail.h"
+
 #include <stdexcept>
 #if defined(__x86_64__)
 #include <immintrin.h>
@@ -271,10 +273,13 @@ screen_avx2(const Particle *__restrict pp, const Particle &a, const int32_t *__r
 }    // namespace
 
 void PairScan::scan(const Particle *p, int i, int n, double bound, double now, double g, bool simd,
-                    bool slides, PairMemo *m)
+                    bool slides, const Tails *tails, PairMemo *m)
 {
   if (slides) {
-    scan_slides(p, i, n, bound, g, m);
+    // (all candidates one by one: in the dilute beds where particles slide, cheaper than the
+    // screen for the free ones and the others after it: N = 700, v_b = 15.7, 5 % of the
+    // instructions)
+    scan_slides(p, i, n, bound, now, g, tails, m);
     return;
   }
   // right after its collision the particle's state is at now, the latest reference time of all:
@@ -288,7 +293,8 @@ void PairScan::scan(const Particle *p, int i, int n, double bound, double now, d
 // Every candidate's pair time in scan order (predict_pair_any; for two free particles the value
 // the screen's survivors get, bit for bit), merged into the memo as scan_t merges its survivors;
 // a slide search that stopped short of the bound lowers the horizon to where it stopped.
-void PairScan::scan_slides(const Particle *p, int i, int n, double bound, double g, PairMemo *m)
+void PairScan::scan_slides(const Particle *p, int i, int n, double bound, double now, double g,
+                           const Tails *tails, PairMemo *m)
 {
   const Particle &a = p[i];
   PairMemo r = *m;
@@ -297,7 +303,9 @@ void PairScan::scan_slides(const Particle *p, int i, int n, double bound, double
     const int k = idx_[size_t(q)];
     if (k == i) continue;
     double reached = kInf;
-    const double t = predict_pair_any(a, p[k], g, r.h, &reached);
+    const double t = tails && (in_tail(a) || in_tail(p[k]))
+                         ? tails->pair(i, a, k, p[k], g, now, r.h, &reached)
+                         : predict_pair_any(a, p[k], g, r.h, &reached);
     if (!(t < r.h)) {
       if (reached < r.h) r.h = reached;
       continue;

@@ -16,6 +16,8 @@
 
 namespace granvib::edmd {
 
+class Tails;
+
 // earliest collision time of the pair (kInf if none)
 inline double predict_pair(const Particle &a, const Particle &b, double g)
 {
@@ -215,11 +217,13 @@ public:
   // bit).
   // slides: some particle is sliding (its pairs take predict_pair_slide, and the screen is
   // skipped: its ballistic bound does not hold for them)
+  // tails: the tails' windows (tail.h; pairs with a particle in a tail take Tails::pair)
   void scan(const Particle *p, int i, int n, double bound, double now, double g, bool simd,
-            bool slides, PairMemo *m);
+            bool slides, const Tails *tails, PairMemo *m);
 
 private:
-  void scan_slides(const Particle *p, int i, int n, double bound, double g, PairMemo *m);
+  void scan_slides(const Particle *p, int i, int n, double bound, double now, double g,
+                   const Tails *tails, PairMemo *m);
   template <bool kFresh>
   void scan_t(const Particle *p, int i, int n, double bound, double g, bool simd, PairMemo *m);
   std::vector<int32_t> idx_, sel_;    // candidates, survivors

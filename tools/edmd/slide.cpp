@@ -71,11 +71,11 @@ double predict_pair_slide(const Particle &a, const Particle &b, double g, double
     double s = root(H);
     // A step much shorter than the window needs the bound only over a shorter one, whose
     // curvature is smaller (the distance changes less): retried over 4 s while that lengthens
-    // the step. Without it a pair just separated by the round-off guard, touching within
-    // round-off (f <= 0) and receding slowly (f1 ~ 1e-11), crept towards the maximum of f by
-    // geometric steps (the large window's curvature 10 - 30 times the true one) and never
-    // reached the contact beyond it within the step cap.
-    for (int r = 0; r < 4 && s > 0.0 && s < 0.25 * H; ++r) {
+    // the step. Without it a pair touching within round-off (f <= 0) and receding slowly
+    // (f1 ~ 1e-11) crept towards the maximum of f by geometric steps (the large window's
+    // curvature 10 - 30 times the true one) and never reached the contact beyond it within the
+    // step cap. Only for steps below 1e-3 of the window (ordinary steps do not need it).
+    for (int r = 0; r < 4 && s > 0.0 && s < 1e-3 * H; ++r) {
       const double h = 4.0 * s, sh = root(h);
       if (!(sh > s)) break;
       s = sh;

@@ -32,12 +32,20 @@
 #include "records.h"
 #include "slide.h"
 
+#include <cmath>
 #include <vector>
 
 namespace granvib::edmd {
 
 constexpr uint32_t kTailBit = 0x20000000u;
 inline bool in_tail(const Particle &a) { return (a.count & kTailBit) != 0; }
+
+// the rebound's angle to the wall is below alpha (tan: normal over tangential speed)
+inline bool grazing(const Particle &a, double alpha)
+{
+  const double vr = a.x * a.vx + a.y * a.vy, vt = a.x * a.vy - a.y * a.vx;    // times r
+  return -vr < alpha * std::fabs(vt);
+}
 
 class Tails {
 public:
@@ -47,6 +55,11 @@ public:
   void setup(size_t n, double rw, double g, double cw, double slide_alpha);
   void resize(size_t n) { seq_.assign(n, Seq{}); }
   void invalidate() { for (auto &s : seq_) s.key.t = kNaN; }
+  // the slide threshold the chords end at (Engine::slide_alpha, which tests change)
+  void set_slide_alpha(double a)
+  {
+    if (a != slide_alpha_) slide_alpha_ = a, invalidate();
+  }
 
   // The tail's end: the time of its explicit hit (kInf if its chords never end)
   double end(int i, const Particle &q) const;

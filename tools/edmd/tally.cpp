@@ -1,6 +1,8 @@
 // GRANVIB EDMD: the averaging window's ledger, blocks, bins and samples (tally.h).
 #include "tally.h"
 
+#include "tail.h"
+
 #include <stdexcept>
 
 namespace granvib::edmd {
@@ -23,13 +25,15 @@ void Tally::setup(const Scene &s, const Window &w)
   blk_pb_.assign(size_t(w.blocks), 0.0);
 }
 
-void Tally::sample(const Particle *p, int n, double t, double g, bool slides)
+void Tally::sample(const Particle *p, int n, double t, double g, bool slides, const Tails *tails)
 {
   constexpr int kAhead = 16;    // records ahead: the sweep streams them from memory at large N
   for (int i = 0; i < n; ++i) {
     if (i + kAhead < n) prefetch(&p[size_t(i + kAhead)]);
     // without copying the whole particle
-    const Motion a = slides ? motion_of(p[i], t, g) : motion_at(p[i], t, g);
+    const Motion a = !slides                         ? motion_at(p[i], t, g)
+                     : tails && in_tail(p[i]) ? tails->motion(i, p[i], t, g)
+                                              : motion_of(p[i], t, g);
     tsum_[0] += a.vx * a.vx;
     tsum_[1] += a.vy * a.vy;
     tsum_[2] += a.vz * a.vz;
@@ -99,6 +103,7 @@ Results Tally::results(double T, bool started, const Energies &e1, size_t n) con
   R.n_tc_wall = led.n_tc_wall;
   R.n_tc_base = led.n_tc_base;
   R.n_slide = led.n_slide;
+  R.n_tail = led.n_tail;
   R.n_ride = led.n_ride;
   const double spar = led.pp_par.value(), sperp = led.pp_perp.value();
   const double spw = led.pw.value(), spb = led.pb.value();

@@ -15,12 +15,15 @@
 
 namespace granvib::edmd {
 
+class Tails;
+
 struct Ledger {
   KSum pp_par, pp_perp, pw, pb, base_impulse;
   uint64_t n_pp = 0, n_wall = 0, n_base = 0, n_cell = 0, n_stale = 0;
   uint64_t n_tc_pp = 0, n_tc_wall = 0, n_tc_base = 0;    // collisions the TC model made elastic
   uint64_t n_slide = 0;    // wall hits that started sliding
   uint64_t n_ride = 0;     // base hits that started riding
+  uint64_t n_tail = 0;     // wall hits followed inside the predictions (tail.h), not events
 };
 
 struct Energies {
@@ -30,7 +33,7 @@ struct Energies {
 struct Results {
   double time = 0;    // averaging window length
   uint64_t n_pp = 0, n_wall = 0, n_base = 0, n_cell = 0, n_stale = 0;
-  uint64_t n_tc_pp = 0, n_tc_wall = 0, n_tc_base = 0, n_slide = 0, n_ride = 0;
+  uint64_t n_tc_pp = 0, n_tc_wall = 0, n_tc_base = 0, n_slide = 0, n_ride = 0, n_tail = 0;
   double P_b = 0, D_pp = 0, D_pp_par = 0, D_pp_perp = 0, D_pw = 0;
   double delta_Phi = 0, delta_K_par = 0, delta_K_perp = 0;
   double beta = 0, beta_err = 0, beta_wall = 0, beta_wall_err = 0;
@@ -74,9 +77,10 @@ public:
       bin_pp(0.5 * (a.x + b.x), 0.5 * (a.y + b.y), 0.5 * (a.z + b.z), de);
     }
   }
-  void wall(double t, bool elastic, double de, bool slide)
+  void wall(double t, bool elastic, double de, bool slide, bool tail = false)
   {
     ++led.n_wall;
+    led.n_tail += tail;
     led.n_slide += slide;
     if (elastic) ++led.n_tc_wall;
     led.pw.add(de);
@@ -98,8 +102,9 @@ public:
     led.base_impulse.add(impulse);
     blk_pb_[size_t(block_of(t))] += work;
   }
-  // one sample of the n particles' states at t (slides: some may be sliding)
-  void sample(const Particle *p, int n, double t, double g, bool slides);
+  // one sample of the n particles' states at t (slides: some may be sliding, riding or in a
+  // tail, whose windows `tails` holds)
+  void sample(const Particle *p, int n, double t, double g, bool slides, const Tails *tails);
 
   // Pair collisions' bin updates wait in a batch and are applied a batch at a time, in order
   // (the same sums to the bit): a batch's updates are independent, so their cache misses

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <utility>
 #include <vector>
 
@@ -62,6 +63,7 @@ inline Engine reference_run(const Scene &s, const std::vector<Particle> &init, s
                             std::vector<CollisionRec> *log, double *now)
 {
   Engine ref(s, init);    // used only for its predictors and collision rules
+  ref.tuning.wall_tails = false;    // every wall hit an event
   ref.hooks.on_collision = log_collision;
   ref.hooks.on_collision_ctx = log;
   const int n = int(init.size());
@@ -103,6 +105,10 @@ std::vector<CollisionRec> expect_matches_reference(Engine &fast, const Scene &s,
                                                    size_t target, F &&after_chunk)
 {
   fast.tuning.reorder_every = 0;    // keep the particle numbering fixed for the comparison
+  // wall-hit sequences followed in tails (tail.h), started at most hits: the reference makes
+  // every hit an event
+  fast.tuning.wall_tails = true;
+  fast.tuning.tail_alpha = 1.0;
   std::vector<CollisionRec> flog;
   fast.hooks.on_collision = log_collision;
   fast.hooks.on_collision_ctx = &flog;
@@ -110,7 +116,12 @@ std::vector<CollisionRec> expect_matches_reference(Engine &fast, const Scene &s,
     fast.run_events(100);
     after_chunk();
   }
+  // the hits of its tails (wall-hit sequences followed inside the predictions, tail.h) are
+  // logged when they are applied, at the particle's next event: all applied, then in time order
+  fast.land_tails();
   fast.hooks.on_collision = nullptr;
+  std::stable_sort(flog.begin(), flog.end(),
+                   [](const CollisionRec &x, const CollisionRec &y) { return x.t < y.t; });
 
   std::vector<CollisionRec> rlog;
   double now = 0.0;
