@@ -526,7 +526,10 @@ void Engine::apply_wall(int i, double t)
   note_collision(i, t, kWall);
   if (slide) a.count |= kSlideBit, ++n_sliding_;
   else if (tails_allowed() && grazing(a, tuning.tail_alpha)) start_tail(a);
-  if (in_window()) tally_.wall(t, cr != rules_.cw, de, slide);
+  // pushed into the wall by a pair collision at this instant (t_last: the pair clock, unless
+  // the TC model's clocks are shared)
+  const bool pushed = !rules_.tc_shared && a.t_last == t;
+  if (in_window()) tally_.wall(t, cr != rules_.cw, de, slide, false, pushed);
   if (hooks.on_collision) hooks.on_collision(hooks.on_collision_ctx, kWall, i, -1, t);
 }
 

@@ -43,12 +43,13 @@ std::string summary_json(const Engine &e, double wall_seconds, uint64_t events, 
     << ", \"base\": " << R.n_base << ", \"cell\": " << R.n_cell << ", \"stale\": " << R.n_stale
     << ", \"total\": " << (coll + R.n_cell) << ", \"tc_elastic_pp\": " << R.n_tc_pp
     << ", \"tc_elastic_wall\": " << R.n_tc_wall << ", \"tc_elastic_base\": " << R.n_tc_base
-    << ", \"wall_in_tails\": " << R.n_tail << ", \"wall_events\": " << (R.n_wall - R.n_tail)
+    << ", \"wall_pushed\": " << R.n_pushed << ", \"wall_in_tails\": " << R.n_tail << ", \"wall_events\": " << (R.n_wall - R.n_tail)
     << ", \"slide_starts\": " << R.n_slide << ", \"sliding_at_end\": " << e.sliding_now()
     << ", \"ride_starts\": " << R.n_ride << ", \"riding_at_end\": " << e.riding_now()
     << "},\n  \"P_b\": " << num(R.P_b)
     << ",\n  \"D_pp\": " << num(R.D_pp) << ",\n  \"D_pp_par\": " << num(R.D_pp_par)
     << ",\n  \"D_pp_perp\": " << num(R.D_pp_perp) << ",\n  \"D_pw\": " << num(R.D_pw)
+    << ",\n  \"D_pw_pushed\": " << num(R.D_pw_pushed)
     << ",\n  \"delta_Phi\": " << num(R.delta_Phi) << ",\n  \"delta_K_par\": " << num(R.delta_K_par)
     << ",\n  \"delta_K_perp\": " << num(R.delta_K_perp) << ",\n  \"beta\": " << num(R.beta)
     << ",\n  \"beta_err\": " << num(R.beta_err) << ",\n  \"beta_wall\": " << num(R.beta_wall)

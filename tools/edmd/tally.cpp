@@ -104,6 +104,7 @@ Results Tally::results(double T, bool started, const Energies &e1, size_t n) con
   R.n_tc_base = led.n_tc_base;
   R.n_slide = led.n_slide;
   R.n_tail = led.n_tail;
+  R.n_pushed = led.n_pushed;
   R.n_ride = led.n_ride;
   const double spar = led.pp_par.value(), sperp = led.pp_perp.value();
   const double spw = led.pw.value(), spb = led.pb.value();
@@ -113,6 +114,7 @@ Results Tally::results(double T, bool started, const Energies &e1, size_t n) con
     R.D_pp_par = spar / T;
     R.D_pp_perp = sperp / T;
     R.D_pw = spw / T;
+    R.D_pw_pushed = led.pw_pushed.value() / T;
     R.base_force_mean = led.base_impulse.value() / T;
   }
   if (started) {

@@ -24,6 +24,10 @@ struct Ledger {
   uint64_t n_slide = 0;    // wall hits that started sliding
   uint64_t n_ride = 0;     // base hits that started riding
   uint64_t n_tail = 0;     // wall hits followed inside the predictions (tail.h), not events
+  // wall hits at the instant of the particle's pair collision (pushed into the wall by it: a
+  // three-body contact in a soft model) and their energy change
+  uint64_t n_pushed = 0;
+  KSum pw_pushed;
 };
 
 struct Energies {
@@ -34,6 +38,8 @@ struct Results {
   double time = 0;    // averaging window length
   uint64_t n_pp = 0, n_wall = 0, n_base = 0, n_cell = 0, n_stale = 0;
   uint64_t n_tc_pp = 0, n_tc_wall = 0, n_tc_base = 0, n_slide = 0, n_ride = 0, n_tail = 0;
+  uint64_t n_pushed = 0;
+  double D_pw_pushed = 0;
   double P_b = 0, D_pp = 0, D_pp_par = 0, D_pp_perp = 0, D_pw = 0;
   double delta_Phi = 0, delta_K_par = 0, delta_K_perp = 0;
   double beta = 0, beta_err = 0, beta_wall = 0, beta_wall_err = 0;
@@ -77,10 +83,11 @@ public:
       bin_pp(0.5 * (a.x + b.x), 0.5 * (a.y + b.y), 0.5 * (a.z + b.z), de);
     }
   }
-  void wall(double t, bool elastic, double de, bool slide, bool tail = false)
+  void wall(double t, bool elastic, double de, bool slide, bool tail = false, bool pushed = false)
   {
     ++led.n_wall;
     led.n_tail += tail;
+    if (pushed) ++led.n_pushed, led.pw_pushed.add(de);
     led.n_slide += slide;
     if (elastic) ++led.n_tc_wall;
     led.pw.add(de);

@@ -11,7 +11,8 @@ standard errors (granvib merge). The soft limit in which the hard engine's seque
 collisions is exact: t_c -> 0 with the wall slower than the pairs (a pair collision onto a
 sliding particle is a three-body contact, whose soft outcome depends on the ratio).
 
-  examples/paper/strong/matching.py run [--jobs J] [--only N:NU ...]   missing runs, merged
+  examples/paper/strong/matching.py run [--jobs J] [--only N:NU ...] [--hard-only]
+                                                                     missing runs, merged
   examples/paper/strong/matching.py report [--out FILE]                the tables (markdown)
 
 Runs go to runs/strong/N<N>-nu<NU>/{hard,soft-<tc>-w<ratio>}/s<seed> (from the repo root).
@@ -36,16 +37,20 @@ SCENE = "examples/scenes/headline.toml"
 POINTS = [
     (700, 11.3, 20, 80, 4, ["3e-3:1", "3e-3:3.33", "3e-3:10", "3e-3:30", "2e-3:10", "1e-3:10",
                             "1e-3:1"]),
+    # the steady state (beta = beta_wall): the paper's window, 100 + 400
+    (700, 11.3, 100, 400, 2, ["2e-3:10"]),
     (700, 5.65, 20, 40, 4, ["3e-3:10", "2e-3:10", "1e-3:10", "1e-3:1"]),
-    (2100, 11.3, 20, 40, 2, ["3e-3:10", "1e-3:10", "1e-3:1"]),
-    (2100, 5.65, 20, 40, 2, ["3e-3:10", "1e-3:10"]),
+    (2100, 11.3, 20, 40, 2, ["3e-3:10", "1e-3:10"]),
+    (2100, 5.65, 20, 40, 2, ["1e-3:10"]),
 ]
 HARD_SEEDS = 8    # the hard engine is cheap: more seeds than the soft levels
 EDMD = os.environ.get("GRANVIB_EDMD", str(ROOT / "build/bin/granvib-edmd"))
 
 
-def point_dir(n, nu):
-    return ROOT / "runs" / "strong" / f"N{n}-nu{nu:g}"
+def point_dir(n, nu, eq=20, av=None):
+    """runs/strong/N<N>-nu<NU>, with -eq<EQ>-av<AV> for the steady-state window"""
+    tag = f"-eq{eq:g}-av{av:g}" if eq != 20 else ""
+    return ROOT / "runs" / "strong" / f"N{n}-nu{nu:g}{tag}"
 
 
 def level_name(lv):
@@ -61,7 +66,7 @@ def common(n, nu, eq, av, seed):
 
 def jobs_of(point):
     n, nu, eq, av, seeds, levels = point
-    d = point_dir(n, nu)
+    d = point_dir(n, nu, eq, av)
     out = []
     for s in range(1, HARD_SEEDS + 1):
         for name, tc in (("hard", "1e-4"), ("hard-exact", "0")):
@@ -82,7 +87,7 @@ def jobs_of(point):
 
 def merge_point(point):
     n, nu, eq, av, seeds, levels = point
-    d = point_dir(n, nu)
+    d = point_dir(n, nu, eq, av)
     for name in ["hard", "hard-exact"] + [level_name(lv) for lv in levels]:
         runs = sorted(p.parent for p in (d / name).glob("s*/summary.json"))
         if runs:
@@ -94,6 +99,8 @@ def cmd_run(args):
     todo = [(o, c) for p in points for o, c in jobs_of(p)
             if not (o / "summary.json").exists() and not (o / "failed.txt").exists()]
     todo.sort(key=lambda j: "soft" in j[0].parent.name)    # the cheap hard runs first
+    if args.hard_only:
+        todo = [j for j in todo if "soft" not in j[0].parent.name]
     print(f"{len(todo)} runs to do", flush=True)
 
     def one(job):
@@ -136,18 +143,38 @@ def cmd_report(args):
     a = lines.append
     for point in POINTS:
         n, nu, eq, av, seeds, levels = point
-        d = point_dir(n, nu)
+        d = point_dir(n, nu, eq, av)
         hard = load(d / "hard")
         if hard is None:
             continue
-        hs = hard["summary"]
+        ts = hard["summary"]
+        ex = load(d / "hard-exact")
+        failed = sorted(p.parent.name for p in (d / "hard-exact").glob("s*/failed.txt"))
+        # the reference: the exact engine (no TC) over the seeds that run to the end
+        ref = ex if ex is not None else hard
+        hs = ref["summary"]
         hb, he = hs["beta"], hs["beta_err"]
         K = len(hs.get("beta_runs", []))
-        a(f"**N = {n}, v_b = {4 * 0.348 * nu:.3g}** (equilibrate {eq}, average {av}; hard: {K} "
-          f"seeds, soft: {seeds} seeds per level)")
+        a(f"**N = {n}, v_b = {4 * 0.348 * nu:.3g}** (equilibrate {eq}, average {av}; soft: "
+          f"{seeds} seeds per level)")
         a("")
-        a(f"hard engine (exact, no TC): beta = {hb:.4f} +- {he:.4f}, beta_wall = "
-          f"{hs['beta_wall']:.4f}")
+        a(f"hard engine without any TC (tc = 0, the reference below): beta = {hb:.4f} +- "
+          f"{he:.4f}, beta_wall = {hs['beta_wall']:.4f} over the {K} of {HARD_SEEDS} seeds that "
+          f"run to the end" + (f" ({', '.join(failed)} stopped at a sphere pressed into the "
+                               f"wall)" if failed else ""))
+        a(f"hard engine, TC model on pairs (tc = 1e-4, all {HARD_SEEDS} seeds): beta = "
+          f"{ts['beta']:.4f} +- {ts['beta_err']:.4f}")
+        # the three-body contacts of the soft model: wall hits at the instant of the particle's
+        # pair collision (pushed into the wall), per pair collision and their share of D_pw
+        runs = [res.read_summary(p.parent) for p in (d / "hard-exact").glob("s*/summary.json")]
+        runs = [r for r in runs if "wall_pushed" in r.get("counts", {})]
+        if runs:
+            per_pp = sum(r["counts"]["wall_pushed"] for r in runs) / sum(r["counts"]["pp"]
+                                                                         for r in runs)
+            share = sum(r["D_pw_pushed"] for r in runs) / sum(r["D_pw"] for r in runs)
+            a(f"pushed wall hits (at the instant of the particle's pair collision: three-body "
+              f"contacts of the soft model): {per_pp:.2f} per pair collision, {100 * share:.1f} % "
+              f"of D_pw")
         a("")
         a("| soft level (pair t_c : wall/pair) | t_c wall | beta | vs hard | combined sigma "
           "| beta_wall | D_par(z) chi2/bin | D_perp(z) chi2/bin | wall s per seed |")
@@ -165,7 +192,7 @@ def cmd_report(args):
                 ten.append((tc, b, e))
             chis = []
             for q in ("D_pp_par", "D_pp_perp"):
-                pd = profile_diff(hard["z"], r["z"], q, smooth=1.0, zmin=0.0)
+                pd = profile_diff(ref["z"], r["z"], q, smooth=1.0, zmin=0.0)
                 chis.append(f"{pd['chi2']:.2f}" if "chi2" in pd else "-")
             ws = s["performance"]["wall_seconds"] / max(1, s["performance"].get("runs", 1))
             a(f"| {lv} | {tc * ratio:.3g} | {b:.4f} +- {e:.4f} | {100 * (b / hb - 1):+.2f} % | "
@@ -192,6 +219,7 @@ def main():
     r = sub.add_parser("run")
     r.add_argument("--jobs", type=int, default=1)
     r.add_argument("--only", nargs="*", default=[], help="points N:NU, e.g. 700:11.3")
+    r.add_argument("--hard-only", action="store_true", help="the hard engine's runs only")
     p = sub.add_parser("report")
     p.add_argument("--out")
     args = ap.parse_args()
