@@ -510,3 +510,32 @@ TEST(Slide, StrongDrivingPressedPairEndsInTheCollapseDetector)
   EXPECT_GT(e.now(), 22.2);
   EXPECT_EQ(e.sched_stats().search_stops, 0u);
 }
+
+// A pair collision that pushes a particle on the wall into it: the wall hit at the same instant
+// is counted as pushed (a three-body contact in a soft model) with its energy change; a wall hit
+// of its own is not. Here b, against the wall, is hit by a: b, the wall and a then exchange a
+// short sequence of pair and wall collisions at one instant, every wall hit of it pushed; c hits
+// the wall alone at t = 0.75.
+TEST(Slide, PushedWallHitsAreCounted)
+{
+  Scene s = quiet_scene(5.0);
+  s.equilibrate = 0.0;
+  s.average = 5.0;
+  s.blocks = 1;
+  s.tc = 0.0;
+  s.zmax = 500;
+  s.wall_restitution = 0.5;
+  const double rw = 4.5;
+  const Particle b = make_particle(rw, 0.0, 400.0, 0.0, 0.0, 0.0);
+  const Particle a = make_particle(rw - 1.5, 0.0, 400.0, 1.0, 0.0, 0.0);
+  const Particle c = make_particle(-3.0, 0.0, 400.0, -2.0, 0.0, 0.0);
+  Engine e(s, {a, b, c});
+  ASSERT_FALSE(e.run_until(0.8));
+  const Ledger &l = e.ledger();
+  EXPECT_GE(l.n_pp, 1u);
+  EXPECT_EQ(l.n_pushed, l.n_pp);
+  EXPECT_EQ(l.n_wall, l.n_pushed + 1);
+  // c's own hit: -(1 - c_w^2) 2^2 / 2 = -1.5; the rest of the wall's dissipation is pushed
+  EXPECT_NEAR(l.pw.value() - l.pw_pushed.value(), -1.5, 1e-12);
+  EXPECT_LT(l.pw_pushed.value(), -0.1);
+}
