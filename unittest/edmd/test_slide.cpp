@@ -344,25 +344,15 @@ TEST(Slide, ResumeWithSlidingParticlesIsBitForBit)
   EXPECT_GT(R.n_slide, 30u);
   EXPECT_LT(std::fabs(R.par_residual), 1e-12);
   EXPECT_LT(std::fabs(R.perp_residual), 1e-12);
-  const std::string path = "edmd_slide_ck_" + std::to_string(::getpid()) + ".bin";
-  for (double split : {1.5, 6.0}) {
-    Engine first(s);
-    ASSERT_FALSE(first.run_until(split));
-    for (double t = split; first.sliding_now() == 0;) ASSERT_FALSE(first.run_until(t += 0.01));
-    first.save(path);
-    Engine second = Engine::load(path);
-    EXPECT_EQ(second.sliding_now(), first.sliding_now());
-    ASSERT_TRUE(second.run_until(kInf));
-    const Results Q = second.results();
-    EXPECT_EQ(Q.n_wall, R.n_wall);
-    EXPECT_EQ(Q.n_slide, R.n_slide);
-    EXPECT_EQ(Q.D_pw, R.D_pw);
-    EXPECT_EQ(Q.D_pp_perp, R.D_pp_perp);
-    EXPECT_EQ(Q.T[0], R.T[0]);
-    EXPECT_EQ(second.profiles_rz_csv(), full.profiles_rz_csv());
-    EXPECT_EQ(second.events(), full.events());
-  }
-  std::remove(path.c_str());
+  expect_resume_bit_for_bit([&] { return Engine(s); }, full, {1.5, 6.0},
+                            [](const Engine &e) { return e.sliding_now(); },
+                            [](const Results &Q, const Results &F) {
+                              EXPECT_EQ(Q.n_wall, F.n_wall);
+                              EXPECT_EQ(Q.n_slide, F.n_slide);
+                              EXPECT_EQ(Q.D_pw, F.D_pw);
+                              EXPECT_EQ(Q.D_pp_perp, F.D_pp_perp);
+                              EXPECT_EQ(Q.T[0], F.T[0]);
+                            });
 }
 
 namespace {
@@ -435,25 +425,15 @@ TEST(Slide, ResumeWithRidingParticlesIsBitForBit)
   EXPECT_LT(std::fabs(R.par_residual), 1e-13);
   EXPECT_LT(std::fabs(R.perp_residual), 1e-13);
   EXPECT_LT(std::fabs(R.par_residual_abs), 1e-13);
-  const std::string path = "edmd_ride_ck_" + std::to_string(::getpid()) + ".bin";
-  for (double split : {2.0, 21.0}) {
-    Engine first = make();
-    ASSERT_FALSE(first.run_until(split));
-    for (double t = split; first.riding_now() == 0;) ASSERT_FALSE(first.run_until(t += 0.01));
-    first.save(path);
-    Engine second = Engine::load(path);
-    EXPECT_EQ(second.riding_now(), first.riding_now());
-    ASSERT_TRUE(second.run_until(kInf));
-    const Results Q = second.results();
-    EXPECT_EQ(Q.n_base, R.n_base);
-    EXPECT_EQ(Q.n_ride, R.n_ride);
-    EXPECT_EQ(Q.P_b, R.P_b);
-    EXPECT_EQ(Q.base_force_mean, R.base_force_mean);
-    EXPECT_EQ(Q.delta_Phi, R.delta_Phi);
-    EXPECT_EQ(second.profiles_rz_csv(), full.profiles_rz_csv());
-    EXPECT_EQ(second.events(), full.events());
-  }
-  std::remove(path.c_str());
+  expect_resume_bit_for_bit(make, full, {2.0, 21.0},
+                            [](const Engine &e) { return e.riding_now(); },
+                            [](const Results &Q, const Results &F) {
+                              EXPECT_EQ(Q.n_base, F.n_base);
+                              EXPECT_EQ(Q.n_ride, F.n_ride);
+                              EXPECT_EQ(Q.P_b, F.P_b);
+                              EXPECT_EQ(Q.base_force_mean, F.base_force_mean);
+                              EXPECT_EQ(Q.delta_Phi, F.delta_Phi);
+                            });
 }
 
 // A sphere pressed into the wall by another: b slides on the wall, a flies along beside it at

@@ -4,10 +4,7 @@
 #include "test_util.h"
 
 #include <cmath>
-#include <cstdio>
 #include <gtest/gtest.h>
-#include <string>
-#include <unistd.h>
 
 using namespace granvib::edmd;
 using namespace granvib::edmd::test;
@@ -116,24 +113,14 @@ TEST(Tail, ResumeWithTailsIsBitForBit)
   const Scene s = strong_scene(8.0);
   Engine full(s);
   ASSERT_TRUE(full.run_until(kInf));
-  const std::string path = "edmd_tail_ck_" + std::to_string(::getpid()) + ".bin";
-  for (double split : {2.0, 9.0}) {
-    Engine first(s);
-    ASSERT_FALSE(first.run_until(split));
-    for (double t = split; first.tails_now() == 0;) ASSERT_FALSE(first.run_until(t += 0.01));
-    first.save(path);
-    Engine second = Engine::load(path);
-    EXPECT_EQ(second.tails_now(), first.tails_now());
-    ASSERT_TRUE(second.run_until(kInf));
-    const Results Q = second.results(), R = full.results();
-    EXPECT_EQ(Q.n_wall, R.n_wall);
-    EXPECT_EQ(Q.n_tail, R.n_tail);
-    EXPECT_EQ(Q.D_pw, R.D_pw);
-    EXPECT_EQ(Q.D_pp_perp, R.D_pp_perp);
-    EXPECT_EQ(second.profiles_rz_csv(), full.profiles_rz_csv());
-    EXPECT_EQ(second.events(), full.events());
-  }
-  std::remove(path.c_str());
+  expect_resume_bit_for_bit([&] { return Engine(s); }, full, {2.0, 9.0},
+                            [](const Engine &e) { return e.tails_now(); },
+                            [](const Results &Q, const Results &F) {
+                              EXPECT_EQ(Q.n_wall, F.n_wall);
+                              EXPECT_EQ(Q.n_tail, F.n_tail);
+                              EXPECT_EQ(Q.D_pw, F.D_pw);
+                              EXPECT_EQ(Q.D_pp_perp, F.D_pp_perp);
+                            });
 }
 
 // The ledger closes at round-off with the tails' hits booked at their own times (the window's

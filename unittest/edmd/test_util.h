@@ -5,6 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
+#include <initializer_list>
+#include <string>
+#include <unistd.h>
 #include <utility>
 #include <vector>
 
@@ -142,6 +146,31 @@ inline std::vector<CollisionRec> expect_matches_reference(Engine &fast, const Sc
                                                           size_t target)
 {
   return expect_matches_reference(fast, s, init, target, [] {});
+}
+
+// A checkpoint taken during make()'s run resumes bit for bit: for each split time, the run is
+// taken on from the split until in_state(run) > 0 (the particles in the state the test is about,
+// e.g. sliding), saved and loaded (the same number in that state); the loaded run, continued to
+// the end, must match `full` (the uninterrupted run, finished): its profiles and event count,
+// and what same(resumed results, full results) checks.
+template <class Make, class Count, class Same>
+void expect_resume_bit_for_bit(Make make, const Engine &full, std::initializer_list<double> splits,
+                               Count in_state, Same same)
+{
+  const std::string path = "edmd_resume_ck_" + std::to_string(::getpid()) + ".bin";
+  for (double split : splits) {
+    Engine first = make();
+    ASSERT_FALSE(first.run_until(split));
+    for (double t = split; in_state(first) == 0;) ASSERT_FALSE(first.run_until(t += 0.01));
+    first.save(path);
+    Engine second = Engine::load(path);
+    EXPECT_EQ(in_state(second), in_state(first));
+    ASSERT_TRUE(second.run_until(kInf));
+    same(second.results(), full.results());
+    EXPECT_EQ(second.profiles_rz_csv(), full.profiles_rz_csv());
+    EXPECT_EQ(second.events(), full.events());
+  }
+  std::remove(path.c_str());
 }
 
 }    // namespace granvib::edmd::test
