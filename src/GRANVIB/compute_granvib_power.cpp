@@ -156,6 +156,21 @@ void ComputeGranvibPower::check_pair()
 
 /* ---------------------------------------------------------------------- */
 
+bool ComputeGranvibPower::pair_torques() const
+{
+  if (force->pair == nullptr) return false;
+  const std::string name(force->pair_style);
+  const std::string base = utils::strmatch(name, "/omp$") ? name.substr(0, name.size() - 4) : name;
+  if (base == "gran/hooke" || base == "gran/hooke/history" || base == "gran/hertz/history") {
+    auto c = granvib_compat::GranHookeAccess::get(force->pair);
+    const bool history = (base != "gran/hooke");
+    return (c.xmu > 0.0) && (c.gammat > 0.0 || (history && c.kt > 0.0));
+  }
+  return true;
+}
+
+/* ---------------------------------------------------------------------- */
+
 void ComputeGranvibPower::init()
 {
   check_pair();

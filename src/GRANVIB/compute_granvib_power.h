@@ -35,6 +35,9 @@ class ComputeGranvibPower : public Compute {
 
   // for fix granvib/ledger: stored elastic energy of the pair contacts on this rank
   double elastic_local();
+  // for fix granvib/ledger: whether the current pair style can exert contact torques
+  // (tangential friction, rolling or twisting); pair style granular counts as one that can
+  bool pair_torques() const;
 
  private:
   void grow_peratom();

@@ -18,6 +18,16 @@
    over atoms this equals the sum over contacts of F_ij . (v_i - v_j), the
    global vector of compute granvib/power.
 
+   The spin: fix nve/sphere updates omega with torque dt/2 / I, I = 0.4 m r^2,
+   the same half-kick structure as v with f / m. The same identity with no
+   gravity term gives, summed over particles,
+     Delta K_rot - trapz(tau . omega) = C_rot(t_N) - C_rot(t_0),
+     C_rot = -sum_i ftm2v dt^2 |tau_i|^2 / (8 I_i),
+   K_rot = sum_i I_i |omega_i|^2 / 2, with tau the total torque at the end of
+   each step (pair contacts; base, wall and gravity exert none). It is exact
+   only for that integrator: with a pair style that exerts torques, every atom
+   of the group must be integrated by fix nve/sphere (or nve/sphere/omp).
+
    Whatever the ledger cannot book is an error: a change of the atom count
    (every step), a gravity vector that changes, and a run that does not start
    from the state the previous one ended with (or the restart file holds):
@@ -46,8 +56,14 @@
 using namespace LAMMPS_NS;
 using namespace FixConst;
 
-// first value of the restart record: the format with the end-of-run state
-static constexpr double RESTART_TAG = -4.0e300;
+// first value of the restart record: the format with the end-of-run state and the rotational
+// channel; RESTART_TAG_NOROT: the same without the rotational state (read; the rotational
+// columns then count from the first run after read_restart)
+static constexpr double RESTART_TAG = -5.0e300;
+static constexpr double RESTART_TAG_NOROT = -4.0e300;
+static constexpr int NSNAP_NOROT = 8;
+// moment of inertia prefactor of fix nve/sphere (and nve/sphere/omp) in 3d
+static constexpr double INERTIA = 0.4;
 // a window shorter than this many base periods gets a warning at the end of a run
 static constexpr double MIN_PERIODS = 20.0;
 
@@ -94,12 +110,13 @@ FixGranvibLedger::FixGranvibLedger(LAMMPS *lmp_, int narg, char **arg) :
   nevery = 1;
 
   started = segment_open = 0;
+  rot_pending = 0;
   t_ref = 0.0;
   dt_ref = update->dt;
   step_ref = update->ntimestep;
   eb0 = ew0 = g0 = u0 = 0.0;
-  k0[0] = k0[1] = 0.0;
-  corr_closed[0] = corr_closed[1] = c_start[0] = c_start[1] = 0.0;
+  k0[0] = k0[1] = k0[2] = 0.0;
+  for (int a = 0; a < 3; a++) corr_closed[a] = c_start[a] = 0.0;
   dt_seg = update->dt;
   reduced_step = -1;
   for (double &v : vector_all) v = 0.0;
@@ -215,6 +232,55 @@ void FixGranvibLedger::init()
   if (utils::strmatch(update->integrate_style, "^respa"))
     error->all(FLERR, "Fix granvib/ledger does not support run_style respa");
   resolve(true);
+  check_integrator();
+}
+
+/* ----------------------------------------------------------------------
+   with contact torques, the rotational identity needs fix nve/sphere on every atom of the group
+------------------------------------------------------------------------- */
+
+void FixGranvibLedger::check_integrator() const
+{
+  if (!power->pair_torques()) return;
+  const char *gname = group->names[igroup];
+  const char *ps = force->pair_style;
+  if (!atom->omega_flag || !atom->torque_flag || !atom->radius_flag)
+    error->all(FLERR,
+               "Fix granvib/ledger: pair_style {} exerts contact torques; the ledger needs atom "
+               "attributes radius, omega and torque (atom_style sphere)",
+               ps);
+  int *mask = atom->mask;
+  const int nlocal = atom->nlocal;
+  int sphere_bits = 0;
+  for (int k = 0; k < modify->nfix; k++) {
+    Fix *f = modify->fix[k];
+    if (!f->time_integrate) continue;
+    const bool sphere = (strcmp(f->style, "nve/sphere") == 0 || strcmp(f->style, "nve/sphere/omp") == 0);
+    if (sphere) {
+      sphere_bits |= f->groupbit;
+      continue;
+    }
+    bigint loc = 0, all = 0;
+    for (int i = 0; i < nlocal; i++)
+      if ((mask[i] & groupbit) && (mask[i] & f->groupbit)) loc++;
+    MPI_Allreduce(&loc, &all, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+    if (all > 0)
+      error->all(FLERR,
+                 "Fix granvib/ledger: pair_style {} exerts contact torques, and fix {} (style {}) "
+                 "integrates atoms of group {}; the rotational energy identity is implemented "
+                 "for fix nve/sphere and nve/sphere/omp only",
+                 ps, f->id, f->style, gname);
+  }
+  bigint loc = 0, all = 0;
+  for (int i = 0; i < nlocal; i++)
+    if ((mask[i] & groupbit) && !(mask[i] & sphere_bits)) loc++;
+  MPI_Allreduce(&loc, &all, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+  if (all > 0)
+    error->all(FLERR,
+               "Fix granvib/ledger: pair_style {} exerts contact torques, and {} atoms of group "
+               "{} are not integrated by fix nve/sphere (or nve/sphere/omp), the integrator whose "
+               "rotational energy identity the ledger implements",
+               ps, all, gname);
 }
 
 /* ----------------------------------------------------------------------
@@ -244,10 +310,11 @@ void FixGranvibLedger::take_snapshot(double *sn) const
 {
   sn[S_COUNT] = (double) group->count(igroup);
   sn[S_MASS] = group->mass(igroup);
-  double k[2];
+  double k[3];
   kinetic(k);
   sn[S_KPAR] = k[0];
   sn[S_KPERP] = k[1];
+  sn[S_KROT] = k[2];
   sn[S_GRAV] = gravity_sum();
   double loc[2] = {base->energy_local(), wall_energy_local()}, all[2];
   MPI_Allreduce(loc, all, 2, MPI_DOUBLE, MPI_SUM, world);
@@ -286,14 +353,20 @@ void FixGranvibLedger::check_snapshot() const
                "Fix granvib/ledger: gravity changed while the ledger integrates (sum of g_z "
                "from {} to {}): unfix it and define a new ledger",
                snap[S_GZ], now[S_GZ]);
-  const double scale =
-      std::fabs(snap[S_KPAR]) + std::fabs(snap[S_KPERP]) + std::fabs(snap[S_GRAV]);
+  const double scale = std::fabs(snap[S_KPAR]) + std::fabs(snap[S_KPERP]) +
+      std::fabs(snap[S_GRAV]) + (rot_pending ? 0.0 : std::fabs(snap[S_KROT]));
   if (differs(now[S_KPAR], snap[S_KPAR], scale) || differs(now[S_KPERP], snap[S_KPERP], scale))
     error->all(FLERR,
                "Fix granvib/ledger: the kinetic energy changed between runs (par {} -> {}, "
                "perp {} -> {}: a velocity command?); the ledger cannot book it: unfix it and "
                "define a new ledger",
                snap[S_KPAR], now[S_KPAR], snap[S_KPERP], now[S_KPERP]);
+  if (!rot_pending && differs(now[S_KROT], snap[S_KROT], scale))
+    error->all(FLERR,
+               "Fix granvib/ledger: the rotational kinetic energy changed between runs ({} -> "
+               "{}: a velocity or set omega/angmom command?); the ledger cannot book it: unfix "
+               "it and define a new ledger",
+               snap[S_KROT], now[S_KROT]);
   if (differs(now[S_GRAV], snap[S_GRAV], scale))
     error->all(FLERR,
                "Fix granvib/ledger: the potential energy changed between runs (sum m g z "
@@ -418,31 +491,48 @@ void FixGranvibLedger::pp_power_local(double *p) const
   }
   p[0] = ppar - base->power_local();
   p[1] = pperp - (wall ? wall->power_local() : 0.0);
+  // the torques' power on the spin (every torque is a contact torque: base, wall, gravity
+  // exert none)
+  double prot = 0.0;
+  if (atom->torque_flag && atom->omega_flag) {
+    double **t = atom->torque;
+    double **om = atom->omega;
+    for (int i = 0; i < nlocal; i++)
+      if (mask[i] & groupbit) prot += t[i][0] * om[i][0] + t[i][1] * om[i][1] + t[i][2] * om[i][2];
+  }
+  p[2] = prot;
 }
 
 /* ---------------------------------------------------------------------- */
 
-// this rank's sum_i m_i v_z^2 and m_i (v_x^2 + v_y^2)
+// this rank's sum_i m_i v_z^2, m_i (v_x^2 + v_y^2) and I_i |omega_i|^2
 void FixGranvibLedger::kinetic_local(double *loc) const
 {
   double **v = atom->v;
   double *rmass = atom->rmass;
   int *mask = atom->mask;
-  loc[0] = loc[1] = 0.0;
+  loc[0] = loc[1] = loc[2] = 0.0;
   for (int i = 0; i < atom->nlocal; i++)
     if (mask[i] & groupbit) {
       loc[0] += rmass[i] * v[i][2] * v[i][2];
       loc[1] += rmass[i] * (v[i][0] * v[i][0] + v[i][1] * v[i][1]);
     }
+  if (atom->omega_flag && atom->radius_flag) {
+    double **om = atom->omega;
+    double *radius = atom->radius;
+    for (int i = 0; i < atom->nlocal; i++)
+      if (mask[i] & groupbit)
+        loc[2] += INERTIA * rmass[i] * radius[i] * radius[i] *
+            (om[i][0] * om[i][0] + om[i][1] * om[i][1] + om[i][2] * om[i][2]);
+  }
 }
 
 void FixGranvibLedger::kinetic(double *k) const
 {
-  double loc[2];
+  double loc[3];
   kinetic_local(loc);
-  MPI_Allreduce(loc, k, 2, MPI_DOUBLE, MPI_SUM, world);
-  k[0] *= 0.5 * force->mvv2e;
-  k[1] *= 0.5 * force->mvv2e;
+  MPI_Allreduce(loc, k, 3, MPI_DOUBLE, MPI_SUM, world);
+  for (int a = 0; a < 3; a++) k[a] *= 0.5 * force->mvv2e;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -492,7 +582,7 @@ void FixGranvibLedger::correction_local(double *loc) const
   int *mask = atom->mask;
   const double s = force->ftm2v * dt_seg * dt_seg;
   double fg[3];
-  loc[0] = loc[1] = 0.0;
+  loc[0] = loc[1] = loc[2] = 0.0;
   for (int i = 0; i < atom->nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
     gravity_force(i, fg);
@@ -502,13 +592,23 @@ void FixGranvibLedger::correction_local(double *loc) const
     const double fx = f[i][0], fy = f[i][1];
     loc[1] += w * (0.125 * (fx * fx + fy * fy) - 0.25 * (fx * (fx - fg[0]) + fy * (fy - fg[1])));
   }
+  // the spin: no gravity term, C_rot = -ftm2v dt^2 |tau|^2 / (8 I)
+  if (atom->torque_flag && atom->radius_flag) {
+    double **t = atom->torque;
+    double *radius = atom->radius;
+    for (int i = 0; i < atom->nlocal; i++) {
+      if (!(mask[i] & groupbit)) continue;
+      const double inertia = INERTIA * rmass[i] * radius[i] * radius[i];
+      loc[2] -= 0.125 * s / inertia * (t[i][0] * t[i][0] + t[i][1] * t[i][1] + t[i][2] * t[i][2]);
+    }
+  }
 }
 
 void FixGranvibLedger::correction_now(double *c) const
 {
-  double loc[2];
+  double loc[3];
   correction_local(loc);
-  MPI_Allreduce(loc, c, 2, MPI_DOUBLE, MPI_SUM, world);
+  MPI_Allreduce(loc, c, 3, MPI_DOUBLE, MPI_SUM, world);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -536,11 +636,20 @@ void FixGranvibLedger::setup(int /*vflag*/)
     step_ref = update->ntimestep;
     dt_ref = update->dt;
     started = 1;
+    rot_pending = 0;
   }
-  double p[2];
+  if (rot_pending) {
+    // a restart record without the rotational state: the rotational channel starts here
+    double k[3];
+    kinetic(k);
+    k0[2] = k[2];
+    corr_closed[2] = 0.0;
+    epp[2].set(0.0);
+    rot_pending = 0;
+  }
+  double p[3];
   pp_power_local(p);
-  epp[0].start(p[0], update->dt);
-  epp[1].start(p[1], update->dt);
+  for (int a = 0; a < 3; a++) epp[a].start(p[a], update->dt);
   correction_now(c_start);
   segment_open = 1;
 }
@@ -550,10 +659,9 @@ void FixGranvibLedger::setup(int /*vflag*/)
 void FixGranvibLedger::end_of_step()
 {
   check_during_run();
-  double p[2];
+  double p[3];
   pp_power_local(p);
-  epp[0].add(p[0]);
-  epp[1].add(p[1]);
+  for (int a = 0; a < 3; a++) epp[a].add(p[a]);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -561,12 +669,12 @@ void FixGranvibLedger::end_of_step()
 void FixGranvibLedger::post_run()
 {
   if (!segment_open) return;
-  double c[2];
+  double c[3];
   correction_now(c);
-  corr_closed[0] += c[0] - c_start[0];
-  corr_closed[1] += c[1] - c_start[1];
-  epp[0].close();
-  epp[1].close();
+  for (int a = 0; a < 3; a++) {
+    corr_closed[a] += c[a] - c_start[a];
+    epp[a].close();
+  }
   segment_open = 0;
   take_snapshot(snap);
   snap_valid = 1;
@@ -588,56 +696,64 @@ double FixGranvibLedger::compute_vector(int n)
                size_vector);
   if (!started) return 0.0;
   if (reduced_step != update->ntimestep) {
-    // one reduction: base, wall and pair work, kinetic energies, end-point terms, gravity,
-    // elastic energy
-    double loc[10] = {base->energy_local(), wall_energy_local(), epp[0].value(), epp[1].value()};
-    kinetic_local(loc + 4);
+    // one reduction: base, wall and pair work (par, perp, rot), kinetic energies (par, perp,
+    // rot), end-point terms (par, perp, rot), gravity, elastic energy
+    enum { L_EB, L_EW, L_EPP, L_K = L_EPP + 3, L_C = L_K + 3, L_G = L_C + 3, L_U, L_N };
+    double loc[L_N] = {base->energy_local(), wall_energy_local(), epp[0].value(), epp[1].value(),
+                       epp[2].value()};
+    kinetic_local(loc + L_K);
     if (segment_open)
-      correction_local(loc + 6);
+      correction_local(loc + L_C);
     else
-      loc[6] = loc[7] = 0.0;
-    loc[8] = gravity_local();
-    loc[9] = elastic_here();
-    double all[10];
-    MPI_Allreduce(loc, all, 10, MPI_DOUBLE, MPI_SUM, world);
-    const double k[2] = {all[4] * (0.5 * force->mvv2e), all[5] * (0.5 * force->mvv2e)};
-    const double *c = all + 6;
-    const double eb = all[0] - eb0, ew = all[1] - ew0;
-    const double dphi = -(all[8] - g0);
-    const double corr_par = corr_closed[0] + (segment_open ? c[0] - c_start[0] : 0.0);
-    const double corr_perp = corr_closed[1] + (segment_open ? c[1] - c_start[1] : 0.0);
+      loc[L_C] = loc[L_C + 1] = loc[L_C + 2] = 0.0;
+    loc[L_G] = gravity_local();
+    loc[L_U] = elastic_here();
+    double all[L_N];
+    MPI_Allreduce(loc, all, L_N, MPI_DOUBLE, MPI_SUM, world);
+    double k[3], corr[3];
+    for (int a = 0; a < 3; a++) {
+      k[a] = all[L_K + a] * (0.5 * force->mvv2e);
+      corr[a] = corr_closed[a] + (segment_open ? all[L_C + a] - c_start[a] : 0.0);
+    }
+    const double *e = all + L_EPP;
+    const double eb = all[L_EB] - eb0, ew = all[L_EW] - ew0;
+    const double dphi = -(all[L_G] - g0);
     double *r = vector_all;
     r[TIME] = elapsed();
     r[EBASE] = eb;
     r[EWALL] = ew;
-    r[EPP_PAR] = all[2];
-    r[EPP_PERP] = all[3];
+    r[EPP_PAR] = e[0];
+    r[EPP_PERP] = e[1];
     r[DPHI] = dphi;
     r[DK_PAR] = k[0] - k0[0];
     r[DK_PERP] = k[1] - k0[1];
-    r[DELASTIC] = all[9] - u0;
-    r[RES_PAR] = r[DK_PAR] + dphi - eb - all[2] - corr_par;
-    r[RES_PERP] = r[DK_PERP] - ew - all[3] - corr_perp;
-    r[BETA] = (all[2] != 0.0) ? -all[3] / all[2] : 0.0;
+    r[DELASTIC] = all[L_U] - u0;
+    r[RES_PAR] = r[DK_PAR] + dphi - eb - e[0] - corr[0];
+    r[RES_PERP] = r[DK_PERP] - ew - e[1] - corr[1];
+    r[BETA] = (e[0] != 0.0) ? -e[1] / e[0] : 0.0;
     r[BETA_WALL] = (eb != 0.0) ? -ew / eb : 0.0;
+    r[DK_ROT] = k[2] - k0[2];
+    r[EPP_ROT] = e[2];
+    r[RES_ROT] = r[DK_ROT] - e[2] - corr[2];
     reduced_step = update->ntimestep;
   }
   return vector_all[n];
 }
 
 /* ----------------------------------------------------------------------
-   global state: start references, pair work, accumulated end-point terms
+   global state: start references, pair work, accumulated end-point terms,
+   then the state at writing (the snapshot the next run is checked against)
 ------------------------------------------------------------------------- */
 
 void FixGranvibLedger::write_restart(FILE *fp)
 {
-  double loc[2] = {epp[0].value(), epp[1].value()}, all[2];
-  MPI_Allreduce(loc, all, 2, MPI_DOUBLE, MPI_SUM, world);
-  double c[2] = {0.0, 0.0};
+  double loc[3] = {epp[0].value(), epp[1].value(), epp[2].value()}, all[3];
+  MPI_Allreduce(loc, all, 3, MPI_DOUBLE, MPI_SUM, world);
+  double c[3] = {0.0, 0.0, 0.0};
   if (segment_open) correction_now(c);
   double now[NSNAP];
   take_snapshot(now);
-  double list[14 + NSNAP];
+  double list[17 + NSNAP];
   int n = 0;
   list[n++] = RESTART_TAG;
   list[n++] = started;
@@ -648,10 +764,15 @@ void FixGranvibLedger::write_restart(FILE *fp)
   list[n++] = k0[1];
   list[n++] = g0;
   list[n++] = u0;
-  list[n++] = corr_closed[0] + (segment_open ? c[0] - c_start[0] : 0.0);
-  list[n++] = corr_closed[1] + (segment_open ? c[1] - c_start[1] : 0.0);
+  for (int a = 0; a < 2; a++)
+    list[n++] = corr_closed[a] + (segment_open ? c[a] - c_start[a] : 0.0);
   list[n++] = all[0];
   list[n++] = all[1];
+  // the rotational channel (absent from the older format)
+  list[n++] = k0[2];
+  list[n++] = corr_closed[2] + (segment_open ? c[2] - c_start[2] : 0.0);
+  list[n++] = all[2];
+  list[n++] = rot_pending;
   for (double v : now) list[n++] = v;
   granvib_tally::write_restart_record(fp, list, n, comm->me);
 }
@@ -661,7 +782,8 @@ void FixGranvibLedger::write_restart(FILE *fp)
 void FixGranvibLedger::restart(char *buf)
 {
   auto *list = (double *) buf;
-  if (list[0] != RESTART_TAG)
+  const bool norot = (list[0] == RESTART_TAG_NOROT);
+  if (list[0] != RESTART_TAG && !norot)
     error->all(FLERR,
                "Fix granvib/ledger {}: the restart file holds its state in an older format; use "
                "another fix ID to start a new ledger",
@@ -682,7 +804,26 @@ void FixGranvibLedger::restart(char *buf)
   const double e0 = list[n++], e1 = list[n++];
   epp[0].set(comm->me == 0 ? e0 : 0.0);
   epp[1].set(comm->me == 0 ? e1 : 0.0);
-  for (double &v : snap) v = list[n++];
+  if (norot) {
+    // written without the rotational state: that channel starts at the next run
+    for (int k = 0; k < NSNAP_NOROT; k++) snap[k] = list[n++];
+    snap[S_KROT] = 0.0;
+    k0[2] = corr_closed[2] = 0.0;
+    epp[2].set(0.0);
+    rot_pending = started;
+    if (started && comm->me == 0)
+      error->warning(FLERR,
+                     "Fix granvib/ledger {}: the restart file holds no rotational state; the "
+                     "rotational columns (14-16) count from the next run",
+                     id);
+  } else {
+    k0[2] = list[n++];
+    corr_closed[2] = list[n++];
+    const double e2 = list[n++];
+    epp[2].set(comm->me == 0 ? e2 : 0.0);
+    rot_pending = (int) list[n++];
+    for (double &v : snap) v = list[n++];
+  }
   snap_valid = 1;
   segment_open = 0;
 }

@@ -36,7 +36,7 @@ class FixGranvibLedger : public Fix {
 
   enum {
     TIME, EBASE, EWALL, EPP_PAR, EPP_PERP, DPHI, DK_PAR, DK_PERP, DELASTIC,
-    RES_PAR, RES_PERP, BETA, BETA_WALL, NVALUES
+    RES_PAR, RES_PERP, BETA, BETA_WALL, DK_ROT, EPP_ROT, RES_ROT, NVALUES
   };
 
  private:
@@ -50,21 +50,22 @@ class FixGranvibLedger : public Fix {
 
   // the state at the end of the last run (or at write_restart): what the next run must start
   // from; a difference is a change the ledger cannot book (delete_atoms, velocity, ...)
-  enum { S_COUNT, S_MASS, S_KPAR, S_KPERP, S_GRAV, S_EBASE, S_EWALL, S_GZ, NSNAP };
+  enum { S_COUNT, S_MASS, S_KPAR, S_KPERP, S_GRAV, S_EBASE, S_EWALL, S_GZ, S_KROT, NSNAP };
   int snap_valid;
   double snap[NSNAP];
   bigint natoms_run, count_run;
 
   int started, segment_open;
+  int rot_pending;    // restart record without the rotational state: start it at the next setup
   double t_ref, dt_ref;
   bigint step_ref;
 
   // reference values at the start (global)
-  double eb0, ew0, k0[2], g0, u0;
-  // end-point corrections of the Verlet identity (global)
-  double corr_closed[2], c_start[2], dt_seg;
-  // pair work on this rank
-  granvib_tally::Trapezoid epp[2];
+  double eb0, ew0, k0[3], g0, u0;
+  // end-point corrections of the Verlet identity (global): par, perp, rot
+  double corr_closed[3], c_start[3], dt_seg;
+  // pair work on this rank: par, perp, and the work of the torques on the spin (rot)
+  granvib_tally::Trapezoid epp[3];
 
   bigint reduced_step;
   double vector_all[NVALUES];
@@ -77,6 +78,7 @@ class FixGranvibLedger : public Fix {
   double wall_energy_local() const;
   double elapsed() const;
   void pp_power_local(double *p) const;
+  void check_integrator() const;
   // global values (one MPI_Allreduce each, for setup, post_run, restart) and their local parts
   void kinetic(double *k) const;
   void kinetic_local(double *loc) const;
