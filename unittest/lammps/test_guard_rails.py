@@ -205,11 +205,11 @@ def _clean_env():
 
 
 @pytest.mark.parametrize("fix,index,msg", [
-    ("ledger", 13, "Fix granvib/ledger global vector index 14 is out of range (1-13)"),
-    ("ledger", -1, "Fix granvib/ledger global vector index 0 is out of range (1-13)"),
+    ("ledger", 16, "Fix granvib/ledger global vector index 17 is out of range (1-16)"),
+    ("ledger", -1, "Fix granvib/ledger global vector index 0 is out of range (1-16)"),
     ("base", 4, "Fix granvib/base global vector index 5 is out of range (1-4)"),
     ("wall", 2, "Fix granvib/wall global vector index 3 is out of range (1-2)"),
-    ("ledger", 12, None),    # the last one is fine
+    ("ledger", 15, None),    # the last one is fine
 ])
 def test_extract_fix_index(tmp_path, lmp_exists, fix, index, msg):
     inp = tmp_path / "in.extract"
