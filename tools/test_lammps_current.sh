@@ -5,8 +5,13 @@
 # (unittest/lammps: collisions, restitution, ledger closure, 1 vs 2 ranks, restart, chunk maps,
 # errors) and the ledger of examples/vibrobed/in.vibrobed_small.
 #
-#   tools/test_lammps_current.sh [--suites "bookworm trixie sid"] [--kinds "serial mpi"]
-#                                [--routes "plugin package make"]
+#   tools/test_lammps_current.sh [--suites "bookworm trixie sid"] [--kinds "serial mpi omp"]
+#                                [--routes "plugin package make prefix"]
+#
+# kinds: serial, mpi, omp (MPI with OpenMP and the OPENMP package: the suite, then the /omp
+# styles through -sf omp against the plain ones, unittest/lammps/test_omp.py; not by default).
+# routes: plugin, package, make (the defaults) and prefix: the plugin built against a LAMMPS
+# install (cmake --install of the plugin route's build folder) instead of its build folder.
 #
 # For each suite: the orig tarball of Debian's lammps source package (apt-get source
 # --download-only with a private apt configuration made from the machine's own apt sources;
@@ -31,7 +36,7 @@ while [ $# -gt 0 ]; do
     --suites) suites=$2; shift 2 ;;
     --kinds) kinds=$2; shift 2 ;;
     --routes) routes=$2; shift 2 ;;
-    -h|--help) sed -n '2,22p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,28p' "$0"; exit 0 ;;
     *) echo "unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -57,11 +62,12 @@ sources=$("$here/tools/lammps_sources.sh" --build "$build" $suites) || fail=1
 
 # LAMMPS built with CMake in $cur/<date>-<kind>, GRANVIB package on or off
 build_lammps() {
-  local tree=$1 bdir=$2 kind=$3 pkg=$4 mpi=off
+  local tree=$1 bdir=$2 kind=$3 pkg=$4 mpi=off omp=off
   [ "$kind" = mpi ] && mpi=on
+  [ "$kind" = omp ] && mpi=on && omp=on
   cmake -S "$tree/cmake" -B "$bdir" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O2 -DNDEBUG" \
     -DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache \
-    -DBUILD_SHARED_LIBS=on -DBUILD_MPI=$mpi -DBUILD_OMP=off -DPKG_GRANULAR=on -DPKG_PLUGIN=on \
+    -DBUILD_SHARED_LIBS=on -DBUILD_MPI=$mpi -DBUILD_OMP=$omp -DPKG_OPENMP=$omp -DPKG_GRANULAR=on -DPKG_PLUGIN=on \
     -DPKG_GRANVIB=$pkg -DBUILD_TOOLS=off -DBUILD_LAMMPS_SHELL=off -DWITH_JPEG=off -DWITH_PNG=off \
     -DWITH_FFMPEG=off -DWITH_GZIP=off -DWITH_CURL=off -DLAMMPS_MACHINE= >"$bdir.cmake.log" 2>&1 ||
     { tail -20 "$bdir.cmake.log" >&2; return 1; }
@@ -74,9 +80,11 @@ run_suite() {
   local envs=("GRANVIB_LMP=$lmp" "GRANVIB_ROOT=$here" "PYTHONDONTWRITEBYTECODE=1" "$@")
   [ "$kind" = serial ] && envs+=("GRANVIB_LMP_SERIAL=1")
   local out rc=0 summary led1 led2=""
+  local tests=(test_potentials.py test_collisions.py test_base_motion.py test_ledger.py test_errors.py
+               test_pair_styles.py test_rotation.py test_contact_models.py)
+  [ "$kind" = omp ] && tests+=(test_omp.py) && envs+=("GRANVIB_TEST_OMP=1")
   out=$(cd "$here/unittest/lammps" && env "${envs[@]}" /usr/bin/python3 -m pytest -q -p no:cacheprovider \
-        test_potentials.py test_collisions.py test_base_motion.py test_ledger.py test_errors.py \
-        test_pair_styles.py 2>&1) || rc=$?
+        "${tests[@]}" 2>&1) || rc=$?
   summary=$(echo "$out" | tail -1)
   [ $rc -eq 0 ] || { fail=1; echo "$out" | grep -E '^(FAILED|ERROR)' | head -20 >&2 || true; }
   local tmp; tmp=$(mktemp -d)
@@ -86,7 +94,13 @@ run_suite() {
   printf '%s\ninclude %s\n' "$prelude" "$here/examples/vibrobed/in.vibrobed_small" >"$tmp/in.small"
   led1=$(cd "$tmp" && env "${envs[@]}" "$lmp" -in in.small -var potdir "$here/potentials" \
          -log none 2>&1 | grep '^LEDGER' | tail -1) || true
-  if [ "$kind" = mpi ]; then
+  local ledomp=""
+  if [ "$kind" = omp ]; then
+    ledomp=$(cd "$tmp" && env "${envs[@]}" OMP_NUM_THREADS=2 "$lmp" -sf omp -pk omp 2 -in in.small \
+             -var potdir "$here/potentials" -log none 2>&1 | grep '^LEDGER' | tail -1) || true
+    [ -n "$ledomp" ] || { fail=1; ledomp="LEDGER (none: the example failed)"; }
+  fi
+  if [ "$kind" = mpi ] || [ "$kind" = omp ]; then
     led2=$(cd "$tmp" && env "${envs[@]}" mpirun --allow-run-as-root --oversubscribe -np 2 "$lmp" \
            -in in.small -var potdir "$here/potentials" -log none 2>&1 | grep '^LEDGER' | tail -1) || true
   fi
@@ -96,6 +110,7 @@ run_suite() {
     echo "$label: pytest: $summary"
     echo "$label: 1 rank  $led1"
     [ -z "$led2" ] || echo "$label: 2 ranks $led2"
+    [ -z "$ledomp" ] || echo "$label: 1 rank, -sf omp, 2 threads $ledomp"
   } | tee -a "$results"
 }
 
@@ -139,6 +154,32 @@ while read -r suite ver tree <&3; do
         fi
       else
         echo "$lver $kind: LAMMPS BUILD FAILED" | tee -a "$results"; fail=1
+      fi
+    fi
+    if [[ " $routes " == *" prefix "* ]]; then
+      # the plugin against a LAMMPS install prefix (the build folder without GRANVIB, installed)
+      prefix=$cur/$date-$kind-prefix
+      log "$lver $kind: plugin against the install prefix $prefix"
+      if build_lammps "$tree" "$bdir" "$kind" off &&
+         cmake --install "$bdir" --prefix "$prefix" >"$prefix.install.log" 2>&1; then
+        pdir=$cur/plugin-prefix-$date-$kind
+        if cmake -S "$here" -B "$pdir" -DGRANVIB_LAMMPS_BUILD="$prefix" \
+             -DGRANVIB_LAMMPS_SOURCE="$tree" -DGRANVIB_WITH_BENCH=OFF \
+             -DCMAKE_CXX_COMPILER_LAUNCHER=ccache >"$pdir.cmake.log" 2>&1 &&
+           cmake --build "$pdir" --target granvibplugin -j "$jobs" >"$pdir.build.log" 2>&1; then
+          penv=("LAMMPS_PLUGIN_PATH=$pdir/plugin")
+          grep -q plugin_auto_load "$tree/src/PLUGIN/plugin.cpp" ||
+            penv=("GRANVIB_LMP_PRELUDE=plugin load $pdir/plugin/granvibplugin.so")
+          # the installed lmp finds the installed liblammps through its RUNPATH or LD_LIBRARY_PATH
+          libdir=$(dirname "$(find "$prefix" -name 'liblammps*.so*' | head -1)")
+          run_suite "$lver $kind prefix" "$prefix/bin/lmp" "$kind" "${penv[@]}" \
+            "LD_LIBRARY_PATH=$libdir${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
+        else
+          tail -30 "$pdir.cmake.log" "$pdir.build.log" >&2
+          echo "$lver $kind prefix: BUILD FAILED" | tee -a "$results"; fail=1
+        fi
+      else
+        echo "$lver $kind prefix: LAMMPS BUILD OR INSTALL FAILED" | tee -a "$results"; fail=1
       fi
     fi
     if [[ " $routes " == *" package "* ]]; then
