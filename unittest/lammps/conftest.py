@@ -25,15 +25,17 @@ def potential_file(tc):
     return os.path.join(POTENTIALS, f"granvib_c0.91_cw0.68_cb0.88_tc{tc}.inc")
 
 
-def run_lmp(text, tmpdir, np=1, variables=None, check=True, name="in.test", timeout=600):
-    """Write text to tmpdir/name and run it; returns (returncode, combined output)."""
+def run_lmp(text, tmpdir, np=1, variables=None, check=True, name="in.test", timeout=600,
+            args=(), env=None):
+    """Write text to tmpdir/name and run it; returns (returncode, combined output).
+    args: more command-line arguments (e.g. -sf omp); env: more environment variables."""
     path = os.path.join(str(tmpdir), name)
     prelude = os.environ.get("GRANVIB_LMP_PRELUDE")
     if prelude:
         text = prelude + "\n" + text
     with open(path, "w") as f:
         f.write(text)
-    cmd = [LMP, "-in", path, "-log", "none", "-echo", "screen"]
+    cmd = [LMP, "-in", path, "-log", "none", "-echo", "screen"] + list(args)
     if np > 1 and os.environ.get("GRANVIB_LMP_SERIAL") == "1":
         pytest.skip("serial LAMMPS build: runs on several ranks need an MPI build")
     if np > 1:
@@ -41,8 +43,9 @@ def run_lmp(text, tmpdir, np=1, variables=None, check=True, name="in.test", time
         cmd = [mpirun, "--allow-run-as-root", "--oversubscribe", "-np", str(np)] + cmd
     for k, v in (variables or {}).items():
         cmd += ["-var", k, str(v)]
+    full_env = dict(os.environ, **env) if env else None
     p = subprocess.run(cmd, cwd=str(tmpdir), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                       universal_newlines=True, timeout=timeout)
+                       universal_newlines=True, timeout=timeout, env=full_env)
     if check and p.returncode != 0:
         raise AssertionError(f"lmp_granvib failed ({p.returncode}):\n{p.stdout[-4000:]}")
     return p.returncode, p.stdout
