@@ -160,6 +160,10 @@ while read -r suite ver tree <&3; do
       # the plugin against a LAMMPS install prefix (the build folder without GRANVIB, installed)
       prefix=$cur/$date-$kind-prefix
       log "$lver $kind: plugin against the install prefix $prefix"
+      # the unpacked tree has no doc, bench and potentials (tools/lammps_sources.sh), which the
+      # install copies: empty stand-ins
+      mkdir -p "$tree/doc" "$tree/bench" "$tree/potentials"
+      [ -f "$tree/doc/lammps.1" ] || : >"$tree/doc/lammps.1"
       if build_lammps "$tree" "$bdir" "$kind" off &&
          cmake --install "$bdir" --prefix "$prefix" >"$prefix.install.log" 2>&1; then
         pdir=$cur/plugin-prefix-$date-$kind

@@ -107,7 +107,7 @@ void FixGranvibContact::set_static_overlap()
   double g = 0.0;
   for (int k = 0; k < modify->nfix; k++) {
     Fix *f = modify->fix[k];
-    if (strcmp(f->style, "gravity") != 0) continue;
+    if (!granvib_compat::style_or_omp(f->style, "gravity")) continue;
     int dim = 0;
     auto *gv = (double *) f->extract("gvec", dim);
     if (!gv) continue;

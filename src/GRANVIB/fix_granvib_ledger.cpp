@@ -161,7 +161,7 @@ void FixGranvibLedger::resolve(bool strict)
   gvec.clear();
   for (int i = 0; i < modify->nfix; i++) {
     Fix *f = modify->fix[i];
-    if (strcmp(f->style, "gravity") == 0) {
+    if (granvib_compat::style_or_omp(f->style, "gravity")) {
       int dim = 0;
       auto *g = (double *) f->extract("gvec", dim);
       if (!g) error->all(FLERR, "Fix granvib/ledger cannot read the vector of fix gravity {}", f->id);
@@ -206,7 +206,8 @@ void FixGranvibLedger::resolve(bool strict)
   }
   for (int i = 0; i < modify->nfix; i++) {
     Fix *f = modify->fix[i];
-    if (f == this || f == fb || f == fw || strcmp(f->style, "gravity") == 0) continue;
+    if (f == this || f == fb || f == fw || granvib_compat::style_or_omp(f->style, "gravity"))
+      continue;
     if ((modify->fmask[i] & POST_FORCE) && comm->me == 0)
       error->warning(FLERR,
                      "Fix granvib/ledger: fix {} (style {}) may add forces; they are counted "
@@ -255,7 +256,7 @@ void FixGranvibLedger::check_integrator() const
   for (int k = 0; k < modify->nfix; k++) {
     Fix *f = modify->fix[k];
     if (!f->time_integrate) continue;
-    const bool sphere = (strcmp(f->style, "nve/sphere") == 0 || strcmp(f->style, "nve/sphere/omp") == 0);
+    const bool sphere = granvib_compat::style_or_omp(f->style, "nve/sphere");
     if (sphere) {
       sphere_bits |= f->groupbit;
       continue;

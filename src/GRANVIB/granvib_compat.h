@@ -29,6 +29,7 @@
 #include "pair.h"
 #include "utils.h"
 
+#include <cstring>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -60,6 +61,14 @@ namespace NeighConst {
 
 namespace LAMMPS_NS {
 namespace granvib_compat {
+
+  // a fix style or its OPENMP variant (-sf omp): "gravity" matches gravity and gravity/omp
+  inline bool style_or_omp(const char *style, const char *name)
+  {
+    const std::size_t n = std::strlen(name);
+    return std::strncmp(style, name, n) == 0 &&
+        (style[n] == '\0' || std::strcmp(style + n, "/omp") == 0);
+  }
 
   namespace detail {
     template <class...> struct voider {
