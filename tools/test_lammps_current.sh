@@ -6,7 +6,7 @@
 # errors) and the ledger of examples/vibrobed/in.vibrobed_small.
 #
 #   tools/test_lammps_current.sh [--suites "bookworm trixie sid"] [--kinds "serial mpi omp"]
-#                                [--routes "plugin package make prefix"]
+#                                [--routes "plugin package make prefix"] [--append]
 #
 # kinds: serial, mpi, omp (MPI with OpenMP and the OPENMP package: the suite, then the /omp
 # styles through -sf omp against the plain ones, unittest/lammps/test_omp.py; not by default).
@@ -21,22 +21,24 @@
 #            from LAMMPS_PLUGIN_PATH
 #   package  tools/install_lammps_package.sh puts GRANVIB into the source tree, the same build
 #            folder is reconfigured with -DPKG_GRANVIB=on (only what changes is recompiled)
-#   make     (serial only) a copy of the tree built with LAMMPS' make: make yes-granular
-#            yes-granvib serial
-# Results: build/current/results.txt (one line per version, kind and route) and the exit status
-# (non-zero if any suite failed). Run as root on Debian (installs ccache).
+#   make     (serial and mpi kinds) a copy of the tree built with LAMMPS' make: make yes-granular
+#            yes-granvib serial (or mpi: Open MPI's mpicxx)
+# Results: build/current/results.txt (one line per version, kind and route; --append adds to it
+# instead of starting it afresh) and the exit status (non-zero if any suite failed). Run as root on Debian (installs ccache).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 build=${GRANVIB_BUILD:-$here/build}
 suites="bookworm trixie sid"
 kinds="serial mpi"
 routes="plugin package make"
+append=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --suites) suites=$2; shift 2 ;;
     --kinds) kinds=$2; shift 2 ;;
     --routes) routes=$2; shift 2 ;;
-    -h|--help) sed -n '2,28p' "$0"; exit 0 ;;
+    --append) append=1; shift ;;
+    -h|--help) sed -n '2,27p' "$0"; exit 0 ;;
     *) echo "unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -46,7 +48,7 @@ srcroot=$build/current-src
 mkdir -p "$cur"
 export CCACHE_DIR=${CCACHE_DIR:-$build/ccache}
 results=$cur/results.txt
-: >"$results"
+[ "$append" = 1 ] || : >"$results"
 fail=0
 log() { echo "[lammps-current] $*" >&2; }
 
@@ -195,20 +197,26 @@ while read -r suite ver tree <&3; do
         echo "$lver $kind package: BUILD FAILED" | tee -a "$results"; fail=1
       fi
     fi
-    if [[ " $routes " == *" make "* ]] && [ "$kind" = serial ]; then
-      log "$lver serial: package route (make yes-granvib serial)"
+    if [[ " $routes " == *" make "* ]] && { [ "$kind" = serial ] || [ "$kind" = mpi ]; }; then
+      log "$lver $kind: package route (make yes-granvib $kind)"
+      # one copy of the tree for both machines (make keeps their objects apart: Obj_serial,
+      # Obj_mpi)
       mtree=$srcroot/$date-make
       if [ ! -f "$mtree/.version" ] || [ "$(cat "$mtree/.version")" != "$ver" ]; then
         rm -rf "$mtree"; cp -a "$tree" "$mtree"
       fi
       "$here/tools/install_lammps_package.sh" "$mtree" >/dev/null
-      if (cd "$mtree/src" && make -s yes-granular yes-granvib >/dev/null &&
-          make -j "$jobs" serial CC="ccache g++" CCFLAGS="-O2 -std=c++17" LINK="g++" \
-            LINKFLAGS="-O -std=c++17" >"$cur/$date-make.build.log" 2>&1); then
-        run_suite "$lver serial make" "$mtree/src/lmp_serial" serial
+      if [ "$kind" = serial ]; then
+        mk=(serial CC="ccache g++" CCFLAGS="-O2 -std=c++17" LINK="g++" LINKFLAGS="-O -std=c++17")
       else
-        grep -B2 -A8 'error' "$cur/$date-make.build.log" | head -40 >&2
-        echo "$lver serial make: BUILD FAILED" | tee -a "$results"; fail=1
+        mk=(mpi CC="ccache mpicxx" CCFLAGS="-O2 -std=c++17" LINK="mpicxx" LINKFLAGS="-O -std=c++17")
+      fi
+      if (cd "$mtree/src" && make -s yes-granular yes-granvib >/dev/null &&
+          make -j "$jobs" "${mk[@]}" >"$cur/$date-make-$kind.build.log" 2>&1); then
+        run_suite "$lver $kind make" "$mtree/src/lmp_$kind" "$kind"
+      else
+        grep -B2 -A8 'error' "$cur/$date-make-$kind.build.log" | head -40 >&2
+        echo "$lver $kind make: BUILD FAILED" | tee -a "$results"; fail=1
       fi
     fi
   done
