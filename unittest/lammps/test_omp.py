@@ -36,7 +36,7 @@ def test_omp_same_power_and_ledger(tmp_path, lmp_exists, style):
     the ledger after 300 steps as on 1 vs 2 ranks (1e-7 of its largest entry: the force sums'
     order differs, the trajectories separate like round-off), and it closes under -sf omp."""
     pair = STYLES[style]
-    v = {"potdir": POTENTIALS, "nequil": 1000, "nsteps": 200}
+    v = {"potdir": POTENTIALS, "nequil": 2000, "nsteps": 500}
     run_lmp(bed_text(pair, "write_restart bed.rst\n"), tmp_path, variables=v)
     text = RESTART.format(pot=potential_file("1e-2"), rst="bed.rst", pair=pair).replace(
         "run 300\n", POW + "run 300\n") + LEDGER
@@ -60,6 +60,7 @@ def test_omp_same_power_and_ledger(tmp_path, lmp_exists, style):
     big = max(abs(x) for x in la[1:9])
     for i in list(range(1, 9)) + [13, 14]:
         assert abs(la[i] - lo[i]) <= 1e-7 * big, f"ledger[{i + 1}] plain {la[i]} omp {lo[i]}"
+    assert abs(lo[EB]) > 5.0, "the base must have done work"
     for i in (RPAR, RPERP, RROT):
         assert abs(lo[i]) < 1e-10 * abs(lo[EB]), f"omp residual ledger[{i + 1}] = {lo[i]}"
 
@@ -67,7 +68,7 @@ def test_omp_same_power_and_ledger(tmp_path, lmp_exists, style):
 def test_omp_small_example_ledger(tmp_path, lmp_exists):
     """The shipped small example under -sf omp (gran/hooke/omp, frictionless: the per-contact
     evaluation) closes, and its ledger agrees with the plain run."""
-    v = {"potdir": POTENTIALS, "nequil": 1000, "nsteps": 500}
+    v = {"potdir": POTENTIALS, "nequil": 2000, "nsteps": 2000}
     text = open(os.path.join(EXAMPLES, "in.vibrobed_small")).read() + LEDGER
     _, a = run_lmp(text, tmp_path, variables=v)
     _, b = run_lmp(text, tmp_path, variables=v, args=OMP, env=ENV, name="in.omp")
@@ -76,5 +77,6 @@ def test_omp_small_example_ledger(tmp_path, lmp_exists):
     big = max(abs(x) for x in la[1:9])
     for i in range(1, 9):
         assert abs(la[i] - lb[i]) <= 1e-7 * big
+    assert abs(lb[EB]) > 5.0, "the base must have done work"
     for i in (RPAR, RPERP):
         assert abs(lb[i]) < 1e-10 * abs(lb[EB])
