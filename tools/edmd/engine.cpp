@@ -309,8 +309,8 @@ bool Engine::finish_memo(int i, const PairMemo &m)
   }
   int face = -1;
   const Particle &a = p_[size_t(i)];
-  const double tcl = in_tail(a) ? tails_.cell(i, a, now_, grid_, g_, &face)
-                                : predict_cell(a, now_, grid_, g_, &face);
+  const double tcl = special(a) ? predict_cell_special(i, &face)    // one test (slide.h)
+                                : predict_cell_t<false>(a, now_, grid_, g_, &face);
   // the exact base contact only when its lower bound ts does not exceed the other candidates
   // (ts > them means tb > them: the base event could not be chosen; <= keeps the tie order)
   if (sc.tb == kInf && sc.ts <= std::min(best.t, tcl)) sc.tb = predict_base(i, &sc.vb);
@@ -330,6 +330,26 @@ bool Engine::finish_memo(int i, const PairMemo &m)
   sched_[size_t(i)].ev = best;
   queue(i);
   return true;
+}
+
+__attribute__((noinline)) void Engine::fill_singles_special(int i)
+{
+  SingleCache &sc = single_[size_t(i)];
+  const Particle &a = p_[size_t(i)];
+  if (!in_tail(a)) {
+    fill_singles_curved(sc, a, rw_, base_, g_);
+    return;
+  }
+  sc.tw = tails_.end(i, a);
+  sc.ts = tails_.base_bound(a, base_, g_);
+  sc.tb = kInf;
+}
+
+__attribute__((noinline)) double Engine::predict_cell_special(int i, int *face) const
+{
+  const Particle &a = p_[size_t(i)];
+  return in_tail(a) ? tails_.cell(i, a, now_, grid_, g_, face)
+                    : predict_cell_curved(a, now_, grid_, g_, face);
 }
 
 // full 27-cell scan (after a collision, or when the memo cannot decide)

@@ -206,16 +206,15 @@ private:
     SingleCache &sc = single_[size_t(i)];
     if (std::isnan(sc.tw)) {
       const Particle &a = p_[size_t(i)];
-      if (in_tail(a)) {
-        sc.tw = tails_.end(i, a);
-        sc.ts = tails_.base_bound(a, base_, g_);
-        sc.tb = kInf;
-      } else {
+      if (special(a))    // one test on the free particles' path
+        fill_singles_special(i);
+      else
         fill_singles(sc, a, rw_, base_, g_);
-      }
     }
     return sc;
   }
+  void fill_singles_special(int i);    // sliding, riding or in a tail
+  double predict_cell_special(int i, int *face) const;
   void predict(int i);
   void predict_stale(int i);
   void predict_after_cross(int i, int face);

@@ -40,6 +40,9 @@ constexpr uint32_t kSlideBit = 0x80000000u, kRideBit = 0x40000000u;
 inline bool sliding(const Particle &a) { return (a.count & kSlideBit) != 0; }
 inline bool riding(const Particle &a) { return (a.count & kRideBit) != 0; }
 inline bool curved(const Particle &a) { return (a.count & (kSlideBit | kRideBit)) != 0; }
+// sliding, riding or in a tail (tail.h: kTailBit): not on the free particles' path
+constexpr uint32_t kSpecialBits = kSlideBit | kRideBit | 0x20000000u;
+inline bool special(const Particle &a) { return (a.count & kSpecialBits) != 0; }
 
 // sqrt(2 eps): bounces of a relative speed below kRideU sqrt(g) rise less than the round-off of
 // z (at |z| ~ 1)

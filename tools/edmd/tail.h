@@ -38,6 +38,7 @@
 namespace granvib::edmd {
 
 constexpr uint32_t kTailBit = 0x20000000u;
+static_assert((kSpecialBits & kTailBit) != 0, "slide.h: special() covers the tail bit");
 inline bool in_tail(const Particle &a) { return (a.count & kTailBit) != 0; }
 
 // the rebound's angle to the wall is below alpha (tan: normal over tangential speed)
