@@ -4,7 +4,7 @@
 The paper's system (examples/scenes/headline.toml: R = 14.5, A = 0.348, c = 0.91, c_w = 0.68,
 c_b = 0.88) at N = 700 and 2100, v_b = 7.86 (nu = 5.65) and 15.7 (nu = 11.3). For each point:
 the exact hard engine (no TC model) over several seeds, and the soft engine (LAMMPS) at levels
-PAIR_TC:RATIO: the pair contact time t_c, the wall contact RATIO times slower, the base contact
+PAIR_TC:RATIO[:SEEDS]: the pair contact time t_c, the wall contact RATIO times slower, the base contact
 as short as the pairs'. Both engines average over the same window (equilibrate, average), since
 at v_b = 15.7 beta still drifts over hundreds of time units; errors are the seed-to-seed
 standard errors (granvib merge). The soft limit in which the hard engine's sequence of binary
@@ -36,11 +36,11 @@ SCENE = "examples/scenes/headline.toml"
 # (N, nu, equilibrate, average, seeds, soft levels "pair_tc:ratio")
 POINTS = [
     (700, 11.3, 20, 80, 4, ["3e-3:1", "3e-3:3.33", "3e-3:10", "3e-3:30", "2e-3:10", "1e-3:10",
-                            "1e-3:1"]),
+                            "1e-3:1:2"]),
     # the steady state (beta = beta_wall): the paper's window, 100 + 400
     (700, 11.3, 100, 400, 2, ["2e-3:10"]),
-    (700, 5.65, 20, 40, 4, ["3e-3:10", "2e-3:10", "1e-3:10", "1e-3:1"]),
-    (2100, 11.3, 20, 40, 2, ["3e-3:10", "1e-3:10"]),
+    (700, 5.65, 20, 40, 4, ["3e-3:10", "2e-3:10", "1e-3:10"]),
+    (2100, 11.3, 20, 40, 4, ["3e-3:10", "1e-3:10"]),
     (2100, 5.65, 20, 40, 2, ["1e-3:10"]),
 ]
 HARD_SEEDS = 8    # the hard engine is cheap: more seeds than the soft levels
@@ -53,8 +53,14 @@ def point_dir(n, nu, eq=20, av=None):
     return ROOT / "runs" / "strong" / f"N{n}-nu{nu:g}{tag}"
 
 
+def parse_level(lv, seeds):
+    """PAIR_TC:RATIO[:SEEDS] -> (tc, ratio, seeds)"""
+    parts = lv.split(":")
+    return parts[0], parts[1], int(parts[2]) if len(parts) > 2 else seeds
+
+
 def level_name(lv):
-    tc, ratio = lv.split(":")
+    tc, ratio, _ = parse_level(lv, 0)
     return f"soft-{tc}-w{ratio}"
 
 
@@ -74,9 +80,9 @@ def jobs_of(point):
             out.append((o, [EDMD, SCENE, "--out", str(o),
                             "--quiet", "--set", f"hard.tc={tc}"] + common(n, nu, eq, av, s)))
     for lv in levels:
-        tc, ratio = lv.split(":")
+        tc, ratio, ns = parse_level(lv, seeds)
         tw = f"{float(tc) * float(ratio):.6g}"
-        for s in range(1, seeds + 1):
+        for s in range(1, ns + 1):
             o = d / level_name(lv) / f"s{s}"
             out.append((o, [str(ROOT / "tools/granvib"), "run", SCENE, "--engine", "soft",
                             "--out", str(o), "--quiet"] + common(n, nu, eq, av, s)
@@ -176,18 +182,18 @@ def cmd_report(args):
               f"contacts of the soft model): {per_pp:.2f} per pair collision, {100 * share:.1f} % "
               f"of D_pw")
         a("")
-        a("| soft level (pair t_c : wall/pair) | t_c wall | beta | vs hard | combined sigma "
-          "| beta_wall | D_par(z) chi2/bin | D_perp(z) chi2/bin | wall s per seed |")
-        a("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+        a("| soft level (pair t_c : wall/pair) | t_c wall | seeds | beta | vs hard | combined "
+          "sigma | beta_wall | D_par(z) chi2/bin | D_perp(z) chi2/bin | wall s per seed |")
+        a("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
         ten = []
         for lv in levels:
             r = load(d / level_name(lv))
             if r is None:
-                a(f"| {lv} | | not run | | | | | | |")
+                a(f"| {lv} | | | not run | | | | | | |")
                 continue
             s = r["summary"]
             b, e = s["beta"], s["beta_err"]
-            tc, ratio = (float(v) for v in lv.split(":"))
+            tc, ratio = (float(v) for v in parse_level(lv, seeds)[:2])
             if ratio == 10:
                 ten.append((tc, b, e))
             chis = []
@@ -195,7 +201,8 @@ def cmd_report(args):
                 pd = profile_diff(ref["z"], r["z"], q, smooth=1.0, zmin=0.0)
                 chis.append(f"{pd['chi2']:.2f}" if "chi2" in pd else "-")
             ws = s["performance"]["wall_seconds"] / max(1, s["performance"].get("runs", 1))
-            a(f"| {lv} | {tc * ratio:.3g} | {b:.4f} +- {e:.4f} | {100 * (b / hb - 1):+.2f} % | "
+            a(f"| {lv.rsplit(':', 1)[0] if lv.count(':') > 1 else lv} | {tc * ratio:.3g} | "
+              f"{len(s.get('beta_runs', [])) or 1} | {b:.4f} +- {e:.4f} | {100 * (b / hb - 1):+.2f} % | "
               f"{(b - hb) / math.hypot(e, he):+.2f} | {s['beta_wall']:.4f} | {chis[0]} | "
               f"{chis[1]} | {ws:.0f} |")
         a("")
