@@ -92,7 +92,8 @@ void Engine::init_common()
   tuning.prefetch_depth = s.particles > 50000 ? 2 : s.particles > 4000 ? 1 : 0;
   // tails where grazing sequences are long and common: strong driving (N = 700, v_b = 15.7:
   // wall events per pair collision 34 -> 5, the same speed); at v_b = 1.57 they save nothing
-  // (the headline: 66 hits in tails of 20295) and cost 6 % (bench/edmd, paired)
+  // (the headline: wall hits are 5 % of the collisions, few of them grazing) and cost 6 %
+  // (bench/edmd, paired)
   tuning.wall_tails = base_speed(s) >= 4.0;
 }
 
