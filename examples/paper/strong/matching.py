@@ -40,8 +40,8 @@ POINTS = [
     # the steady state (beta = beta_wall): the paper's window, 100 + 400
     (700, 11.3, 100, 400, 2, ["2e-3:10"]),
     (700, 5.65, 20, 40, 4, ["3e-3:10", "2e-3:10", "1e-3:10"]),
-    (2100, 11.3, 20, 40, 4, ["3e-3:10", "1e-3:10"]),
-    (2100, 5.65, 20, 40, 2, ["1e-3:10"]),
+    (2100, 11.3, 20, 40, 4, ["3e-3:10", "2e-3:10", "1e-3:10", "1e-3:1:2"]),
+    (2100, 5.65, 20, 40, 4, ["3e-3:10", "2e-3:10", "1e-3:10"]),
 ]
 HARD_SEEDS = 8    # the hard engine is cheap: more seeds than the soft levels
 EDMD = os.environ.get("GRANVIB_EDMD", str(ROOT / "build/bin/granvib-edmd"))
