@@ -252,6 +252,14 @@ void FixGranvibLedger::check_integrator() const
                ps);
   int *mask = atom->mask;
   const int nlocal = atom->nlocal;
+  // atoms of the group (over all ranks) in (inside = true) or outside the groups of `bits`
+  const auto count = [&](int bits, bool inside) {
+    bigint loc = 0, all = 0;
+    for (int i = 0; i < nlocal; i++)
+      if ((mask[i] & groupbit) && ((mask[i] & bits) != 0) == inside) loc++;
+    MPI_Allreduce(&loc, &all, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+    return all;
+  };
   int sphere_bits = 0;
   for (int k = 0; k < modify->nfix; k++) {
     Fix *f = modify->fix[k];
@@ -261,21 +269,14 @@ void FixGranvibLedger::check_integrator() const
       sphere_bits |= f->groupbit;
       continue;
     }
-    bigint loc = 0, all = 0;
-    for (int i = 0; i < nlocal; i++)
-      if ((mask[i] & groupbit) && (mask[i] & f->groupbit)) loc++;
-    MPI_Allreduce(&loc, &all, 1, MPI_LMP_BIGINT, MPI_SUM, world);
-    if (all > 0)
+    if (count(f->groupbit, true) > 0)
       error->all(FLERR,
                  "Fix granvib/ledger: pair_style {} exerts contact torques, and fix {} (style {}) "
                  "integrates atoms of group {}; the rotational energy identity is implemented "
                  "for fix nve/sphere and nve/sphere/omp only",
                  ps, f->id, f->style, gname);
   }
-  bigint loc = 0, all = 0;
-  for (int i = 0; i < nlocal; i++)
-    if ((mask[i] & groupbit) && !(mask[i] & sphere_bits)) loc++;
-  MPI_Allreduce(&loc, &all, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+  const bigint all = count(sphere_bits, false);
   if (all > 0)
     error->all(FLERR,
                "Fix granvib/ledger: pair_style {} exerts contact torques, and {} atoms of group "
