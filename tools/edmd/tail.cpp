@@ -56,47 +56,31 @@ double Tails::end(int i, const Particle &q) const
   return s.t_end;
 }
 
-int Tails::find(int i, const Particle &q, double t) const
+double Tails::end_of(Seq &s, const Particle &q, size_t k) const
 {
-  Seq &s = get(i, q);
+  while (k + 1 >= s.c.size() && !s.done) extend(s, q);
+  return k + 1 < s.c.size() ? s.c[k + 1].t : kInf;
+}
+
+size_t Tails::first(Seq &s, const Particle &q, double t) const
+{
   size_t k = 0;
-  for (;;) {
-    if (k + 1 >= s.c.size()) {
-      if (s.done) return int(k);
-      extend(s, q);
-      continue;
-    }
-    if (t < s.c[k + 1].t) return int(k);
-    ++k;
-  }
+  while (end_of(s, q, k) <= t) ++k;
+  return k;
 }
 
-double Tails::hi(int i, const Particle &q, int k) const
+void Tails::state_of(const Seq &s, const Particle &q, size_t k, Particle *a)
 {
-  Seq &s = get(i, q);
-  while (size_t(k) + 1 >= s.c.size() && !s.done) extend(s, q);
-  return size_t(k) + 1 < s.c.size() ? s.c[size_t(k) + 1].t : s.t_end;
-}
-
-bool Tails::last(int i, const Particle &q, int k) const
-{
-  Seq &s = get(i, q);
-  while (size_t(k) + 1 >= s.c.size() && !s.done) extend(s, q);
-  return size_t(k) + 1 >= s.c.size();
-}
-
-Particle Tails::state(int i, const Particle &q, int k) const
-{
-  const Seq &s = get(i, q);
-  Particle a = q;
-  a.count &= ~kTailBit;
-  set_motion(a, s.c[size_t(k)].m, s.c[size_t(k)].t);
-  return a;
+  *a = q;
+  a->count &= ~kTailBit;
+  set_motion(*a, s.c[k].m, s.c[k].t);
 }
 
 Motion Tails::motion(int i, const Particle &q, double t, double g) const
 {
-  const Particle a = state(i, q, find(i, q, t));
+  Seq &s = get(i, q);
+  Particle a;
+  state_of(s, q, first(s, q, t), &a);
   return motion_at(a, t, fall_g(a, g));
 }
 
@@ -105,27 +89,12 @@ double Tails::pair(int i, const Particle &a, int j, const Particle &b, double g,
 {
   // the sequences fetched once (each get() checks the key)
   Seq *sa = in_tail(a) ? &get(i, a) : nullptr, *sb = in_tail(b) ? &get(j, b) : nullptr;
-  // window k of sequence s: its state and end (kInf for the last window)
-  const auto window = [](const Seq &s, const Particle &q, size_t k, Particle *st) {
-    *st = q;
-    st->count &= ~kTailBit;
-    set_motion(*st, s.c[k].m, s.c[k].t);
-  };
-  const auto end_of = [this](Seq &s, const Particle &q, size_t k) {
-    while (k + 1 >= s.c.size() && !s.done) extend(s, q);
-    return k + 1 < s.c.size() ? s.c[k + 1].t : kInf;
-  };
-  const auto first = [&](Seq &s, const Particle &q) {
-    size_t k = 0;
-    while (end_of(s, q, k) <= now) ++k;
-    return k;
-  };
-  size_t ka = sa ? first(*sa, a) : 0, kb = sb ? first(*sb, b) : 0;
+  size_t ka = sa ? first(*sa, a, now) : 0, kb = sb ? first(*sb, b, now) : 0;
   if (reached) *reached = t_max;
   Particle A = a, B = b;
   for (;;) {
-    if (sa) window(*sa, a, ka, &A);
-    if (sb) window(*sb, b, kb, &B);
+    if (sa) state_of(*sa, a, ka, &A);
+    if (sb) state_of(*sb, b, kb, &B);
     const double ha = sa ? end_of(*sa, a, ka) : kInf, hb = sb ? end_of(*sb, b, kb) : kInf;
     const double h = ha < hb ? ha : hb;    // the joint window's end (kInf: both in their last)
     const double tw = h < t_max ? h : t_max;
@@ -145,21 +114,26 @@ double Tails::pair(int i, const Particle &a, int j, const Particle &b, double g,
 double Tails::base(int i, const Particle &q, const BaseMotion &base, double g, double now,
                    double *vb) const
 {
-  for (int k = find(i, q, now);; ++k) {
-    const double t = predict_base_any(state(i, q, k), base, g, vb);
-    if (last(i, q, k) || t < hi(i, q, k)) return t;
+  Seq &s = get(i, q);
+  Particle a;
+  for (size_t k = first(s, q, now);; ++k) {
+    state_of(s, q, k, &a);
+    const double t = predict_base_any(a, base, g, vb), e = end_of(s, q, k);
+    if (e == kInf || t < e) return t;    // (the last window: unrestricted)
   }
 }
 
 double Tails::cell(int i, const Particle &q, double now, const CellGrid &grid, double g,
                    int *face) const
 {
+  Seq &s = get(i, q);
+  Particle a;
   double from = now;
-  for (int k = find(i, q, now);; ++k) {
-    const Particle a = state(i, q, k);
+  for (size_t k = first(s, q, now);; ++k) {
+    state_of(s, q, k, &a);
     if (from < a.t) from = a.t;
-    const double t = predict_cell(a, from, grid, g, face);
-    if (last(i, q, k) || t < hi(i, q, k)) return t;
+    const double t = predict_cell(a, from, grid, g, face), e = end_of(s, q, k);
+    if (e == kInf || t < e) return t;
   }
 }
 

@@ -64,14 +64,6 @@ public:
 
   // The tail's end: the time of its explicit hit (kInf if its chords never end)
   double end(int i, const Particle &q) const;
-  // The window of particle i's tail that contains t (>= its stored time; the last one if t is at
-  // or beyond the end)
-  int find(int i, const Particle &q, double t) const;
-  // window k: its state (a free or riding particle, the tail flag cleared), its start and end
-  Particle state(int i, const Particle &q, int k) const;
-  double lo(int i, int k) const { return seq_[size_t(i)].c[size_t(k)].t; }
-  double hi(int i, const Particle &q, int k) const;
-  bool last(int i, const Particle &q, int k) const;
 
   // the particle's motion at t
   Motion motion(int i, const Particle &q, double t, double g) const;
@@ -104,6 +96,12 @@ private:
   };
   Seq &get(int i, const Particle &q) const;
   void extend(Seq &s, const Particle &q) const;    // one more window (or the end)
+  // the end of window k (kInf for the last window, which the tail's explicit hit ends)
+  double end_of(Seq &s, const Particle &q, size_t k) const;
+  // the window that contains t (>= the stored time; the last one at or beyond the end)
+  size_t first(Seq &s, const Particle &q, double t) const;
+  // window k's state: a free or riding particle, the tail flag cleared
+  static void state_of(const Seq &s, const Particle &q, size_t k, Particle *a);
   double rw_ = 0.0, g_ = 1.0, cw_ = 1.0, slide_alpha_ = 0.0;
   mutable std::vector<Seq> seq_;
 };
