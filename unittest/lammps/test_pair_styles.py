@@ -36,12 +36,14 @@ PAIRS = {
         "1.0 0.4 damping tsuji\n",
 }
 
-PAIR_TEXT = """
+# two spinning spheres about to collide obliquely (format keys pot, pair; BOUNDARY replaced by
+# the boundary of the test's box)
+TWO_SPHERES = """
 include {pot}
 units lj
 atom_style sphere
 atom_modify map array
-boundary f f f
+boundary BOUNDARY
 comm_modify vel yes
 region box block -4 4 -4 4 -4 4 units box
 create_box 1 box
@@ -57,7 +59,9 @@ set atom 1 omega 0.0 3.0 1.0
 set atom 2 omega 1.0 -2.0 -2.0
 timestep ${{gv_dt}}
 fix integ all nve/sphere
-compute pow all granvib/power
+"""
+
+PAIR_TEXT = TWO_SPHERES.replace("BOUNDARY", "f f f") + """compute pow all granvib/power
 compute erot all erotate/sphere
 variable kz equal 0.5*(mass[1]*vz[1]^2+mass[2]*vz[2]^2)
 variable kxy equal 0.5*(mass[1]*(vx[1]^2+vy[1]^2)+mass[2]*(vx[2]^2+vy[2]^2))

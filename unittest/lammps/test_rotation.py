@@ -7,7 +7,7 @@ import os
 import pytest
 
 from conftest import POTENTIALS, potential_file, run_lmp, tagged
-from test_pair_styles import KH, PAIRS, SMALL, trapz_file
+from test_pair_styles import KH, PAIRS, SMALL, TWO_SPHERES, trapz_file
 
 T, EB, EW, EPAR, EPERP, DPHI, DKPAR, DKPERP, DEL, RPAR, RPERP, BETA, BETAW = range(13)
 DKROT, EROT, RROT = 13, 14, 15
@@ -29,28 +29,7 @@ FRICTION = {
 
 # two spinning spheres collide obliquely in a box periodic in x and y; a still base far below
 # (the ledger needs one) never touches them; no gravity
-ISOLATED = """
-include {pot}
-units lj
-atom_style sphere
-atom_modify map array
-boundary p p f
-comm_modify vel yes
-region box block -4 4 -4 4 -4 4 units box
-create_box 1 box
-create_atoms 1 single 0 0 0 units box
-create_atoms 1 single 0.35 0.25 1.1 units box
-set group all diameter 1.0
-set group all density 1.909859317102744
-{pair}
-velocity all set 0 0 0
-set atom 1 vx 0.2 vy 0.0 vz 1.0
-set atom 2 vx -0.4 vy -0.3 vz -1.0
-set atom 1 omega 0.0 3.0 1.0
-set atom 2 omega 1.0 -2.0 -2.0
-timestep ${{gv_dt}}
-fix integ all nve/sphere
-fix base all granvib/base 0.0 1.0 ${{gv_c_base}} ${{gv_kn_base}} z0 -3.5
+ISOLATED = TWO_SPHERES.replace("BOUNDARY", "p p f") + """fix base all granvib/base 0.0 1.0 ${{gv_c_base}} ${{gv_kn_base}} z0 -3.5
 compute pow all granvib/power
 thermo_modify norm no
 write_dump all custom w0.txt id omegax omegay omegaz modify sort id format float %.17g
