@@ -77,7 +77,7 @@ private:
 // A pair collision at t with restitution c: both advanced to t (either may be sliding; the
 // caller ends their sliding); returns false (velocities unchanged) when the pair is not
 // approaching.
-inline bool pair_collision(Particle &a, Particle &b, double t, double g, double rw, double c,
+inline bool pair_collision(Particle &a, Particle &b, double t, const Fall &g, double rw, double c,
                            EnergySplit *de)
 {
   advance_any(a, t, g, rw);
@@ -101,7 +101,7 @@ inline bool pair_collision(Particle &a, Particle &b, double t, double g, double 
 // round-off of the circle: the rebound's angle to the wall below kSlideAlpha); it is then put on
 // the circle of radius rw with its tangential velocity, and the returned energy change includes
 // the normal kinetic energy the rest of the sequence dissipates. slide_alpha = 0: never.
-inline double wall_collision(Particle &a, double t, double g, double rw, double c,
+inline double wall_collision(Particle &a, double t, const Fall &g, double rw, double c,
                              double slide_alpha, bool *slide)
 {
   advance_any(a, t, g, rw);    // (not sliding; it may be riding)
@@ -131,7 +131,7 @@ inline double wall_collision(Particle &a, double t, double g, double rw, double 
 // A base collision at t with restitution c against the base moving at vb; returns the kinetic
 // energy change (z), *impulse the change of v_z at the contact (a sliding particle keeps
 // sliding)
-inline double base_collision(Particle &a, double t, double g, double rw, double c, double vb,
+inline double base_collision(Particle &a, double t, const Fall &g, double rw, double c, double vb,
                              double *impulse)
 {
   advance_any(a, t, g, rw);

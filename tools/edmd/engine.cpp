@@ -73,7 +73,7 @@ void Engine::init_common()
   base_.frequency = s.frequency;
   base_.z0 = 0.0;
   base_.phase = 0.0;
-  g_ = s.gravity;
+  g_ = Fall(s.gravity, base_);
   rw_ = s.radius - 0.5;
   rules_.setup(s);
   grid_.setup(s);
@@ -256,13 +256,22 @@ void Engine::land_tails()
     }
 }
 
-// The base carries a riding particle's weight: the work m g dz of that force (m = 1) and its
-// impulse m g dt since ride_t, booked inside the averaging window
+// The base carries a riding particle: the work of its force m (g + a_b) (m = 1) and its impulse
+// since ride_t, booked inside the averaging window. Sawtooth: m g v_b dt and m g dt; sine:
+// m g dz_b + m d(v_b^2) / 2 and m g dt + m dv_b (the rider's potential and kinetic energy
+// changes, with the arithmetic of its motion: ride_z)
 void Engine::book_ride(Particle &a, double t)
 {
   if (in_window() && t > a.ride_t) {
     const double dt = t - a.ride_t;
-    tally_.ride(t, g_ * a.vz * dt, g_ * dt);
+    if (g_.sine) {
+      double z0, v0, z1, v1;
+      ride_z(base_, a.ride_t, &z0, &v0);
+      ride_z(base_, t, &z1, &v1);
+      tally_.ride(t, g_ * (z1 - z0) + 0.5 * (v1 * v1 - v0 * v0), g_ * dt + (v1 - v0));
+    } else {
+      tally_.ride(t, g_ * a.vz * dt, g_ * dt);
+    }
   }
   a.ride_t = t;
 }
@@ -559,34 +568,40 @@ void Engine::apply_base(int i, double t, double vb)
   Particle &a = p_[size_t(i)];
   const bool tail = in_tail(a);    // its chords go on after a base event (v_z only changes)
   land(i, t);
-  if (riding(a)) {    // the end of its stroke
+  if (riding(a)) {    // the end of its ride
     book_ride(a, t);
     advance_any(a, t, g_, rw_);
     a.count &= ~kRideBit, --n_riding_, ++stats_.ride_ends;
-    if (vb < 0.0) {    // the top: the base drops away, the particle flies on at the base's speed
+    // the top of a stroke, or a sine base's acceleration below -g: the base drops away, the
+    // particle flies on at the base's speed
+    if (vb < 0.0 || g_.sine) {
       ++a.count;
       if (tail) start_tail(a);
       single_[size_t(i)].tw = kNaN;
       return;
     }
-    // the bottom: the base turns upwards and hits the particle (at relative speed 2 v_b)
+    // the bottom of a stroke: the base turns upwards and hits the particle (at relative speed
+    // 2 v_b)
   }
   const double cr = rules_.restitution(a, nullptr, rules_.cb, t, kBase);
   double impulse;
   double de = base_collision(a, t, g_, rw_, cr, vb, &impulse);
   const double vz0 = a.vz - impulse;    // at the contact
-  // ride when the rest of the bounces is within round-off of the base and ends in this stroke
-  // (an elastic hit of the TC model, or the round-off guard's rebound, bounces below round-off
-  // for the rest of the stroke: riding too)
-  const double u = a.vz - vb;
+  // ride when the rest of the bounces is within round-off of the base and ends before the ride
+  // would (an elastic hit of the TC model, or the round-off guard's rebound, bounces below
+  // round-off for the rest of the ride: riding too); ge: the base frame's gravity
+  const double u = a.vz - vb, ge = base_frame_g(base_, g_, t);
   bool ride = false;
-  if (ride_u > 0.0 && base_.waveform == Waveform::Sawtooth && g_ > 0.0 &&
-      u <= ride_u * std::sqrt(g_)) {
+  double umax = ride_u * std::sqrt(ge);
+  if (g_.sine && ride_u > 0.0 && ge > 0.0)    // bounces the sine search cannot resolve
+    umax = std::max(umax, std::sqrt(2.0 * ge * sine_height_resolution(base_, t)));
+  if (ride_u > 0.0 && ge > 0.0 && u <= umax) {
     double vnext;
     Particle probe = a;
+    probe.t = t;
     probe.vz = vb;
     ride = cr == 1.0 || u <= kMinRebound ||
-           t + 2.0 * u / (g_ * (1.0 - cr)) < ride_end(probe, base_, &vnext);
+           t + 2.0 * u / (ge * (1.0 - cr)) < ride_end(probe, base_, g_, &vnext);
   }
   if (ride) {
     a.vz = vb;

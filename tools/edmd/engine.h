@@ -252,7 +252,8 @@ private:
   Scene scene_;
   Window win_;    // scene_.window(), fixed at construction
   BaseMotion base_;
-  double g_ = 1.0, rw_ = 0.0;
+  Fall g_{1.0};    // gravity, and the base riders move with
+  double rw_ = 0.0;
   CollisionRules rules_;
   HugeVec<Particle> p_;
   HugeVec<Sched> sched_;    // per particle: its event and pair memo

@@ -4,6 +4,7 @@
 #include "tail.h"
 
 #include <stdexcept>
+#include <string>
 #if defined(__x86_64__)
 #include <immintrin.h>
 #endif
@@ -45,25 +46,58 @@ double predict_base(const Particle &a, const BaseMotion &base, double g, double 
     }
     throw std::runtime_error("predict_base: no base contact found (sawtooth)");
   }
-  // sine: bracket h(t) = z_p - 1/2 - z_b on a fine grid, then bisect
+  // sine: bracket h(t) = z_p - 1/2 - z_b on a grid of steps of 1/(64 nu), cut at the zeros of
+  // h'' = -g + omega^2 (z_b - z0) (where the base's acceleration crosses -g: sine_level_time),
+  // so that h is convex or concave on each step and has at most one extremum there; then bisect
   auto h = [&](double t) {
     const double d = t - a.t;
     return a.z + a.vz * d - 0.5 * g * d * d - 0.5 - base.z(t);
   };
   auto hd = [&](double t) { return a.vz - g * (t - a.t) - base.v(t); };
+  const double w = 2.0 * kPi * nu, ystar = g / (w * w * A);
+  auto hdd = [&](double t) { return -g + w * w * (base.z(t) - base.z0); };
+  // the next zero of h'' after t (kInf when A omega^2 <= g: h is concave everywhere)
+  auto inflection = [&](double t) {
+    double best = kInf;
+    for (const bool rising : {true, false}) {
+      double te = sine_level_time(base, t, ystar, rising);
+      if (!(te > t)) te = sine_level_time(base, t + 0.25 / nu, ystar, rising);
+      if (te < best) best = te;
+    }
+    return best;
+  };
   const double step = 1.0 / (64.0 * nu);
   double ta = ts, ha = h(ta);
   if (ha <= 0.0 && hd(ta) < 0.0) {
     *vb = base.v(ta);
     return ta;
   }
+  double tz = inflection(ta);
   for (int it = 0; it < 100000000; ++it) {
-    const double tb = ta + step, hb = h(tb);
+    if (!(tz > ta)) tz = inflection(ta);
+    const double tb = tz < ta + step ? tz : ta + step, hb = h(tb);
+    const bool convex = hdd(0.5 * (ta + tb)) > 0.0;
     double lo = ta, hi = tb;
     bool found = false;
     if (ha > 0.0 && hb <= 0.0) {
+      found = true;    // (one crossing: h is convex or concave on the step)
+    } else if (!convex && ha <= 0.0 && hb <= 0.0) {
+      // (the first step only) at the base within round-off, receding: the particle comes back
+      // within the step. The maximum of h: if above 0, the contact is after it; if not, the
+      // particle never left the base beyond round-off, and touches it where it turns back.
+      double l = ta, r = tb;
+      for (int k = 0; k < 200 && r - l > 0; ++k) {
+        const double m = 0.5 * (l + r);
+        if (m <= l || m >= r) break;
+        (hd(m) > 0.0 ? l : r) = m;
+      }
+      if (!(h(l) > 0.0)) {
+        *vb = base.v(r);
+        return r;
+      }
+      lo = l;
       found = true;
-    } else if (ha > 0.0 && hb > 0.0 && hd(ta) < 0.0 && hd(tb) > 0.0) {
+    } else if (convex && ha > 0.0 && hb > 0.0 && hd(ta) < 0.0 && hd(tb) > 0.0) {
       // possible graze: locate the minimum of h in [ta, tb]
       double l = ta, r = tb;
       for (int k = 0; k < 200 && r - l > 0; ++k) {
@@ -88,7 +122,9 @@ double predict_base(const Particle &a, const BaseMotion &base, double g, double 
     ta = tb;
     ha = hb;
   }
-  throw std::runtime_error("predict_base: no base contact found (sine)");
+  throw std::runtime_error("predict_base: no base contact found (sine) from t = " +
+                           std::to_string(a.t) + ", z = " + std::to_string(a.z) +
+                           ", v_z = " + std::to_string(a.vz));
 }
 
 
@@ -98,14 +134,19 @@ void fill_singles_curved(SingleCache &sc, const Particle &a, double rw, const Ba
   sc.tw = sliding(a) ? kInf : predict_wall(a, rw);
   const double h0 = a.z - 0.5 - base.amplitude;
   double vb;
-  sc.ts = riding(a) ? ride_end(a, base, &vb) : h0 > 0.0 ? a.t + first_descent(h0, a.vz, g) : a.t;
+  sc.ts = riding(a) ? ride_end(a, base, g, &vb) : h0 > 0.0 ? a.t + first_descent(h0, a.vz, g) : a.t;
   sc.tb = kInf;
 }
 
-double predict_cell_curved(const Particle &q, double now, const CellGrid &grid, double g,
+double predict_cell_curved(const Particle &q, double now, const CellGrid &grid, const Fall &f,
                            int *face)
 {
-  return predict_cell_t<true>(q, now, grid, g, face);
+  if (!sine_rider(q, f)) return predict_cell_t<true>(q, now, grid, f.g, face);
+  int fz;
+  const double txy = predict_cell_t<true, false>(q, now, grid, f.g, face);
+  const double tz = ride_cell_crossing(q, now, grid, f, &fz);
+  if (tz < txy) *face = fz;
+  return tz < txy ? tz : txy;
 }
 
 // merge a pair event at t < r.h with partner k into the memo: the two earliest are kept (first
@@ -272,7 +313,7 @@ screen_avx2(const Particle *__restrict pp, const Particle &a, const int32_t *__r
 
 }    // namespace
 
-void PairScan::scan(const Particle *p, int i, int n, double bound, double now, double g, bool simd,
+void PairScan::scan(const Particle *p, int i, int n, double bound, double now, const Fall &g, bool simd,
                     bool slides, const Tails *tails, PairMemo *m)
 {
   if (slides) {
@@ -293,7 +334,7 @@ void PairScan::scan(const Particle *p, int i, int n, double bound, double now, d
 // Every candidate's pair time in scan order (predict_pair_any; for two free particles the value
 // the screen's survivors get, bit for bit), merged into the memo as scan_t merges its survivors;
 // a slide search that stopped short of the bound lowers the horizon to where it stopped.
-void PairScan::scan_slides(const Particle *p, int i, int n, double bound, double now, double g,
+void PairScan::scan_slides(const Particle *p, int i, int n, double bound, double now, const Fall &g,
                            const Tails *tails, PairMemo *m)
 {
   const Particle &a = p[i];

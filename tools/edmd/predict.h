@@ -72,7 +72,7 @@ double predict_base(const Particle &a, const BaseMotion &base, double g, double 
 // the base event of any particle: its base contact, or a riding particle's stroke end
 inline double predict_base_any(const Particle &a, const BaseMotion &base, double g, double *vb)
 {
-  return riding(a) ? ride_end(a, base, vb) : predict_base(a, base, g, vb);
+  return riding(a) ? ride_end(a, base, g, vb) : predict_base(a, base, g, vb);
 }
 
 // the wall prediction and the base's lower bound ts of an invalid cache entry (tb unknown; a
@@ -94,8 +94,9 @@ inline void fill_singles(SingleCache &sc, const Particle &a, double rw, const Ba
 
 // the next crossing of a face of the particle's cell after `now` (face 0..5 = -x, +x, -y, +y,
 // -z, +z; kInf and -1 if none: the outer columns and rows are not left, the bottom layer not
-// downwards); a sliding particle's x and y faces: slide_cell_crossing
-template <bool kCurved>
+// downwards); a sliding particle's x and y faces: slide_cell_crossing; kZ = false: the x and y
+// faces only (a sine rider's z faces: ride_cell_crossing)
+template <bool kCurved, bool kZ = true>
 inline double predict_cell_t(const Particle &q, double now, const CellGrid &grid, double g,
                              int *face)
 {
@@ -136,7 +137,7 @@ inline double predict_cell_t(const Particle &q, double now, const CellGrid &grid
     const double t = std::max(0.0, (grid.y0 + a.iy * grid.cy - a.y) / a.vy);
     if (t < best) best = t, f = 2;
   }
-  {
+  if (kZ) {
     const double zl = grid.z0 + a.iz * grid.cz, zh = zl + grid.cz;
     double t = kInf;
     int fz = -1;
@@ -170,9 +171,9 @@ inline double predict_cell_t(const Particle &q, double now, const CellGrid &grid
   return f < 0 ? kInf : now + best;
 }
 
-double predict_cell_curved(const Particle &q, double now, const CellGrid &grid, double g,
+double predict_cell_curved(const Particle &q, double now, const CellGrid &grid, const Fall &f,
                            int *face);
-inline double predict_cell(const Particle &q, double now, const CellGrid &grid, double g,
+inline double predict_cell(const Particle &q, double now, const CellGrid &grid, const Fall &g,
                            int *face)
 {
   if (curved(q)) return predict_cell_curved(q, now, grid, g, face);    // one test (slide.h)
@@ -180,7 +181,7 @@ inline double predict_cell(const Particle &q, double now, const CellGrid &grid, 
 }
 
 // earliest collision of a pair of any kinds of motion (kInf if none before t_max)
-inline double predict_pair_any(const Particle &a, const Particle &b, double g,
+inline double predict_pair_any(const Particle &a, const Particle &b, const Fall &g,
                                double t_max = kInf, double *reached = nullptr)
 {
   if (!curved(a) && !curved(b)) return predict_pair(a, b, g);
@@ -218,11 +219,11 @@ public:
   // slides: some particle is sliding (its pairs take predict_pair_slide, and the screen is
   // skipped: its ballistic bound does not hold for them)
   // tails: the tails' windows (tail.h; pairs with a particle in a tail take Tails::pair)
-  void scan(const Particle *p, int i, int n, double bound, double now, double g, bool simd,
+  void scan(const Particle *p, int i, int n, double bound, double now, const Fall &g, bool simd,
             bool slides, const Tails *tails, PairMemo *m);
 
 private:
-  void scan_slides(const Particle *p, int i, int n, double bound, double now, double g,
+  void scan_slides(const Particle *p, int i, int n, double bound, double now, const Fall &g,
                    const Tails *tails, PairMemo *m);
   template <bool kFresh>
   void scan_t(const Particle *p, int i, int n, double bound, double g, bool simd, PairMemo *m);

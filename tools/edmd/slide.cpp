@@ -13,36 +13,45 @@ struct Kin {
   double x, y, z, vx, vy, vz;
 };
 // the state at t of a particle with angular speed w (0: not sliding) and vertical acceleration
-// gz (0: riding)
-inline Kin kin_at(const Particle &q, double t, double gz, double w)
+// gz (0: riding a sawtooth stroke); a sine rider's z and v_z are the base's (slide.h: the same
+// arithmetic as motion_of)
+inline Kin kin_at(const Particle &q, double t, double gz, double w, const Fall &f)
 {
   const double d = t - q.t;
-  if (!sliding(q))
-    return {q.x + q.vx * d, q.y + q.vy * d, q.z + (q.vz * d - 0.5 * gz * d * d),
-            q.vx,           q.vy,           q.vz - gz * d};
-  const double th = w * d, c = std::cos(th), s = std::sin(th);
-  return {q.x * c - q.y * s,   q.x * s + q.y * c,   q.z + (q.vz * d - 0.5 * gz * d * d),
-          q.vx * c - q.vy * s, q.vx * s + q.vy * c, q.vz - gz * d};
+  Kin k;
+  if (!sliding(q)) {
+    k = {q.x + q.vx * d, q.y + q.vy * d, q.z + (q.vz * d - 0.5 * gz * d * d),
+         q.vx,           q.vy,           q.vz - gz * d};
+  } else {
+    const double th = w * d, c = std::cos(th), s = std::sin(th);
+    k = {q.x * c - q.y * s,   q.x * s + q.y * c,   q.z + (q.vz * d - 0.5 * gz * d * d),
+         q.vx * c - q.vy * s, q.vx * s + q.vy * c, q.vz - gz * d};
+  }
+  if (sine_rider(q, f)) ride_z(f.base, t, &k.z, &k.vz);
+  return k;
 }
 }    // namespace
 
-double predict_pair_slide(const Particle &a, const Particle &b, double g, double t_max,
+double predict_pair_slide(const Particle &a, const Particle &b, const Fall &fall, double t_max,
                           double *reached)
 {
+  const double g = fall.g;
   const double tr = a.t >= b.t ? a.t : b.t;
   const double wa = sliding(a) ? slide_omega(a) : 0.0, wb = sliding(b) ? slide_omega(b) : 0.0;
   const double ga = fall_g(a, g), gb = fall_g(b, g);
   // bounds: the horizontal speeds are constant, the relative v_z changes at the relative
-  // vertical acceleration gr (0 unless one of the two rides); the relative acceleration's size is
-  // at most A (centripetal w^2 r, and gr)
+  // vertical acceleration gr (0 unless one of the two rides; two sine riders share their z); the
+  // relative acceleration's size is at most A (centripetal w^2 r, and gr)
   const double ua = std::sqrt(a.vx * a.vx + a.vy * a.vy), ub = std::sqrt(b.vx * b.vx + b.vy * b.vy);
-  const double gr = std::fabs(gb - ga), uab = ua + ub;    // (grouped: symmetric in a, b)
+  const bool sa = sine_rider(a, fall), sb = sine_rider(b, fall);
+  const double gr = sa != sb ? fall.rider_accel_bound() : sa ? 0.0 : std::fabs(gb - ga);
+  const double uab = ua + ub;    // (grouped: symmetric in a, b)
   const double A = std::fabs(wa) * ua + std::fabs(wb) * ub + gr;
   double tau = 0.0;
   const double limit = t_max - tr;
   if (reached) *reached = t_max;
   for (int it = 0; it < kMaxSteps; ++it) {
-    const Kin ka = kin_at(a, tr + tau, ga, wa), kb = kin_at(b, tr + tau, gb, wb);
+    const Kin ka = kin_at(a, tr + tau, ga, wa, fall), kb = kin_at(b, tr + tau, gb, wb, fall);
     const double dx = kb.x - ka.x, dy = kb.y - ka.y, dz = kb.z - ka.z;
     const double dvx = kb.vx - ka.vx, dvy = kb.vy - ka.vy, dvz = kb.vz - ka.vz;
     const double D2 = dx * dx + dy * dy + dz * dz, f = D2 - 1.0;
@@ -93,7 +102,7 @@ double predict_pair_slide(const Particle &a, const Particle &b, double g, double
 
 double slide_cell_crossing(const Particle &q, double now, const CellGrid &grid, int *face)
 {
-  const Motion m = slide_motion_at(q, now, 1.0);    // (x, y only: g does not enter them)
+  const Motion m = slide_motion_at(q, now, Fall(1.0));    // (x, y only: g does not enter them)
   const double w = slide_omega(q), aw = std::fabs(w);
   *face = -1;
   if (w == 0.0) return kInf;
@@ -138,6 +147,46 @@ double slide_cell_crossing(const Particle &q, double now, const CellGrid &grid, 
     }
   }
   return *face < 0 ? kInf : now + best;
+}
+
+double sine_level_time(const BaseMotion &b, double t, double y, bool rising)
+{
+  if (!(std::fabs(y) <= 1.0)) return kInf;
+  // the level's phases are c + k (in periods); the first at or after t (within 1e-12 rad
+  // before it: t). Absolute (k counted from 0), so that the same crossing has the same bits
+  // from any t before it.
+  const double as = std::asin(y) / kTwoPi;
+  const double c = rising ? as : 0.5 - as;    // sin = y, cos >= 0 or <= 0
+  const double k = std::ceil(b.frequency * t + b.phase - c - 1e-12 / kTwoPi);
+  const double te = (k + c - b.phase) / b.frequency;
+  return te > t ? te : t;
+}
+
+double ride_cell_crossing(const Particle &q, double now, const CellGrid &grid, const Fall &f,
+                          int *face)
+{
+  const BaseMotion &b = f.base;
+  double z, vz;
+  ride_z(b, now, &z, &vz);
+  const double zl = grid.z0 + q.iz * grid.cz, zh = zl + grid.cz;
+  double best = kInf;
+  *face = -1;
+  // (a rider's ride ends below the base's top, an event before any crossing beyond it)
+  if (z >= zh && vz > 0.0) {
+    best = now, *face = 5;
+  } else {
+    const double t = sine_level_time(b, now, (zh - 0.5 - b.z0) / b.amplitude, true);
+    if (t < best) best = t, *face = 5;
+  }
+  if (q.iz > 0) {
+    if (z <= zl && vz < 0.0) {
+      best = now, *face = 4;
+    } else {
+      const double t = sine_level_time(b, now, (zl - 0.5 - b.z0) / b.amplitude, false);
+      if (t < best) best = t, *face = 4;
+    }
+  }
+  return best;
 }
 
 }    // namespace granvib::edmd

@@ -15,16 +15,22 @@
 // at time t; its flag is the top bit of its collision counter (kSlideBit), which changes only at a
 // collision, when the counter does anyway.
 //
-// Riding. Bounces on the base converge the same way (on either stroke of the sawtooth the base
-// frame is inertial: the relative speed shrinks by c_b at each bounce, the bounces' total
-// duration is finite). A base hit whose relative rebound speed u leaves bounces below round-off
-// (u^2 / 2g below the round-off of z: u below kRideU sqrt(g)), and whose remaining bounces end
-// before the stroke does (2 u / (g (1 - c_b))), starts riding: the particle moves with the base,
-// z = z_b + 1/2, v_z = the base's velocity, until a pair collision or the stroke's end, an event
-// (at the top the particle flies off at the base's speed, at the bottom the base hits it at
-// relative speed 2 v_b). The base carries its weight: a force m g, whose work m g v_b per unit
-// time (negative on a down-stroke) is booked in P_b and in the base's mean force. Riding keeps
-// the horizontal motion (free or sliding). Sawtooth base only. Flag: kRideBit.
+// Riding. Bounces on the base converge the same way: on either stroke of the sawtooth the base
+// frame is inertial (the relative speed shrinks by c_b at each bounce, the bounces' total
+// duration is finite); on a sine base the effective gravity of the base frame, g + a_b(t), is
+// positive wherever the base's acceleration a_b is above -g, and the bounces, short against the
+// period, converge the same way. A base hit whose relative rebound speed u leaves bounces below
+// round-off (u^2 / 2 g_e below the round-off of z, g_e = g + a_b: u below kRideU sqrt(g_e); on a
+// sine base, below what its search resolves: sine_height_resolution), and
+// whose remaining bounces end before the ride can (2 u / (g_e (1 - c_b))), starts riding: the
+// particle moves with the base, z = z_b + 1/2, v_z = the base's velocity, until a pair
+// collision or the ride's end, an event. Sawtooth: the stroke's end (at the top the particle
+// flies off at the base's speed, at the bottom the base hits it at relative speed 2 v_b). Sine:
+// where the base's acceleration falls below -g (z_b - z0 = g / omega^2 rising), the particle
+// flies off with the base's velocity (never, when A omega^2 <= g). The base carries the
+// particle: a force m (g + a_b), whose work (m g dz_b + m d(v_b^2)/2; sawtooth m g v_b dt,
+// negative on a down-stroke) and impulse are booked in P_b and in the base's mean force.
+// Riding keeps the horizontal motion (free or sliding). Flag: kRideBit.
 #ifndef GRANVIB_EDMD_SLIDE_H
 #define GRANVIB_EDMD_SLIDE_H
 
@@ -58,37 +64,70 @@ inline double slide_omega(const Particle &q)
   return (q.x * q.vy - q.y * q.vx) / (q.x * q.x + q.y * q.y);
 }
 
-// the vertical acceleration's size: g in flight, 0 riding
+// What vertical motion depends on: gravity g, and the base that riders move with (a sawtooth
+// rider's v_z is its stroke's constant velocity; a sine rider's z is z_b(t) + 1/2). Converts to
+// g where only free flight enters; built from g only explicitly (Fall(g): no sine base), so that
+// no curved prediction loses the base on the way.
+struct Fall {
+  double g = 1.0;
+  bool sine = false;    // riders move with `base` (sine); else linearly (sawtooth strokes)
+  BaseMotion base;
+  explicit Fall(double g_) : g(g_) {}
+  Fall(double g_, const BaseMotion &b) : g(g_), sine(b.waveform == Waveform::Sine), base(b) {}
+  operator double() const { return g; }
+  // a sine rider's vertical acceleration is within [-g, A omega^2]: its size against another
+  // particle's (free: -g; another rider: the same z) is at most this
+  double rider_accel_bound() const
+  {
+    const double w = 2.0 * kPi * base.frequency;
+    return g + w * w * base.amplitude;
+  }
+};
+
+// the vertical acceleration's size: g in flight, 0 riding (a sawtooth stroke)
 inline double fall_g(const Particle &q, double g) { return riding(q) ? 0.0 : g; }
+// a sine rider (its z, v_z are the base's: ride_z)
+inline bool sine_rider(const Particle &q, const Fall &f) { return f.sine && riding(q); }
+inline void ride_z(const BaseMotion &b, double t, double *z, double *vz)
+{
+  *z = b.z(t) + 0.5;
+  *vz = b.v(t);
+}
 
 // a sliding particle's state at time t (a rotation of the stored one; z falls, or rides)
-inline Motion slide_motion_at(const Particle &q, double t, double g)
+inline Motion slide_motion_at(const Particle &q, double t, const Fall &f)
 {
-  const double d = t - q.t, gz = fall_g(q, g);
+  const double d = t - q.t, gz = fall_g(q, f.g);
   const double th = slide_omega(q) * d, c = std::cos(th), s = std::sin(th);
-  return {q.x * c - q.y * s,   q.x * s + q.y * c,   q.z + (q.vz * d - 0.5 * gz * d * d),
-          q.vx * c - q.vy * s, q.vx * s + q.vy * c, q.vz - gz * d};
+  Motion m{q.x * c - q.y * s,   q.x * s + q.y * c,   q.z + (q.vz * d - 0.5 * gz * d * d),
+           q.vx * c - q.vy * s, q.vx * s + q.vy * c, q.vz - gz * d};
+  if (sine_rider(q, f)) ride_z(f.base, t, &m.z, &m.vz);
+  return m;
 }
 
 // every kind of motion
-inline Motion motion_of(const Particle &q, double t, double g)
+inline Motion motion_of(const Particle &q, double t, const Fall &f)
 {
-  if (sliding(q)) return slide_motion_at(q, t, g);
-  return motion_at(q, t, fall_g(q, g));
+  if (sliding(q)) return slide_motion_at(q, t, f);
+  Motion m = motion_at(q, t, fall_g(q, f.g));
+  if (sine_rider(q, f)) ride_z(f.base, t, &m.z, &m.vz);
+  return m;
 }
 
 // advance the stored state to t; a sliding particle is put back on the circle of radius rw
 // (the rotation keeps its radius only to round-off)
-inline void advance_any(Particle &a, double t, double g, double rw)
+inline void advance_any(Particle &a, double t, const Fall &f, double rw)
 {
-  if (!sliding(a)) {
-    advance(a, t, fall_g(a, g));
+  if (!curved(a)) {
+    advance(a, t, f.g);
     return;
   }
-  Motion m = slide_motion_at(a, t, g);
-  const double k = rw / std::sqrt(m.x * m.x + m.y * m.y);
-  m.x *= k;
-  m.y *= k;
+  Motion m = motion_of(a, t, f);
+  if (sliding(a)) {
+    const double k = rw / std::sqrt(m.x * m.x + m.y * m.y);
+    m.x *= k;
+    m.y *= k;
+  }
   set_motion(a, m, t);
 }
 
@@ -97,25 +136,38 @@ inline void advance_any(Particle &a, double t, double g, double rw)
 // kInf if none before t_max. The search steps to the first root of a lower bound of
 // f = |r_b - r_a|^2 - 1, f + f' s - F s^2 / 2, where F bounds -f'' = -2 (|dv|^2 + dr . da) from
 // above by 2 |dr| |da| (the horizontal accelerations are the centripetal ones, constant in size;
-// gravity cancels unless one of the two rides), over a step whose length the relative speed
+// gravity cancels unless one of the two rides: Fall::rider_accel_bound on a sine base), over a step whose length the relative speed
 // bounds: it never steps past the first root,
 // and converges to it like Newton's method from the left, through grazes too. The steps depend
 // only on the stored states, not on t_max, so any caller gets the same bits. *reached (may be
 // null): where the search stopped without a root (t_max, or the iteration cap), so that a caller
 // keeping a horizon knows how far the answer holds.
-double predict_pair_slide(const Particle &a, const Particle &b, double g, double t_max,
+double predict_pair_slide(const Particle &a, const Particle &b, const Fall &f, double t_max,
                           double *reached);
 
 // The next crossing of an x or y face of its cell by a sliding particle after now (face 0..3 =
 // -x, +x, -y, +y; kInf and -1 if none): the circle against the cell's planes, in closed form.
 double slide_cell_crossing(const Particle &q, double now, const CellGrid &grid, int *face);
 
-// The end of the sawtooth stroke a riding particle moves with (v_z = the stroke's velocity), and
-// *vb the base's velocity after it (at the bottom, > 0: the base hits the particle; at the top,
-// < 0: the particle flies off)
-inline double ride_end(const Particle &q, const BaseMotion &base, double *vb)
+// The next time after t at which sin(2 pi (nu t + phase)) = y while rising (cos > 0) or falling
+// (kInf if |y| > 1): a sine base at z0 + A y. Within 1e-12 rad past it: t (the base is there by
+// round-off).
+double sine_level_time(const BaseMotion &b, double t, double y, bool rising);
+
+// The end of a riding particle's ride, and *vb the base's velocity after it. Sawtooth: the end
+// of the stroke it moves with (v_z = the stroke's velocity); at the bottom *vb > 0 (the base hits
+// the particle), at the top < 0 (the particle flies off). Sine: where the base's acceleration
+// falls below -g, *vb > 0 the base's velocity there (the particle flies off with it); kInf when
+// A omega^2 <= g.
+inline double ride_end(const Particle &q, const BaseMotion &base, double g, double *vb)
 {
   const double nu = base.frequency;
+  if (base.waveform == Waveform::Sine) {
+    const double w = 2.0 * kPi * nu, y = g / (w * w * base.amplitude);
+    const double te = y < 1.0 ? sine_level_time(base, q.t, y, true) : kInf;
+    *vb = te < kInf ? base.v(te) : 0.0;
+    return te;
+  }
   // segment k covers phase [1/4 + k/2, 3/4 + k/2): even k descending from +A (predict_base)
   double k = std::floor(2.0 * (nu * q.t + base.phase) - 0.5);
   double te = (0.5 * (k + 1.0) + 0.25 - base.phase) / nu;
@@ -124,6 +176,30 @@ inline double ride_end(const Particle &q, const BaseMotion &base, double *vb)
   *vb = q.vz < 0.0 ? speed : -speed;
   return te;
 }
+
+// The effective gravity of the base's frame at t, g + a_b(t) (sawtooth: g; sine: g - omega^2
+// (z_b - z0))
+inline double base_frame_g(const BaseMotion &base, double g, double t)
+{
+  if (base.waveform != Waveform::Sine) return g;
+  const double w = 2.0 * kPi * base.frequency;
+  return g - w * w * (base.z(t) - base.z0);
+}
+
+// The height below which predict_base cannot resolve a bounce on a sine base at t: 64 times the
+// round-off of h = z - 1/2 - z_b there (z_b's phase nu t rounded, 2 pi A nu |t| eps, and z's
+// own rounding). A sine base's bounces lower than this start riding (Engine::apply_base): they
+// stay within it of the base, so riding is exact to that height (~1e-12 at t ~ 1e3).
+inline double sine_height_resolution(const BaseMotion &b, double t)
+{
+  constexpr double kEps = 2.220446049250313e-16;
+  return 64.0 * kEps * (2.0 * kPi * b.amplitude * b.frequency * std::fabs(t) + 2.0);
+}
+
+// The next crossing of a z face of its cell by a sine rider after now (face 4 = -z, 5 = +z;
+// kInf and -1 if none): the sine against the face's height, in closed form.
+double ride_cell_crossing(const Particle &q, double now, const CellGrid &grid, const Fall &f,
+                          int *face);
 
 }    // namespace granvib::edmd
 

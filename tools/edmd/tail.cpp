@@ -6,7 +6,7 @@
 
 namespace granvib::edmd {
 
-void Tails::setup(size_t n, double rw, double g, double cw, double slide_alpha)
+void Tails::setup(size_t n, double rw, const Fall &g, double cw, double slide_alpha)
 {
   rw_ = rw, g_ = g, cw_ = cw, slide_alpha_ = slide_alpha;
   resize(n);
@@ -76,15 +76,15 @@ void Tails::state_of(const Seq &s, const Particle &q, size_t k, Particle *a)
   set_motion(*a, s.c[k].m, s.c[k].t);
 }
 
-Motion Tails::motion(int i, const Particle &q, double t, double g) const
+Motion Tails::motion(int i, const Particle &q, double t, const Fall &g) const
 {
   Seq &s = get(i, q);
   Particle a;
   state_of(s, q, first(s, q, t), &a);
-  return motion_at(a, t, fall_g(a, g));
+  return motion_of(a, t, g);    // (free or riding)
 }
 
-double Tails::pair(int i, const Particle &a, int j, const Particle &b, double g, double now,
+double Tails::pair(int i, const Particle &a, int j, const Particle &b, const Fall &g, double now,
                    double t_max, double *reached) const
 {
   // the sequences fetched once (each get() checks the key)
@@ -123,7 +123,7 @@ double Tails::base(int i, const Particle &q, const BaseMotion &base, double g, d
   }
 }
 
-double Tails::cell(int i, const Particle &q, double now, const CellGrid &grid, double g,
+double Tails::cell(int i, const Particle &q, double now, const CellGrid &grid, const Fall &g,
                    int *face) const
 {
   Seq &s = get(i, q);
@@ -144,7 +144,7 @@ double Tails::base_bound(const Particle &q, const BaseMotion &base, double g) co
   constexpr double kMargin = 1e-9;
   if (riding(q)) {
     double vb;
-    return ride_end(q, base, &vb) - kMargin * (1.0 + std::fabs(q.t));
+    return ride_end(q, base, g, &vb) - kMargin * (1.0 + std::fabs(q.t));
   }
   const double h0 = q.z - 0.5 - base.amplitude - kMargin;
   return h0 > 0.0 ? q.t + first_descent(h0, q.vz, g) : q.t;

@@ -53,7 +53,7 @@ public:
   // hits followed per tail before one is an event again (bounds the windows a prediction walks)
   static constexpr int kCap = 64;
 
-  void setup(size_t n, double rw, double g, double cw, double slide_alpha);
+  void setup(size_t n, double rw, const Fall &g, double cw, double slide_alpha);
   void resize(size_t n) { seq_.assign(n, Seq{}); }
   void invalidate() { for (auto &s : seq_) s.key.t = kNaN; }
   // the slide threshold the chords end at (Engine::slide_alpha, which tests change)
@@ -66,16 +66,16 @@ public:
   double end(int i, const Particle &q) const;
 
   // the particle's motion at t
-  Motion motion(int i, const Particle &q, double t, double g) const;
+  Motion motion(int i, const Particle &q, double t, const Fall &g) const;
   // earliest collision of the pair (either or both in a tail) after now; kInf if none before
   // t_max (*reached: where a curved search stopped short, as predict_pair_slide)
-  double pair(int i, const Particle &a, int j, const Particle &b, double g, double now,
+  double pair(int i, const Particle &a, int j, const Particle &b, const Fall &g, double now,
               double t_max, double *reached) const;
   // the base event after now
   double base(int i, const Particle &q, const BaseMotion &base, double g, double now,
               double *vb) const;
   // the next cell crossing after now
-  double cell(int i, const Particle &q, double now, const CellGrid &grid, double g,
+  double cell(int i, const Particle &q, double now, const CellGrid &grid, const Fall &g,
               int *face) const;
   // a lower bound of the base contact (the cheap test before base())
   double base_bound(const Particle &q, const BaseMotion &base, double g) const;
@@ -102,7 +102,8 @@ private:
   size_t first(Seq &s, const Particle &q, double t) const;
   // window k's state: a free or riding particle, the tail flag cleared
   static void state_of(const Seq &s, const Particle &q, size_t k, Particle *a);
-  double rw_ = 0.0, g_ = 1.0, cw_ = 1.0, slide_alpha_ = 0.0;
+  double rw_ = 0.0, cw_ = 1.0, slide_alpha_ = 0.0;
+  Fall g_{1.0};
   mutable std::vector<Seq> seq_;
 };
 

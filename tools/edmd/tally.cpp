@@ -25,7 +25,7 @@ void Tally::setup(const Scene &s, const Window &w)
   blk_pb_.assign(size_t(w.blocks), 0.0);
 }
 
-void Tally::sample(const Particle *p, int n, double t, double g, bool slides, const Tails *tails)
+void Tally::sample(const Particle *p, int n, double t, const Fall &g, bool slides, const Tails *tails)
 {
   constexpr int kAhead = 16;    // records ahead: the sweep streams them from memory at large N
   for (int i = 0; i < n; ++i) {

@@ -111,7 +111,7 @@ public:
   }
   // one sample of the n particles' states at t (slides: some may be sliding, riding or in a
   // tail, whose windows `tails` holds)
-  void sample(const Particle *p, int n, double t, double g, bool slides, const Tails *tails);
+  void sample(const Particle *p, int n, double t, const Fall &g, bool slides, const Tails *tails);
 
   // Pair collisions' bin updates wait in a batch and are applied a batch at a time, in order
   // (the same sums to the bit): a batch's updates are independent, so their cache misses

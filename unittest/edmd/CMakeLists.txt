@@ -1,7 +1,8 @@
 # GRANVIB EDMD tests. Labels: "unit" (fast), "validation" (long physics runs).
 add_executable(granvib_edmd_tests test_collisions.cpp test_predictors.cpp test_scheduler.cpp
                                   test_physics.cpp test_scene.cpp test_checkpoint.cpp
-                                  test_calendar.cpp test_slide.cpp test_tail.cpp)
+                                  test_calendar.cpp test_slide.cpp test_tail.cpp
+                                  test_ride_sine.cpp)
 target_link_libraries(granvib_edmd_tests PRIVATE granvib_edmd_core granvib_options GTest::gtest_main)
 gtest_discover_tests(granvib_edmd_tests TEST_PREFIX "edmd." PROPERTIES LABELS "unit"
                      DISCOVERY_TIMEOUT 60)
@@ -21,8 +22,10 @@ add_test(NAME edmd.cli_resume_and_errors
                  ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_restitution.toml)
 set_tests_properties(edmd.cli_resume_and_errors PROPERTIES LABELS "unit" TIMEOUT 300)
 
-# the sliding pair predictor against the brute-force search on 1e5 random configurations
+# the curved pair predictor (sliding, and riding a sine base) against the brute-force search on
+# 1e5 random configurations each
 add_test(NAME edmd.validation.slide_pairs_1e5
-         COMMAND granvib_edmd_tests --gtest_filter=Slide.PairPredictionsAgainstBruteForce)
+         COMMAND granvib_edmd_tests
+                 --gtest_filter=Slide.PairPredictionsAgainstBruteForce:RideSine.PairPredictionsAgainstBruteForce)
 set_tests_properties(edmd.validation.slide_pairs_1e5 PROPERTIES LABELS "validation" TIMEOUT 600
                      ENVIRONMENT "GRANVIB_SLIDE_CASES=100000")

@@ -140,8 +140,8 @@ void check_random_pairs(int n, uint64_t seed)
                      (c.b_slides ? std::fabs(c.wb) * c.rw : std::hypot(c.vxb, c.vyb));
     bool graze = false;
     const double tb = brute(c, V, tmax, &graze);
-    const double tp = predict_pair_slide(as, b, c.g, tmax, nullptr);
-    const double tq = predict_pair_slide(b, as, c.g, tmax, nullptr);
+    const double tp = predict_pair_slide(as, b, Fall(c.g), tmax, nullptr);
+    const double tq = predict_pair_slide(b, as, Fall(c.g), tmax, nullptr);
     ASSERT_EQ(tp, tq) << "not symmetric, case " << k;
     if (tb < kInf && graze) {
       ++grazes;
@@ -194,14 +194,14 @@ TEST(Slide, CellCrossingsOnTheCircle)
       ASSERT_GT(tc, now - 1e-12);
       // sampled positions before the crossing are in the cell
       for (int j = 1; j < 20; ++j) {
-        const Motion m = slide_motion_at(q, now + (tc - now) * j / 20.0, 1.0);
+        const Motion m = slide_motion_at(q, now + (tc - now) * j / 20.0, Fall(1.0));
         int ix, iy, iz;
         grid.coords_of(m.x, m.y, 1.0, &ix, &iy, &iz);
         ASSERT_EQ(ix, q.ix) << k << " " << step;
         ASSERT_EQ(iy, q.iy) << k << " " << step;
       }
       // at the crossing the particle is on the face it names
-      const Motion m = slide_motion_at(q, tc, 1.0);
+      const Motion m = slide_motion_at(q, tc, Fall(1.0));
       const double plane = face == 0 ? grid.x0 + q.ix * grid.cx
                            : face == 1 ? grid.x0 + (q.ix + 1) * grid.cx
                            : face == 2 ? grid.y0 + q.iy * grid.cy
