@@ -100,15 +100,18 @@ TEST(RideSine, LevelCrossingsAgainstSampling)
     ASSERT_LT(te - t, 1.0 / b.frequency * (1.0 + 1e-12));
     const double s = std::sin(kTwoPi * b.phase_at(te)), c = std::cos(kTwoPi * b.phase_at(te));
     ASSERT_NEAR(s, y, 1e-9 * (1.0 + 1.0 / std::max(std::fabs(c), 1e-3))) << k;
-    if (std::fabs(c) > 1e-6) ASSERT_EQ(c > 0.0, rising) << k;
+    if (std::fabs(c) > 1e-6) {
+      ASSERT_EQ(c > 0.0, rising) << k;
+    }
     // the same crossing from a time between
     ASSERT_EQ(sine_level_time(b, t + (te - t) * U(rng), y, rising), te) << k;
     // no crossing in the direction asked in between (sampled: a sign change of sin - y)
     double prev = std::sin(kTwoPi * b.phase_at(t)) - y;
     for (int j = 1; j < 200; ++j) {
       const double sj = std::sin(kTwoPi * b.phase_at(t + (te - t) * j / 200.0)) - y;
-      if (std::fabs(sj) > 1e-9 && std::fabs(prev) > 1e-9 && (sj > 0.0) != (prev > 0.0))
+      if (std::fabs(sj) > 1e-9 && std::fabs(prev) > 1e-9 && (sj > 0.0) != (prev > 0.0)) {
         ASSERT_NE(sj > 0.0, rising) << "an earlier crossing, case " << k;
+      }
       prev = sj;
     }
   }
