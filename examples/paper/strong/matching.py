@@ -4,8 +4,8 @@
 The paper's system (examples/scenes/headline.toml: R = 14.5, A = 0.348, c = 0.91, c_w = 0.68,
 c_b = 0.88) at N = 700 and 2100, v_b = 7.86 (nu = 5.65) and 15.7 (nu = 11.3). For each point:
 the exact hard engine (no TC model) over several seeds, and the soft engine (LAMMPS) at levels
-PAIR_TC:RATIO[:SEEDS]: the pair contact time t_c, the wall contact RATIO times slower, the base contact
-as short as the pairs'. Both engines average over the same window (equilibrate, average), since
+PAIR_TC:RATIO[:SEEDS][:bBASE]: the pair contact time t_c, the wall contact RATIO times slower, the
+base contact as short as the pairs' (or BASE times slower). Both engines average over the same window (equilibrate, average), since
 at v_b = 15.7 beta still drifts over hundreds of time units; errors are the seed-to-seed
 standard errors (granvib merge). The soft limit in which the hard engine's sequence of binary
 collisions is exact: t_c -> 0 with the wall slower than the pairs (a pair collision onto a
@@ -15,7 +15,8 @@ sliding particle is a three-body contact, whose soft outcome depends on the rati
                                                                      missing runs, merged
   examples/paper/strong/matching.py report [--out FILE]                the tables (markdown)
 
-Runs go to runs/strong/N<N>-nu<NU>/{hard,soft-<tc>-w<ratio>}/s<seed> (from the repo root).
+Runs go to runs/strong/N<N>-nu<NU>/{hard,soft-<tc>-w<ratio>[-b<base>]}/s<seed> (from the repo
+root).
 """
 from __future__ import annotations
 
@@ -41,7 +42,9 @@ POINTS = [
     (700, 11.3, 100, 400, 4, ["3e-3:10", "2e-3:10", "1e-3:10"]),
     (700, 5.65, 20, 40, 4, ["3e-3:10", "2e-3:10", "1e-3:10"]),
     (2100, 11.3, 20, 40, 4, ["3e-3:10", "2e-3:10", "1e-3:10", "1e-3:1:2"]),
-    (2100, 5.65, 20, 40, 4, ["3e-3:10", "2e-3:10", "1e-3:10"]),
+    # the base's contact time moves the soft beta here: base/pair ratios at two pair levels
+    (2100, 5.65, 20, 40, 4, ["3e-3:10", "2e-3:10", "1e-3:10", "2e-3:10:b3.3", "2e-3:10:b10",
+                             "1e-3:10:b3.3", "1e-3:10:b10"]),
 ]
 HARD_SEEDS = 8    # the hard engine is cheap: more seeds than the soft levels
 EDMD = os.environ.get("GRANVIB_EDMD", str(ROOT / "build/bin/granvib-edmd"))
@@ -54,14 +57,16 @@ def point_dir(n, nu, eq=20, av=None):
 
 
 def parse_level(lv, seeds):
-    """PAIR_TC:RATIO[:SEEDS] -> (tc, ratio, seeds)"""
+    """PAIR_TC:RATIO[:SEEDS][:bBASE] -> (tc, ratio, seeds, base ratio or None)"""
     parts = lv.split(":")
-    return parts[0], parts[1], int(parts[2]) if len(parts) > 2 else seeds
+    base = next((p[1:] for p in parts[2:] if p.startswith("b")), None)
+    rest = [p for p in parts[2:] if not p.startswith("b")]
+    return parts[0], parts[1], int(rest[0]) if rest else seeds, base
 
 
 def level_name(lv):
-    tc, ratio, _ = parse_level(lv, 0)
-    return f"soft-{tc}-w{ratio}"
+    tc, ratio, _, base = parse_level(lv, 0)
+    return f"soft-{tc}-w{ratio}" + (f"-b{base}" if base else "")
 
 
 def common(n, nu, eq, av, seed):
@@ -80,14 +85,15 @@ def jobs_of(point):
             out.append((o, [EDMD, SCENE, "--out", str(o),
                             "--quiet", "--set", f"hard.tc={tc}"] + common(n, nu, eq, av, s)))
     for lv in levels:
-        tc, ratio, ns = parse_level(lv, seeds)
+        tc, ratio, ns, base = parse_level(lv, seeds)
         tw = f"{float(tc) * float(ratio):.6g}"
+        tb = f"{float(tc) * float(base):.6g}" if base else tc
         for s in range(1, ns + 1):
             o = d / level_name(lv) / f"s{s}"
             out.append((o, [str(ROOT / "tools/granvib"), "run", SCENE, "--engine", "soft",
                             "--out", str(o), "--quiet"] + common(n, nu, eq, av, s)
                         + ["--set", f"soft.tc={tc}", "--set", f"soft.tc_wall={tw}",
-                           "--set", f"soft.tc_base={tc}"]))
+                           "--set", f"soft.tc_base={tb}"]))
     return out
 
 
@@ -182,26 +188,27 @@ def cmd_report(args):
               f"contacts of the soft model): {per_pp:.2f} per pair collision, {100 * share:.1f} % "
               f"of D_pw")
         a("")
-        a("| soft level (pair t_c : wall/pair) | t_c wall | seeds | beta | vs hard | combined "
-          "sigma | beta_wall | D_par(z) chi2/bin | D_perp(z) chi2/bin | wall s per seed |")
-        a("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+        a("| soft level (pair t_c : wall/pair) | t_c wall | base/pair | seeds | beta | vs hard | "
+          "combined sigma | beta_wall | D_par(z) chi2/bin | D_perp(z) chi2/bin | wall s per seed |")
+        a("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
         ten = []
         for lv in levels:
             r = load(d / level_name(lv))
             if r is None:
-                a(f"| {lv} | | | not run | | | | | | |")
+                a(f"| {lv} | | | | not run | | | | | | |")
                 continue
             s = r["summary"]
             b, e = s["beta"], s["beta_err"]
             tc, ratio = (float(v) for v in parse_level(lv, seeds)[:2])
-            if ratio == 10:
+            base = parse_level(lv, seeds)[3]
+            if ratio == 10 and not base:
                 ten.append((tc, b, e))
             chis = []
             for q in ("D_pp_par", "D_pp_perp"):
                 pd = profile_diff(ref["z"], r["z"], q, smooth=1.0, zmin=0.0)
                 chis.append(f"{pd['chi2']:.2f}" if "chi2" in pd else "-")
             ws = s["performance"]["wall_seconds"] / max(1, s["performance"].get("runs", 1))
-            a(f"| {lv.rsplit(':', 1)[0] if lv.count(':') > 1 else lv} | {tc * ratio:.3g} | "
+            a(f"| {':'.join(lv.split(':')[:2])} | {tc * ratio:.3g} | {base or 1} | "
               f"{len(s.get('beta_runs', [])) or 1} | {b:.4f} +- {e:.4f} | {100 * (b / hb - 1):+.2f} % | "
               f"{(b - hb) / math.hypot(e, he):+.2f} | {s['beta_wall']:.4f} | {chis[0]} | "
               f"{chis[1]} | {ws:.0f} |")
