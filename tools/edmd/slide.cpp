@@ -149,6 +149,17 @@ double slide_cell_crossing(const Particle &q, double now, const CellGrid &grid, 
   return *face < 0 ? kInf : now + best;
 }
 
+void advance_curved(Particle &a, double t, const Fall &f, double rw)
+{
+  Motion m = motion_of(a, t, f);
+  if (sliding(a)) {
+    const double k = rw / std::sqrt(m.x * m.x + m.y * m.y);
+    m.x *= k;
+    m.y *= k;
+  }
+  set_motion(a, m, t);
+}
+
 double sine_level_time(const BaseMotion &b, double t, double y, bool rising)
 {
   if (!(std::fabs(y) <= 1.0)) return kInf;

@@ -115,20 +115,16 @@ inline Motion motion_of(const Particle &q, double t, const Fall &f)
 }
 
 // advance the stored state to t; a sliding particle is put back on the circle of radius rw
-// (the rotation keeps its radius only to round-off)
+// (the rotation keeps its radius only to round-off); curved: out of line (one test on the free
+// particles' path)
+void advance_curved(Particle &a, double t, const Fall &f, double rw);
 inline void advance_any(Particle &a, double t, const Fall &f, double rw)
 {
   if (!curved(a)) {
     advance(a, t, f.g);
     return;
   }
-  Motion m = motion_of(a, t, f);
-  if (sliding(a)) {
-    const double k = rw / std::sqrt(m.x * m.x + m.y * m.y);
-    m.x *= k;
-    m.y *= k;
-  }
-  set_motion(a, m, t);
+  advance_curved(a, t, f, rw);
 }
 
 // Earliest collision time of a pair of which at least one slides or rides (a helix against a

@@ -25,15 +25,17 @@ void Tally::setup(const Scene &s, const Window &w)
   blk_pb_.assign(size_t(w.blocks), 0.0);
 }
 
-void Tally::sample(const Particle *p, int n, double t, const Fall &g, bool slides, const Tails *tails)
+void Tally::sample(const Particle *p, int n, double t, const Fall &fall, bool slides,
+                   const Tails *tails)
 {
+  const double g = fall.g;    // (a local: the loop's stores cannot alias it)
   constexpr int kAhead = 16;    // records ahead: the sweep streams them from memory at large N
   for (int i = 0; i < n; ++i) {
     if (i + kAhead < n) prefetch(&p[size_t(i + kAhead)]);
     // without copying the whole particle
     const Motion a = !slides                         ? motion_at(p[i], t, g)
-                     : tails && in_tail(p[i]) ? tails->motion(i, p[i], t, g)
-                                              : motion_of(p[i], t, g);
+                     : tails && in_tail(p[i]) ? tails->motion(i, p[i], t, fall)
+                                              : motion_of(p[i], t, fall);
     tsum_[0] += a.vx * a.vx;
     tsum_[1] += a.vy * a.vy;
     tsum_[2] += a.vz * a.vz;
