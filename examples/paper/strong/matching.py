@@ -11,9 +11,13 @@ standard errors (granvib merge). The soft limit in which the hard engine's seque
 collisions is exact: t_c -> 0 with the wall slower than the pairs (a pair collision onto a
 sliding particle is a three-body contact, whose soft outcome depends on the ratio).
 
-  examples/paper/strong/matching.py run [--jobs J] [--only N:NU ...] [--hard-only]
+  examples/paper/strong/matching.py run [--jobs J] [--only POINT ...] [--hard-only]
                                                                      missing runs, merged
-  examples/paper/strong/matching.py report [--out FILE]                the tables (markdown)
+  examples/paper/strong/matching.py report [--out FILE] [--only POINT ...]
+                            the tables (markdown); with --only and an existing FILE, only those
+                            points' sections of FILE are replaced (the others stay as they are)
+
+POINT is N:NU for the 20-unit equilibration, N:NU:EQ+AV otherwise (e.g. 700:11.3:100+400).
 
 Runs go to runs/strong/N<N>-nu<NU>/{hard,soft-<tc>-w<ratio>[-b<base>]}/s<seed> (from the repo
 root).
@@ -54,6 +58,49 @@ def point_dir(n, nu, eq=20, av=None):
     """runs/strong/N<N>-nu<NU>, with -eq<EQ>-av<AV> for the steady-state window"""
     tag = f"-eq{eq:g}-av{av:g}" if eq != 20 else ""
     return ROOT / "runs" / "strong" / f"N{n}-nu{nu:g}{tag}"
+
+
+def point_key(point):
+    """N:NU, or N:NU:EQ+AV for a point with another window than the 20-unit equilibration"""
+    n, nu, eq, av = point[:4]
+    return f"{n}:{nu:g}" + (f":{eq:g}+{av:g}" if eq != 20 else "")
+
+
+def select(only):
+    keys = [point_key(p) for p in POINTS]
+    bad = [k for k in only if k not in keys]
+    if bad:
+        sys.exit(f"matching.py: no point {', '.join(bad)}; the points are {', '.join(keys)}")
+    return [p for p in POINTS if not only or point_key(p) in only]
+
+
+def header(point):
+    n, nu, eq, av, seeds = point[:5]
+    return (f"**N = {n}, v_b = {4 * 0.348 * nu:.3g}** (equilibrate {eq}, average {av}; soft: "
+            f"{seeds} seeds per level)")
+
+
+def splice(old, new, points):
+    """old report text with the sections of the given points replaced by (or appended from) new;
+    a section runs from its header line to the next header"""
+    def sections(text):
+        out, cur = {}, None
+        for line in text.splitlines():
+            if line.startswith("**N = "):
+                cur = line
+                out[cur] = []
+            if cur is not None:
+                out[cur].append(line)
+        return out
+
+    olds, news = sections(old), sections(new)
+    for p in points:
+        h = header(p)
+        if h in news:
+            olds[h] = news[h]
+    order = [header(p) for p in POINTS]
+    return "\n".join(line for h in sorted(olds, key=lambda h: order.index(h) if h in order else 99)
+                     for line in olds[h]) + "\n"
 
 
 def parse_level(lv, seeds):
@@ -107,7 +154,7 @@ def merge_point(point):
 
 
 def cmd_run(args):
-    points = [p for p in POINTS if not args.only or f"{p[0]}:{p[1]:g}" in args.only]
+    points = select(args.only)
     todo = [(o, c) for p in points for o, c in jobs_of(p)
             if not (o / "summary.json").exists() and not (o / "failed.txt").exists()]
     todo.sort(key=lambda j: "soft" in j[0].parent.name)    # the cheap hard runs first
@@ -153,7 +200,7 @@ def fit_line(x, y, e):
 def cmd_report(args):
     lines = []
     a = lines.append
-    for point in POINTS:
+    for point in select(args.only):
         n, nu, eq, av, seeds, levels = point
         d = point_dir(n, nu, eq, av)
         hard = load(d / "hard")
@@ -167,8 +214,7 @@ def cmd_report(args):
         hs = ref["summary"]
         hb, he = hs["beta"], hs["beta_err"]
         K = len(hs.get("beta_runs", []))
-        a(f"**N = {n}, v_b = {4 * 0.348 * nu:.3g}** (equilibrate {eq}, average {av}; soft: "
-          f"{seeds} seeds per level)")
+        a(header(point))
         a("")
         a(f"hard engine without any TC (tc = 0, the reference below): beta = {hb:.4f} +- "
           f"{he:.4f}, beta_wall = {hs['beta_wall']:.4f} over the {K} of {HARD_SEEDS} seeds that "
@@ -222,6 +268,8 @@ def cmd_report(args):
               f"combined sigma), b1 = {b1:.3g}")
             a("")
     text = "\n".join(lines) + "\n"
+    if args.out and args.only and Path(args.out).exists():
+        text = splice(Path(args.out).read_text(), text, select(args.only))
     if args.out:
         Path(args.out).write_text(text)
     print(text)
@@ -232,10 +280,12 @@ def main():
     sub = ap.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run")
     r.add_argument("--jobs", type=int, default=1)
-    r.add_argument("--only", nargs="*", default=[], help="points N:NU, e.g. 700:11.3")
+    r.add_argument("--only", nargs="*", default=[],
+                   help="points N:NU[:EQ+AV], e.g. 700:11.3 or 700:11.3:100+400")
     r.add_argument("--hard-only", action="store_true", help="the hard engine's runs only")
     p = sub.add_parser("report")
     p.add_argument("--out")
+    p.add_argument("--only", nargs="*", default=[], help="these points' sections only")
     args = ap.parse_args()
     {"run": cmd_run, "report": cmd_report}[args.cmd](args)
 
