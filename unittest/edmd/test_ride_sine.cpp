@@ -47,42 +47,6 @@ Scene slow_sine_scene(double radius, double window, double gamma)
   return s;
 }
 
-// Brute force on a gap function: samples of step dt; an interval whose gap might dip below 0
-// between its ends (the gap changes at most at speed V) is split into ten, down to 1e-10; the
-// first sign change is bisected. The first contact in [0, tmax] or inf; *graze: a tangency
-// (the gap stays above -1e-9 just after it), where round-off decides.
-double brute(const std::function<double(double)> &gap, double V, double tmax, bool *graze)
-{
-  *graze = false;
-  std::function<double(double, double, double, double, double)> first =
-      [&](double t0, double t1, double g0, double g1, double dt) {
-        double ta = t0, ga = g0;
-        const int n = int(std::ceil((t1 - t0) / dt - 1e-9));
-        for (int k = 1; k <= n; ++k) {
-          const double tb = k == n ? t1 : t0 + k * dt, gb = k == n ? g1 : gap(tb);
-          if (gb <= 0.0) {
-            double lo = ta, hi = tb;
-            for (int it = 0; it < 200 && hi - lo > 0; ++it) {
-              const double m = 0.5 * (lo + hi);
-              if (m <= lo || m >= hi) break;
-              (gap(m) > 0.0 ? lo : hi) = m;
-            }
-            const double probe = std::min(t1, hi + 1e-5);
-            if (std::min(gap(probe), gap(0.5 * (hi + probe))) > -1e-9 && gb > -1e-9)
-              *graze = true;
-            return hi;
-          }
-          if (ga + gb < V * (tb - ta) && dt > 1e-10) {
-            const double t = first(ta, tb, ga, gb, dt / 10);
-            if (t < kInf) return t;
-          }
-          ta = tb, ga = gb;
-        }
-        return kInf;
-      };
-  return first(0.0, tmax, gap(0.0), gap(tmax), 1e-3);
-}
-
 }    // namespace
 
 // sine_level_time: the first crossing of the level in the direction asked, from any time
@@ -201,7 +165,7 @@ void check_random_rider_pairs(int n, uint64_t seed)
 {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> U(0.0, 1.0);
-  int found = 0, grazes = 0, none = 0;
+  BruteCounts cnt;
   for (int k = 0; k < n; ++k) {
     const double nu = 0.2 + 3.0 * U(rng), w = kTwoPi * nu;
     const double A = (0.5 + 6.0 * U(rng)) / (w * w), g = 1.0;
@@ -270,26 +234,14 @@ void check_random_rider_pairs(int n, uint64_t seed)
     const double V = std::hypot(vxa, vya) + std::hypot(b.vx, b.vy) + std::fabs(b.vz) +
                      kTwoPi * nu * A + 2.0 * (g + w * w * A) * tmax;
     bool graze = false;
-    const double tb = brute(gap, V, tmax, &graze);
+    const double tb = brute_first_contact(gap, V, tmax, &graze);
     const double tp = predict_pair_slide(a, b, f, t0 + tmax, nullptr);
     const double tq = predict_pair_slide(b, a, f, t0 + tmax, nullptr);
-    ASSERT_EQ(tp, tq) << "not symmetric, case " << k;
-    if (tb < kInf && graze) {
-      ++grazes;
-      continue;
-    }
-    if (tb < kInf) {
-      ++found;
-      ASSERT_LT(tp, kInf) << "missed, case " << k << ", brute force " << tb;
-      ASSERT_NEAR(tp - t0, tb, 1e-9 * (1.0 + tb)) << "case " << k;
-    } else {
-      ++none;
-      ASSERT_FALSE(tp < t0 + tmax - 1e-9) << "early, case " << k << ": " << tp - t0;
-    }
+    ASSERT_NO_FATAL_FAILURE(judge_against_brute(tp - t0, tq - t0, tb, graze, tmax, k, &cnt));
   }
-  EXPECT_GT(found, n / 20);
-  EXPECT_GT(none, n / 10);
-  EXPECT_LT(grazes, n / 100 + 5);
+  EXPECT_GT(cnt.found, n / 20);
+  EXPECT_GT(cnt.none, n / 10);
+  EXPECT_LT(cnt.grazes, n / 100 + 5);
 }
 }    // namespace
 

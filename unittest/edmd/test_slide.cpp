@@ -54,46 +54,6 @@ double gap(const Config &c, double t)    // |r_b - r_a| - 1
          1.0;
 }
 
-// Brute force: samples of step dt; an interval whose gap might dip below 0 between its ends (the
-// gap changes at most at speed V) is split into ten, down to 1e-10; the first sign change is
-// bisected. Returns the first contact in [0, tmax] or inf; *graze: the contact is a tangency
-// (the gap's minimum near it is above -1e-9), where round-off decides.
-double brute(const Config &c, double V, double tmax, bool *graze)
-{
-  *graze = false;
-  struct Rec {
-    static double first(const Config &c, double V, double t0, double t1, double g0, double g1,
-                        double dt, bool *graze)
-    {
-      double ta = t0, ga = g0;
-      const int n = int(std::ceil((t1 - t0) / dt - 1e-9));
-      for (int k = 1; k <= n; ++k) {
-        const double tb = k == n ? t1 : t0 + k * dt, gb = k == n ? g1 : gap(c, tb);
-        if (gb <= 0.0) {    // bisect the crossing
-          double lo = ta, hi = tb;
-          for (int it = 0; it < 200 && hi - lo > 0; ++it) {
-            const double m = 0.5 * (lo + hi);
-            if (m <= lo || m >= hi) break;
-            (gap(c, m) > 0.0 ? lo : hi) = m;
-          }
-          // a tangency: the gap does not go below -1e-9 just after the crossing
-          const double probe = std::min(t1, hi + 1e-5);
-          if (std::min(gap(c, probe), gap(c, 0.5 * (hi + probe))) > -1e-9 && gb > -1e-9)
-            *graze = true;
-          return hi;
-        }
-        if (ga + gb < V * (tb - ta) && dt > 1e-10) {    // might dip below 0 inside
-          const double t = first(c, V, ta, tb, ga, gb, dt / 10, graze);
-          if (t < kInf) return t;
-        }
-        ta = tb, ga = gb;
-      }
-      return kInf;
-    }
-  };
-  return Rec::first(c, V, 0.0, tmax, gap(c, 0.0), gap(c, tmax), 1e-3, graze);
-}
-
 Particle slide_particle(double rw, double phi, double w, double z, double vz)
 {
   return make_particle(rw * std::cos(phi), rw * std::sin(phi), z, -w * rw * std::sin(phi),
@@ -104,7 +64,7 @@ void check_random_pairs(int n, uint64_t seed)
 {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> U(0.0, 1.0);
-  int found = 0, grazes = 0, none = 0;
+  BruteCounts cnt;
   for (int k = 0; k < n; ++k) {
     Config c{};
     c.rw = 2.0 + 18.0 * U(rng);
@@ -139,28 +99,14 @@ void check_random_pairs(int n, uint64_t seed)
     const double V = std::fabs(c.vzb - c.vza) + std::fabs(sa) +
                      (c.b_slides ? std::fabs(c.wb) * c.rw : std::hypot(c.vxb, c.vyb));
     bool graze = false;
-    const double tb = brute(c, V, tmax, &graze);
+    const double tb = brute_first_contact([&](double t) { return gap(c, t); }, V, tmax, &graze);
     const double tp = predict_pair_slide(as, b, Fall(c.g), tmax, nullptr);
     const double tq = predict_pair_slide(b, as, Fall(c.g), tmax, nullptr);
-    ASSERT_EQ(tp, tq) << "not symmetric, case " << k;
-    if (tb < kInf && graze) {
-      ++grazes;
-      continue;
-    }
-    if (tb < kInf) {
-      ++found;
-      // none missed, none early beyond round-off (the brute force bisects to 1e-15 and its
-      // closed form differs from the engine's rotations by round-off)
-      ASSERT_LT(tp, kInf) << "missed, case " << k << ", brute force " << tb;
-      ASSERT_NEAR(tp, tb, 1e-9 * (1.0 + tb)) << "case " << k;
-    } else {
-      ++none;
-      ASSERT_FALSE(tp < tmax - 1e-9) << "early, case " << k << ": " << tp;
-    }
+    ASSERT_NO_FATAL_FAILURE(judge_against_brute(tp, tq, tb, graze, tmax, k, &cnt));
   }
-  EXPECT_GT(found, n / 10);
-  EXPECT_GT(none, n / 10);
-  EXPECT_LT(grazes, n / 100 + 5);
+  EXPECT_GT(cnt.found, n / 10);
+  EXPECT_GT(cnt.none, n / 10);
+  EXPECT_LT(cnt.grazes, n / 100 + 5);
 }
 
 }    // namespace

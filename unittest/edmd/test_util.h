@@ -5,7 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <functional>
 #include <initializer_list>
 #include <string>
 #include <unistd.h>
@@ -35,6 +37,69 @@ inline Scene quiet_scene(double radius = 5.0)
   s.blocks = 2;
   s.zmax = 5;
   return s;
+}
+
+// Brute force on a gap function (|r_b - r_a| - d of a pair, in time since the start): samples of
+// step 1e-3; an interval whose gap might dip below 0 between its ends (the gap changes at most at
+// speed V) is split into ten, down to 1e-10; the first sign change is bisected. Returns the
+// first contact in [0, tmax] or inf; *graze: the contact is a tangency (the gap stays above
+// -1e-9 just after it), where round-off decides.
+inline double brute_first_contact(const std::function<double(double)> &gap, double V, double tmax,
+                                  bool *graze)
+{
+  *graze = false;
+  std::function<double(double, double, double, double, double)> first =
+      [&](double t0, double t1, double g0, double g1, double dt) {
+        double ta = t0, ga = g0;
+        const int n = int(std::ceil((t1 - t0) / dt - 1e-9));
+        for (int k = 1; k <= n; ++k) {
+          const double tb = k == n ? t1 : t0 + k * dt, gb = k == n ? g1 : gap(tb);
+          if (gb <= 0.0) {    // bisect the crossing
+            double lo = ta, hi = tb;
+            for (int it = 0; it < 200 && hi - lo > 0; ++it) {
+              const double m = 0.5 * (lo + hi);
+              if (m <= lo || m >= hi) break;
+              (gap(m) > 0.0 ? lo : hi) = m;
+            }
+            const double probe = std::min(t1, hi + 1e-5);
+            if (std::min(gap(probe), gap(0.5 * (hi + probe))) > -1e-9 && gb > -1e-9)
+              *graze = true;
+            return hi;
+          }
+          if (ga + gb < V * (tb - ta) && dt > 1e-10) {    // might dip below 0 inside
+            const double t = first(ta, tb, ga, gb, dt / 10);
+            if (t < kInf) return t;
+          }
+          ta = tb, ga = gb;
+        }
+        return kInf;
+      };
+  return first(0.0, tmax, gap(0.0), gap(tmax), 1e-3);
+}
+
+// A pair prediction tp (time since the start; tq: the same pair in the other order) against the
+// brute force's tb over [0, tmax]: symmetric, none missed, none early beyond round-off (the brute
+// force bisects to 1e-15 and its closed forms differ from the engine's arithmetic by round-off);
+// tangencies, where round-off decides, only counted. Call it inside ASSERT_NO_FATAL_FAILURE.
+struct BruteCounts {
+  int found = 0, none = 0, grazes = 0;
+};
+inline void judge_against_brute(double tp, double tq, double tb, bool graze, double tmax, int k,
+                                BruteCounts *n)
+{
+  ASSERT_EQ(tp, tq) << "not symmetric, case " << k;
+  if (tb < kInf && graze) {
+    ++n->grazes;
+    return;
+  }
+  if (tb < kInf) {
+    ++n->found;
+    ASSERT_LT(tp, kInf) << "missed, case " << k << ", brute force " << tb;
+    ASSERT_NEAR(tp, tb, 1e-9 * (1.0 + tb)) << "case " << k;
+  } else {
+    ++n->none;
+    ASSERT_FALSE(tp < tmax - 1e-9) << "early, case " << k << ": " << tp;
+  }
 }
 
 // A collision log (Engine::on_collision with a std::vector<CollisionRec> as its context); a pair
