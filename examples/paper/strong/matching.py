@@ -46,9 +46,11 @@ POINTS = [
     (700, 11.3, 100, 400, 4, ["3e-3:10", "2e-3:10", "1e-3:10"]),
     (700, 5.65, 20, 40, 4, ["3e-3:10", "2e-3:10", "1e-3:10"]),
     (2100, 11.3, 20, 40, 4, ["3e-3:10", "2e-3:10", "1e-3:10", "1e-3:1:2"]),
-    # the base's contact time moves the soft beta here: base/pair ratios at two pair levels
-    (2100, 5.65, 20, 40, 4, ["3e-3:10", "2e-3:10", "1e-3:10", "2e-3:10:b3.3", "2e-3:10:b10",
-                             "1e-3:10:b3.3", "1e-3:10:b10"]),
+    # the base's contact time moves the soft beta here: base/pair ratios at two pair levels; the
+    # two stiffest levels with 8 seeds (the gap to the hard engine is ~2 sigma with 4); the
+    # wall/pair ratio at one level
+    (2100, 5.65, 20, 40, 4, ["3e-3:10", "2e-3:10:8", "1e-3:10:8", "2e-3:10:b3.3", "2e-3:10:b10",
+                             "1e-3:10:b3.3", "1e-3:10:b10", "2e-3:1", "2e-3:3.33"]),
 ]
 HARD_SEEDS = 8    # the hard engine is cheap: more seeds than the soft levels
 EDMD = os.environ.get("GRANVIB_EDMD", str(ROOT / "build/bin/granvib-edmd"))
@@ -83,11 +85,14 @@ def header(point):
 def splice(old, new, points):
     """old report text with the sections of the given points replaced by (or appended from) new;
     a section runs from its header line to the next header"""
+    def key(h):    # (the header up to its seed count, which may change)
+        return h.split("; soft:")[0]
+
     def sections(text):
         out, cur = {}, None
         for line in text.splitlines():
             if line.startswith("**N = "):
-                cur = line
+                cur = key(line)
                 out[cur] = []
             if cur is not None:
                 out[cur].append(line)
@@ -95,10 +100,10 @@ def splice(old, new, points):
 
     olds, news = sections(old), sections(new)
     for p in points:
-        h = header(p)
+        h = key(header(p))
         if h in news:
             olds[h] = news[h]
-    order = [header(p) for p in POINTS]
+    order = [key(header(p)) for p in POINTS]
     return "\n".join(line for h in sorted(olds, key=lambda h: order.index(h) if h in order else 99)
                      for line in olds[h]) + "\n"
 
