@@ -11,7 +11,7 @@ standard errors (granvib merge). The soft limit in which the hard engine's seque
 collisions is exact: t_c -> 0 with the wall slower than the pairs (a pair collision onto a
 sliding particle is a three-body contact, whose soft outcome depends on the ratio).
 
-  examples/paper/strong/matching.py run [--jobs J] [--only POINT ...] [--hard-only]
+  examples/paper/strong/matching.py run [--jobs J] [--only POINT ...] [--hard-only] [--levels L ...]
                                                                      missing runs, merged
   examples/paper/strong/matching.py report [--out FILE] [--only POINT ...]
                             the tables (markdown); with --only and an existing FILE, only those
@@ -48,9 +48,10 @@ POINTS = [
     (2100, 11.3, 20, 40, 4, ["3e-3:10", "2e-3:10", "1e-3:10", "1e-3:1:2"]),
     # the base's contact time moves the soft beta here: base/pair ratios at two pair levels; the
     # two stiffest levels with 8 seeds (the gap to the hard engine is ~2 sigma with 4); the
-    # wall/pair ratio at one level
+    # wall/pair ratio, and the wall's contact time at a fixed ratio and fixed at another ratio
     (2100, 5.65, 20, 40, 4, ["3e-3:10", "2e-3:10:8", "1e-3:10:8", "2e-3:10:b3.3", "2e-3:10:b10",
-                             "1e-3:10:b3.3", "1e-3:10:b10", "2e-3:1", "2e-3:3.33"]),
+                             "1e-3:10:b3.3", "1e-3:10:b10", "2e-3:1:8", "2e-3:3.33", "1e-3:1",
+                             "3e-3:3.33"]),
 ]
 HARD_SEEDS = 8    # the hard engine is cheap: more seeds than the soft levels
 EDMD = os.environ.get("GRANVIB_EDMD", str(ROOT / "build/bin/granvib-edmd"))
@@ -162,6 +163,9 @@ def cmd_run(args):
     points = select(args.only)
     todo = [(o, c) for p in points for o, c in jobs_of(p)
             if not (o / "summary.json").exists() and not (o / "failed.txt").exists()]
+    if args.levels:    # these soft levels only
+        names = {level_name(lv) for lv in args.levels}
+        todo = [j for j in todo if j[0].parent.name in names]
     todo.sort(key=lambda j: "soft" in j[0].parent.name)    # the cheap hard runs first
     if args.hard_only:
         todo = [j for j in todo if "soft" not in j[0].parent.name]
@@ -288,6 +292,8 @@ def main():
     r.add_argument("--only", nargs="*", default=[],
                    help="points N:NU[:EQ+AV], e.g. 700:11.3 or 700:11.3:100+400")
     r.add_argument("--hard-only", action="store_true", help="the hard engine's runs only")
+    r.add_argument("--levels", nargs="*", default=[],
+                   help="these soft levels only, e.g. 1e-3:10 or 2e-3:10:b3.3")
     p = sub.add_parser("report")
     p.add_argument("--out")
     p.add_argument("--only", nargs="*", default=[], help="these points' sections only")
