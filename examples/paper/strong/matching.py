@@ -46,6 +46,8 @@ POINTS = [
     (700, 11.3, 100, 400, 4, ["3e-3:10", "2e-3:10", "1e-3:10"]),
     (700, 5.65, 20, 40, 4, ["3e-3:10", "2e-3:10", "1e-3:10"]),
     (2100, 11.3, 20, 40, 4, ["3e-3:10", "2e-3:10", "1e-3:10", "1e-3:1:2"]),
+    # the same point after the start's slow collective oscillation has decayed (100 + 100)
+    (2100, 5.65, 100, 100, 4, ["3e-3:10", "2e-3:10", "1e-3:10:2"]),
     # the base's contact time moves the soft beta here: base/pair ratios at two pair levels; the
     # two stiffest levels with 8 seeds (the gap to the hard engine is ~2 sigma with 4); the
     # wall/pair ratio, and the wall's contact time at a fixed ratio and fixed at another ratio
@@ -256,7 +258,8 @@ def cmd_report(args):
             b, e = s["beta"], s["beta_err"]
             tc, ratio = (float(v) for v in parse_level(lv, seeds)[:2])
             base = parse_level(lv, seeds)[3]
-            if ratio == 10 and not base:
+            nseeds = len(s.get("beta_runs", [])) or 1
+            if ratio == 10 and not base and nseeds >= 2:    # (one run: block errors only)
                 ten.append((tc, b, e))
             chis = []
             for q in ("D_pp_par", "D_pp_perp"):
@@ -264,7 +267,7 @@ def cmd_report(args):
                 chis.append(f"{pd['chi2']:.2f}" if "chi2" in pd else "-")
             ws = s["performance"]["wall_seconds"] / max(1, s["performance"].get("runs", 1))
             a(f"| {':'.join(lv.split(':')[:2])} | {tc * ratio:.3g} | {base or 1} | "
-              f"{len(s.get('beta_runs', [])) or 1} | {b:.4f} +- {e:.4f} | {100 * (b / hb - 1):+.2f} % | "
+              f"{nseeds} | {b:.4f} +- {e:.4f} | {100 * (b / hb - 1):+.2f} % | "
               f"{(b - hb) / math.hypot(e, he):+.2f} | {s['beta_wall']:.4f} | {chis[0]} | "
               f"{chis[1]} | {ws:.0f} |")
         a("")
