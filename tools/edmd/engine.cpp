@@ -257,21 +257,13 @@ void Engine::land_tails()
 }
 
 // The base carries a riding particle: the work of its force m (g + a_b) (m = 1) and its impulse
-// since ride_t, booked inside the averaging window. Sawtooth: m g v_b dt and m g dt; sine:
-// m g dz_b + m d(v_b^2) / 2 and m g dt + m dv_b (the rider's potential and kinetic energy
-// changes, with the arithmetic of its motion: ride_z)
+// since ride_t, booked inside the averaging window (Base::ride_work)
 void Engine::book_ride(Particle &a, double t)
 {
   if (in_window() && t > a.ride_t) {
-    const double dt = t - a.ride_t;
-    if (g_.sine) {
-      double z0, v0, z1, v1;
-      ride_z(base_, a.ride_t, &z0, &v0);
-      ride_z(base_, t, &z1, &v1);
-      tally_.ride(t, g_ * (z1 - z0) + 0.5 * (v1 * v1 - v0 * v0), g_ * dt + (v1 - v0));
-    } else {
-      tally_.ride(t, g_ * a.vz * dt, g_ * dt);
-    }
+    double work, impulse;
+    base_.ride_work(a.vz, a.ride_t, t, g_, &work, &impulse);
+    tally_.ride(t, work, impulse);
   }
   a.ride_t = t;
 }
@@ -574,7 +566,7 @@ void Engine::apply_base(int i, double t, double vb)
     a.count &= ~kRideBit, --n_riding_, ++stats_.ride_ends;
     // the top of a stroke, or a sine base's acceleration below -g: the base drops away, the
     // particle flies on at the base's speed
-    if (vb < 0.0 || g_.sine) {
+    if (base_.flies_off(vb)) {
       ++a.count;
       if (tail) start_tail(a);
       single_[size_t(i)].tw = kNaN;
@@ -590,18 +582,18 @@ void Engine::apply_base(int i, double t, double vb)
   // ride when the rest of the bounces is within round-off of the base and ends before the ride
   // would (an elastic hit of the TC model, or the round-off guard's rebound, bounces below
   // round-off for the rest of the ride: riding too); ge: the base frame's gravity
-  const double u = a.vz - vb, ge = base_frame_g(base_, g_, t);
+  const double u = a.vz - vb, ge = base_.frame_g(g_, t);
   bool ride = false;
   double umax = ride_u * std::sqrt(ge);
-  if (g_.sine && ride_u > 0.0 && ge > 0.0)    // bounces the sine search cannot resolve
-    umax = std::max(umax, std::sqrt(2.0 * ge * sine_height_resolution(base_, t)));
+  const double hu = base_.unresolved(t);    // bounces the base's search cannot resolve
+  if (hu > 0.0 && ride_u > 0.0 && ge > 0.0) umax = std::max(umax, std::sqrt(2.0 * ge * hu));
   if (ride_u > 0.0 && ge > 0.0 && u <= umax) {
     double vnext;
     Particle probe = a;
     probe.t = t;
     probe.vz = vb;
     ride = cr == 1.0 || u <= kMinRebound ||
-           t + 2.0 * u / (ge * (1.0 - cr)) < ride_end(probe, base_, g_, &vnext);
+           t + 2.0 * u / (ge * (1.0 - cr)) < base_.ride_end(probe, g_, &vnext);
   }
   if (ride) {
     a.vz = vb;

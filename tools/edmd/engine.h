@@ -251,7 +251,7 @@ private:
 
   Scene scene_;
   Window win_;    // scene_.window(), fixed at construction
-  BaseMotion base_;
+  Base base_;
   Fall g_{1.0};    // gravity, and the base riders move with
   double rw_ = 0.0;
   CollisionRules rules_;

@@ -1,4 +1,4 @@
-// GRANVIB EDMD: the base predictor and the neighbour scan's screen (predict.h).
+// GRANVIB EDMD: the curved particles' singles and cells, and the neighbour scan's screen (predict.h).
 #include "predict.h"
 
 #include "tail.h"
@@ -11,137 +11,20 @@
 
 namespace granvib::edmd {
 
-double predict_base(const Particle &a, const BaseMotion &base, double g, double *vb)
-{
-  const double A = base.amplitude, nu = base.frequency;
-  // skip the flight above the highest base position
-  double ts = a.t;
-  {
-    const double h0 = a.z - 0.5 - A;
-    if (h0 > 0.0) ts = a.t + first_descent(h0, a.vz, g);
-  }
-  if (base.waveform != Waveform::Sine) {
-    const double speed = 4.0 * A * nu;
-    // segment k covers phase [1/4 + k/2, 3/4 + k/2): even k descending from +A
-    double k = std::floor(2.0 * (nu * ts + base.phase) - 0.5);
-    double tk = (0.5 * k + 0.25 - base.phase) / nu;    // segment start
-    double tcur = ts;
-    if (tcur < tk) tcur = tk;    // guard against round-off in floor
-    for (int it = 0; it < 10000000; ++it) {
-      const bool desc = (static_cast<long long>(k) & 1LL) == 0;
-      const double w = desc ? -speed : speed;
-      const double te = (0.5 * (k + 1.0) + 0.25 - base.phase) / nu;
-      const double zb = desc ? A - speed * (tcur - tk) : -A + speed * (tcur - tk);
-      const double d = tcur - a.t;
-      const double zp = a.z + a.vz * d - 0.5 * g * d * d;
-      const double vzp = a.vz - g * d;
-      const double tau = first_descent(zp - 0.5 - zb, vzp - w, g);
-      if (tcur + tau <= te) {
-        *vb = w;
-        return tcur + tau;
-      }
-      k += 1.0;
-      tk = te;
-      tcur = te;
-    }
-    throw std::runtime_error("predict_base: no base contact found (sawtooth)");
-  }
-  // sine: bracket h(t) = z_p - 1/2 - z_b on a grid of steps of 1/(64 nu), cut at the zeros of
-  // h'' = -g + omega^2 (z_b - z0) (where the base's acceleration crosses -g: sine_level_time),
-  // so that h is convex or concave on each step and has at most one extremum there; then bisect
-  auto h = [&](double t) {
-    const double d = t - a.t;
-    return a.z + a.vz * d - 0.5 * g * d * d - 0.5 - base.z(t);
-  };
-  auto hd = [&](double t) { return a.vz - g * (t - a.t) - base.v(t); };
-  const double w = 2.0 * kPi * nu, ystar = g / (w * w * A);
-  auto hdd = [&](double t) { return -g + w * w * (base.z(t) - base.z0); };
-  // the next zero of h'' after t (kInf when A omega^2 <= g: h is concave everywhere)
-  auto inflection = [&](double t) {
-    double best = kInf;
-    for (const bool rising : {true, false}) {
-      double te = sine_level_time(base, t, ystar, rising);
-      if (!(te > t)) te = sine_level_time(base, t + 0.25 / nu, ystar, rising);
-      if (te < best) best = te;
-    }
-    return best;
-  };
-  const double step = 1.0 / (64.0 * nu);
-  double ta = ts, ha = h(ta);
-  if (ha <= 0.0 && hd(ta) < 0.0) {
-    *vb = base.v(ta);
-    return ta;
-  }
-  double tz = inflection(ta);
-  for (int it = 0; it < 100000000; ++it) {
-    if (!(tz > ta)) tz = inflection(ta);
-    const double tb = tz < ta + step ? tz : ta + step, hb = h(tb);
-    const bool convex = hdd(0.5 * (ta + tb)) > 0.0;
-    double lo = ta, hi = tb;
-    bool found = false;
-    if (ha > 0.0 && hb <= 0.0) {
-      found = true;    // (one crossing: h is convex or concave on the step)
-    } else if (!convex && ha <= 0.0 && hb <= 0.0) {
-      // (the first step only) at the base within round-off, receding: the particle comes back
-      // within the step. The maximum of h: if above 0, the contact is after it; if not, the
-      // particle never left the base beyond round-off, and touches it where it turns back.
-      double l = ta, r = tb;
-      for (int k = 0; k < 200 && r - l > 0; ++k) {
-        const double m = 0.5 * (l + r);
-        if (m <= l || m >= r) break;
-        (hd(m) > 0.0 ? l : r) = m;
-      }
-      if (!(h(l) > 0.0)) {
-        *vb = base.v(r);
-        return r;
-      }
-      lo = l;
-      found = true;
-    } else if (convex && ha > 0.0 && hb > 0.0 && hd(ta) < 0.0 && hd(tb) > 0.0) {
-      // possible graze: locate the minimum of h in [ta, tb]
-      double l = ta, r = tb;
-      for (int k = 0; k < 200 && r - l > 0; ++k) {
-        const double m = 0.5 * (l + r);
-        if (m <= l || m >= r) break;
-        (hd(m) < 0.0 ? l : r) = m;
-      }
-      if (h(r) <= 0.0) {
-        hi = r;
-        found = true;
-      }
-    }
-    if (found) {
-      for (int k = 0; k < 200; ++k) {
-        const double m = 0.5 * (lo + hi);
-        if (m <= lo || m >= hi) break;
-        (h(m) > 0.0 ? lo : hi) = m;
-      }
-      *vb = base.v(lo);
-      return lo;
-    }
-    ta = tb;
-    ha = hb;
-  }
-  throw std::runtime_error("predict_base: no base contact found (sine) from t = " +
-                           std::to_string(a.t) + ", z = " + std::to_string(a.z) +
-                           ", v_z = " + std::to_string(a.vz));
-}
-
-
-void fill_singles_curved(SingleCache &sc, const Particle &a, double rw, const BaseMotion &base,
+void fill_singles_curved(SingleCache &sc, const Particle &a, double rw, const Base &base,
                          double g)
 {
   sc.tw = sliding(a) ? kInf : predict_wall(a, rw);
   const double h0 = a.z - 0.5 - base.amplitude;
   double vb;
-  sc.ts = riding(a) ? ride_end(a, base, g, &vb) : h0 > 0.0 ? a.t + first_descent(h0, a.vz, g) : a.t;
+  sc.ts = riding(a) ? base.ride_end(a, g, &vb) : h0 > 0.0 ? a.t + first_descent(h0, a.vz, g) : a.t;
   sc.tb = kInf;
 }
 
 double predict_cell_curved(const Particle &q, double now, const CellGrid &grid, const Fall &f,
                            int *face)
 {
-  if (!sine_rider(q, f)) return predict_cell_t<true>(q, now, grid, f.g, face);
+  if (!follow_rider(q, f)) return predict_cell_t<true>(q, now, grid, f.g, face);
   int fz;
   const double txy = predict_cell_t<true, false>(q, now, grid, f.g, face);
   const double tz = ride_cell_crossing(q, now, grid, f, &fz);

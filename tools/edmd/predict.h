@@ -5,6 +5,8 @@
 #ifndef GRANVIB_EDMD_PREDICT_H
 #define GRANVIB_EDMD_PREDICT_H
 
+#include "base.h"
+#include "base_flight.h"
 #include "cell_grid.h"
 #include "granvib_physics.h"
 #include "records.h"
@@ -57,29 +59,17 @@ inline double predict_wall(const Particle &a, double rw)
   return a.t + dt;
 }
 
-// first time tau >= 0 at which h(tau) = h0 + u tau - g tau^2/2 reaches 0 while decreasing
-inline double first_descent(double h0, double u, double g)
-{
-  if (h0 <= 0.0 && u < 0.0) return 0.0;
-  const double disc = u * u + 2.0 * g * h0;
-  if (h0 < 0.0) return disc < 0.0 ? u / g : (u + std::sqrt(disc)) / g;
-  return u < 0.0 ? 2.0 * h0 / (std::sqrt(disc) - u) : (u + std::sqrt(disc)) / g;
-}
-
-// earliest base contact from t_a; *vb receives the base velocity at contact
-double predict_base(const Particle &a, const BaseMotion &base, double g, double *vb);
-
 // the base event of any particle: its base contact, or a riding particle's stroke end
-inline double predict_base_any(const Particle &a, const BaseMotion &base, double g, double *vb)
+inline double predict_base_any(const Particle &a, const Base &base, double g, double *vb)
 {
-  return riding(a) ? ride_end(a, base, g, vb) : predict_base(a, base, g, vb);
+  return riding(a) ? base.ride_end(a, g, vb) : base.contact(a, g, vb);
 }
 
 // the wall prediction and the base's lower bound ts of an invalid cache entry (tb unknown; a
 // riding particle's ts is its stroke's end)
-void fill_singles_curved(SingleCache &sc, const Particle &a, double rw, const BaseMotion &base,
+void fill_singles_curved(SingleCache &sc, const Particle &a, double rw, const Base &base,
                          double g);
-inline void fill_singles(SingleCache &sc, const Particle &a, double rw, const BaseMotion &base,
+inline void fill_singles(SingleCache &sc, const Particle &a, double rw, const Base &base,
                          double g)
 {
   if (curved(a)) {    // one test on the free particles' path (slide.h)

@@ -27,7 +27,7 @@ inline Kin kin_at(const Particle &q, double t, double gz, double w, const Fall &
     k = {q.x * c - q.y * s,   q.x * s + q.y * c,   q.z + (q.vz * d - 0.5 * gz * d * d),
          q.vx * c - q.vy * s, q.vx * s + q.vy * c, q.vz - gz * d};
   }
-  if (sine_rider(q, f)) ride_z(f.base, t, &k.z, &k.vz);
+  if (follow_rider(q, f)) ride_z(f.base, t, &k.z, &k.vz);
   return k;
 }
 }    // namespace
@@ -43,7 +43,7 @@ double predict_pair_slide(const Particle &a, const Particle &b, const Fall &fall
   // vertical acceleration gr (0 unless one of the two rides; two sine riders share their z); the
   // relative acceleration's size is at most A (centripetal w^2 r, and gr)
   const double ua = std::sqrt(a.vx * a.vx + a.vy * a.vy), ub = std::sqrt(b.vx * b.vx + b.vy * b.vy);
-  const bool sa = sine_rider(a, fall), sb = sine_rider(b, fall);
+  const bool sa = follow_rider(a, fall), sb = follow_rider(b, fall);
   const double gr = sa != sb ? fall.rider_accel_bound() : sa ? 0.0 : std::fabs(gb - ga);
   const double uab = ua + ub;    // (grouped: symmetric in a, b)
   const double A = std::fabs(wa) * ua + std::fabs(wb) * ub + gr;
@@ -160,23 +160,10 @@ void advance_curved(Particle &a, double t, const Fall &f, double rw)
   set_motion(a, m, t);
 }
 
-double sine_level_time(const BaseMotion &b, double t, double y, bool rising)
-{
-  if (!(std::fabs(y) <= 1.0)) return kInf;
-  // the level's phases are c + k (in periods); the first at or after t (within 1e-12 rad
-  // before it: t). Absolute (k counted from 0), so that the same crossing has the same bits
-  // from any t before it.
-  const double as = std::asin(y) / kTwoPi;
-  const double c = rising ? as : 0.5 - as;    // sin = y, cos >= 0 or <= 0
-  const double k = std::ceil(b.frequency * t + b.phase - c - 1e-12 / kTwoPi);
-  const double te = (k + c - b.phase) / b.frequency;
-  return te > t ? te : t;
-}
-
 double ride_cell_crossing(const Particle &q, double now, const CellGrid &grid, const Fall &f,
                           int *face)
 {
-  const BaseMotion &b = f.base;
+  const Base &b = f.base;
   double z, vz;
   ride_z(b, now, &z, &vz);
   const double zl = grid.z0 + q.iz * grid.cz, zh = zl + grid.cz;
@@ -186,14 +173,14 @@ double ride_cell_crossing(const Particle &q, double now, const CellGrid &grid, c
   if (z >= zh && vz > 0.0) {
     best = now, *face = 5;
   } else {
-    const double t = sine_level_time(b, now, (zh - 0.5 - b.z0) / b.amplitude, true);
+    const double t = b.level_time(now, zh - 0.5, true);
     if (t < best) best = t, *face = 5;
   }
   if (q.iz > 0) {
     if (z <= zl && vz < 0.0) {
       best = now, *face = 4;
     } else {
-      const double t = sine_level_time(b, now, (zl - 0.5 - b.z0) / b.amplitude, false);
+      const double t = b.level_time(now, zl - 0.5, false);
       if (t < best) best = t, *face = 4;
     }
   }

@@ -34,6 +34,7 @@
 #ifndef GRANVIB_EDMD_SLIDE_H
 #define GRANVIB_EDMD_SLIDE_H
 
+#include "base.h"
 #include "cell_grid.h"
 #include "granvib_physics.h"
 #include "records.h"
@@ -64,30 +65,26 @@ inline double slide_omega(const Particle &q)
   return (q.x * q.vy - q.y * q.vx) / (q.x * q.x + q.y * q.y);
 }
 
-// What vertical motion depends on: gravity g, and the base that riders move with (a sawtooth
-// rider's v_z is its stroke's constant velocity; a sine rider's z is z_b(t) + 1/2). Converts to
-// g where only free flight enters; built from g only explicitly (Fall(g): no sine base), so that
-// no curved prediction loses the base on the way.
+// What vertical motion depends on: gravity g, and the base that riders move with (base.h: a
+// sawtooth rider's v_z is its stroke's constant velocity; a sine rider's z is z_b(t) + 1/2).
+// Converts to g where only free flight enters; built from g only explicitly (Fall(g): riders
+// move linearly), so that no curved prediction loses the base on the way.
 struct Fall {
   double g = 1.0;
-  bool sine = false;    // riders move with `base` (sine); else linearly (sawtooth strokes)
-  BaseMotion base;
+  bool follow = false;    // riders move with `base` (Base::follow); else linearly (strokes)
+  Base base;
   explicit Fall(double g_) : g(g_) {}
-  Fall(double g_, const BaseMotion &b) : g(g_), sine(b.waveform == Waveform::Sine), base(b) {}
+  Fall(double g_, const Base &b) : g(g_), follow(b.follow()), base(b) {}
   operator double() const { return g; }
-  // a sine rider's vertical acceleration is within [-g, A omega^2]: its size against another
-  // particle's (free: -g; another rider: the same z) is at most this
-  double rider_accel_bound() const
-  {
-    const double w = 2.0 * kPi * base.frequency;
-    return g + w * w * base.amplitude;
-  }
+  // a following rider's vertical acceleration against another particle's (free: -g; another
+  // rider: the same z) is at most this
+  double rider_accel_bound() const { return g + base.accel_bound(); }
 };
 
 // the vertical acceleration's size: g in flight, 0 riding (a sawtooth stroke)
 inline double fall_g(const Particle &q, double g) { return riding(q) ? 0.0 : g; }
-// a sine rider (its z, v_z are the base's: ride_z)
-inline bool sine_rider(const Particle &q, const Fall &f) { return f.sine && riding(q); }
+// a rider that follows the base (its z, v_z are the base's: ride_z)
+inline bool follow_rider(const Particle &q, const Fall &f) { return f.follow && riding(q); }
 inline void ride_z(const BaseMotion &b, double t, double *z, double *vz)
 {
   *z = b.z(t) + 0.5;
@@ -101,7 +98,7 @@ inline Motion slide_motion_at(const Particle &q, double t, const Fall &f)
   const double th = slide_omega(q) * d, c = std::cos(th), s = std::sin(th);
   Motion m{q.x * c - q.y * s,   q.x * s + q.y * c,   q.z + (q.vz * d - 0.5 * gz * d * d),
            q.vx * c - q.vy * s, q.vx * s + q.vy * c, q.vz - gz * d};
-  if (sine_rider(q, f)) ride_z(f.base, t, &m.z, &m.vz);
+  if (follow_rider(q, f)) ride_z(f.base, t, &m.z, &m.vz);
   return m;
 }
 
@@ -110,7 +107,7 @@ inline Motion motion_of(const Particle &q, double t, const Fall &f)
 {
   if (sliding(q)) return slide_motion_at(q, t, f);
   Motion m = motion_at(q, t, fall_g(q, f.g));
-  if (sine_rider(q, f)) ride_z(f.base, t, &m.z, &m.vz);
+  if (follow_rider(q, f)) ride_z(f.base, t, &m.z, &m.vz);
   return m;
 }
 
@@ -145,55 +142,8 @@ double predict_pair_slide(const Particle &a, const Particle &b, const Fall &f, d
 // -x, +x, -y, +y; kInf and -1 if none): the circle against the cell's planes, in closed form.
 double slide_cell_crossing(const Particle &q, double now, const CellGrid &grid, int *face);
 
-// The next time after t at which sin(2 pi (nu t + phase)) = y while rising (cos > 0) or falling
-// (kInf if |y| > 1): a sine base at z0 + A y. Within 1e-12 rad past it: t (the base is there by
-// round-off).
-double sine_level_time(const BaseMotion &b, double t, double y, bool rising);
-
-// The end of a riding particle's ride, and *vb the base's velocity after it. Sawtooth: the end
-// of the stroke it moves with (v_z = the stroke's velocity); at the bottom *vb > 0 (the base hits
-// the particle), at the top < 0 (the particle flies off). Sine: where the base's acceleration
-// falls below -g, *vb > 0 the base's velocity there (the particle flies off with it); kInf when
-// A omega^2 <= g.
-inline double ride_end(const Particle &q, const BaseMotion &base, double g, double *vb)
-{
-  const double nu = base.frequency;
-  if (base.waveform == Waveform::Sine) {
-    const double w = 2.0 * kPi * nu, y = g / (w * w * base.amplitude);
-    const double te = y < 1.0 ? sine_level_time(base, q.t, y, true) : kInf;
-    *vb = te < kInf ? base.v(te) : 0.0;
-    return te;
-  }
-  // segment k covers phase [1/4 + k/2, 3/4 + k/2): even k descending from +A (predict_base)
-  double k = std::floor(2.0 * (nu * q.t + base.phase) - 0.5);
-  double te = (0.5 * (k + 1.0) + 0.25 - base.phase) / nu;
-  if (te <= q.t) k += 1.0, te = (0.5 * (k + 1.0) + 0.25 - base.phase) / nu;    // round-off
-  const double speed = 4.0 * base.amplitude * nu;
-  *vb = q.vz < 0.0 ? speed : -speed;
-  return te;
-}
-
-// The effective gravity of the base's frame at t, g + a_b(t) (sawtooth: g; sine: g - omega^2
-// (z_b - z0))
-inline double base_frame_g(const BaseMotion &base, double g, double t)
-{
-  if (base.waveform != Waveform::Sine) return g;
-  const double w = 2.0 * kPi * base.frequency;
-  return g - w * w * (base.z(t) - base.z0);
-}
-
-// The height below which predict_base cannot resolve a bounce on a sine base at t: 64 times the
-// round-off of h = z - 1/2 - z_b there (z_b's phase nu t rounded, 2 pi A nu |t| eps, and z's
-// own rounding). A sine base's bounces lower than this start riding (Engine::apply_base): they
-// stay within it of the base, so riding is exact to that height (~1e-12 at t ~ 1e3).
-inline double sine_height_resolution(const BaseMotion &b, double t)
-{
-  constexpr double kEps = 2.220446049250313e-16;
-  return 64.0 * kEps * (2.0 * kPi * b.amplitude * b.frequency * std::fabs(t) + 2.0);
-}
-
-// The next crossing of a z face of its cell by a sine rider after now (face 4 = -z, 5 = +z;
-// kInf and -1 if none): the sine against the face's height, in closed form.
+// The next crossing of a z face of its cell by a rider that follows the base after now (face
+// 4 = -z, 5 = +z; kInf and -1 if none): the base's level crossings (Base::level_time).
 double ride_cell_crossing(const Particle &q, double now, const CellGrid &grid, const Fall &f,
                           int *face);
 

@@ -111,7 +111,7 @@ double Tails::pair(int i, const Particle &a, int j, const Particle &b, const Fal
   }
 }
 
-double Tails::base(int i, const Particle &q, const BaseMotion &base, double g, double now,
+double Tails::base(int i, const Particle &q, const Base &base, double g, double now,
                    double *vb) const
 {
   Seq &s = get(i, q);
@@ -137,14 +137,14 @@ double Tails::cell(int i, const Particle &q, double now, const CellGrid &grid, c
   }
 }
 
-double Tails::base_bound(const Particle &q, const BaseMotion &base, double g) const
+double Tails::base_bound(const Particle &q, const Base &base, double g) const
 {
   // the windows' vertical motion is the stored one to within the round-off of their advances
   // (< 1e-12 in z): the first descent to 1e-9 above the base's highest reach bounds them all
   constexpr double kMargin = 1e-9;
   if (riding(q)) {
     double vb;
-    return ride_end(q, base, g, &vb) - kMargin * (1.0 + std::fabs(q.t));
+    return base.ride_end(q, g, &vb) - kMargin * (1.0 + std::fabs(q.t));
   }
   const double h0 = q.z - 0.5 - base.amplitude - kMargin;
   return h0 > 0.0 ? q.t + first_descent(h0, q.vz, g) : q.t;

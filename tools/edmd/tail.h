@@ -72,13 +72,13 @@ public:
   double pair(int i, const Particle &a, int j, const Particle &b, const Fall &g, double now,
               double t_max, double *reached) const;
   // the base event after now
-  double base(int i, const Particle &q, const BaseMotion &base, double g, double now,
+  double base(int i, const Particle &q, const Base &base, double g, double now,
               double *vb) const;
   // the next cell crossing after now
   double cell(int i, const Particle &q, double now, const CellGrid &grid, const Fall &g,
               int *face) const;
   // a lower bound of the base contact (the cheap test before base())
-  double base_bound(const Particle &q, const BaseMotion &base, double g) const;
+  double base_bound(const Particle &q, const Base &base, double g) const;
 
 private:
   struct Key {
