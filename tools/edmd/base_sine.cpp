@@ -52,7 +52,7 @@ double SineBase::contact(const BaseMotion &base, const Particle &a, double g, do
   // (each pass either ends, or steps on within the band, or skips a flight above it: a particle
   // in the band meets the base within a period unless it leaves it upwards, so the passes are
   // bounded by about 2 (64 + 4) per visit of the band)
-  for (int it = 0; it < 100000000; ++it) {
+  for (int it = 0; it < 4096; ++it) {
     if (!(tz > ta)) tz = inflection(ta);
     const double tb = tz < ta + step ? tz : ta + step, hb = h(tb);
     const bool convex = hdd(0.5 * (ta + tb)) > 0.0;
@@ -100,6 +100,18 @@ double SineBase::contact(const BaseMotion &base, const Particle &a, double g, do
     }
     ta = tb;
     ha = hb;
+    // above the band at the step's end: on to the re-entry (no contact before it)
+    if (ha > 0.0) {
+      const double tr = band_reentry(a, g, ta, A);
+      if (tr > ta) {
+        ta = tr;
+        ha = h(ta);
+        if (ha <= 0.0 && hd(ta) < 0.0) {    // (the base at its top there, within round-off)
+          *vb = base.v(ta);
+          return ta;
+        }
+      }
+    }
   }
   // (cannot happen in a valid scene: the validation bounds nu t, so the steps stay resolved)
   throw std::runtime_error("the sine base search did not converge from t = " +
