@@ -13,8 +13,9 @@
 
 namespace granvib::edmd {
 
-// Minimum rebound speed after a wall/base collision (round-off guard): a normal speed below
-// round-off cannot advance time; the (tiny, exactly booked) energy change is in the ledger.
+// Minimum rebound speed after a wall/base collision (round-off guard), in the scene's speed unit
+// sqrt(g d) (Fall::vscale): a normal speed below round-off cannot advance time; the (tiny,
+// exactly booked) energy change is in the ledger.
 constexpr double kMinRebound = 1e-11;
 
 class CollisionRules {
@@ -118,9 +119,9 @@ inline double wall_collision(Particle &a, double t, const Fall &g, double rw, do
     a.x = rw * rhat[0];
     a.y = rw * rhat[1];
     de = 0.5 * ((v[0] * v[0] + v[1] * v[1]) - (a.vx * a.vx + a.vy * a.vy));
-  } else if (vn > -kMinRebound) {
-    v[0] -= (vn + kMinRebound) * rhat[0];
-    v[1] -= (vn + kMinRebound) * rhat[1];
+  } else if (const double vmin = kMinRebound * g.vscale; vn > -vmin) {
+    v[0] -= (vn + vmin) * rhat[0];
+    v[1] -= (vn + vmin) * rhat[1];
     de = 0.5 * ((v[0] * v[0] + v[1] * v[1]) - (a.vx * a.vx + a.vy * a.vy));
   }
   a.vx = v[0];
@@ -138,8 +139,9 @@ inline double base_collision(Particle &a, double t, const Fall &g, double rw, do
   double v[3] = {a.vx, a.vy, a.vz};
   const double vz0 = a.vz;
   double de = collide_base(1.0, c, vb, v);
-  if (v[2] - vb < kMinRebound) {
-    v[2] = vb + kMinRebound;
+  const double vmin = kMinRebound * g.vscale;
+  if (v[2] - vb < vmin) {
+    v[2] = vb + vmin;
     de = 0.5 * (v[2] * v[2] - vz0 * vz0);
   }
   a.vz = v[2];

@@ -592,7 +592,7 @@ void Engine::apply_base(int i, double t, double vb)
     Particle probe = a;
     probe.t = t;
     probe.vz = vb;
-    ride = cr == 1.0 || u <= kMinRebound ||
+    ride = cr == 1.0 || u <= kMinRebound * g_.vscale ||
            t + 2.0 * u / (ge * (1.0 - cr)) < base_.ride_end(probe, g_, &vnext);
   }
   if (ride) {

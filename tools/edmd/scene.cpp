@@ -289,6 +289,10 @@ Scene load_scene(const std::string &path)
   return parse_scene(ss.str(), path);
 }
 
+namespace {
+void validate_keys(const Scene &s);
+}
+
 void apply_override(Scene &s, const std::string &a)
 {
   const auto eq = a.find('=');
@@ -309,11 +313,13 @@ void apply_override(Scene &s, const std::string &a)
   const std::string saved = s.source;
   set_value(s, file, sec, key, v);
   s.source = "--set " + a;
-  validate(s);
+  validate_keys(s);
   s.source = saved;
 }
 
-void validate(const Scene &s)
+namespace {
+// the keys and the checks across them that hold for any order of overrides
+void validate_keys(const Scene &s)
 {
   for (const KeyInfo &k : scene_keys())
     if (k.ival || k.dval || k.sval) check_key(s, k);
@@ -331,47 +337,6 @@ void validate(const Scene &s)
       bad(s, "base", "frequency", s.frequency, why);
     }
   }
-  {
-    // Flights the run can follow meaningfully. v: the speed particles leave the base or the
-    // initial gas with (the base's peak speed, or the thermal speed sqrt(T)); a flight at it
-    // lasts 2 v / g.
-    const double run = s.equilibrate + s.average;
-    const double v = std::max(base_speed(s), std::sqrt(s.temperature));
-    const double flight = 2.0 * v / s.gravity;
-    char why[400];
-    if (flight > 100.0 * run) {
-      std::snprintf(why, sizeof why,
-                    "a particle leaving the base at v = %.6g (the base's peak speed or sqrt(T)) "
-                    "comes back after 2 v / g = %.6g, more than 100 times the whole run "
-                    "([run] equilibrate + average = %.6g): nothing would return within it "
-                    "(raise the gravity, lower the base speed or run longer)",
-                    v, flight, run);
-      bad(s, "system", "gravity", s.gravity, why);
-    }
-    // the base phase nu t over the run and its flights: at 1e13 periods a sine search step
-    // (1/64 of a period) is below the round-off of t
-    if (s.frequency * run > 1e11) {
-      std::snprintf(why, sizeof why,
-                    "the run spans nu (equilibrate + average) = %.6g base periods ([base] "
-                    "frequency = %.6g); beyond 1e11 the base's phase loses the precision its "
-                    "contacts need", s.frequency * run, s.frequency);
-      bad(s, "run", "average", s.average, why);
-    }
-    // the cell grid follows the highest particle: over the height a flight at 2 v reaches
-    // within the run (at most (2 v)^2 / 2 g), one layer of cells per d
-    const double vmax = 2.0 * v;
-    const double height = std::min(vmax * vmax / (2.0 * s.gravity), vmax * run);
-    const double side = std::floor(2.0 * s.radius) + 2.0;
-    const double columns = std::min(side * side, std::max(1024.0, 8.0 * double(s.particles)) + 4.0 * side);
-    if (height * columns > 2.5e8) {
-      std::snprintf(why, sizeof why,
-                    "particles leaving the base at up to 2 v = %.6g rise to about z = %.6g "
-                    "within the run: the cell grid over that height needs %.3g cells (more than "
-                    "2.5e8; lower the base speed or raise the gravity)",
-                    vmax, height, height * columns);
-      bad(s, "base", "frequency", s.frequency, why);
-    }
-  }
   if (s.init_height > 0.0) {
     // random sequential placement jams near packing 0.38; allow up to 0.3 of the fill volume
     const double rw = s.radius - 0.5;
@@ -382,6 +347,58 @@ void validate(const Scene &s)
           "cannot fit in the initial fill region ([run] init_height too small for N)");
   }
   if (s.zmax / s.dz * (s.radius / s.dr) > 5e7) bad(s, "bins", "dz", s.dz, "too many bins (> 5e7)");
+}
+
+// what the run can follow meaningfully (checked once the scene is complete: validate)
+void validate_run(const Scene &s)
+{
+  // Flights the run can follow meaningfully. v: the speed particles leave the base or the
+  // initial gas with (the base's peak speed, or the thermal speed sqrt(T)); a flight at it
+  // lasts 2 v / g.
+  const double run = s.equilibrate + s.average;
+  const double v = std::max(base_speed(s), std::sqrt(s.temperature));
+  const double flight = 2.0 * v / s.gravity;
+  char why[400];
+  if (flight > 100.0 * run) {
+    std::snprintf(why, sizeof why,
+                  "a particle leaving the base at v = %.6g (the base's peak speed or sqrt(T)) "
+                  "comes back after 2 v / g = %.6g, more than 100 times the whole run "
+                  "([run] equilibrate + average = %.6g): nothing would return within it "
+                  "(raise the gravity, lower the base speed or run longer)",
+                  v, flight, run);
+    bad(s, "system", "gravity", s.gravity, why);
+  }
+  // the base phase nu t over the run and its flights (at most 100 runs long): at 7e13 periods a
+  // sine search step (1/64 of a period) is below the round-off of t
+  if (s.frequency * run > 1e11) {
+    std::snprintf(why, sizeof why,
+                  "the run spans nu (equilibrate + average) = %.6g base periods ([base] "
+                  "frequency = %.6g); beyond 1e11 the base's phase loses the precision its "
+                  "contacts need", s.frequency * run, s.frequency);
+    bad(s, "run", "average", s.average, why);
+  }
+  // the cell grid follows the highest particle: over the height a flight at 2 v reaches
+  // within the run (at most (2 v)^2 / 2 g), one layer of cells per d
+  const double vmax = 2.0 * v;
+  const double height = std::min(vmax * vmax / (2.0 * s.gravity), vmax * run);
+  const double side = std::floor(2.0 * s.radius) + 2.0;
+  const double columns =
+      std::min(side * side, std::max(1024.0, 8.0 * double(s.particles)) + 4.0 * side);
+  if (height * columns > 2.5e8) {
+    std::snprintf(why, sizeof why,
+                  "particles leaving the base at up to 2 v = %.6g rise to about z = %.6g "
+                  "within the run: the cell grid over that height needs %.3g cells (more than "
+                  "2.5e8; lower the base speed or raise the gravity)",
+                  vmax, height, height * columns);
+    bad(s, "base", "frequency", s.frequency, why);
+  }
+}
+}    // namespace
+
+void validate(const Scene &s)
+{
+  validate_keys(s);
+  validate_run(s);
 }
 
 double base_speed(const Scene &s)

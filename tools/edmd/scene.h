@@ -53,10 +53,13 @@ struct Scene : SceneKeys {
 Scene load_scene(const std::string &path);
 // Parse a scene from TOML text (name used in messages).
 Scene parse_scene(const std::string &text, const std::string &name);
-// Apply one override "section.key=value" (throws SceneError).
+// Apply one override "section.key=value" (throws SceneError): the key against its schema bounds
+// and the checks across keys that hold in any order of overrides; validate() the scene once all
+// are applied.
 void apply_override(Scene &s, const std::string &assignment);
 // Check all values (throws SceneError naming the key and value): each key against its schema
-// bounds, then the checks across keys.
+// bounds, then the checks across keys, then what the run can follow (flights that return within
+// it, the base phase's precision, the cell grid's size over the flights' height).
 void validate(const Scene &s);
 // The schema as the parser compiled it, as JSON: {"keys": [{"section", "name", "type", "default",
 // "unit", "help", "min", "min_open", "max", "max_open", "max_key", "choices", "field"}, ...]};

@@ -75,6 +75,7 @@ int main(int argc, char **argv)
       if (++i == args.size()) return usage("--set needs a value");
       apply_override(s, args[i]);
     }
+    validate(s);
     const Window w = s.window();
     double tc = 0.01;    // [soft] tc's schema default
     for (const KeyInfo &k : scene_keys())

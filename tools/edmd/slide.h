@@ -71,10 +71,11 @@ inline double slide_omega(const Particle &q)
 // move linearly), so that no curved prediction loses the base on the way.
 struct Fall {
   double g = 1.0;
+  double vscale = 1.0;    // sqrt(g): the scene's speed unit sqrt(g d) (the rebound guards')
   bool follow = false;    // riders move with `base` (Base::follow); else linearly (strokes)
   Base base;
-  explicit Fall(double g_) : g(g_) {}
-  Fall(double g_, const Base &b) : g(g_), follow(b.follow()), base(b) {}
+  explicit Fall(double g_) : g(g_), vscale(std::sqrt(g_)) {}
+  Fall(double g_, const Base &b) : g(g_), vscale(std::sqrt(g_)), follow(b.follow()), base(b) {}
   operator double() const { return g; }
   // a following rider's vertical acceleration against another particle's (free: -g; another
   // rider: the same z) is at most this
