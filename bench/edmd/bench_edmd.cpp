@@ -5,7 +5,8 @@
 //                      [--reorder K] [--prefetch K] [--tail-alpha A] [--no-headline] [--no-strong]
 //                      [--verbose]
 // (--tail-alpha: Engine::Tuning::tail_alpha; 0 = no tails, every wall hit an event)
-// (--no-strong: without the v_b = 15.7 headline case)
+// (--no-strong: without the v_b = 15.7 headline case; --no-high: without the high flights, the
+// headline base under gravity 0.01)
 // Each case: equilibrate, then time run_until over `measure` simulated time units (includes the
 // averaging bookkeeping: ledger, binning, sampling). Process CPU time; medians over K repeats
 // (different seeds). Under `valgrind --tool=callgrind --collect-atstart=no` only the timed
@@ -97,7 +98,7 @@ int main(int argc, char **argv)
 {
   int repeat = 3;
   double measure = 20.0, warm = 30.0;
-  bool headline = true, strong = true;
+  bool headline = true, strong = true, high = true;
   std::vector<long long> sizes = {700, 2100, 21000, 210000};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -119,6 +120,8 @@ int main(int argc, char **argv)
       headline = false;
     else if (a == "--no-strong")
       strong = false;
+    else if (a == "--no-high")
+      high = false;
     else if (a == "--sizes" && i + 1 < argc) {
       sizes.clear();
       std::stringstream ss(argv[++i]);
@@ -128,7 +131,7 @@ int main(int argc, char **argv)
       std::fprintf(stderr,
                    "usage: %s [--repeat K] [--measure T] [--warm T] [--sizes a,b,c] "
                    "[--reorder K] [--prefetch K] [--tail-alpha A] [--no-headline] [--no-strong] "
-                   "[--verbose]\n",
+                   "[--no-high] [--verbose]\n",
                    argv[0]);
       return 2;
     }
@@ -156,6 +159,20 @@ int main(int argc, char **argv)
       ss.push_back(run_case(s, 50.0, measure));
     }
     report("headline nu=11.3", 2100, 15.7, ss);
+  }
+  if (headline && high) {
+    // high flights: the headline base under gravity 0.01 (v_b / g = 157: flights of ~300 time
+    // units, ~340 base periods, up to ~120 d high)
+    std::vector<Sample> ss;
+    for (int k = 0; k < repeat; ++k) {
+      Scene s = head;
+      s.seed = 1 + k;
+      s.gravity = 0.01;
+      s.zmax = 500;
+      s.dz = 2.0;
+      ss.push_back(run_case(s, 50.0, measure));
+    }
+    report("high flights g=0.01", 2100, 1.57, ss);
   }
   for (long long n : sizes) {
     std::vector<Sample> ss;
