@@ -325,18 +325,6 @@ void validate_keys(const Scene &s)
     if (k.ival || k.dval || k.sval) check_key(s, k);
   for (const KeyInfo &k : scene_keys())
     if (k.ival || k.dval || k.sval) check_max_key(s, k);
-  {
-    // the base predictor resolves base segments in time; beyond this speed (the paper's largest
-    // is 15.7) round-off in the base phase exceeds the collision tolerance
-    const double vb = base_speed(s);
-    if (vb > 1e4) {
-      char why[200];
-      std::snprintf(why, sizeof why,
-                    "the base speed (4 or 2 pi) A nu = %.6g (with [base] amplitude = %.6g) must be "
-                    "<= 1e4 sqrt(g d)", vb, s.amplitude);
-      bad(s, "base", "frequency", s.frequency, why);
-    }
-  }
   if (s.init_height > 0.0) {
     // random sequential placement jams near packing 0.38; allow up to 0.3 of the fill volume
     const double rw = s.radius - 0.5;
@@ -352,6 +340,18 @@ void validate_keys(const Scene &s)
 // what the run can follow meaningfully (checked once the scene is complete: validate)
 void validate_run(const Scene &s)
 {
+  {
+    // the base predictor resolves base segments in time; beyond this speed (the paper's largest
+    // is 15.7 sqrt(g d)) round-off in the base phase exceeds the collision tolerance
+    const double vb = base_speed(s), vmax = 1e4 * std::sqrt(s.gravity);
+    if (vb > vmax) {
+      char why[240];
+      std::snprintf(why, sizeof why,
+                    "the base speed (4 or 2 pi) A nu = %.6g (with [base] amplitude = %.6g) must be "
+                    "<= 1e4 sqrt(g d) = %.6g", vb, s.amplitude, vmax);
+      bad(s, "base", "frequency", s.frequency, why);
+    }
+  }
   // Flights the run can follow meaningfully. v: the speed particles leave the base or the
   // initial gas with (the base's peak speed, or the thermal speed sqrt(T)); a flight at it
   // lasts 2 v / g.
