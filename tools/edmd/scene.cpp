@@ -318,11 +318,16 @@ void apply_override(Scene &s, const std::string &a)
 }
 
 namespace {
-// the keys and the checks across them that hold for any order of overrides
+// each key against its schema bounds
 void validate_keys(const Scene &s)
 {
   for (const KeyInfo &k : scene_keys())
     if (k.ival || k.dval || k.sval) check_key(s, k);
+}
+
+// the checks across keys (once the scene is complete: validate)
+void validate_across(const Scene &s)
+{
   for (const KeyInfo &k : scene_keys())
     if (k.ival || k.dval || k.sval) check_max_key(s, k);
   if (s.init_height > 0.0) {
@@ -398,6 +403,7 @@ void validate_run(const Scene &s)
 void validate(const Scene &s)
 {
   validate_keys(s);
+  validate_across(s);
   validate_run(s);
 }
 

@@ -53,9 +53,9 @@ struct Scene : SceneKeys {
 Scene load_scene(const std::string &path);
 // Parse a scene from TOML text (name used in messages).
 Scene parse_scene(const std::string &text, const std::string &name);
-// Apply one override "section.key=value" (throws SceneError): the key against its schema bounds
-// and the checks across keys that hold in any order of overrides; validate() the scene once all
-// are applied.
+// Apply one override "section.key=value" (throws SceneError): the key against its schema
+// bounds; the checks across keys in validate(), once all overrides are applied (so that their
+// order does not matter).
 void apply_override(Scene &s, const std::string &assignment);
 // Check all values (throws SceneError naming the key and value): each key against its schema
 // bounds, then the checks across keys, then what the run can follow (flights that return within

@@ -2,6 +2,7 @@
 #include "scene.h"
 
 #include <fstream>
+#include <sstream>
 #include <gtest/gtest.h>
 
 using namespace granvib::edmd;
@@ -163,4 +164,49 @@ TEST(Scene, SoftStringsAreEscapedInTheDump)
   const Scene t = parse_scene(s.to_toml(), "roundtrip");    // must parse back
   EXPECT_EQ(t.soft.at("level"), s.soft.at("level"));
   EXPECT_NE(s.to_json().find("\"tc\": null"), std::string::npos);    // JSON has no inf
+}
+
+// The checks across keys wait for the complete scene: overrides apply in any order (a scene in
+// the units of g = 1e-8 is reached through scenes that would be refused on the way)
+TEST(Scene, ChecksAcrossKeysAfterAllOverrides)
+{
+  Scene s = parse_scene("", "x.toml");
+  for (const char *a : {"system.gravity=1e-8", "run.sample_interval=1000", "run.average=2e5",
+                        "run.equilibrate=5e4", "base.frequency=1.13e-4", "run.temperature=1e-8"})
+    apply_override(s, a);
+  EXPECT_NO_THROW(validate(s));
+  s.sample_interval = 3e5;
+  EXPECT_THROW(validate(s), SceneError);
+}
+
+// Runs the engine cannot follow meaningfully are refused with their numbers
+TEST(Scene, RefusesRunsItCannotFollow)
+{
+  const auto why = [](const std::string &sets) {
+    Scene s = parse_scene("[run]\nequilibrate = 5.0\naverage = 20.0\n", "x.toml");
+    std::istringstream is(sets);
+    std::string a;
+    while (is >> a) apply_override(s, a);
+    try {
+      validate(s);
+    } catch (const SceneError &e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(why("system.gravity=1e-2"), "");
+  // flights 100 times longer than the run: 2 v_b / g = 3.1e5 against 25
+  EXPECT_NE(why("system.gravity=1e-5").find("comes back after 2 v / g = 314592, more than 100 "
+                                            "times the whole run"),
+            std::string::npos)
+      << why("system.gravity=1e-5");
+  // the thermal speed counts too (a still base)
+  EXPECT_NE(why("base.amplitude=0 run.temperature=1 system.gravity=1e-5").find("v = 1 "),
+            std::string::npos);
+  // the base speed in the scene's units
+  EXPECT_NE(why("system.gravity=1e-8").find("must be <= 1e4 sqrt(g d) = 1"), std::string::npos);
+  EXPECT_NE(why("run.average=1e11").find("1.13e+11 base periods"), std::string::npos);
+  EXPECT_NE(why("base.frequency=718 run.average=2e4").find("cells (more than 2.5e8"),
+            std::string::npos)
+      << why("base.frequency=718 run.average=2e4");
 }

@@ -22,6 +22,7 @@ granvib_extremes_pytest(bad_input test_bad_input.py "unit" 300)
 granvib_extremes_pytest(generated_input test_generated_input.py "unit" 60)
 granvib_extremes_pytest(faults test_faults.py "validation" 900)
 granvib_extremes_pytest(physics test_extremes.py "validation" 3600)
+granvib_extremes_pytest(sweep test_extremes_sweep.py "validation" 3600)
 
 # hard-engine extremes in process (energy over 1e7 events, long-run invariants, equilibrium gas)
 add_executable(granvib_extremes_hard test_extremes_hard.cpp)

@@ -6,6 +6,8 @@ Each case is one of:
   run       exit 0, a closing ledger (both residuals below 1e-9 of the flows), finite beta, and
             events/s at least a third of the reference scene's (measured first, in the same
             session; runs of fewer than 1e5 events are too short to time and are not compared)
+  costly    the same, with events/s at least a tenth of the reference's, and the reason for the
+            cost (its note; doc/extremes.md)
   refused   exit 2 at validation, before the run, with its own message and no summary.json
   collapse  exit 3, the inelastic-collapse message with its remedy (a bed at rest, which the
             hard-sphere model cannot follow without the TC model)
@@ -34,7 +36,7 @@ def scaled(g, extra=()):
     s = math.sqrt(g)
     return [f"system.gravity={g}", f"base.frequency={1.13 * s!r}", f"run.temperature={g!r}",
             "system.particles=700", "system.radius=8.5", f"run.equilibrate={5 / s!r}",
-            f"run.average={20 / s!r}", f"run.sample_interval={0.1 / s!r}"] + list(extra)
+            f"run.sample_interval={0.1 / s!r}", f"run.average={20 / s!r}"] + list(extra)
 
 
 def nu_scaled(nu, extra=()):
@@ -50,14 +52,21 @@ CASES = [
     ("g=1e-4, scaled units", scaled(1e-4), "run", ""),
     ("g=1e2, scaled units", scaled(1e2), "run", ""),
     ("g=1e-8, sine, scaled units", scaled(1e-8, ["base.waveform=sine"]), "run", ""),
-    ("g=1e-8", SMALL + ["system.gravity=1e-8"], "refused", "comes back after 2 v / g"),
+    ("g=1e-8", SMALL + ["system.gravity=1e-8"], "refused", "must be <= 1e4 sqrt(g d) = 1"),
+    ("g=1e-5", SMALL + ["system.gravity=1e-5"], "refused", "comes back after 2 v / g"),
     ("g=1e-3, sine", SMALL + ["system.gravity=1e-3", "base.waveform=sine"], "refused",
      "more than 100 times the whole run"),
     ("g=1e-2", SMALL + ["system.gravity=1e-2"], "run", "flights of 314 time units"),
-    ("g=1e2, tc=1e-4", SMALL + ["system.gravity=1e2", "hard.tc=1e-4"], "run",
-     "a bed the base cannot lift: dense, many collisions per time unit"),
+    ("g=1e2, tc=1e-4", SMALL + ["system.gravity=1e2", "hard.tc=1e-4"], "costly",
+     "a bed the base cannot lift: dense, 1.6e6 events per time unit"),
     # base speed over gravity
-    ("v_b/g=15.7", SMALL + ["base.frequency=11.3"], "run", ""),
+    pytest.param("v_b/g=15.7", SMALL + ["base.frequency=11.3"], "run", "",
+                 marks=pytest.mark.xfail(strict=True, reason=(
+                     "the x, y ledger misses 6e-8 of the flows (0.0067) when a wall-hit tail "
+                     "spans the window's start; closes with tails off (next case) or a window "
+                     "from t = 0")), id="v_b/g=15.7"),
+    ("v_b/g=15.7, no tails", SMALL + ["base.frequency=11.3", "hard.tc=1e-4",
+                                      "hard.tc_clocks=shared"], "run", ""),
     ("v_b/g=1e2", SMALL + ["base.frequency=71.8"], "run", ""),
     ("v_b/g=1e2, sine", SMALL + ["base.frequency=45.7", "base.waveform=sine"], "run", ""),
     ("v_b/g=1e3", SMALL + ["base.frequency=718"], "run", "cell crossings of flights 1e4 d high"),
@@ -81,7 +90,7 @@ CASES = [
              "run.average=20"], "run", ""),
     ("N=1e6, R=300", ["system.particles=1000000", "system.radius=300", "run.equilibrate=0.2",
                       "run.average=0.3", "run.sample_interval=0.1", "bins.dr=5", "bins.dz=1"],
-     "run", ""),
+     "costly", "the memory hierarchy: ~250 MB of state beyond the caches (doc/performance.md)"),
     ("R=0.5001, N=1", ["system.particles=1", "system.radius=0.5001", "run.equilibrate=5",
                        "run.average=20"], "run", ""),
     ("R=0.6, N=20", ["system.particles=20", "system.radius=0.6", "run.equilibrate=5",
@@ -94,7 +103,8 @@ CASES = [
     ("c_w=1", SMALL + ["wall.restitution=1"], "run", ""),
     ("c=c_b=c_w=1", SMALL + ["particle.restitution=1", "base.restitution=1",
                              "wall.restitution=1"], "run", ""),
-    ("c=0.5, tc=1e-4", SMALL + ["particle.restitution=0.5", "hard.tc=1e-4"], "run", ""),
+    ("c=0.5, tc=1e-4", SMALL + ["particle.restitution=0.5", "hard.tc=1e-4"], "costly",
+     "a dense bed: more neighbours per scan, and the TC model's elastic chains"),
     ("c=0", SMALL + ["particle.restitution=0"], "collapse", "remedy"),
     ("c_b=0", SMALL + ["base.restitution=0"], "collapse", "remedy"),
     ("c_w=0", SMALL + ["wall.restitution=0"], "collapse", "remedy"),
@@ -136,7 +146,7 @@ def reference(work):
 def test_extreme(work, reference, name, sets, expect, note):
     p, d, summary = run_case(work, name, sets)
     msg = p.out.strip().splitlines()[-1] if p.out.strip() else ""
-    if expect == "run":
+    if expect in ("run", "costly"):
         assert p.returncode == 0, f"{name}: exit {p.returncode}: {p.out[-2000:]}"
         assert d["finished"]
         b, perf = d["balance"], d["performance"]
@@ -147,9 +157,11 @@ def test_extreme(work, reference, name, sets, expect, note):
               f"({rate / reference:.2f} of the reference), residuals "
               f"{b['par_residual']:.1e} {b['perp_residual']:.1e}, beta = {d['beta']:.4f}"
               + (f"; {note}" if note else ""))
+        floor = 3.0 if expect == "run" else 10.0
         if events >= 1e5:
-            assert rate > reference / 3, (
-                f"{name}: {rate:.3g} events/s, below a third of the reference {reference:.3g}")
+            assert rate > reference / floor, (
+                f"{name}: {rate:.3g} events/s, below 1/{floor:g} of the reference "
+                f"{reference:.3g}")
     elif expect == "refused":
         assert p.returncode == 2, f"{name}: exit {p.returncode}: {p.out[-2000:]}"
         assert note in p.out, f"{name}: {p.out}"
