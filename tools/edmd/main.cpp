@@ -157,6 +157,7 @@ int main(int argc, char **argv)
       Scene sc = load_scene(scene_path);
       for (const auto &a : sets) apply_override(sc, a);
       validate(sc);
+      validate_run(sc);
       if (out.empty()) out = "edmd_" + fs::path(scene_path).stem().string();
       engine = std::make_unique<Engine>(sc);
     }

@@ -342,7 +342,14 @@ void validate_across(const Scene &s)
   if (s.zmax / s.dz * (s.radius / s.dr) > 5e7) bad(s, "bins", "dz", s.dz, "too many bins (> 5e7)");
 }
 
-// what the run can follow meaningfully (checked once the scene is complete: validate)
+}    // namespace
+
+void validate(const Scene &s)
+{
+  validate_keys(s);
+  validate_across(s);
+}
+
 void validate_run(const Scene &s)
 {
   {
@@ -397,14 +404,6 @@ void validate_run(const Scene &s)
                   vmax, height, height * columns);
     bad(s, "base", "frequency", s.frequency, why);
   }
-}
-}    // namespace
-
-void validate(const Scene &s)
-{
-  validate_keys(s);
-  validate_across(s);
-  validate_run(s);
 }
 
 double base_speed(const Scene &s)

@@ -58,9 +58,12 @@ Scene parse_scene(const std::string &text, const std::string &name);
 // order does not matter).
 void apply_override(Scene &s, const std::string &assignment);
 // Check all values (throws SceneError naming the key and value): each key against its schema
-// bounds, then the checks across keys, then what the run can follow (flights that return within
-// it, the base phase's precision, the cell grid's size over the flights' height).
+// bounds, then the checks across keys (both engines: granvib-scene runs them for the soft one).
 void validate(const Scene &s);
+// What the hard engine can follow (throws SceneError with the numbers): the base speed within
+// 1e4 sqrt(g d), flights that return within 100 runs, the base phase nu t within 1e11 periods,
+// the cell grid over the flights' height within 2.5e8 cells (granvib-edmd, after validate).
+void validate_run(const Scene &s);
 // The schema as the parser compiled it, as JSON: {"keys": [{"section", "name", "type", "default",
 // "unit", "help", "min", "min_open", "max", "max_open", "max_key", "choices", "field"}, ...]};
 // defaults are read from a default-constructed Scene (granvib-scene --schema prints this).

@@ -175,6 +175,7 @@ TEST(Scene, ChecksAcrossKeysAfterAllOverrides)
                         "run.equilibrate=5e4", "base.frequency=1.13e-4", "run.temperature=1e-8"})
     apply_override(s, a);
   EXPECT_NO_THROW(validate(s));
+  EXPECT_NO_THROW(validate_run(s));
   s.sample_interval = 3e5;
   EXPECT_THROW(validate(s), SceneError);
 }
@@ -189,6 +190,7 @@ TEST(Scene, RefusesRunsItCannotFollow)
     while (is >> a) apply_override(s, a);
     try {
       validate(s);
+      validate_run(s);
     } catch (const SceneError &e) {
       return std::string(e.what());
     }
