@@ -23,8 +23,15 @@ public:
   HugeVec<int32_t> head;
   int nx = 1, ny = 1, nz = 1;
   double cx = 1, cy = 1, cz = 1, x0 = 0, y0 = 0, z0 = 0;
+  // periodic in x and y ([system] geometry = "periodic"): the box [x0, x0 + lx) x [y0, y0 + ly),
+  // nx, ny >= 3 columns and rows; a particle leaving the outer column enters the opposite one
+  // (Engine::apply_cell moves it by one box length), and a neighbourhood wraps around
+  // (each_image_neighbour). The padding stays empty.
+  bool periodic = false;
+  double lx = 0, ly = 0;
 
-  // cells over the square [-R, R]^2 and z from below the lowest base position; no layers yet
+  // cells over the square [-R, R]^2 (or the periodic box) and z from below the lowest base
+  // position; no layers yet
   void setup(const Scene &s);
 
   int cell_of(int ix, int iy, int iz) const { return tiles.cell_of(ix, iy, iz); }
@@ -73,6 +80,30 @@ public:
     *link = nx_;
   }
 
+  // Periodic box: f(cell, sx, sy) for the 27 cells around (ix, iy, iz) in scan order (z, y, x),
+  // with the shift (sx, sy) that moves a member of that cell to its image next to (ix, iy)
+  // (0, or one box length across the boundary). nx, ny >= 3: each cell appears once.
+  template <class F> void each_image_neighbour(int ix, int iy, int iz, F &&f) const
+  {
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) image_cell(ix + dx, iy + dy, iz + dz, f);
+  }
+  // the 9 cells of the plane one step beyond face 0..5 of the cell (ix, iy, iz) a particle has
+  // just entered across that face, as CellTiles::each_in_plane
+  template <class F> void each_image_in_plane(int ix, int iy, int iz, int face, F &&f) const
+  {
+    const int ax = face >> 1, step = face & 1 ? 1 : -1;    // axis 0 x, 1 y, 2 z
+    for (int u = -1; u <= 1; ++u)
+      for (int v = -1; v <= 1; ++v) {
+        // scan order (z, y, x): the two free axes, the slower one outer
+        const int jx = ax == 0 ? ix + step : ix + v;
+        const int jy = ax == 1 ? iy + step : ax == 0 ? iy + v : iy + u;
+        const int jz = ax == 2 ? iz + step : iz + u;
+        image_cell(jx, jy, jz, f);
+      }
+  }
+
   // Appends the members of cell c to idx[n ...] and returns the new count. The first member
   // without a branch (most cells hold 0 or 1 particle): written always, counted if present (sign
   // masks, so that the compiler does not turn the selections into branches); the loop runs only
@@ -99,6 +130,15 @@ public:
       prefetch(h + yp + xm);
       prefetch(h + yp + xp);
     }
+  }
+  template <class F> void image_cell(int jx, int jy, int jz, F &f) const
+  {
+    double sx = 0.0, sy = 0.0;
+    if (jx < 0) jx += nx, sx = -lx;
+    else if (jx >= nx) jx -= nx, sx = lx;
+    if (jy < 0) jy += ny, sy = -ly;
+    else if (jy >= ny) jy -= ny, sy = ly;
+    f(cell_of(jx, jy, jz), sx, sy);
   }
   // the first member of each of the 27 cells around c (an empty cell prefetches particle 0)
   void prefetch_members(const Particle *pp, int c) const

@@ -76,13 +76,18 @@ private:
 
 // A pair collision at t with restitution c: both advanced to t (either may be sliding; the
 // caller ends their sliding); returns false (velocities unchanged) when the pair is not
-// approaching.
+// approaching. lx, ly > 0: a box periodic in x and y, the contact is b's nearest image (at
+// contact the centres are d apart, less than half a box length).
 inline bool pair_collision(Particle &a, Particle &b, double t, const Fall &g, double rw, double c,
-                           EnergySplit *de)
+                           EnergySplit *de, double lx = 0.0, double ly = 0.0)
 {
   advance_any(a, t, g, rw);
   advance_any(b, t, g, rw);
   double n[3] = {b.x - a.x, b.y - a.y, b.z - a.z};
+  if (lx > 0.0) {
+    n[0] -= lx * std::nearbyint(n[0] / lx);
+    n[1] -= ly * std::nearbyint(n[1] / ly);
+  }
   const double inv = 1.0 / std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
   n[0] *= inv;
   n[1] *= inv;

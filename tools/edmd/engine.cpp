@@ -100,7 +100,30 @@ void Engine::init_common()
 void Engine::build_cells()
 {
   scan_.resize(p_.size());
+  scan_.images = grid_.periodic;
+  if (grid_.periodic) images_.resize(p_.size() + 8);
   grid_.build(p_);
+}
+
+template <class EachCell> void Engine::scan_images(int i, double bound, PairMemo *m, EachCell each_cell)
+{
+  Particle *img = images_.data();
+  int32_t *idx = scan_.idx();
+  int n = 0;
+  each_cell([&](int c, double sx, double sy) {
+    for (int k = grid_.head[size_t(c)]; k >= 0; k = p_[size_t(k)].next) {
+      Particle &q = img[n];
+      q = p_[size_t(k)];
+      q.x += sx;
+      q.y += sy;
+      q.next = k;
+      idx[n] = n;
+      ++n;
+    }
+  });
+  img[n] = p_[size_t(i)];    // the particle itself: the scan's own (and padding) entry
+  img[n].next = i;
+  scan_.scan(img, n, n, bound, now_, g_, tuning.simd_scan, curved_now(), nullptr, m);
 }
 
 void Engine::reorder()
@@ -151,7 +174,7 @@ void Engine::random_start()
   const double zlo = s.amplitude + 0.5 + 1e-9;
   double zhi = s.init_height;
   if (!(zhi > 0)) {
-    const double area = kPi * s.radius * s.radius;
+    const double area = s.periodic() ? s.box_x * s.box_y : kPi * s.radius * s.radius;
     zhi = zlo + n * (kPi / 6.0) / (0.2 * area) + 1.0;
   }
   p_.assign(size_t(n), Particle{});
@@ -164,12 +187,28 @@ void Engine::random_start()
   for (int i = 0; i < n; ++i) {
     bool placed = false;
     for (int attempt = 0; attempt < 1000000 && !placed; ++attempt) {
-      const double r = rmax * std::sqrt(U(rng)), th = 2.0 * kPi * U(rng);
-      const double x = r * std::cos(th), y = r * std::sin(th), z = zlo + (zhi - zlo) * U(rng);
+      double x, y;
+      if (cg.periodic) {
+        x = cg.x0 + cg.lx * U(rng);
+        y = cg.y0 + cg.ly * U(rng);
+      } else {
+        const double r = rmax * std::sqrt(U(rng)), th = 2.0 * kPi * U(rng);
+        x = r * std::cos(th), y = r * std::sin(th);
+      }
+      const double z = zlo + (zhi - zlo) * U(rng);
       int ix, iy, iz;
       cg.coords_of(x, y, z, &ix, &iy, &iz);
       bool ok = true;
-      for (int dz = -1; dz <= 1 && ok; ++dz)
+      if (cg.periodic)    // the neighbours' images across the box's sides too
+        cg.each_image_neighbour(ix, iy, iz, [&](int c, double sx, double sy) {
+          for (int k = c >= 0 && size_t(c) < cg.head.size() ? cg.head[size_t(c)] : -1;
+               k >= 0 && ok; k = p_[size_t(k)].next) {
+            const Particle &b = p_[size_t(k)];
+            const double ddx = b.x + sx - x, ddy = b.y + sy - y, ddz = b.z - z;
+            if (ddx * ddx + ddy * ddy + ddz * ddz < 1.0 + 1e-9) ok = false;
+          }
+        });
+      for (int dz = -1; dz <= 1 && ok && !cg.periodic; ++dz)
         for (int dy = -1; dy <= 1 && ok; ++dy)
           for (int dx = -1; dx <= 1 && ok; ++dx) {
             const int jx = ix + dx, jy = iy + dy, jz = iz + dz;
@@ -372,11 +411,16 @@ void Engine::predict(int i)
   PairMemo m = kNoMemo;
   m.h = kInf;
   const double bound = std::min(sc.tw, sc.tb);
-  int n = 0;
-  int32_t *idx = scan_.idx();
-  const Particle *pp = p_.data();
-  grid_.tiles.each_neighbour(p_[size_t(i)].cell, [&](int k) { n = grid_.gather(pp, k, idx, n); });
-  scan(i, n, bound, &m);
+  if (grid_.periodic) {
+    const Particle &a = p_[size_t(i)];
+    scan_images(i, bound, &m, [&](auto f) { grid_.each_image_neighbour(a.ix, a.iy, a.iz, f); });
+  } else {
+    int n = 0;
+    int32_t *idx = scan_.idx();
+    const Particle *pp = p_.data();
+    grid_.tiles.each_neighbour(p_[size_t(i)].cell, [&](int k) { n = grid_.gather(pp, k, idx, n); });
+    scan(i, n, bound, &m);
+  }
   // the chosen event is <= t1 <= h, or (no entry) <= tw = h: accepted, unless a curved pair's
   // search stopped short of the bound (its step cap, near a grazing contact), which lowers h:
   // then the particle re-predicts at h (a kNone event: its state advanced to h, so that the
@@ -415,12 +459,18 @@ void Engine::predict_after_cross(int i, int face)
   memo_drop_stale(m, p_.data());
   const double bound = m.k2 >= 0 ? m.t2 : m.h;
   // the plane of 9 cells beyond the crossed face (padding cells are empty), in scan order
-  int n = 0;
-  int32_t *idx = scan_.idx();
-  const Particle *pp = p_.data();
-  grid_.tiles.each_in_plane(p_[size_t(i)].cell, face,
-                            [&](int k) { n = grid_.gather(pp, k, idx, n); });
-  scan(i, n, bound, &m);
+  if (grid_.periodic) {
+    const Particle &a = p_[size_t(i)];
+    scan_images(i, bound, &m,
+                [&](auto f) { grid_.each_image_in_plane(a.ix, a.iy, a.iz, face, f); });
+  } else {
+    int n = 0;
+    int32_t *idx = scan_.idx();
+    const Particle *pp = p_.data();
+    grid_.tiles.each_in_plane(p_[size_t(i)].cell, face,
+                              [&](int k) { n = grid_.gather(pp, k, idx, n); });
+    scan(i, n, bound, &m);
+  }
   if (finish_memo(i, m)) {
     ++stats_.cross_memo;
   } else {
@@ -533,7 +583,7 @@ void Engine::apply_pair(int i, int j, double t)
   EnergySplit de;
   for (Particle *q : {&a, &b})    // a rider's base work up to the collision, at its velocity then
     if (riding(*q)) book_ride(*q, t);
-  const bool ok = pair_collision(a, b, t, g_, rw_, c, &de);
+  const bool ok = pair_collision(a, b, t, g_, rw_, c, &de, grid_.lx, grid_.ly);
   // a pair collision ends sliding and riding: the particle is free at the contact on the wall or
   // the base (a velocity into it hits it at once, one away from it flies off)
   for (Particle *q : {&a, &b}) {
@@ -542,7 +592,16 @@ void Engine::apply_pair(int i, int j, double t)
   }
   note_collision(i, t, kPair);
   note_collision(j, t, kPair);
-  if (in_window()) tally_.pair(t, a, b, ok, c != rules_.c, de);
+  if (in_window()) {
+    if (grid_.periodic) {    // b's image next to a, for the contact point's bin
+      Particle bi = b;
+      bi.x -= grid_.lx * std::nearbyint((b.x - a.x) / grid_.lx);
+      bi.y -= grid_.ly * std::nearbyint((b.y - a.y) / grid_.ly);
+      tally_.pair(t, a, bi, ok, c != rules_.c, de);
+    } else {
+      tally_.pair(t, a, b, ok, c != rules_.c, de);
+    }
+  }
   if (hooks.on_collision) hooks.on_collision(hooks.on_collision_ctx, kPair, i, j, t);
 }
 
@@ -626,6 +685,12 @@ void Engine::apply_cell(int i, int face)
     a.ix += kStep[face][0];
     a.iy += kStep[face][1];
     a.iz += kStep[face][2];
+  }
+  if (grid_.periodic) {    // out of the box: in at the opposite side (its stored state moved)
+    if (a.ix < 0) a.ix += grid_.nx, a.x += grid_.lx;
+    else if (a.ix >= grid_.nx) a.ix -= grid_.nx, a.x -= grid_.lx;
+    if (a.iy < 0) a.iy += grid_.ny, a.y += grid_.ly;
+    else if (a.iy >= grid_.ny) a.iy -= grid_.ny, a.y -= grid_.ly;
   }
   grid_.remove(p_.data(), i);
   if (a.iz + 1 >= grid_.nz) grow_z(a.iz + 1);    // the layer above must exist (scans)

@@ -210,6 +210,7 @@ private:
         fill_singles_special(i);
       else
         fill_singles(sc, a, rw_, base_, g_);
+      if (grid_.periodic) sc.tw = kInf;    // no wall
     }
     return sc;
   }
@@ -223,6 +224,9 @@ private:
   {
     scan_.scan(p_.data(), i, n, bound, now_, g_, tuning.simd_scan, curved_now(), &tails_, m);
   }
+  // periodic box: the members of the cells each_cell lists (f(cell, sx, sy), CellGrid's
+  // each_image_*), as copies at their images next to particle i, scanned (PairScan::images)
+  template <class EachCell> void scan_images(int i, double bound, PairMemo *m, EachCell each_cell);
   void count_sliding();
   bool curved_now() const { return n_sliding_ + n_riding_ + n_tail_ > 0; }
   void setup_tails();
@@ -258,6 +262,7 @@ private:
   HugeVec<Particle> p_;
   HugeVec<Sched> sched_;    // per particle: its event and pair memo
   HugeVec<SingleCache> single_;
+  HugeVec<Particle> images_;    // periodic box: the scan's image copies (scan_images)
   CellGrid grid_;
   PairScan scan_;
   Calendar cal_;

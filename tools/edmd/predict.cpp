@@ -342,7 +342,7 @@ void PairScan::scan_slides(const Particle *p, int i, int n, double bound, double
   if (bound < r.h) r.h = bound;
   for (int q = 0; q < n; ++q) {
     const int k = idx_[size_t(q)];
-    if (k == i) continue;
+    if (k == i || (images && p[k].next == p[i].next)) continue;
     double reached = kInf;
     const double t = tails && (in_tail(a) || in_tail(p[k]))
                          ? tails->pair(i, a, k, p[k], g, now, r.h, &reached)
@@ -351,7 +351,7 @@ void PairScan::scan_slides(const Particle *p, int i, int n, double bound, double
       if (reached < r.h) r.h = reached;
       continue;
     }
-    memo_merge(r, t, k, p[k].count);
+    memo_merge(r, t, images ? p[k].next : k, p[k].count);
   }
   *m = r;
 }
@@ -418,7 +418,8 @@ void PairScan::scan_t(const Particle *p, int i, int n, double bound, double g, b
   for (int q = 0; q < ns; ++q) {
     const double t = scc[q] <= 0.0 ? str[q] : str[q] + scc[q] / (-sbb[q] + std::sqrt(sds[q]));
     if (!(t < r.h)) continue;
-    memo_merge(r, t, sel[q], p[sel[q]].count);
+    const int k = sel[q];
+    memo_merge(r, t, images ? p[k].next : k, p[k].count);
   }
   *m = r;
 }

@@ -93,8 +93,8 @@ inline void fill_singles(SingleCache &sc, const Particle &a, double rw, const Ba
 }
 
 // the next crossing of a face of the particle's cell after `now` (face 0..5 = -x, +x, -y, +y,
-// -z, +z; kInf and -1 if none: the outer columns and rows are not left, the bottom layer not
-// downwards); a sliding particle's x and y faces: slide_cell_crossing; kZ = false: the x and y
+// -z, +z; kInf and -1 if none: the outer columns and rows are not left (unless the grid is
+// periodic), the bottom layer not downwards); a sliding particle's x and y faces: slide_cell_crossing; kZ = false: the x and y
 // faces only (a sine rider's z faces: ride_cell_crossing)
 template <bool kCurved, bool kZ = true>
 inline double predict_cell_t(const Particle &q, double now, const CellGrid &grid, double g,
@@ -121,19 +121,19 @@ inline double predict_cell_t(const Particle &q, double now, const CellGrid &grid
   int f = -1;
   if (kCurved && sliding(q)) {
     best = slide_cell_crossing(q, now, grid, &f) - now;
-  } else if (a.vx > 0.0 && a.ix < grid.nx - 1) {
+  } else if (a.vx > 0.0 && (a.ix < grid.nx - 1 || grid.periodic)) {
     const double t = std::max(0.0, (grid.x0 + (a.ix + 1) * grid.cx - a.x) / a.vx);
     if (t < best) best = t, f = 1;
-  } else if (a.vx < 0.0 && a.ix > 0) {
+  } else if (a.vx < 0.0 && (a.ix > 0 || grid.periodic)) {
     const double t = std::max(0.0, (grid.x0 + a.ix * grid.cx - a.x) / a.vx);
     if (t < best) best = t, f = 0;
   }
   if (kCurved && sliding(q)) {
     // (x and y faces above)
-  } else if (a.vy > 0.0 && a.iy < grid.ny - 1) {
+  } else if (a.vy > 0.0 && (a.iy < grid.ny - 1 || grid.periodic)) {
     const double t = std::max(0.0, (grid.y0 + (a.iy + 1) * grid.cy - a.y) / a.vy);
     if (t < best) best = t, f = 3;
-  } else if (a.vy < 0.0 && a.iy > 0) {
+  } else if (a.vy < 0.0 && (a.iy > 0 || grid.periodic)) {
     const double t = std::max(0.0, (grid.y0 + a.iy * grid.cy - a.y) / a.vy);
     if (t < best) best = t, f = 2;
   }
@@ -221,6 +221,9 @@ public:
   // tails: the tails' windows (tail.h; pairs with a particle in a tail take Tails::pair)
   void scan(const Particle *p, int i, int n, double bound, double now, const Fall &g, bool simd,
             bool slides, const Tails *tails, PairMemo *m);
+  // images: p holds copies of the particles moved to their periodic images next to particle i
+  // (the copy p[i] is i itself), each copy's `next` the particle's index, which the memo gets
+  bool images = false;
 
 private:
   void scan_slides(const Particle *p, int i, int n, double bound, double now, const Fall &g,

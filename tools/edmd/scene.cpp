@@ -335,12 +335,13 @@ void validate(const Scene &s)
     // random sequential placement jams near packing 0.38; allow up to 0.3 of the fill volume
     const double rw = s.radius - 0.5;
     const double h = s.init_height - (s.amplitude + 0.5);
-    const double cap = h > 0 ? 1.8 * std::max(rw, 0.5) * std::max(rw, 0.5) * h : 0.0;    // 0.3 packing
+    const double area = s.periodic() ? s.box_x * s.box_y : kPi * std::max(rw, 0.5) * std::max(rw, 0.5);
+    const double cap = h > 0 ? 0.3 / (kPi / 6.0) * area * h : 0.0;    // 0.3 packing
     if (double(s.particles) > cap)
       bad(s, "system", "particles", double(s.particles),
           "cannot fit in the initial fill region ([run] init_height too small for N)");
   }
-  if (s.zmax / s.dz * (s.radius / s.dr) > 5e7) bad(s, "bins", "dz", s.dz, "too many bins (> 5e7)");
+  if (s.zmax / s.dz * (s.lateral() / s.dr) > 5e7) bad(s, "bins", "dz", s.dz, "too many bins (> 5e7)");
 }
 
 double base_speed(const Scene &s)

@@ -43,6 +43,11 @@ struct Scene : SceneKeys {
 
   Window window() const;
 
+  // [system] geometry: a box periodic in x and y (no wall) instead of the cylinder
+  bool periodic() const { return geometry == "periodic"; }
+  // the extent the lateral profile bins cover: the radius, or the box along x
+  double lateral() const { return periodic() ? box_x : radius; }
+
   // serialised resolved scene (TOML), read back by parse_scene
   std::string to_toml() const;
   // JSON object of the resolved scene

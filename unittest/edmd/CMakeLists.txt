@@ -2,7 +2,7 @@
 add_executable(granvib_edmd_tests test_collisions.cpp test_predictors.cpp test_scheduler.cpp
                                   test_physics.cpp test_scene.cpp test_checkpoint.cpp
                                   test_calendar.cpp test_slide.cpp test_tail.cpp
-                                  test_ride_sine.cpp)
+                                  test_ride_sine.cpp test_periodic.cpp)
 target_link_libraries(granvib_edmd_tests PRIVATE granvib_edmd_core granvib_options GTest::gtest_main)
 gtest_discover_tests(granvib_edmd_tests TEST_PREFIX "edmd." PROPERTIES LABELS "unit"
                      DISCOVERY_TIMEOUT 60)
