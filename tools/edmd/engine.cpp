@@ -45,7 +45,7 @@ Engine::Engine(const Scene &scene, std::vector<Particle> init) : scene_(scene)
 // no wall/base prediction known yet (singles() computes them)
 void Engine::reset_singles() { single_.assign(p_.size(), kNoSingles); }
 
-void Engine::setup_tails() { tails_.setup(p_.size(), rw_, g_, rules_.cw, slide_alpha); }
+void Engine::setup_tails() { tails_.setup(p_.size(), bnd_, g_, rules_.cw, slide_alpha); }
 
 void Engine::predict_all()
 {
@@ -74,7 +74,8 @@ void Engine::init_common()
   base_.z0 = 0.0;
   base_.phase = 0.0;
   g_ = Fall(s.gravity, base_);
-  rw_ = s.radius - 0.5;
+  bnd_.setup(s);
+  rw_ = bnd_.rw;
   rules_.setup(s);
   grid_.setup(s);
   win_ = s.window();
@@ -174,7 +175,7 @@ void Engine::random_start()
   const double zlo = s.amplitude + 0.5 + 1e-9;
   double zhi = s.init_height;
   if (!(zhi > 0)) {
-    const double area = s.periodic() ? s.box_x * s.box_y : kPi * s.radius * s.radius;
+    const double area = bnd_.area();
     zhi = zlo + n * (kPi / 6.0) / (0.2 * area) + 1.0;
   }
   p_.assign(size_t(n), Particle{});
@@ -183,18 +184,11 @@ void Engine::random_start()
   cg.head.clear();
   CellTiles unused;
   cg.grow(int(std::floor((zhi - cg.z0) / cg.cz)) + 2, p_, &unused);
-  const double rmax = std::max(rw_, 0.0);
   for (int i = 0; i < n; ++i) {
     bool placed = false;
     for (int attempt = 0; attempt < 1000000 && !placed; ++attempt) {
       double x, y;
-      if (cg.periodic) {
-        x = cg.x0 + cg.lx * U(rng);
-        y = cg.y0 + cg.ly * U(rng);
-      } else {
-        const double r = rmax * std::sqrt(U(rng)), th = 2.0 * kPi * U(rng);
-        x = r * std::cos(th), y = r * std::sin(th);
-      }
+      bnd_.place([&] { return U(rng); }, &x, &y);
       const double z = zlo + (zhi - zlo) * U(rng);
       int ix, iy, iz;
       cg.coords_of(x, y, z, &ix, &iy, &iz);
@@ -273,10 +267,10 @@ void Engine::land_tail(int i, double t)
   Particle &a = p_[size_t(i)];
   a.count &= ~kTailBit, --n_tail_;
   for (;;) {
-    const double th = edmd::predict_wall(a, rw_);
+    const double th = bnd_.wall_time(a);
     if (!(th < t)) break;
     bool slide = false;    // (false before the tail's end, its explicit event)
-    const double de = wall_collision(a, th, g_, rw_, rules_.cw, slide_alpha, &slide);
+    const double de = bnd_.hit(a, th, g_, rules_.cw, slide_alpha, &slide);
     rules_.note(a, i, th, kWall);
     ++collisions_, ++stats_.tail_hits;
     if (started_ && !ended_ && th >= win_.start) tally_.wall(th, false, de, false, true);
@@ -575,7 +569,7 @@ void Engine::apply_pair(int i, int j, double t)
   EnergySplit de;
   for (Particle *q : {&a, &b})    // a rider's base work up to the collision, at its velocity then
     if (riding(*q)) book_ride(*q, t);
-  const bool ok = pair_collision(a, b, t, g_, rw_, c, &de, grid_.lx, grid_.ly);
+  const bool ok = pair_collision(a, b, t, g_, rw_, c, &de, bnd_.lx, bnd_.ly);
   // a pair collision ends sliding and riding: the particle is free at the contact on the wall or
   // the base (a velocity into it hits it at once, one away from it flies off)
   for (Particle *q : {&a, &b}) {
@@ -585,10 +579,11 @@ void Engine::apply_pair(int i, int j, double t)
   note_collision(i, t, kPair);
   note_collision(j, t, kPair);
   if (in_window()) {
-    if (grid_.periodic) {    // b's image next to a, for the contact point's bin
+    if (bnd_.periodic()) {    // b's image next to a, for the contact point's bin
       Particle bi = b;
-      bi.x -= grid_.lx * std::nearbyint((b.x - a.x) / grid_.lx);
-      bi.y -= grid_.ly * std::nearbyint((b.y - a.y) / grid_.ly);
+      double dx = b.x - a.x, dy = b.y - a.y;
+      bnd_.nearest(&dx, &dy);
+      bi.x = a.x + dx, bi.y = a.y + dy;
       tally_.pair(t, a, bi, ok, c != rules_.c, de);
     } else {
       tally_.pair(t, a, b, ok, c != rules_.c, de);
@@ -603,7 +598,7 @@ void Engine::apply_wall(int i, double t)
   land(i, t);    // (the tail's end: its hits before this one)
   const double cr = rules_.restitution(a, nullptr, rules_.cw, t, kWall);
   bool slide = false;
-  const double de = wall_collision(a, t, g_, rw_, cr, slide_alpha, &slide);
+  const double de = bnd_.hit(a, t, g_, cr, slide_alpha, &slide);
   note_collision(i, t, kWall);
   if (slide) a.count |= kSlideBit, ++n_sliding_;
   else if (tails_allowed() && grazing(a, tuning.tail_alpha)) start_tail(a);

@@ -18,6 +18,7 @@
 #ifndef GRANVIB_EDMD_ENGINE_H
 #define GRANVIB_EDMD_ENGINE_H
 
+#include "boundary.h"
 #include "calendar.h"
 #include "cell_grid.h"
 #include "collide.h"
@@ -70,7 +71,7 @@ public:
   {
     return sliding(p_[i]) ? kInf
            : in_tail(p_[i]) ? tails_.end(i, p_[i])
-                            : edmd::predict_wall(p_[i], rw_);
+                            : bnd_.wall_time(p_[i]);
   }
   // earliest base contact of i from t_i; *vb receives the base velocity at contact
   // (riding: the end of its stroke, and the base's velocity after it)
@@ -210,7 +211,7 @@ private:
         fill_singles_special(i);
       else
         fill_singles(sc, a, rw_, base_, g_);
-      if (grid_.periodic) sc.tw = kInf;    // no wall
+      if (!bnd_.has_wall()) sc.tw = kInf;
     }
     return sc;
   }
@@ -257,7 +258,8 @@ private:
   Window win_;    // scene_.window(), fixed at construction
   Base base_;
   Fall g_{1.0};    // gravity, and the base riders move with
-  double rw_ = 0.0;
+  Boundary bnd_;    // the lateral boundary: the cylinder wall or the periodic box
+  double rw_ = 0.0;    // (bnd_.rw: a centre's contact radius, for the motions of slide.h)
   CollisionRules rules_;
   HugeVec<Particle> p_;
   HugeVec<Sched> sched_;    // per particle: its event and pair memo

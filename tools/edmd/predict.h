@@ -84,8 +84,9 @@ inline void fill_singles(SingleCache &sc, const Particle &a, double rw, const Ba
 
 // the next crossing of a face of the particle's cell after `now` (face 0..5 = -x, +x, -y, +y,
 // -z, +z; kInf and -1 if none: the outer columns and rows are not left (unless the grid is
-// periodic), the bottom layer not downwards); a sliding particle's x and y faces: slide_cell_crossing; kZ = false: the x and y
-// faces only (a sine rider's z faces: ride_cell_crossing)
+// periodic), the bottom layer not downwards); a sliding particle's x and y faces:
+// slide_cell_crossing; kZ = false: the x and y faces only (a sine rider's z faces:
+// ride_cell_crossing)
 template <bool kCurved, bool kZ = true>
 inline double predict_cell_t(const Particle &q, double now, const CellGrid &grid, double g,
                              int *face)

@@ -6,9 +6,9 @@
 
 namespace granvib::edmd {
 
-void Tails::setup(size_t n, double rw, const Fall &g, double cw, double slide_alpha)
+void Tails::setup(size_t n, const Boundary &wall, const Fall &g, double cw, double slide_alpha)
 {
-  rw_ = rw, g_ = g, cw_ = cw, slide_alpha_ = slide_alpha;
+  wall_ = wall, g_ = g, cw_ = cw, slide_alpha_ = slide_alpha;
   resize(n);
 }
 
@@ -33,14 +33,14 @@ void Tails::extend(Seq &s, const Particle &q) const
   Particle a = q;
   a.count &= ~kTailBit;
   set_motion(a, s.c.back().m, s.c.back().t);
-  const double t = predict_wall(a, rw_);
+  const double t = wall_.wall_time(a);
   if (!(t < kInf)) {
     s.done = true;
     s.t_end = kInf;
     return;
   }
   bool slide = false;
-  wall_collision(a, t, g_, rw_, cw_, slide_alpha_, &slide);
+  wall_.hit(a, t, g_, cw_, slide_alpha_, &slide);
   if (slide || int(s.c.size()) >= kCap) {
     s.done = true;
     s.t_end = t;

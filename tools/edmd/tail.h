@@ -27,6 +27,7 @@
 #ifndef GRANVIB_EDMD_TAIL_H
 #define GRANVIB_EDMD_TAIL_H
 
+#include "boundary.h"
 #include "cell_grid.h"
 #include "granvib_physics.h"
 #include "records.h"
@@ -53,7 +54,7 @@ public:
   // hits followed per tail before one is an event again (bounds the windows a prediction walks)
   static constexpr int kCap = 64;
 
-  void setup(size_t n, double rw, const Fall &g, double cw, double slide_alpha);
+  void setup(size_t n, const Boundary &wall, const Fall &g, double cw, double slide_alpha);
   void resize(size_t n) { seq_.assign(n, Seq{}); }
   void invalidate() { for (auto &s : seq_) s.key.t = kNaN; }
   // the slide threshold the chords end at (Engine::slide_alpha, which tests change)
@@ -102,7 +103,8 @@ private:
   size_t first(Seq &s, const Particle &q, double t) const;
   // window k's state: a free or riding particle, the tail flag cleared
   static void state_of(const Seq &s, const Particle &q, size_t k, Particle *a);
-  double rw_ = 0.0, cw_ = 1.0, slide_alpha_ = 0.0;
+  Boundary wall_;
+  double cw_ = 1.0, slide_alpha_ = 0.0;
   Fall g_{1.0};
   mutable std::vector<Seq> seq_;
 };
