@@ -14,7 +14,7 @@ namespace {
 constexpr char kMagic[8] = {'G', 'V', 'E', 'D', 'M', 'D', 'C', 'K'};
 // the format's version: raised with every change of the layout of what is written (records,
 // cell heads, bins); older files are refused by name
-constexpr uint32_t kVersion = 16;
+constexpr uint32_t kVersion = 17;
 
 struct Writer {
   std::ofstream &f;
@@ -92,10 +92,7 @@ void Checkpoint::save(const Engine &e, const std::string &path)
     w.vec(e.p_);
     w.vec(e.sched_);
     w.vec(e.grid_.head);
-    w.vec(t.blk_par_);
-    w.vec(t.blk_perp_);
-    w.vec(t.blk_pw_);
-    w.vec(t.blk_pb_);
+    w.vec(t.blk_);
     w.vec(t.bin_s_);
     w.vec(t.bin_d_);
     w.pod(t.tsum_);
@@ -150,10 +147,7 @@ Engine Checkpoint::load(const std::string &path)
   if (cg.nz < 1 || cg.head.size() != cg.ncells())
     throw std::runtime_error(path + ": inconsistent checkpoint (cells)");
   e.scan_.resize(e.p_.size());
-  r.vec(t.blk_par_);
-  r.vec(t.blk_perp_);
-  r.vec(t.blk_pw_);
-  r.vec(t.blk_pb_);
+  r.vec(t.blk_);
   r.vec(t.bin_s_);
   r.vec(t.bin_d_);
   r.pod(t.tsum_);
@@ -163,9 +157,10 @@ Engine Checkpoint::load(const std::string &path)
   f.read(magic, 8);
   r.check();
   if (std::memcmp(magic, kMagic, 8) != 0) throw std::runtime_error(path + ": corrupt checkpoint");
-  const size_t nbins = size_t(t.nr()) * size_t(t.nzb());
+  const size_t nbins = t.bins() * size_t(t.blocks());
   if (e.p_.size() != size_t(e.scene_.particles) || e.sched_.size() != e.p_.size() ||
-      t.bin_s_.size() != nbins || t.bin_d_.size() != nbins)
+      t.blk_.size() != size_t(e.win_.blocks) || t.bin_s_.size() != nbins ||
+      t.bin_d_.size() != nbins)
     throw std::runtime_error(path + ": inconsistent checkpoint");
   check(e, path);
   e.count_sliding();

@@ -770,7 +770,7 @@ Results Engine::results() const
 {
   const double T = ended_ ? win_.end - win_.start : std::max(0.0, now_ - win_.start);
   const Energies e1 = ended_ ? tally_.e_end : energies_at(now_);
-  return tally_.results(T, started_, e1, p_.size());
+  return tally_.results(T, started_, e1, p_.size(), scene_.gravity);
 }
 
 Engine::SchedStats Engine::sched_stats() const

@@ -232,6 +232,11 @@ int main(int argc, char **argv)
                  "collisions/s), beta = %.4f +- %.4f, beta_wall = %.4f +- %.4f -> %s\n",
                  r.time, (unsigned long long)events, wall, events / wall, colls / wall, r.beta,
                  r.beta_err, r.beta_wall, r.beta_wall_err, out.c_str());
+    if (!r.steady.steady) {
+      std::fprintf(stderr, "granvib-edmd: warning: the averaging window is not steady:\n");
+      for (const std::string &why : r.steady.reasons)
+        std::fprintf(stderr, "  %s\n", why.c_str());
+    }
   }
   return 0;
 }

@@ -10,6 +10,10 @@ namespace granvib::edmd {
 
 class Engine;
 
+// the version of the output contract these writers follow (python/granvib/output_contract.toml,
+// [contract] version; a unit test compares the two)
+constexpr int kContractVersion = 2;
+
 // wall_seconds, events, collisions: the whole run's (all segments of a resumed run)
 std::string summary_json(const Engine &e, double wall_seconds, uint64_t events,
                          uint64_t collisions);

@@ -3,6 +3,7 @@
 
 #include "tail.h"
 
+#include <cstdio>
 #include <stdexcept>
 
 namespace granvib::edmd {
@@ -14,21 +15,30 @@ void Tally::setup(const Scene &s, const Window &w)
   attribute_particles_ = s.attribution == "particles";
   nr_ = std::max(1, int(std::ceil(s.radius / s.dr - 1e-12)));
   nzb_ = std::max(1, int(std::ceil(s.zmax / s.dz - 1e-12)));
-  const size_t nb = size_t(nr_) * size_t(nzb_);
-  bin_s_.assign(nb, BinSample{0.0, {0.0, 0.0, 0.0}});
-  bin_d_.assign(nb, BinPP{0.0, 0.0});
+  nbins_ = size_t(nr_) * size_t(nzb_);
+  const size_t nk = size_t(std::max<long long>(1, w.blocks));
+  // the per-block maps: refused beyond 4 GB (a typo in [run] blocks or [bins])
+  const double bytes = double(nbins_) * double(nk) * double(sizeof(BinSample) + sizeof(BinPP));
+  if (bytes > 4294967296.0)
+    throw SceneError(s.source + ": [run] blocks = " + std::to_string(nk) + " with " +
+                     std::to_string(nr_) + " x " + std::to_string(nzb_) +
+                     " (r, z) bins needs " + std::to_string(bytes / 1073741824.0) +
+                     " GB for the per-block maps (at most 4): fewer [run] blocks, or larger "
+                     "[bins] dr, dz");
+  bin_s_.assign(nbins_ * nk, BinSample{0.0, {0.0, 0.0, 0.0}});
+  bin_d_.assign(nbins_ * nk, BinPP{0.0, 0.0});
   t0_ = w.start;
   len_ = w.end - w.start;
-  blk_par_.assign(size_t(w.blocks), 0.0);
-  blk_perp_.assign(size_t(w.blocks), 0.0);
-  blk_pw_.assign(size_t(w.blocks), 0.0);
-  blk_pb_.assign(size_t(w.blocks), 0.0);
+  blk_.assign(nk, Block{});
 }
 
 void Tally::sample(const Particle *p, int n, double t, const Fall &fall, bool slides,
                    const Tails *tails)
 {
   const double g = fall.g;    // (a local: the loop's stores cannot alias it)
+  const int k = block_of(t);
+  BinSample *row = &bin_s_[size_t(k) * nbins_];
+  double bv[3] = {0.0, 0.0, 0.0};    // the block's sums
   constexpr int kAhead = 16;    // records ahead: the sweep streams them from memory at large N
   for (int i = 0; i < n; ++i) {
     if (i + kAhead < n) prefetch(&p[size_t(i + kAhead)]);
@@ -39,15 +49,21 @@ void Tally::sample(const Particle *p, int n, double t, const Fall &fall, bool sl
     tsum_[0] += a.vx * a.vx;
     tsum_[1] += a.vy * a.vy;
     tsum_[2] += a.vz * a.vz;
+    bv[0] += a.vx * a.vx;
+    bv[1] += a.vy * a.vy;
+    bv[2] += a.vz * a.vz;
     const int iz = int(std::floor(a.z / dz_));
     if (iz < 0 || iz >= nzb_) continue;
     const int ir = std::min(nr_ - 1, int(std::sqrt(a.x * a.x + a.y * a.y) / dr_));
-    BinSample &s = bin_s_[bin_index(ir, iz)];
+    BinSample &s = row[bin_index(ir, iz)];
     s.n += 1.0;
     s.v2[0] += a.vx * a.vx;
     s.v2[1] += a.vy * a.vy;
     s.v2[2] += a.vz * a.vz;
   }
+  Block &b = blk_[size_t(k)];
+  for (int c = 0; c < 3; ++c) b.v2[c] += bv[c];
+  b.samples += 1.0;
   ++nsamples_;
 }
 
@@ -68,31 +84,41 @@ void Tally::check_bins_flushed() const
                            "inside run_until, not from poll)");
 }
 
-namespace {
-void block_ratio(const std::vector<double> &num, const std::vector<double> &den, double *mean,
-                 double *err)
+double block_ratio(const std::vector<double> &x, const std::vector<double> &y)
 {
-  const size_t nb = num.size();
-  std::vector<double> r;
-  for (size_t k = 0; k < nb; ++k)
-    if (den[k] != 0.0) r.push_back(-num[k] / den[k]);
-  if (r.size() < 2) {
-    *mean = r.empty() ? 0.0 : r[0];
-    *err = 0.0;
-    return;
+  const size_t B = std::min(x.size(), y.size());
+  double X = 0.0, Y = 0.0;
+  for (size_t k = 0; k < B; ++k) X += x[k], Y += y[k];
+  if (B < 2 || Y == 0.0) return kNaN;
+  const double q = X / Y;
+  double v = 0.0;
+  for (size_t k = 0; k < B; ++k) {
+    const double e = x[k] - q * y[k];
+    v += e * e;
   }
-  double m = 0;
-  for (double x : r) m += x;
-  m /= double(r.size());
-  double v = 0;
-  for (double x : r) v += (x - m) * (x - m);
-  v /= double(r.size() - 1);
-  *mean = m;
-  *err = std::sqrt(v / double(r.size()));
+  return std::sqrt(v / (double(B) * double(B - 1))) / std::fabs(Y / double(B));
 }
-}    // namespace
 
-Results Tally::results(double T, bool started, const Energies &e1, size_t n) const
+int Tally::blocks_covered(double T) const
+{
+  const int nb = int(blk_.size());
+  if (!(T > 0.0)) return 0;
+  if (T >= len_) return nb;
+  return std::clamp(int(std::ceil(T / len_ * nb)), 0, nb);
+}
+
+std::vector<double> Tally::block_lengths(double T) const
+{
+  const int nb = int(blk_.size()), B = blocks_covered(T);
+  std::vector<double> y(static_cast<size_t>(B));
+  for (int k = 0; k < B; ++k) {
+    const double a = len_ * k / nb, b = len_ * (k + 1) / nb;
+    y[size_t(k)] = std::max(0.0, std::min(T, b) - a);
+  }
+  return y;
+}
+
+Results Tally::results(double T, bool started, const Energies &e1, size_t n, double g) const
 {
   Results R;
   R.time = T;
@@ -126,9 +152,29 @@ Results Tally::results(double T, bool started, const Energies &e1, size_t n) con
   }
   R.beta = spar != 0.0 ? -sperp / spar : 0.0;
   R.beta_wall = spb != 0.0 ? -spw / spb : 0.0;
-  double m;
-  block_ratio(blk_perp_, blk_par_, &m, &R.beta_err);
-  block_ratio(blk_pw_, blk_pb_, &m, &R.beta_wall_err);
+  // the errors from the covered blocks' sums
+  const int B = blocks_covered(T);
+  const std::vector<double> len = block_lengths(T);
+  const auto col = [&](auto f) {
+    std::vector<double> v(static_cast<size_t>(B));
+    for (int k = 0; k < B; ++k) v[size_t(k)] = f(blk_[size_t(k)]);
+    return v;
+  };
+  const std::vector<double> par = col([](const Block &b) { return b.par; });
+  const std::vector<double> perp = col([](const Block &b) { return b.perp; });
+  const std::vector<double> pb = col([](const Block &b) { return b.pb; });
+  R.P_b_err = block_ratio(pb, len);
+  R.D_pp_err = block_ratio(col([](const Block &b) { return b.par + b.perp; }), len);
+  R.D_pp_par_err = block_ratio(par, len);
+  R.D_pp_perp_err = block_ratio(perp, len);
+  R.D_pw_err = block_ratio(col([](const Block &b) { return b.pw; }), len);
+  R.base_force_err = block_ratio(col([](const Block &b) { return b.impulse; }), len);
+  R.beta_err = block_ratio(perp, par);    // (-x / y has the error of x / y)
+  R.beta_wall_err = block_ratio(col([](const Block &b) { return b.pw; }), pb);
+  const std::vector<double> nsk = col([&](const Block &b) { return b.samples * double(n); });
+  for (int a = 0; a < 3; ++a)
+    R.T_err[a] = block_ratio(col([&](const Block &b) { return b.v2[a]; }), nsk);
+  R.base_force_expected = double(n) * g;
   // balances: sum of collision energy changes = Delta K + Delta Phi
   R.par_residual_abs = (spar + spb) - (R.delta_K_par + R.delta_Phi);
   R.perp_residual_abs = (sperp + spw) - R.delta_K_perp;
@@ -140,7 +186,46 @@ Results Tally::results(double T, bool started, const Energies &e1, size_t n) con
   const double ns = double(nsamples_) * double(n);
   for (int a = 0; a < 3; ++a) R.T[a] = ns > 0 ? tsum_[a] / ns : 0.0;
   R.samples = nsamples_;
+  R.wall = true;
+  R.steady = steadiness(R);
   return R;
+}
+
+Steadiness steadiness(const Results &R)
+{
+  Steadiness s;
+  char b[200];
+  const double input = R.P_b * R.time;
+  if (input != 0.0 && std::isfinite(input)) {
+    s.energy_drift = (R.delta_Phi + R.delta_K_par + R.delta_K_perp) / input;
+    if (!(std::fabs(s.energy_drift) <= Steadiness::kEnergyDriftMax)) {
+      std::snprintf(b, sizeof b,
+                    "energy_drift = %.3g: the stored energy changed by more than %g of the base's "
+                    "input",
+                    s.energy_drift, Steadiness::kEnergyDriftMax);
+      s.reasons.push_back(b);
+    }
+  }
+  const double sig = std::hypot(R.beta_err, R.beta_wall_err);
+  if (R.wall && std::isfinite(sig)) {
+    s.beta_gap = (R.beta - R.beta_wall) / std::max(sig, 0.01 * std::fabs(R.beta));
+    if (!(std::fabs(s.beta_gap) <= Steadiness::kBetaGapMax)) {
+      std::snprintf(b, sizeof b, "beta_gap = %.3g: beta and beta_wall differ by more than %g sigma",
+                    s.beta_gap, Steadiness::kBetaGapMax);
+      s.reasons.push_back(b);
+    }
+  }
+  if (R.base_force_expected != 0.0 && R.time > 0.0) {
+    s.force_gap = R.base_force_mean / R.base_force_expected - 1.0;
+    if (!(std::fabs(s.force_gap) <= Steadiness::kForceGapMax)) {
+      std::snprintf(b, sizeof b,
+                    "force_gap = %.3g: the mean base force differs from N m g by more than %g",
+                    s.force_gap, Steadiness::kForceGapMax);
+      s.reasons.push_back(b);
+    }
+  }
+  s.steady = s.reasons.empty();
+  return s;
 }
 
 }    // namespace granvib::edmd

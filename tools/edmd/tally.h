@@ -1,6 +1,11 @@
 // GRANVIB EDMD: what the averaging window collects: the energy ledger (compensated sums of every
 // collision's energy change, with event counts), the blocks for statistical errors, the (r, z)
 // profile bins and the samples of the particles' velocities; and the results derived from them.
+//
+// Every sum the outputs report is also kept per block of the averaging window (whole base
+// periods, Scene::window): the rates' energy changes, the base impulse, the samples and their
+// v_a^2 sums, and the bins (one row of bins per block, block-major), so that every reported ratio
+// q = X / Y has its error from the block sums (block_ratio, the output contract's estimator).
 #ifndef GRANVIB_EDMD_TALLY_H
 #define GRANVIB_EDMD_TALLY_H
 
@@ -11,6 +16,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 #include <vector>
 
 namespace granvib::edmd {
@@ -34,6 +40,20 @@ struct Energies {
   double K_par = 0, K_perp = 0, Phi = 0;
 };
 
+// The output contract's error estimator (python/granvib/output_contract.toml, [estimator]): the
+// delta-method standard error of the ratio q = X / Y of window sums over the B blocks' sums x_k,
+// y_k: sqrt(sum_k (x_k - q y_k)^2 / (B (B - 1))) / |Y / B|; NaN when B < 2 or Y = 0.
+double block_ratio(const std::vector<double> &x, const std::vector<double> &y);
+
+// the steadiness verdict of the window (the contract's [steadiness]); a measure whose inputs are
+// missing is NaN and not counted
+struct Steadiness {
+  static constexpr double kEnergyDriftMax = 0.02, kBetaGapMax = 3.0, kForceGapMax = 0.02;
+  bool steady = true;
+  double energy_drift = kNaN, beta_gap = kNaN, force_gap = kNaN;
+  std::vector<std::string> reasons;
+};
+
 struct Results {
   double time = 0;    // averaging window length
   uint64_t n_pp = 0, n_wall = 0, n_base = 0, n_cell = 0, n_stale = 0;
@@ -41,14 +61,21 @@ struct Results {
   uint64_t n_pushed = 0;
   double D_pw_pushed = 0;
   double P_b = 0, D_pp = 0, D_pp_par = 0, D_pp_perp = 0, D_pw = 0;
+  double P_b_err = kNaN, D_pp_err = kNaN, D_pp_par_err = kNaN, D_pp_perp_err = kNaN,
+         D_pw_err = kNaN;
   double delta_Phi = 0, delta_K_par = 0, delta_K_perp = 0;
   double beta = 0, beta_err = 0, beta_wall = 0, beta_wall_err = 0;
   double par_residual = 0, perp_residual = 0;    // relative
   double par_residual_abs = 0, perp_residual_abs = 0;
-  double base_force_mean = 0;
-  double T[3] = {0, 0, 0};
+  double base_force_mean = 0, base_force_err = kNaN, base_force_expected = 0;
+  double T[3] = {0, 0, 0}, T_err[3] = {kNaN, kNaN, kNaN};
   uint64_t samples = 0;
+  bool wall = true;    // the bed has a wall (beta_wall, and its steadiness gap, are defined)
+  Steadiness steady;
 };
+
+// the verdict on results whose other members are complete
+Steadiness steadiness(const Results &R);
 
 class Tally {
 public:
@@ -59,6 +86,12 @@ public:
   };
   struct BinPP {
     double par, perp;    // D_pp_par, D_pp_perp sums
+  };
+  // one block's sums of the rates' energy changes, the base impulse and the samples
+  struct Block {
+    double par = 0, perp = 0, pw = 0, pb = 0, impulse = 0;
+    double v2[3] = {0, 0, 0};    // sum of v_a^2 over the block's samples and all particles
+    double samples = 0;          // samples taken in the block
   };
 
   void setup(const Scene &s, const Window &w);
@@ -73,14 +106,15 @@ public:
     led.pp_par.add(de.par);
     led.pp_perp.add(de.perp);
     const int k = block_of(t);
-    blk_par_[size_t(k)] += de.par;
-    blk_perp_[size_t(k)] += de.perp;
+    blk_[size_t(k)].par += de.par;
+    blk_[size_t(k)].perp += de.perp;
+    const size_t row = size_t(k) * nbins_;
     if (attribute_particles_) {    // as LAMMPS' per-atom power: half at each centre
       const EnergySplit half{0.5 * de.par, 0.5 * de.perp};
-      bin_pp(a.x, a.y, a.z, half);
-      bin_pp(b.x, b.y, b.z, half);
+      bin_pp(row, a.x, a.y, a.z, half);
+      bin_pp(row, b.x, b.y, b.z, half);
     } else {
-      bin_pp(0.5 * (a.x + b.x), 0.5 * (a.y + b.y), 0.5 * (a.z + b.z), de);
+      bin_pp(row, 0.5 * (a.x + b.x), 0.5 * (a.y + b.y), 0.5 * (a.z + b.z), de);
     }
   }
   void wall(double t, bool elastic, double de, bool slide, bool tail = false, bool pushed = false)
@@ -91,7 +125,7 @@ public:
     led.n_slide += slide;
     if (elastic) ++led.n_tc_wall;
     led.pw.add(de);
-    blk_pw_[size_t(block_of(t))] += de;
+    blk_[size_t(block_of(t))].pw += de;
   }
   void base(double t, bool elastic, double de, double impulse, bool ride)
   {
@@ -100,14 +134,18 @@ public:
     if (elastic) ++led.n_tc_base;
     led.pb.add(de);
     led.base_impulse.add(impulse);
-    blk_pb_[size_t(block_of(t))] += de;
+    Block &b = blk_[size_t(block_of(t))];
+    b.pb += de;
+    b.impulse += impulse;
   }
   // a riding particle's base work and impulse (no collision)
   void ride(double t, double work, double impulse)
   {
     led.pb.add(work);
     led.base_impulse.add(impulse);
-    blk_pb_[size_t(block_of(t))] += work;
+    Block &b = blk_[size_t(block_of(t))];
+    b.pb += work;
+    b.impulse += impulse;
   }
   // one sample of the n particles' states at t (slides: some may be sliding, riding or in a
   // tail, whose windows `tails` holds)
@@ -121,16 +159,23 @@ public:
   void check_bins_flushed() const;    // throws std::logic_error when updates are pending
 
   // the results with the window's length T and the energies at its start and at its end (or
-  // now) e1, for n particles
-  Results results(double T, bool started, const Energies &e1, size_t n) const;
+  // now) e1, for n particles under gravity g
+  Results results(double T, bool started, const Energies &e1, size_t n, double g) const;
+  // the blocks the window's first T covers, and the length of each
+  int blocks_covered(double T) const;
+  std::vector<double> block_lengths(double T) const;
 
   int nr() const { return nr_; }
   int nzb() const { return nzb_; }
   // bin (ir, iz): z-major, so that a sample's sweep over the particles (in cell order, z
   // slowest) stays in a few z rows of the arrays
   size_t bin_index(int ir, int iz) const { return size_t(iz) * size_t(nr_) + size_t(ir); }
-  const BinSample &bin_sample(size_t b) const { return bin_s_[b]; }
-  const BinPP &bin_pp_sums(size_t b) const { return bin_d_[b]; }
+  size_t bins() const { return nbins_; }
+  int blocks() const { return int(blk_.size()); }
+  // bin b's sums in block k, and the block's own sums
+  const BinSample &bin_sample(int k, size_t b) const { return bin_s_[size_t(k) * nbins_ + b]; }
+  const BinPP &bin_pp_sums(int k, size_t b) const { return bin_d_[size_t(k) * nbins_ + b]; }
+  const Block &block(int k) const { return blk_[size_t(k)]; }
   uint64_t samples() const { return nsamples_; }
 
   Ledger led;
@@ -140,24 +185,26 @@ private:
   friend class Checkpoint;
   int block_of(double t) const
   {
-    const int nb = int(blk_par_.size());
+    const int nb = int(blk_.size());
     const int b = int((t - t0_) / len_ * nb);
     return std::clamp(b, 0, nb - 1);
   }
-  void bin_pp(double x, double y, double z, const EnergySplit &de)
+  // (row: the block's first bin)
+  void bin_pp(size_t row, double x, double y, double z, const EnergySplit &de)
   {
     const int iz = int(std::floor(z / dz_));
     if (iz < 0 || iz >= nzb_) return;
     const int ir = std::min(nr_ - 1, int(std::sqrt(x * x + y * y) / dr_));
-    bin_pend_[bin_pend_n_++] = BinUpdate{bin_index(ir, iz), de.par, de.perp};
+    bin_pend_[bin_pend_n_++] = BinUpdate{row + bin_index(ir, iz), de.par, de.perp};
     if (bin_pend_n_ == kBinPend) flush_bins();
   }
 
   double t0_ = 0.0, len_ = 1.0, dr_ = 0.5, dz_ = 0.25;
   bool attribute_particles_ = false;    // [bins] attribution = "particles"
-  std::vector<double> blk_par_, blk_perp_, blk_pw_, blk_pb_;
+  std::vector<Block> blk_;
   int nr_ = 0, nzb_ = 0;
-  std::vector<BinSample> bin_s_;
+  size_t nbins_ = 0;
+  std::vector<BinSample> bin_s_;    // block-major: block k's bins at k * nbins_
   std::vector<BinPP> bin_d_;
   static constexpr int kBinPend = 32;
   struct BinUpdate {

@@ -240,7 +240,7 @@ def cmd_report(args):
         if runs:
             per_pp = sum(r["counts"]["wall_pushed"] for r in runs) / sum(r["counts"]["pp"]
                                                                          for r in runs)
-            share = sum(r["D_pw_pushed"] for r in runs) / sum(r["D_pw"] for r in runs)
+            share = sum(r["hard"]["D_pw_pushed"] for r in runs) / sum(r["D_pw"] for r in runs)
             a(f"pushed wall hits (at the instant of the particle's pair collision: three-body "
               f"contacts of the soft model): {per_pp:.2f} per pair collision, {100 * share:.1f} % "
               f"of D_pw")
