@@ -5,6 +5,8 @@
 #ifndef GRANVIB_EDMD_PREDICT_H
 #define GRANVIB_EDMD_PREDICT_H
 
+#include "base.h"
+#include "base_flight.h"
 #include "cell_grid.h"
 #include "granvib_physics.h"
 #include "records.h"
@@ -57,29 +59,17 @@ inline double predict_wall(const Particle &a, double rw)
   return a.t + dt;
 }
 
-// first time tau >= 0 at which h(tau) = h0 + u tau - g tau^2/2 reaches 0 while decreasing
-inline double first_descent(double h0, double u, double g)
-{
-  if (h0 <= 0.0 && u < 0.0) return 0.0;
-  const double disc = u * u + 2.0 * g * h0;
-  if (h0 < 0.0) return disc < 0.0 ? u / g : (u + std::sqrt(disc)) / g;
-  return u < 0.0 ? 2.0 * h0 / (std::sqrt(disc) - u) : (u + std::sqrt(disc)) / g;
-}
-
-// earliest base contact from t_a; *vb receives the base velocity at contact
-double predict_base(const Particle &a, const BaseMotion &base, double g, double *vb);
-
 // the base event of any particle: its base contact, or a riding particle's stroke end
-inline double predict_base_any(const Particle &a, const BaseMotion &base, double g, double *vb)
+inline double predict_base_any(const Particle &a, const Base &base, double g, double *vb)
 {
-  return riding(a) ? ride_end(a, base, g, vb) : predict_base(a, base, g, vb);
+  return riding(a) ? base.ride_end(a, g, vb) : base.contact(a, g, vb);
 }
 
 // the wall prediction and the base's lower bound ts of an invalid cache entry (tb unknown; a
 // riding particle's ts is its stroke's end)
-void fill_singles_curved(SingleCache &sc, const Particle &a, double rw, const BaseMotion &base,
+void fill_singles_curved(SingleCache &sc, const Particle &a, double rw, const Base &base,
                          double g);
-inline void fill_singles(SingleCache &sc, const Particle &a, double rw, const BaseMotion &base,
+inline void fill_singles(SingleCache &sc, const Particle &a, double rw, const Base &base,
                          double g)
 {
   if (curved(a)) {    // one test on the free particles' path (slide.h)
@@ -93,8 +83,8 @@ inline void fill_singles(SingleCache &sc, const Particle &a, double rw, const Ba
 }
 
 // the next crossing of a face of the particle's cell after `now` (face 0..5 = -x, +x, -y, +y,
-// -z, +z; kInf and -1 if none: the outer columns and rows are not left, the bottom layer not
-// downwards); a sliding particle's x and y faces: slide_cell_crossing; kZ = false: the x and y
+// -z, +z; kInf and -1 if none: the outer columns and rows are not left (unless the grid is
+// periodic), the bottom layer not downwards); a sliding particle's x and y faces: slide_cell_crossing; kZ = false: the x and y
 // faces only (a sine rider's z faces: ride_cell_crossing)
 template <bool kCurved, bool kZ = true>
 inline double predict_cell_t(const Particle &q, double now, const CellGrid &grid, double g,
@@ -121,19 +111,19 @@ inline double predict_cell_t(const Particle &q, double now, const CellGrid &grid
   int f = -1;
   if (kCurved && sliding(q)) {
     best = slide_cell_crossing(q, now, grid, &f) - now;
-  } else if (a.vx > 0.0 && a.ix < grid.nx - 1) {
+  } else if (a.vx > 0.0 && (a.ix < grid.nx - 1 || grid.periodic)) {
     const double t = std::max(0.0, (grid.x0 + (a.ix + 1) * grid.cx - a.x) / a.vx);
     if (t < best) best = t, f = 1;
-  } else if (a.vx < 0.0 && a.ix > 0) {
+  } else if (a.vx < 0.0 && (a.ix > 0 || grid.periodic)) {
     const double t = std::max(0.0, (grid.x0 + a.ix * grid.cx - a.x) / a.vx);
     if (t < best) best = t, f = 0;
   }
   if (kCurved && sliding(q)) {
     // (x and y faces above)
-  } else if (a.vy > 0.0 && a.iy < grid.ny - 1) {
+  } else if (a.vy > 0.0 && (a.iy < grid.ny - 1 || grid.periodic)) {
     const double t = std::max(0.0, (grid.y0 + (a.iy + 1) * grid.cy - a.y) / a.vy);
     if (t < best) best = t, f = 3;
-  } else if (a.vy < 0.0 && a.iy > 0) {
+  } else if (a.vy < 0.0 && (a.iy > 0 || grid.periodic)) {
     const double t = std::max(0.0, (grid.y0 + a.iy * grid.cy - a.y) / a.vy);
     if (t < best) best = t, f = 2;
   }
@@ -221,6 +211,9 @@ public:
   // tails: the tails' windows (tail.h; pairs with a particle in a tail take Tails::pair)
   void scan(const Particle *p, int i, int n, double bound, double now, const Fall &g, bool simd,
             bool slides, const Tails *tails, PairMemo *m);
+  // images: p holds copies of the particles moved to their periodic images next to particle i
+  // (the copy p[i] is i itself), each copy's `next` the particle's index, which the memo gets
+  bool images = false;
 
 private:
   void scan_slides(const Particle *p, int i, int n, double bound, double now, const Fall &g,
