@@ -3,12 +3,12 @@
 #include "engine.h"
 
 #include "checkpoint.h"
+#include "initial.h"
 #include "output.h"
 
 #include <algorithm>
 #include <cmath>
 #include <new>
-#include <random>
 #include <stdexcept>
 #include <utility>
 
@@ -20,15 +20,10 @@ namespace granvib::edmd {
 Engine::Engine(const Scene &scene) : scene_(scene)
 {
   init_common();
-  random_start();
-  // number the particles in cell order (memory locality of the neighbour scans)
-  {
-    const std::vector<int> order = grid_.order(p_);
-    HugeVec<Particle> q(p_.size());
-    for (size_t k = 0; k < order.size(); ++k) q[k] = p_[size_t(order[k])];
-    p_.swap(q);
-    build_cells();
-  }
+  // the scene's initial state, in cell order (initial.h)
+  const std::vector<Particle> init = initial_state(scene_);
+  p_.assign(init.begin(), init.end());
+  build_cells();
   predict_all();
 }
 
@@ -162,91 +157,6 @@ void Engine::grow_z(int iz)
   for (auto &r : sched_) renumber(r.ev.cell);
   cal_.each_heap_cell(renumber);
   ++stats_.grid_grows;
-}
-
-void Engine::random_start()
-{
-  const Scene &s = scene_;
-  const int n = int(s.particles);
-  std::mt19937_64 rng(static_cast<uint64_t>(s.seed));
-  std::uniform_real_distribution<double> U(0.0, 1.0);
-  std::normal_distribution<double> G(0.0, std::sqrt(s.temperature));
-  const double zlo = s.amplitude + 0.5 + 1e-9;
-  double zhi = s.init_height;
-  if (!(zhi > 0)) {
-    const double area = s.periodic() ? s.box_x * s.box_y : kPi * s.radius * s.radius;
-    zhi = zlo + n * (kPi / 6.0) / (0.2 * area) + 1.0;
-  }
-  p_.assign(size_t(n), Particle{});
-  CellGrid &cg = grid_;
-  cg.nz = 0;
-  cg.head.clear();
-  CellTiles unused;
-  cg.grow(int(std::floor((zhi - cg.z0) / cg.cz)) + 2, p_, &unused);
-  const double rmax = std::max(rw_, 0.0);
-  for (int i = 0; i < n; ++i) {
-    bool placed = false;
-    for (int attempt = 0; attempt < 1000000 && !placed; ++attempt) {
-      double x, y;
-      if (cg.periodic) {
-        x = cg.x0 + cg.lx * U(rng);
-        y = cg.y0 + cg.ly * U(rng);
-      } else {
-        const double r = rmax * std::sqrt(U(rng)), th = 2.0 * kPi * U(rng);
-        x = r * std::cos(th), y = r * std::sin(th);
-      }
-      const double z = zlo + (zhi - zlo) * U(rng);
-      int ix, iy, iz;
-      cg.coords_of(x, y, z, &ix, &iy, &iz);
-      bool ok = true;
-      if (cg.periodic)    // the neighbours' images across the box's sides too
-        cg.each_image_neighbour(ix, iy, iz, [&](int c, double sx, double sy) {
-          for (int k = c >= 0 && size_t(c) < cg.head.size() ? cg.head[size_t(c)] : -1;
-               k >= 0 && ok; k = p_[size_t(k)].next) {
-            const Particle &b = p_[size_t(k)];
-            const double ddx = b.x + sx - x, ddy = b.y + sy - y, ddz = b.z - z;
-            if (ddx * ddx + ddy * ddy + ddz * ddz < 1.0 + 1e-9) ok = false;
-          }
-        });
-      for (int dz = -1; dz <= 1 && ok && !cg.periodic; ++dz)
-        for (int dy = -1; dy <= 1 && ok; ++dy)
-          for (int dx = -1; dx <= 1 && ok; ++dx) {
-            const int jx = ix + dx, jy = iy + dy, jz = iz + dz;
-            if (jx < 0 || jy < 0 || jz < 0 || jx >= cg.nx || jy >= cg.ny || jz >= cg.nz) continue;
-            for (int k = cg.head[size_t(cg.cell_of(jx, jy, jz))]; k >= 0; k = p_[size_t(k)].next) {
-              const Particle &b = p_[size_t(k)];
-              const double ddx = b.x - x, ddy = b.y - y, ddz = b.z - z;
-              if (ddx * ddx + ddy * ddy + ddz * ddz < 1.0 + 1e-9) {
-                ok = false;
-                break;
-              }
-            }
-          }
-      if (!ok) continue;
-      Particle &a = p_[size_t(i)];
-      a.x = x;
-      a.y = y;
-      a.z = z;
-      a.ix = ix;
-      a.iy = iy;
-      a.iz = iz;
-      cg.insert(p_.data(), i, cg.cell_of(ix, iy, iz));
-      placed = true;
-    }
-    if (!placed)
-      throw SceneError(s.source + ": [system] particles = " + std::to_string(n) +
-                       ": cannot place the particles without overlap ([run] init_height)");
-  }
-  for (auto &a : p_) {
-    a.vx = G(rng);
-    a.vy = G(rng);
-    a.vz = G(rng);
-    a.t = 0.0;
-    a.t_last = a.t_wall = a.t_base = -kInf;
-    a.count = 0;
-    a.burst_t = -kInf;
-    a.burst_n = 0;
-  }
 }
 
 // ------------------------------------------------------------------------------------------

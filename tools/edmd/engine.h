@@ -36,7 +36,7 @@ namespace granvib::edmd {
 
 class Engine {
 public:
-  explicit Engine(const Scene &scene);    // random initial state from the scene's seed
+  explicit Engine(const Scene &scene);    // the scene's initial state (initial.h)
   Engine(const Scene &scene, std::vector<Particle> init);    // explicit initial state
 
   const Scene &scene() const { return scene_; }
@@ -193,7 +193,6 @@ private:
   friend class Checkpoint;
   Engine() = default;
   void init_common();
-  void random_start();
   void predict_all();      // every particle's first event, and the calendar
   void reset_singles();    // all wall/base caches invalid
   void build_cells();

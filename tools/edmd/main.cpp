@@ -1,9 +1,12 @@
 // granvib-edmd: command-line driver of the GRANVIB event-driven engine.
 //   granvib-edmd SCENE.toml [--set section.key=value ...] [--out DIR] [--quiet] [--resume DIR]
 //                [--stop-at T]
+//   granvib-edmd SCENE.toml [--set ...] --initial-data FILE
+//     writes the scene's initial state as a LAMMPS data file (initial.h) and exits
 // Exit codes: 0 done (or stopped at --stop-at with a checkpoint), 1 runtime error,
 // 2 usage/scene error, 3 inelastic collapse (tc = 0), 130 interrupted (checkpoint written).
 #include "engine.h"
+#include "initial.h"
 
 #include <chrono>
 #include <csignal>
@@ -96,7 +99,9 @@ int usage(const char *msg)
   if (msg) std::fprintf(stderr, "granvib-edmd: %s\n", msg);
   std::fprintf(stderr,
                "usage: granvib-edmd SCENE.toml [--set section.key=value ...] [--out DIR] "
-               "[--quiet] [--resume DIR] [--stop-at T]\n");
+               "[--quiet] [--resume DIR] [--stop-at T]\n"
+               "       granvib-edmd SCENE.toml [--set section.key=value ...] --initial-data "
+               "FILE\n");
   return 2;
 }
 
@@ -104,7 +109,7 @@ int usage(const char *msg)
 
 int main(int argc, char **argv)
 {
-  std::string scene_path, out, resume;
+  std::string scene_path, out, resume, initial_data;
   std::vector<std::string> sets;
   bool quiet = false;
   double stop_at = -1.0;
@@ -123,6 +128,8 @@ int main(int argc, char **argv)
         out = need("--out");
       else if (s == "--resume")
         resume = need("--resume");
+      else if (s == "--initial-data")
+        initial_data = need("--initial-data");
       else if (s == "--quiet" || s == "-q")
         quiet = true;
       else if (s == "--stop-at") {
@@ -146,6 +153,32 @@ int main(int argc, char **argv)
     }
   }
   if (scene_path.empty() && resume.empty()) return usage("no scene file");
+  if (!initial_data.empty()) {
+    if (!resume.empty()) return usage("--initial-data cannot be combined with --resume");
+    if (!out.empty() || stop_at >= 0.0)
+      return usage("--initial-data writes the initial state only (no --out, no --stop-at)");
+    try {
+      Scene sc = load_scene(scene_path);
+      for (const auto &a : sets) apply_override(sc, a);
+      const std::string data = lammps_data(sc, initial_state(sc));
+      std::ofstream f(initial_data, std::ios::binary | std::ios::trunc);
+      f << data;
+      f.close();
+      if (!f) {
+        std::fprintf(stderr, "granvib-edmd: error: cannot write the initial state to %s\n",
+                     initial_data.c_str());
+        return 1;
+      }
+    } catch (const SceneError &ex) {
+      std::fprintf(stderr, "granvib-edmd: error: %s\n", ex.what());
+      return 2;
+    } catch (const std::exception &ex) {
+      std::fprintf(stderr, "granvib-edmd: error: %s\n", ex.what());
+      return 1;
+    }
+    if (!quiet) std::fprintf(stderr, "granvib-edmd: initial state -> %s\n", initial_data.c_str());
+    return 0;
+  }
 
   std::unique_ptr<Engine> engine;
   try {

@@ -39,3 +39,20 @@ for v in ("-5", "nan", "soon"):
                        text=True)
     assert r.returncode == 2 and "--stop-at " + v in r.stderr and ">= 0" in r.stderr, r.stderr
 print("cli ok")
+# --initial-data: the scene's initial state (with its overrides) as a LAMMPS data file, and exit
+data = work + "/initial.data"
+r = subprocess.run([exe, scene, "--set", "system.particles=50", "--initial-data", data, "--quiet"],
+                   capture_output=True, text=True)
+assert r.returncode == 0, (r.returncode, r.stderr)
+text = open(data).read()
+assert "\n50 atoms\n" in text and "\nAtoms # sphere\n" in text and "\nVelocities\n" in text, text[:400]
+assert not os.path.exists(work + "/initial.data.out"), "no run"
+r = subprocess.run([exe, "--resume", work + "/split", "--initial-data", data],
+                   capture_output=True, text=True)
+assert r.returncode == 2 and "--initial-data cannot be combined with --resume" in r.stderr, r.stderr
+r = subprocess.run([exe, scene, "--initial-data", work + "/no/such/dir/x.data"],
+                   capture_output=True, text=True)
+assert r.returncode == 1 and "cannot write the initial state" in r.stderr, r.stderr
+r = subprocess.run([exe, scene, "--set", "system.particles=-3", "--initial-data", data],
+                   capture_output=True, text=True)
+assert r.returncode == 2 and "[system] particles" in r.stderr, r.stderr

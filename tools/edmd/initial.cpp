@@ -1,0 +1,147 @@
+// GRANVIB EDMD: the initial state (initial.h).
+#include "initial.h"
+
+#include "cell_grid.h"
+#include "granvib_physics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <sstream>
+
+namespace granvib::edmd {
+
+namespace {
+// the placement, in placement order (cells: a grid of the scene's, for the overlap tests)
+HugeVec<Particle> place(const Scene &s, CellGrid &cg)
+{
+  const int n = int(s.particles);
+  std::mt19937_64 rng(static_cast<uint64_t>(s.seed));
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  std::normal_distribution<double> G(0.0, std::sqrt(s.temperature));
+  const double zlo = s.amplitude + 0.5 + 1e-9;
+  double zhi = s.init_height;
+  if (!(zhi > 0)) {
+    const double area = s.periodic() ? s.box_x * s.box_y : kPi * s.radius * s.radius;
+    zhi = zlo + n * (kPi / 6.0) / (0.2 * area) + 1.0;
+  }
+  HugeVec<Particle> p(size_t(n), Particle{});
+  cg.nz = 0;
+  cg.head.clear();
+  CellTiles unused;
+  cg.grow(int(std::floor((zhi - cg.z0) / cg.cz)) + 2, p, &unused);
+  const double rmax = std::max(s.radius - 0.5, 0.0);
+  for (int i = 0; i < n; ++i) {
+    bool placed = false;
+    for (int attempt = 0; attempt < 1000000 && !placed; ++attempt) {
+      double x, y;
+      if (cg.periodic) {
+        x = cg.x0 + cg.lx * U(rng);
+        y = cg.y0 + cg.ly * U(rng);
+      } else {
+        const double r = rmax * std::sqrt(U(rng)), th = 2.0 * kPi * U(rng);
+        x = r * std::cos(th), y = r * std::sin(th);
+      }
+      const double z = zlo + (zhi - zlo) * U(rng);
+      int ix, iy, iz;
+      cg.coords_of(x, y, z, &ix, &iy, &iz);
+      bool ok = true;
+      if (cg.periodic)    // the neighbours' images across the box's sides too
+        cg.each_image_neighbour(ix, iy, iz, [&](int c, double sx, double sy) {
+          for (int k = c >= 0 && size_t(c) < cg.head.size() ? cg.head[size_t(c)] : -1;
+               k >= 0 && ok; k = p[size_t(k)].next) {
+            const Particle &b = p[size_t(k)];
+            const double ddx = b.x + sx - x, ddy = b.y + sy - y, ddz = b.z - z;
+            if (ddx * ddx + ddy * ddy + ddz * ddz < 1.0 + 1e-9) ok = false;
+          }
+        });
+      for (int dz = -1; dz <= 1 && ok && !cg.periodic; ++dz)
+        for (int dy = -1; dy <= 1 && ok; ++dy)
+          for (int dx = -1; dx <= 1 && ok; ++dx) {
+            const int jx = ix + dx, jy = iy + dy, jz = iz + dz;
+            if (jx < 0 || jy < 0 || jz < 0 || jx >= cg.nx || jy >= cg.ny || jz >= cg.nz) continue;
+            for (int k = cg.head[size_t(cg.cell_of(jx, jy, jz))]; k >= 0; k = p[size_t(k)].next) {
+              const Particle &b = p[size_t(k)];
+              const double ddx = b.x - x, ddy = b.y - y, ddz = b.z - z;
+              if (ddx * ddx + ddy * ddy + ddz * ddz < 1.0 + 1e-9) {
+                ok = false;
+                break;
+              }
+            }
+          }
+      if (!ok) continue;
+      Particle &a = p[size_t(i)];
+      a.x = x;
+      a.y = y;
+      a.z = z;
+      a.ix = ix;
+      a.iy = iy;
+      a.iz = iz;
+      cg.insert(p.data(), i, cg.cell_of(ix, iy, iz));
+      placed = true;
+    }
+    if (!placed)
+      throw SceneError(s.source + ": [system] particles = " + std::to_string(n) +
+                       ": cannot place the particles without overlap ([run] init_height)");
+  }
+  for (auto &a : p) {
+    a.vx = G(rng);
+    a.vy = G(rng);
+    a.vz = G(rng);
+    a.t = 0.0;
+    a.t_last = a.t_wall = a.t_base = -kInf;
+    a.count = 0;
+    a.burst_t = -kInf;
+    a.burst_n = 0;
+  }
+  return p;
+}
+}    // namespace
+
+std::vector<Particle> initial_state(const Scene &s)
+{
+  CellGrid cg;
+  cg.setup(s);
+  const HugeVec<Particle> p = place(s, cg);
+  // the engine's numbering: cell order (memory locality of the neighbour scans)
+  const std::vector<int> order = cg.order(p);
+  std::vector<Particle> q(p.size());
+  for (size_t k = 0; k < order.size(); ++k) q[k] = p[size_t(order[k])];
+  return q;
+}
+
+std::string lammps_data(const Scene &s, const std::vector<Particle> &p)
+{
+  const auto g = [](double v) {
+    char b[40];
+    std::snprintf(b, sizeof b, "%.17g", v);
+    return std::string(b);
+  };
+  double xlo = -s.radius, xhi = s.radius, ylo = -s.radius, yhi = s.radius;
+  if (s.periodic()) {
+    CellGrid cg;
+    cg.setup(s);
+    xlo = cg.x0, xhi = cg.x0 + cg.lx, ylo = cg.y0, yhi = cg.y0 + cg.ly;
+  }
+  double ztop = s.amplitude + 0.5;
+  for (const Particle &a : p) ztop = std::max(ztop, a.z);
+  std::ostringstream o;
+  o << "GRANVIB initial state (granvib-edmd --initial-data): " << s.source << ", seed "
+    << s.seed << ", N = " << p.size() << ", t = 0, z from the mean base height, ids in the hard "
+    << "engine's numbering\n\n"
+    << p.size() << " atoms\n1 atom types\n\n"
+    << g(xlo) << ' ' << g(xhi) << " xlo xhi\n"
+    << g(ylo) << ' ' << g(yhi) << " ylo yhi\n"
+    << g(-s.amplitude - 1.0) << ' ' << g(ztop + 1.0) << " zlo zhi\n\nAtoms # sphere\n\n";
+  const std::string density = g(6.0 / kPi);
+  for (size_t i = 0; i < p.size(); ++i)
+    o << i + 1 << " 1 1 " << density << ' ' << g(p[i].x) << ' ' << g(p[i].y) << ' ' << g(p[i].z)
+      << '\n';
+  o << "\nVelocities\n\n";
+  for (size_t i = 0; i < p.size(); ++i)
+    o << i + 1 << ' ' << g(p[i].vx) << ' ' << g(p[i].vy) << ' ' << g(p[i].vz) << " 0 0 0\n";
+  return o.str();
+}
+
+}    // namespace granvib::edmd

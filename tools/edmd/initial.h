@@ -1,0 +1,36 @@
+// GRANVIB EDMD: the initial state of a scene, the one generator both engines start from: the
+// particles placed at random without overlap in a column above the base's highest position
+// (in the cylinder, or in the periodic box), with Maxwell velocities of the scene's temperature,
+// all from the scene's seed; numbered in cell order, as the engine numbers them. The soft engine
+// reads the same state from the LAMMPS data file that `granvib-edmd SCENE --initial-data FILE`
+// writes (lammps_data).
+#ifndef GRANVIB_EDMD_INITIAL_H
+#define GRANVIB_EDMD_INITIAL_H
+
+#include "records.h"
+#include "scene.h"
+
+#include <string>
+#include <vector>
+
+namespace granvib::edmd {
+
+// The column: centres uniform in z from A + 1/2 (+1e-9) to [run] init_height (0: high enough
+// for a packing fraction of 0.2 over the cross-section, plus 1), and uniform over the disc
+// r <= R - 1/2 (the periodic box: over the box); tried up to 10^6 times each against the
+// placed ones (SceneError when a particle does not fit). Then v_a ~ N(0, temperature) per
+// particle in placement order; t = 0, counters and flags 0. Returned in the engine's numbering
+// (cell order: rows along x, then y, then z).
+std::vector<Particle> initial_state(const Scene &s);
+
+// The state as a LAMMPS data file (atom_style sphere), ids 1..N in the order of p: a comment
+// line, the counts, the box (x and y: the cylinder's bounding square [-R, R]^2 or the periodic
+// box; z: from A + 1 below the mean base height to 1 above the highest centre), `Atoms # sphere`
+// rows `id type diameter density x y z` (type 1, diameter 1, density 6/pi so that m = 1, z from
+// the mean base height) and `Velocities` rows `id vx vy vz 0 0 0`; numbers as %.17g, so that a
+// reader's strtod gives back the same doubles.
+std::string lammps_data(const Scene &s, const std::vector<Particle> &p);
+
+}    // namespace granvib::edmd
+
+#endif
