@@ -757,7 +757,7 @@ std::string Engine::summary_json(double wall_seconds, uint64_t events, uint64_t 
 {
   return edmd::summary_json(*this, wall_seconds, events, collisions);
 }
-std::string Engine::profiles_rz_csv() const { return edmd::profiles_rz_csv(*this); }
+std::string Engine::profiles_map_csv() const { return edmd::profiles_map_csv(*this); }
 std::string Engine::profiles_z_csv() const { return edmd::profiles_z_csv(*this); }
 void Engine::save(const std::string &path) const { Checkpoint::save(*this, path); }
 Engine Engine::load(const std::string &path) { return Checkpoint::load(path); }

@@ -173,7 +173,10 @@ public:
   // profiles and summary (output.h)
   int nr() const { return tally_.nr(); }
   int nzb() const { return tally_.nzb(); }
-  std::string profiles_rz_csv() const;
+  // the (lateral, z) map: profiles_rz.csv in the cylinder, profiles_xz.csv in the periodic box
+  // (Boundary::map_file)
+  std::string profiles_map_csv() const;
+  const Boundary &boundary() const { return bnd_; }
   std::string profiles_z_csv() const;
   std::string summary_json(double wall_seconds, uint64_t events, uint64_t collisions) const;
 

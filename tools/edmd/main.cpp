@@ -251,7 +251,7 @@ int main(int argc, char **argv)
   const uint64_t events = e.events(), colls = e.collisions();
   try {
     // summary.json marks a finished run: it is written last, after the profiles
-    write_atomic(out + "/profiles_rz.csv", e.profiles_rz_csv());
+    write_atomic(out + "/" + e.boundary().map_file(), e.profiles_map_csv());
     write_atomic(out + "/profiles_z.csv", e.profiles_z_csv());
     write_atomic(out + "/summary.json", e.summary_json(wall, events, colls));
   } catch (const std::exception &ex) {

@@ -144,39 +144,51 @@ std::string summary_json(const Engine &e, double wall_seconds, uint64_t events, 
   return o.str();
 }
 
-std::string profiles_rz_csv(const Engine &e)
+std::string profiles_map_csv(const Engine &e)
 {
   const Tally &t = e.tally();
   t.check_bins_flushed();
   const Results R = e.results();
   const Scene &scene = e.scene();
+  const Boundary &wall = e.boundary();
   const int nr = t.nr(), nzb = t.nzb();
   const uint64_t nsamples = t.samples();
   const std::vector<double> len = t.block_lengths(R.time);
+  const std::string l = wall.lateral_name();
   std::ostringstream o;
   // (the *_err columns: standard errors over the window's blocks, the output contract's
   // block_ratio; nan with fewer than 2 blocks)
-  o << "r,z,eta,T_x,T_y,T_z,D_pp_par,D_pp_perp,eta_err,T_x_err,T_y_err,T_z_err,D_pp_par_err,"
+  o << l
+    << ",z,eta,T_x,T_y,T_z,D_pp_par,D_pp_perp,eta_err,T_x_err,T_y_err,T_z_err,D_pp_par_err,"
        "D_pp_perp_err\n";
-  o << "# GRANVIB EDMD profiles on annular (r; z) bins: r and z = bin centres (d); z from the mean "
-       "base height\n"
-       "# eta = packing fraction <n> pi d^3 / (6 V); T_a = m <v_a^2> (m g d); nan if the bin was "
+  if (wall.periodic())
+    o << "# GRANVIB EDMD profiles on (x; z) slab bins of the periodic box (each box_y deep): x = "
+         "bin centre from the box's low edge, z = bin centre (d); z from the mean base height\n";
+  else
+    o << "# GRANVIB EDMD profiles on annular (r; z) bins: r and z = bin centres (d); z from the "
+         "mean base height\n";
+  o << "# eta = packing fraction <n> pi d^3 / (6 V); T_a = m <v_a^2> (m g d); nan if the bin was "
        "never occupied\n"
        "# D_pp_par and D_pp_perp = sum of pair-collision energy changes binned (attribution = "
     << scene.attribution
     << ": contact = at the contact point, particles = half at each centre) / (t V)  (m g d / "
        "(d^3 sqrt(d/g)))\n"
        "# t = "
-    << num(R.time) << "; samples = " << nsamples << "; dr = " << scene.dr << "; dz = " << scene.dz << "; R = " << scene.radius << "\n";
-  const double R2 = scene.radius;
+    << num(R.time) << "; samples = " << nsamples << "; d" << l << " = " << scene.dr
+    << "; dz = " << scene.dz;
+  if (wall.periodic())
+    o << "; box = " << scene.box_x << " x " << scene.box_y << "\n";
+  else
+    o << "; R = " << scene.radius << "\n";
+  const double L = wall.extent();
   const double nan = std::nan("");
   for (int ir = 0; ir < nr; ++ir) {
-    const double r0 = ir * scene.dr, r1 = std::min(R2, (ir + 1) * scene.dr);
+    const double r0 = ir * scene.dr, r1 = std::min(L, (ir + 1) * scene.dr);
     const double rc = 0.5 * (r0 + r1);
     for (int iz = 0; iz < nzb; ++iz) {
       const size_t bins[1] = {t.bin_index(ir, iz)};
       const BinStats s = bin_stats(t, bins, len);
-      const double V = kPi * (r1 * r1 - r0 * r0) * scene.dz;
+      const double V = wall.bin_area(r0, r1) * scene.dz;
       const double n = s.n;
       const double eta = nsamples ? n / double(nsamples) * (kPi / 6.0) / V : 0.0;
       o << csvnum(rc) << ',' << csvnum((iz + 0.5) * scene.dz) << ',' << csvnum(eta) << ','
@@ -205,13 +217,14 @@ std::string profiles_z_csv(const Engine &e)
   o << "z,eta,T_x,T_y,T_z,D_pp_par,D_pp_perp,eta_err,T_x_err,T_y_err,T_z_err,D_pp_par_err,"
        "D_pp_perp_err\n";
   o << "# GRANVIB EDMD profiles on z slices (bin centres in d; z from the mean base height)\n"
-       "# eta = <n> pi d^3 / (6 pi R^2 dz); T_a = m <v_a^2> over the slice (m g d)\n"
-       "# D_pp_par(z) and D_pp_perp(z) = 2 pi Int D(r,z) r dr = slice sum / (t dz) (m g d / (d "
-       "sqrt(d/g))); Sum D(z) dz = D_pp\n"
+       "# eta = <n> pi d^3 / (6 A dz), A the cross-section (pi R^2, or box_x box_y); T_a = m "
+       "<v_a^2> over the slice (m g d)\n"
+       "# D_pp_par(z) and D_pp_perp(z) = the cross-section's integral of D = slice sum / (t dz) "
+       "(m g d / (d sqrt(d/g))); Sum D(z) dz = D_pp\n"
        "# t = "
     << num(R.time) << "; samples = " << nsamples << "; dz = " << scene.dz << "\n";
   std::vector<size_t> bins(static_cast<size_t>(nr));
-  const double V = kPi * scene.radius * scene.radius * scene.dz;
+  const double V = e.boundary().area() * scene.dz;
   const double nan = std::nan("");
   for (int iz = 0; iz < nzb; ++iz) {
     for (int ir = 0; ir < nr; ++ir) bins[size_t(ir)] = t.bin_index(ir, iz);

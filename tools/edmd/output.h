@@ -17,7 +17,8 @@ constexpr int kContractVersion = 2;
 // wall_seconds, events, collisions: the whole run's (all segments of a resumed run)
 std::string summary_json(const Engine &e, double wall_seconds, uint64_t events,
                          uint64_t collisions);
-std::string profiles_rz_csv(const Engine &e);
+// the (lateral, z) map (profiles_rz.csv or profiles_xz.csv: Boundary::map_file)
+std::string profiles_map_csv(const Engine &e);
 std::string profiles_z_csv(const Engine &e);
 
 }    // namespace granvib::edmd

@@ -13,7 +13,8 @@ void Tally::setup(const Scene &s, const Window &w)
   dr_ = s.dr;
   dz_ = s.dz;
   attribute_particles_ = s.attribution == "particles";
-  nr_ = std::max(1, int(std::ceil(s.radius / s.dr - 1e-12)));
+  wall_.setup(s);
+  nr_ = std::max(1, int(std::ceil(wall_.extent() / s.dr - 1e-12)));
   nzb_ = std::max(1, int(std::ceil(s.zmax / s.dz - 1e-12)));
   nbins_ = size_t(nr_) * size_t(nzb_);
   const size_t nk = size_t(std::max<long long>(1, w.blocks));
@@ -54,7 +55,7 @@ void Tally::sample(const Particle *p, int n, double t, const Fall &fall, bool sl
     bv[2] += a.vz * a.vz;
     const int iz = int(std::floor(a.z / dz_));
     if (iz < 0 || iz >= nzb_) continue;
-    const int ir = std::min(nr_ - 1, int(std::sqrt(a.x * a.x + a.y * a.y) / dr_));
+    const int ir = std::min(nr_ - 1, int(wall_.lateral(a.x, a.y) / dr_));
     BinSample &s = row[bin_index(ir, iz)];
     s.n += 1.0;
     s.v2[0] += a.vx * a.vx;
@@ -186,7 +187,8 @@ Results Tally::results(double T, bool started, const Energies &e1, size_t n, dou
   const double ns = double(nsamples_) * double(n);
   for (int a = 0; a < 3; ++a) R.T[a] = ns > 0 ? tsum_[a] / ns : 0.0;
   R.samples = nsamples_;
-  R.wall = true;
+  R.wall = wall_.has_wall();
+  if (!R.wall) R.beta_wall = R.beta_wall_err = kNaN;    // (no wall: undefined)
   R.steady = steadiness(R);
   return R;
 }

@@ -9,6 +9,7 @@
 #ifndef GRANVIB_EDMD_TALLY_H
 #define GRANVIB_EDMD_TALLY_H
 
+#include "boundary.h"
 #include "granvib_physics.h"
 #include "records.h"
 #include "scene.h"
@@ -194,11 +195,12 @@ private:
   {
     const int iz = int(std::floor(z / dz_));
     if (iz < 0 || iz >= nzb_) return;
-    const int ir = std::min(nr_ - 1, int(std::sqrt(x * x + y * y) / dr_));
+    const int ir = std::min(nr_ - 1, int(wall_.lateral(x, y) / dr_));
     bin_pend_[bin_pend_n_++] = BinUpdate{row + bin_index(ir, iz), de.par, de.perp};
     if (bin_pend_n_ == kBinPend) flush_bins();
   }
 
+  Boundary wall_;    // the bins' lateral coordinate
   double t0_ = 0.0, len_ = 1.0, dr_ = 0.5, dz_ = 0.25;
   bool attribute_particles_ = false;    // [bins] attribution = "particles"
   std::vector<Block> blk_;

@@ -68,7 +68,7 @@ TEST(Checkpoint, ResumeIsBitForBit)
     EXPECT_EQ(second.now(), first.now());
     ASSERT_TRUE(second.run_until(kInf));
     expect_same(full.results(), second.results());
-    EXPECT_EQ(full.profiles_rz_csv(), second.profiles_rz_csv());
+    EXPECT_EQ(full.profiles_map_csv(), second.profiles_map_csv());
     EXPECT_EQ(full.events(), second.events());
   }
   std::remove(path.c_str());
@@ -104,7 +104,7 @@ TEST(Checkpoint, SavedFromPollMidRun)
   std::remove(ctx.path.c_str());
   ASSERT_TRUE(second.run_until(kInf));
   expect_same(full.results(), second.results());
-  EXPECT_EQ(full.profiles_rz_csv(), second.profiles_rz_csv());
+  EXPECT_EQ(full.profiles_map_csv(), second.profiles_map_csv());
   EXPECT_EQ(full.profiles_z_csv(), second.profiles_z_csv());
 }
 

@@ -113,7 +113,7 @@ TEST(Output, SummaryKeysAndProfileColumnsFollowTheContract)
               toml::get<std::vector<std::string>>(toml::find(c, "summary", obj)))
         << obj;
   EXPECT_NE(js.find("\"contract\": " + std::to_string(kContractVersion)), std::string::npos);
-  EXPECT_EQ(header(e.profiles_rz_csv()), joined(toml::get<std::vector<std::string>>(
+  EXPECT_EQ(header(e.profiles_map_csv()), joined(toml::get<std::vector<std::string>>(
                                              toml::find(c, "profiles", "rz", "columns"))));
   EXPECT_EQ(header(e.profiles_z_csv()), joined(toml::get<std::vector<std::string>>(
                                             toml::find(c, "profiles", "z", "columns"))));

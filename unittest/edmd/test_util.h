@@ -232,7 +232,7 @@ void expect_resume_bit_for_bit(Make make, const Engine &full, std::initializer_l
     EXPECT_EQ(in_state(second), in_state(first));
     ASSERT_TRUE(second.run_until(kInf));
     same(second.results(), full.results());
-    EXPECT_EQ(second.profiles_rz_csv(), full.profiles_rz_csv());
+    EXPECT_EQ(second.profiles_map_csv(), full.profiles_map_csv());
     EXPECT_EQ(second.events(), full.events());
   }
   std::remove(path.c_str());
