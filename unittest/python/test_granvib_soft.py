@@ -9,7 +9,7 @@ import pytest
 
 from granvib import results as res
 from granvib import scene as sc
-from granvib import soft
+from granvib import contract, hard, soft, soft_input
 
 SMALL = """
 [system]
@@ -58,20 +58,22 @@ def test_spring_dashpot_matches_a_direct_integration():
     assert abs(t - tc) < 2e-3 * tc
 
 
-def test_initial_state_non_overlapping_inside_and_seeded(scene):
-    pos, vel, (zlo, zhi) = soft.initial_state(scene)
-    N = scene["system"]["particles"]
-    assert pos.shape == (N, 3) and vel.shape == (N, 3)
-    r = np.hypot(pos[:, 0], pos[:, 1])
-    assert r.max() <= scene["system"]["radius"] - 0.5
-    assert pos[:, 2].min() >= scene["base"]["amplitude"] + 0.5
-    d = np.linalg.norm(pos[:, None, :] - pos[None, :, :], axis=2) + np.eye(N) * 10
-    assert d.min() >= 1.0
-    pos2, vel2, _ = soft.initial_state(scene)
-    assert np.array_equal(pos, pos2) and np.array_equal(vel, vel2)
-    scene["run"]["seed"] = 2
-    pos3, _, _ = soft.initial_state(scene)
-    assert not np.array_equal(pos, pos3)
+def test_initial_state_is_the_hard_engines(scene, tmp_path):
+    """init.data comes from granvib-edmd --initial-data for the scene's seed: a data file with a
+    box the soft engine resets (cylinder: +-(R + 1); the positions are kept bit for bit)."""
+    if not hard.binary().exists():
+        pytest.skip(f"{hard.binary()} not built")
+    out = tmp_path / "run"
+    p = soft.prepare(scene, out)
+    text = (out / "init.data").read_text()
+    box, zlo, zhi = soft_input.read_data_box(out / "init.data")
+    R = scene["system"]["radius"]
+    assert box["x"] == (-R - 1.0, R + 1.0) and box["y"] == (-R - 1.0, R + 1.0)
+    assert "Velocities" in text and "read_data       init.data" in (out / "in.granvib").read_text()
+    again = tmp_path / "again"
+    soft.prepare(scene, again)
+    assert (again / "init.data").read_text() == text
+    assert p["navg"] > 0
 
 
 def lines(text):
@@ -191,14 +193,21 @@ def test_separate_wall_and_base_contact_times(scene):
 
 
 def fake_outputs(scene, out, p):
-    """ledger.dat and map files as LAMMPS would write them, with known contents."""
-    bb = soft.bins(scene)
+    """ledger.dat and map files as LAMMPS would write them, with known contents: the ledger's
+    vector by name (its enum), the mean m v_a^2 per atom and the total z momentum."""
+    bb = contract.bins(scene)
+    names = contract.ledger_columns()
+    N, g = scene["system"]["particles"], scene["system"]["gravity"]
     rows = []
     steps = range(p["neq"], p["neq"] + p["navg"] + 1, p["sample_every"])
     for st in steps:
         t = (st - p["neq"]) * p["dt"]
-        led = [t, 10 * t, -3 * t, -8 * t, 3 * t, 0.1, 0.2, 0.3, 0.0, 1e-12, -1e-12, 0.375, 0.3]
-        rows.append(" ".join(str(x) for x in [st] + led + [1.0, 1.1, 2.0]))
+        v = dict.fromkeys(names, 0.0)
+        v.update(time=t, E_b=10 * t, E_pw=-3 * t, E_pp_par=-8 * t, E_pp_perp=3 * t,
+                 delta_Phi=0.1, delta_K_par=0.2, delta_K_perp=0.3, par_residual=1e-12,
+                 perp_residual=-1e-12, beta=0.375, beta_wall=0.3)
+        pz = 0.5 * N * g * t          # mean base force 1.5 N g
+        rows.append(" ".join(str(x) for x in [st] + [v[n] for n in names] + [1.0, 1.1, 2.0, pz]))
     (out / "ledger.dat").write_text("# Time-averaged data\n# TimeStep ...\n" + "\n".join(rows)
                                     + "\n")
     nchunk = bb["nr"] * bb["nz"]
@@ -210,42 +219,44 @@ def fake_outputs(scene, out, p):
             for ir in range(bb["nr"]):
                 for iz in range(bb["nz"]):
                     cid = ir * bb["nz"] + iz + 1
-                    rc = (ir + 0.5) * bb["dr"]
-                    zc = (iz + 0.5) * bb["dz"]
                     cnt = 0.5 if iz < 4 else 0.0
                     v = vals if cnt else (0.0,) * len(vals)
-                    txt.append(f"  {cid} {rc} {zc} {cnt} " + " ".join(str(x) for x in v))
+                    txt.append(f"  {cid} {bb['r_centres'][ir]} {bb['z_centres'][iz]} {cnt} "
+                               + " ".join(str(x) for x in v))
         (out / name).write_text("\n".join(txt) + "\n")
 
 
-def test_collect_writes_the_hard_engine_contract(scene, tmp_path):
+def test_collect_writes_the_output_contract(scene, tmp_path):
     out = tmp_path / "run"
     out.mkdir()
     scene["base"]["frequency"] = 20.0    # 4 blocks of one base period in average = 0.2
+    scene["bins"].update(dr=0.7, dz=0.45, zmax=8.0)   # bins that do not divide R or zmax
     p = soft.plan(scene)
     assert p["blocks"] == 4
     fake_outputs(scene, out, p)
     s = soft.collect(scene, out, p, wall=1.5, np_=1)
-    for k in ("engine", "scene", "time", "counts", "P_b", "D_pp", "D_pp_par", "D_pp_perp", "D_pw",
-              "delta_Phi", "delta_K_par", "delta_K_perp", "beta", "beta_err", "beta_wall",
-              "balance", "base_force_mean", "T", "performance"):
-        assert k in s, k
-    assert s["engine"] == "soft"
+    assert contract.check_run(out) == []
+    assert s["engine"] == "soft" and s["contract"] == contract.version()
     assert math.isclose(s["beta"], 3 / 8) and math.isclose(s["beta_wall"], 0.3)
     assert math.isclose(s["P_b"], 10.0) and math.isclose(s["D_pp"], -5.0)
     assert s["beta_err"] == pytest.approx(0.0, abs=1e-12)
+    assert s["base_force_mean"] == pytest.approx(1.5 * 40) and s["base_force_expected"] == 40
+    assert s["steady"]["verdict"] == "unsteady" and s["steady"]["force_gap"] == pytest.approx(0.5)
+    # the balance relative to the sum of the channel's terms
+    assert s["balance"]["par_residual"] == pytest.approx(1e-12 / (8 * s["time"] + 10 * s["time"]
+                                                                   + 0.2 + 0.1))
     assert s["performance"]["wall_seconds"] == 1.5 and s["performance"]["steps"] > 0
-    assert s["T"]["z"] == pytest.approx(2.0)
+    assert s["T"]["z"] == pytest.approx(2.0) and s["T_err"]["z"] == pytest.approx(0.0)
     z = res.read_profile(out / "profiles_z.csv")
     rz = res.read_profile(out / "profiles_rz.csv")
-    assert list(rz)[:8] == res.RZ_COLUMNS
-    assert list(z)[:7] == res.Z_COLUMNS
-    bb = soft.bins(scene)
+    bb = contract.bins(scene)
+    assert bb["nr"] == 5 and bb["r_centres"][-1] == pytest.approx(2.9)   # 2.8 .. R = 3
     # reduced profile: sum over annuli of the chunk power / dz
     assert z["D_pp_par"][0] == pytest.approx(-0.01 * bb["nr"] / bb["dz"])
-    # the map integrates back to the reduced profile
-    vol = math.pi * ((rz["r"] + bb["dr"] / 2) ** 2 - (rz["r"] - bb["dr"] / 2) ** 2) * bb["dz"]
+    # the map integrates back to the reduced profile, with the truncated last annulus
+    vol = np.repeat(bb["volume"], bb["nz"])
     assert np.nansum(rz["D_pp_perp"] * vol) == pytest.approx(np.nansum(z["D_pp_perp"]) * bb["dz"])
+    assert np.nansum(rz["eta"] * vol) == pytest.approx(np.nansum(z["eta"]) * bb["slab"])
     assert np.nanmax(z["T_z"]) == pytest.approx(2.0)
     assert res.read_summary(out)["beta"] == s["beta"]
 

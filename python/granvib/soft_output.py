@@ -1,0 +1,247 @@
+"""The soft engine's outputs -> the output contract (output_contract.toml): summary.json from
+ledger.dat (fix granvib/ledger and the global sums, every sample), the maps from map_T.dat and
+map_P.dat (fix ave/chunk, one output per block), every error by the contract's block_ratio
+estimator over the window's blocks of whole base periods."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from . import contract
+from . import results as res
+from . import scene as sc
+from .soft_params import SoftError
+
+SPHERE = math.pi / 6.0        # volume of a sphere of diameter 1
+
+
+def read_series(path: Path) -> np.ndarray:
+    rows = []
+    with open(path) as f:
+        for line in f:
+            if line.startswith("#") or not line.strip():
+                continue
+            rows.append([float(x) for x in line.split()])
+    return np.array(rows)
+
+
+def read_chunks(path: Path) -> tuple[list[int], np.ndarray, list[str]]:
+    """fix ave/chunk file -> (timesteps, array (blocks, chunks, columns), column names)."""
+    names: list[str] = []
+    steps, blocks, cur = [], [], None
+    with open(path) as f:
+        for line in f:
+            if line.startswith("#"):
+                t = line[1:].split()
+                if t and t[0] == "Chunk":
+                    names = t
+                continue
+            tok = line.split()
+            if not tok:
+                continue
+            if len(tok) == 3:            # block header: timestep, chunks, total count
+                if cur is not None:
+                    blocks.append(cur)
+                steps.append(int(tok[0]))
+                cur = []
+                continue
+            cur.append([float(x) for x in tok])
+    if cur is not None:
+        blocks.append(cur)
+    return steps, np.array(blocks, dtype=float), names
+
+
+def series_columns() -> list[str]:
+    """ledger.dat's columns after the step: the ledger's vector, the mean m v_a^2 per atom, the
+    total z momentum."""
+    return contract.ledger_columns() + ["mv2_x", "mv2_y", "mv2_z", "P_z"]
+
+
+def blocks(series: np.ndarray, p: dict, where: Path) -> dict:
+    """The window's block sums from the sampled series: {name: per-block change} for every
+    ledger column and P_z, 'length' (block lengths), 'mv2' (B, 3) sums over the block's samples,
+    'samples' (B) sample counts."""
+    names = series_columns()
+    if series.shape[1] != 1 + len(names):
+        raise SoftError(f"{where}: {series.shape[1]} columns; expected step + "
+                        + ", ".join(names))
+    steps = series[:, 0].astype(np.int64)
+    B = p["blocks"]
+    bounds = [p["neq"] + k * p["nfreq"] for k in range(B + 1)]
+    rows = []
+    for b in bounds:
+        i = np.searchsorted(steps, b)
+        if i >= len(steps) or steps[i] != b:
+            raise SoftError(f"{where}: no sample at the block boundary step {b} (the run did not "
+                            "reach the end of its window?)")
+        rows.append(i)
+    at = series[rows]                               # (B + 1, columns)
+    col = {n: at[:, 1 + k] for k, n in enumerate(names)}
+    out = {n: np.diff(v) for n, v in col.items()}
+    out["length"] = np.diff(col["time"])
+    mv2 = np.zeros((B, 3))
+    cnt = np.zeros(B)
+    for k in range(B):
+        m = (steps > bounds[k]) & (steps <= bounds[k + 1])
+        mv2[k] = series[m, 1 + len(names) - 4:1 + len(names) - 1].sum(axis=0)
+        cnt[k] = m.sum()
+    out["mv2"], out["samples"] = mv2, cnt
+    out["_end"] = {n: float(v[-1] - v[0]) for n, v in col.items()}
+    return out
+
+
+def _pair(q):
+    q, e = q
+    return (None if not math.isfinite(q) else q), (None if not math.isfinite(e) else e)
+
+
+def collect(scene: dict, out: Path, p: dict, wall: float, np_: int) -> dict:
+    """summary.json (and the profiles when maps are on) in the run folder out."""
+    series = read_series(out / "ledger.dat")
+    if series.size == 0:
+        raise SoftError(f"{out}/ledger.dat is empty")
+    bk = blocks(series, p, out / "ledger.dat")
+    led = bk["_end"]
+    t = led["time"]
+    dt = bk["length"]
+    br = contract.block_ratio
+    N = scene["system"]["particles"]
+    g = scene["system"]["gravity"]
+
+    def rate(*names):
+        return _pair(br(sum(bk[n] for n in names), dt))
+
+    P_b, P_b_err = rate("E_b")
+    D_pp, D_pp_err = rate("E_pp_par", "E_pp_perp")
+    D_par, D_par_err = rate("E_pp_par")
+    D_perp, D_perp_err = rate("E_pp_perp")
+    D_pw, D_pw_err = rate("E_pw")
+    beta, beta_err = _pair(br(-bk["E_pp_perp"], bk["E_pp_par"]))
+    beta_wall, beta_wall_err = _pair(br(-bk["E_pw"], bk["E_b"]))
+    # total momentum: dP_z/dt = F_base - N m g (pair forces cancel, a smooth wall has no z force)
+    F, F_err = _pair(br(N * g * dt + bk["P_z"], dt))
+    T = {a: _pair(br(bk["mv2"][:, i], bk["samples"])) for i, a in enumerate("xyz")}
+    with np.errstate(invalid="ignore", divide="ignore"):
+        betas = [float(-x / y) if y else None for x, y in zip(bk["E_pp_perp"], bk["E_pp_par"])]
+    par_terms = sum(abs(led[k]) for k in ("E_pp_par", "E_b", "delta_K_par", "delta_Phi",
+                                          "delta_U_elastic"))
+    perp_terms = sum(abs(led[k]) for k in ("E_pp_perp", "E_pw", "delta_K_perp"))
+    w = dict(p["window"])
+    summary = {
+        "engine": "soft",
+        "contract": contract.version(),
+        "scene": {s: scene[s] for s in sc.SCHEMA},
+        "time": t,
+        "t_start": p["neq"] * p["dt"],
+        "t_end": (p["neq"] + p["navg"]) * p["dt"],
+        "window": {k: w[k] for k in contract.read()["summary"]["window"]},
+        "finished": True,
+        "samples": int(bk["samples"].sum()),
+        "P_b": P_b, "P_b_err": P_b_err,
+        "D_pp": D_pp, "D_pp_err": D_pp_err,
+        "D_pp_par": D_par, "D_pp_par_err": D_par_err,
+        "D_pp_perp": D_perp, "D_pp_perp_err": D_perp_err,
+        "D_pw": D_pw, "D_pw_err": D_pw_err,
+        "delta_Phi": led["delta_Phi"],
+        "delta_K_par": led["delta_K_par"],
+        "delta_K_perp": led["delta_K_perp"],
+        "beta": beta, "beta_err": beta_err,
+        "beta_wall": beta_wall, "beta_wall_err": beta_wall_err,
+        "balance": {"par_residual": led["par_residual"] / par_terms if par_terms else None,
+                    "perp_residual": led["perp_residual"] / perp_terms if perp_terms else None,
+                    "par_residual_abs": led["par_residual"],
+                    "perp_residual_abs": led["perp_residual"]},
+        "base_force_mean": F, "base_force_err": F_err,
+        "base_force_expected": N * g,
+        "T": {a: T[a][0] for a in "xyz"},
+        "T_err": {a: T[a][1] for a in "xyz"},
+        "steady": None,
+        "counts": {"steps_equilibrate": p["neq"], "steps_average": p["navg"],
+                   "samples": int(bk["samples"].sum()), "blocks": p["blocks"]},
+        "performance": {"wall_seconds": wall, "steps": p["neq"] + p["navg"],
+                        "steps_per_second": (p["neq"] + p["navg"]) / wall if wall > 0 else None,
+                        "atom_steps_per_second":
+                            N * (p["neq"] + p["navg"]) / wall if wall > 0 else None,
+                        "np": np_},
+        "soft": {"tc": p["tc"], "tc_wall": p["tc_wall"], "tc_base": p["tc_base"], "dt": p["dt"],
+                 "kn_pp": p["kn_pp"], "gamma_pp": p["gamma_pp"],
+                 "kn_wall": p["kn_wall"], "kn_base": p["kn_base"], "level": p["level"],
+                 "level_file": p["level_file"], "np": np_},
+        "scene_file": scene.get("_meta", {}).get("file"),
+        "overrides": scene.get("_meta", {}).get("overrides", []),
+        "ledger_fix": led,
+        "delta_U_elastic": led["delta_U_elastic"],
+        "beta_blocks": betas,
+    }
+    summary["steady"] = contract.steadiness(summary)
+    if scene["soft"]["maps"] and (out / "map_T.dat").exists() and (out / "map_P.dat").exists():
+        write_maps(scene, out, p)
+    res.write_json_atomic(out / "summary.json", summary)
+    return summary
+
+
+def write_maps(scene: dict, out: Path, p: dict) -> None:
+    """The (lateral, z) map and the z profile by the contract's bins and columns, each value and
+    its error by block_ratio over the blocks (one fix ave/chunk output per block)."""
+    bb = contract.bins(scene)
+    files = contract.profile_files(scene)
+    nr, nz = bb["nr"], bb["nz"]
+    _, Tc, _ = read_chunks(out / "map_T.dat")
+    _, Pc, _ = read_chunks(out / "map_P.dat")
+    for name, arr in (("map_T.dat", Tc), ("map_P.dat", Pc)):
+        if arr.ndim != 3 or arr.shape[1] != nr * nz:
+            raise SoftError(f"{out}/{name}: {arr.shape[1] if arr.ndim == 3 else 0} chunks; the "
+                            f"contract's bins are {nr} x {nz}")
+    B = min(len(Tc), len(Pc), p["blocks"])
+    Tc, Pc = Tc[:B], Pc[:B]
+    order = Tc[0, :, 0].astype(int) - 1            # chunk id - 1 = lateral * nz + z
+    Tc, Pc = Tc[:, np.argsort(order)], Pc[:, np.argsort(Pc[0, :, 0].astype(int) - 1)]
+    nrep = p["nfreq"] // p["sample_every"]
+    cnt = Tc[:, :, 3] * nrep                       # particle samples per block and bin
+    mv2 = Tc[:, :, 4:7] * cnt[:, :, None]          # sum of m v_a^2 over them
+    pw = Pc[:, :, 4:6]                             # mean summed power of the bin in the block
+    vol = np.repeat(bb["volume"], nz)              # lateral slowest, z fastest
+    ones = np.ones(B)
+    br = contract.block_ratio
+    with np.errstate(invalid="ignore", divide="ignore"):
+        eta, eta_e = br(cnt, ones * nrep)
+        eta, eta_e = eta * SPHERE / vol, eta_e * SPHERE / vol
+        Tq = [br(mv2[:, :, a], cnt) for a in range(3)]
+        Dq = [br(pw[:, :, a], ones) for a in range(2)]
+    lat = np.repeat(bb["r_centres"], nz)
+    zc = np.tile(bb["z_centres"], nr)
+    cols = {bb["lateral"]: lat, "z": zc, "eta": eta,
+            "T_x": Tq[0][0], "T_y": Tq[1][0], "T_z": Tq[2][0],
+            "D_pp_par": Dq[0][0] / vol, "D_pp_perp": Dq[1][0] / vol,
+            "eta_err": eta_e, "T_x_err": Tq[0][1], "T_y_err": Tq[1][1], "T_z_err": Tq[2][1],
+            "D_pp_par_err": Dq[0][1] / vol, "D_pp_perp_err": Dq[1][1] / vol}
+    cols = {c: cols[c] for c in files["map"]["columns"]}
+    geo = ("periodic box: x from its low edge" if bb["geometry"] == "periodic"
+           else "cylinder: annuli from the axis")
+    com = [f"GRANVIB soft engine (LAMMPS): ({bb['lateral']}, z) maps over t = "
+           f"{p['navg'] * p['dt']:.6g}, {B} blocks; {geo}, width {bb['dr']:g} (the last bin "
+           f"truncated at {bb['L']:g}), z from the mean base height, width {bb['dz']:g}",
+           "eta: packing fraction; T_a = m <v_a^2> (m g d), nan where never occupied",
+           "D_pp_par, D_pp_perp: pair-contact power into z / x,y kinetic energy per unit volume "
+           "(m g d / (sqrt(d/g) d^3)), attributed half to each atom of a contact",
+           "*_err: block_ratio estimator over the blocks (output_contract.toml)"]
+    res.write_profile(out / files["map"]["file"], cols, com)
+    # the z profile: sums over the lateral bins of each layer
+    cnt3 = cnt.reshape(B, nr, nz).sum(axis=1)
+    mv3 = mv2.reshape(B, nr, nz, 3).sum(axis=1)
+    pw3 = pw.reshape(B, nr, nz, 2).sum(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        e, ee = br(cnt3, ones * nrep)
+        Tz = [br(mv3[:, :, a], cnt3) for a in range(3)]
+        Dz = [br(pw3[:, :, a], ones) for a in range(2)]
+    s = SPHERE / bb["slab"]
+    Z = {"z": bb["z_centres"], "eta": e * s, "T_x": Tz[0][0], "T_y": Tz[1][0], "T_z": Tz[2][0],
+         "D_pp_par": Dz[0][0] / bb["dz"], "D_pp_perp": Dz[1][0] / bb["dz"],
+         "eta_err": ee * s, "T_x_err": Tz[0][1], "T_y_err": Tz[1][1], "T_z_err": Tz[2][1],
+         "D_pp_par_err": Dz[0][1] / bb["dz"], "D_pp_perp_err": Dz[1][1] / bb["dz"]}
+    Z = {c: Z[c] for c in files["z"]["columns"]}
+    com = com[:2] + ["D_pp_par(z), D_pp_perp(z): the layer's pair-contact power / dz (m g d / "
+                     "(sqrt(d/g) d)), so that Sum D(z) dz = D_pp", com[3]]
+    res.write_profile(out / files["z"]["file"], Z, com)
