@@ -7,6 +7,7 @@
   granvib plot DIR [--out PLOTDIR]
   granvib tradeoff SCENE.toml [--tc ...] [--target 0.03] [--set ...] [--out DIR]
   granvib merge DIR... --out DIR    (combine independent runs, e.g. seeds: errors from spread)
+  granvib check DIR...              (departures from the output contract)
   granvib keys                      (every scene key with its default, unit and range)
 """
 from __future__ import annotations
@@ -62,7 +63,13 @@ def show_text(run_dir: str | Path) -> str:
     t = res.num(s.get("time"))
     L = [f"run {run_dir}   engine: {s.get('engine', '?')}",
          f"scene: {scene_line(s.get('scene') or {})}",
-         f"averaging time t = {_fmt(t)} sqrt(d/g)", "",
+         f"averaging time t = {_fmt(t)} sqrt(d/g)"]
+    st = s.get("steady") or {}
+    if st.get("verdict") == "unsteady":
+        L.append("WARNING: the averaging window is not steady (the means are not steady-state "
+                 "values):")
+        L += [f"  - {r}" for r in st.get("reasons") or []]
+    L += ["",
          "energy ledger (rates, m g d per sqrt(d/g) time unit)",
          f"  {'quantity':42s} {'rate':>14s} {'/ P_b':>10s}"]
     Pb = res.num(s.get("P_b"))
@@ -82,20 +89,29 @@ def show_text(run_dir: str | Path) -> str:
     bal = s.get("balance") or {}
     L.append(f"  balance residuals: parallel {_fmt(bal.get('par_residual'), 3)}, perpendicular "
              f"{_fmt(bal.get('perp_residual'), 3)}"
-             + (f" (relative to {bal['relative_to']})" if bal.get("relative_to") else ""))
+             + (f" (relative to {bal['relative_to']})" if bal.get("relative_to") else
+                " (each relative to the sum of its channel's |terms|)"))
     L.append("")
     L.append(f"beta      = -D_pp_perp / D_pp_par = {_pm(s.get('beta'), s.get('beta_err'))}")
     bw_err = s.get("beta_wall_err")
     L.append(f"beta_wall = -D_pw / P_b           = {_pm(s.get('beta_wall'), bw_err)}")
     T = s.get("T") or {}
-    if T:
+    Te = s.get("T_err") or {}
+    if T and Te:
+        L.append(f"T_x, T_y, T_z = {_pm(T.get('x'), Te.get('x'))}, {_pm(T.get('y'), Te.get('y'))}, "
+                 f"{_pm(T.get('z'), Te.get('z'))}  (m g d)")
+    elif T:
         L.append(f"T_x, T_y, T_z = {_fmt(T.get('x'), 5)}, {_fmt(T.get('y'), 5)}, "
                  f"{_fmt(T.get('z'), 5)}  (m g d; T_z / T_x = "
                  f"{_fmt(res.num(T.get('z')) / res.num(T.get('x')) if res.num(T.get('x')) else math.nan, 4)})")
     if s.get("base_force_mean") is not None:
-        N = (s.get("scene") or {}).get("system", {}).get("particles")
-        L.append(f"mean base force = {_fmt(s['base_force_mean'], 6)}"
-                 + (f"  (N m g = {N})" if N else ""))
+        exp = s.get("base_force_expected")
+        L.append(f"mean base force = {_pm(s['base_force_mean'], s.get('base_force_err'))}"
+                 + (f"  (N m g = {_fmt(exp, 6)})" if exp is not None else ""))
+    if st.get("verdict") == "steady":
+        L.append("steady window: energy drift "
+                 f"{_fmt(st.get('energy_drift'), 3)}, beta gap {_fmt(st.get('beta_gap'), 3)}, "
+                 f"force gap {_fmt(st.get('force_gap'), 3)}")
     counts = s.get("counts") or {}
     if counts:
         L.append("counts: " + ", ".join(f"{k} {_fmt(v)}" for k, v in counts.items()))
@@ -163,6 +179,21 @@ def cmd_merge(a) -> int:
     m = res.merge(a.dirs, a.out)
     print(f"merged {len(a.dirs)} runs into {a.out}: beta = {_pm(m['beta'], m.get('beta_err'))}")
     return 0
+
+
+def cmd_check(a) -> int:
+    from . import contract
+    bad = 0
+    for d in a.dirs:
+        problems = contract.check_run(d)
+        if problems:
+            bad += 1
+            print(f"{d}: {len(problems)} departure(s) from the output contract")
+            for p in problems:
+                print(f"  {p}")
+        else:
+            print(f"{d}: follows the output contract (version {contract.version()})")
+    return 1 if bad else 0
 
 
 def cmd_keys(a) -> int:
@@ -242,6 +273,10 @@ def parser() -> argparse.ArgumentParser:
     m.add_argument("dirs", nargs="+")
     m.add_argument("--out", required=True)
     m.set_defaults(func=cmd_merge)
+
+    ck = sub.add_parser("check", help="check run directories against the output contract")
+    ck.add_argument("dirs", nargs="+")
+    ck.set_defaults(func=cmd_check)
 
     k = sub.add_parser("keys", help="list every scene key")
     k.set_defaults(func=cmd_keys)

@@ -14,7 +14,35 @@ ROWS = [("engine", "engine"), ("time", "t"), ("P_b", "P_b"), ("D_pp", "D_pp"),
         ("D_pp_par", "D_pp_par"), ("D_pp_perp", "D_pp_perp"), ("D_pw", "D_pw"),
         ("beta", "beta"), ("beta_wall", "beta_wall"), ("balance.par_residual", "par residual"),
         ("balance.perp_residual", "perp residual"), ("T.x", "T_x"), ("T.z", "T_z"),
-        ("performance.wall_seconds", "wall s")]
+        ("base_force_mean", "base force"), ("base_force_expected", "N m g"),
+        ("steady.verdict", "steady"), ("performance.wall_seconds", "wall s")]
+MAP_QUANTITIES = ["eta", "T_x", "T_y", "T_z", "D_pp_par", "D_pp_perp"]
+
+
+def _err_key(dotted: str) -> str:
+    """The contract's error of a summary value: P_b -> P_b_err, T.x -> T_err.x."""
+    if dotted == "base_force_mean":
+        return "base_force_err"
+    head, _, tail = dotted.partition(".")
+    return f"{head}_err" + (f".{tail}" if tail else "")
+
+
+def map_diff(a: dict, b: dict, q: str) -> dict:
+    """Bin by bin b - a of a map column on identical bins: chi2 per bin and the fraction within
+    2 sigma, over bins where both are finite and have errors."""
+    if q not in a or q not in b or len(a[q]) != len(b[q]):
+        return {}
+    d = b[q] - a[q]
+    ea, eb = a.get(q + "_err"), b.get(q + "_err")
+    if ea is None or eb is None:
+        return {}
+    sig = np.sqrt(ea ** 2 + eb ** 2)
+    w = np.isfinite(d) & np.isfinite(sig) & (sig > 0)
+    if not w.any():
+        return {}
+    x = d[w] / sig[w]
+    return {"chi2": float(np.mean(x ** 2)), "within2": float(np.mean(np.abs(x) <= 2)),
+            "nbins": int(w.sum())}
 
 
 def _get(s: dict, dotted: str):
@@ -112,18 +140,39 @@ def slab_integrals(p: dict, q: str, split: float = 2.0) -> tuple[float, float]:
 def compare(dirs, out=None, plots=True, smooth=0.0, zmin=0.0) -> str:
     runs = [res.load_run(d) for d in dirs]
     names = [Path(d).name for d in dirs]
-    w = max(14, *(len(n) for n in names)) + 2
+    w = max(20, *(len(n) for n in names)) + 2
     L = [f"{'':16s}" + "".join(f"{n:>{w}s}" for n in names)]
     for key, lab in ROWS:
         cells = []
         for r in runs:
             s = r["summary"]
             v = _get(s, key)
-            e = s.get("beta_err") if key == "beta" else s.get("beta_wall_err") \
-                if key == "beta_wall" else None
+            e = _get(s, _err_key(key)) if not isinstance(v, str) else None
             cells.append(_cell(v, e))
         L.append(f"{lab:16s}" + "".join(f"{c:>{w}s}" for c in cells))
     a = runs[0]["summary"]
+    from . import contract
+    L.append("")
+    L.append(f"output contract against {names[0]} (shared keys, columns and bins):")
+    for d, n in zip(dirs[1:], names[1:]):
+        diff = contract.differences(dirs[0], d)
+        L.append(f"  {n}: " + ("same keys, columns and bins" if not diff else
+                               f"{len(diff)} difference(s)"))
+        L += [f"    {x}" for x in diff]
+    for r, n in zip(runs[1:], names[1:]):
+        for key in ("rz", "xz"):
+            ma, mb = runs[0][key], r[key]
+            if ma is None or mb is None:
+                continue
+            lat = "x" if key == "xz" else "r"
+            if len(ma["z"]) != len(mb["z"]) or not (
+                    np.allclose(ma["z"], mb["z"]) and np.allclose(ma[lat], mb[lat])):
+                continue
+            for q in MAP_QUANTITIES:
+                m = map_diff(ma, mb, q)
+                if m:
+                    L.append(f"  {n}: map {q}({lat}, z) bin by bin: chi2/bin {m['chi2']:.2f}, "
+                             f"within 2 sigma {100 * m['within2']:.0f} % of {m['nbins']} bins")
     L.append("")
     L.append(f"against {names[0]}" + (f" (profiles smoothed over {smooth:g} d in z)" if smooth
                                        else "") + (f", bins with z >= {zmin:g}" if zmin else "")

@@ -1,13 +1,12 @@
-"""Run directories: summary.json and the profile CSVs (the output contract both engines follow).
-
-Both engines write, into a run directory DIR:
-  summary.json       engine, scene, time, counts, P_b, D_pp, D_pp_par, D_pp_perp, D_pw,
-                     delta_Phi, delta_K_par, delta_K_perp, beta, beta_err, beta_wall,
-                     balance {par_residual, perp_residual}, base_force_mean, T {x, y, z},
-                     performance {wall_seconds, ...}
-  profiles_rz.csv    r,z,eta,T_x,T_y,T_z,D_pp_par,D_pp_perp  (bin centres; '#' comments)
-  profiles_z.csv     z,eta,T_x,T_y,T_z,D_pp_par,D_pp_perp    (D reduced: 2 pi Int D(r,z) r dr)
-Optional trailing columns NAME_err hold statistical errors (block averages) where known.
+"""Run directories: summary.json and the profile CSVs, as the output contract
+(output_contract.toml, read by granvib.contract) describes them for both engines:
+  summary.json       engine, contract, scene, the window, P_b, D_pp, D_pp_par, D_pp_perp, D_pw
+                     (each with its _err), delta_Phi, delta_K_par, delta_K_perp, beta, beta_wall
+                     (with errors), balance, base_force_mean/err/expected, T, T_err, steady,
+                     counts, performance, and each engine's extras
+  profiles_rz.csv    r,z,eta,T_x,T_y,T_z,D_pp_par,D_pp_perp and their _err columns (a cylinder;
+                     profiles_xz.csv with x in a periodic box); bin centres; '#' comments
+  profiles_z.csv     z,eta,T_x,T_y,T_z,D_pp_par,D_pp_perp and their _err columns
 """
 from __future__ import annotations
 
@@ -100,10 +99,12 @@ def write_profile(path: str | Path, columns: dict[str, np.ndarray], comments: li
 
 
 def load_run(run_dir: str | Path) -> dict:
-    """{'dir', 'summary', 'z' (profiles_z or None), 'rz' (profiles_rz or None)}"""
+    """{'dir', 'summary', 'z' (profiles_z or None), 'rz' (profiles_rz or None), 'xz'
+    (profiles_xz, a periodic box's map, or None)}"""
     run_dir = Path(run_dir)
-    out = {"dir": run_dir, "summary": read_summary(run_dir), "z": None, "rz": None}
-    for key, name in (("z", "profiles_z.csv"), ("rz", "profiles_rz.csv")):
+    out = {"dir": run_dir, "summary": read_summary(run_dir), "z": None, "rz": None, "xz": None}
+    for key, name in (("z", "profiles_z.csv"), ("rz", "profiles_rz.csv"),
+                      ("xz", "profiles_xz.csv")):
         p = run_dir / name
         if p.exists():
             try:

@@ -191,6 +191,31 @@ def load(path: str | Path, overrides: list[str] | tuple = ()) -> dict:
     return scene
 
 
+def flatten(d: dict, prefix: str = "") -> dict:
+    """{section: {key: v}} (or nested deeper) -> {"section.key": v}."""
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(flatten(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def value_text(v) -> str:
+    """A value as the right-hand side of an override (section.key=TEXT)."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return v
+    return repr(v) if isinstance(v, float) else str(v)
+
+
+def overrides(values: dict) -> list[str]:
+    """{"section.key": v} -> ["section.key=v", ...], the form load() applies."""
+    return [f"{k}={value_text(v)}" for k, v in values.items()]
+
+
 def apply_overrides(raw: dict, overrides, where: str = "<scene>") -> dict:
     raw = copy.deepcopy(raw)
     for text in overrides:

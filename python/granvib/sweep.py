@@ -82,16 +82,6 @@ FIGURE_KEYS = {"kind", "x", "series", "file", "data", "xlabel", "title", "xscale
                "zmax"}
 
 
-def _flatten(d: dict, prefix="") -> dict:
-    out = {}
-    for k, v in d.items():
-        if isinstance(v, dict):
-            out.update(_flatten(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
-    return out
-
-
 def load(path, extra_set=(), vary_override=()) -> dict:
     path = Path(path)
     raw = sc.read_toml(path, "sweep", SweepError)
@@ -116,11 +106,11 @@ def load(path, extra_set=(), vary_override=()) -> dict:
     mode = sw.get("mode", "cartesian")
     if mode not in ("cartesian", "zip"):
         raise SweepError(f"{path}: sweep.mode = {mode!r}: must be cartesian or zip")
-    fixed = _flatten(raw.get("set", {}))
+    fixed = sc.flatten(raw.get("set", {}))
     for t in extra_set:
         s_, k_, v_ = sc.parse_override(t)
         fixed[f"{s_}.{k_}"] = v_
-    vary = _flatten(raw.get("vary", {}))
+    vary = sc.flatten(raw.get("vary", {}))
     for t in vary_override:
         if "=" not in t:
             raise SweepError(f"--vary {t!r}: expected section.key=v1,v2,...")
@@ -142,16 +132,8 @@ def load(path, extra_set=(), vary_override=()) -> dict:
             "set": fixed, "vary": vary, "figure": fig, "description": sw.get("description", "")}
 
 
-def _val(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, str):
-        return v
-    return repr(v) if isinstance(v, float) else str(v)
-
-
 def _tag(v) -> str:
-    return _val(v).replace("/", "_").replace(" ", "_")
+    return sc.value_text(v).replace("/", "_").replace(" ", "_")
 
 
 def points(sw: dict) -> list[dict]:
@@ -167,8 +149,7 @@ def points(sw: dict) -> list[dict]:
         values = dict(zip(keys, combo))
         tag = "_".join(f"{k.split('.')[-1]}-{_tag(v)}" for k, v in values.items())
         name = f"p{i:0{width}d}" + (f"_{tag}" if tag else "")
-        sets = [f"{k}={_val(v)}" for k, v in sw["set"].items()]
-        sets += [f"{k}={_val(v)}" for k, v in values.items()]
+        sets = sc.overrides(sw["set"]) + sc.overrides(values)
         pts.append({"name": name, "values": values, "sets": sets})
     return pts
 
@@ -388,7 +369,7 @@ def make_figure(sw: dict, pts: list[dict], rows: list[dict], out: Path) -> list[
     kind = fig.get("kind", "beta")
     fpath = base / fig.get("file", f"figures/{sw['name']}.png")
     fpath.parent.mkdir(parents=True, exist_ok=True)
-    overrides = " ".join(f"{k}={_val(v)}" for k, v in sw["set"].items())
+    overrides = " ".join(f"{k}={sc.value_text(v)}" for k, v in sw["set"].items())
     title = fig.get("title", sw["name"]) + (f"\n[reduced run: {overrides}]" if overrides else "")
     if sw.get("seeds", 1) > 1:
         title += f" (mean of {sw['seeds']} seeds per point, bands +- 1 s.e.)"
@@ -411,7 +392,7 @@ def make_figure(sw: dict, pts: list[dict], rows: list[dict], out: Path) -> list[
         runs = []
         for p in pts:
             if (out / p["name"] / "summary.json").exists():
-                lab = f"{plot.symbol(series)} = {_val(p['values'].get(series))}"
+                lab = f"{plot.symbol(series)} = {sc.value_text(p['values'].get(series))}"
                 if series == "base.frequency":
                     v = sc.base_speed(sc.load(sw["scene"], p["sets"]))
                     lab += f" (v_b = {v:.3g})"
