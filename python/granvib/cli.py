@@ -50,10 +50,14 @@ def scene_line(scene: dict) -> str:
         b = s["base"]
         vb = sc.base_speed({"base": {"waveform": b.get("waveform", "sawtooth"),
                                      "amplitude": b["amplitude"], "frequency": b["frequency"]}})
-        return (f"N = {s['system']['particles']}, R = {s['system']['radius']}, A = "
+        sy = s["system"]
+        where = (f"periodic box {sy.get('box_x')} x {sy.get('box_y')}"
+                 if sy.get("geometry") == "periodic" else f"R = {sy['radius']}")
+        return (f"N = {sy['particles']}, {where}, A = "
                 f"{b['amplitude']}, nu = {b['frequency']} (v_b = {vb:.4g}, {b.get('waveform')}), "
-                f"c = {s['particle']['restitution']}, c_w = {s['wall']['restitution']}, c_b = "
-                f"{b['restitution']}")
+                f"c = {s['particle']['restitution']}"
+                + ("" if sy.get("geometry") == "periodic" else
+                   f", c_w = {s['wall']['restitution']}") + f", c_b = {b['restitution']}")
     except (KeyError, TypeError):
         return "(scene: " + ", ".join(str(k) for k in scene) + ")"
 
