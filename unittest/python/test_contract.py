@@ -13,7 +13,8 @@ import pytest
 from granvib import contract, hard, soft
 from granvib import scene as sc
 
-# bins that divide neither R (3.2 / 0.7) nor zmax (8.0 / 0.45), nor box_x (5.0 / 0.7)
+# bins that divide neither R (3.2 / 0.75 = 4.27) nor zmax (7.3 / 0.45 = 16.2) nor box_x
+# (4.6 / 0.75 = 6.13), with fractions below 1/2: rounding would drop the partial bin
 SCENE = """
 [system]
 particles = 60
@@ -24,13 +25,13 @@ average = 3.6
 sample_interval = 0.05
 blocks = 4
 [bins]
-dr = 0.7
+dr = 0.75
 dz = 0.45
-zmax = 8.0
+zmax = 7.3
 [soft]
 tc = 0.02
 """
-PERIODIC = ["system.geometry=periodic", "system.box_x=5.0", "system.box_y=4.0"]
+PERIODIC = ["system.geometry=periodic", "system.box_x=4.6", "system.box_y=4.0"]
 
 
 def scene(overrides=()):
@@ -44,12 +45,13 @@ def scene(overrides=()):
 def test_cylinder_bins_truncate_the_last_annulus_at_R():
     b = contract.bins(scene())
     assert b["lateral"] == "r" and b["nr"] == 5
-    assert np.allclose(b["r_edges"], [0, 0.7, 1.4, 2.1, 2.8, 3.2])
-    assert np.allclose(b["r_centres"], [0.35, 1.05, 1.75, 2.45, 3.0])
+    assert np.allclose(b["r_edges"], [0, 0.75, 1.5, 2.25, 3.0, 3.2])
+    assert np.allclose(b["r_centres"], [0.375, 1.125, 1.875, 2.625, 3.1])
     assert b["volume"].sum() == pytest.approx(math.pi * 3.2 ** 2 * 0.45)
     assert b["slab"] == pytest.approx(math.pi * 3.2 ** 2 * 0.45)
-    # z: ceil(8.0 / 0.45) = 18 full-width layers, the last reaching 8.1
-    assert b["nz"] == 18 and b["z_centres"][-1] == pytest.approx(7.875)
+    # z: ceil(7.3 / 0.45) = 17 full-width layers, the last reaching 7.65
+    assert b["nz"] == 17 and b["z_centres"][-1] == pytest.approx(7.425)
+    assert b["z_edges"][-1] == pytest.approx(7.65)
     assert np.allclose(np.diff(b["z_edges"]), 0.45)
 
 
@@ -61,11 +63,11 @@ def test_bins_that_divide_are_not_split_by_round_off():
 
 def test_periodic_bins_truncate_the_last_slab_at_box_x():
     b = contract.bins(scene(PERIODIC))
-    assert b["lateral"] == "x" and b["nr"] == 8
-    assert b["r_centres"][-1] == pytest.approx(4.95) and b["r_edges"][-1] == 5.0
-    assert np.allclose(b["volume"][:-1], 0.7 * 4.0 * 0.45)
-    assert b["volume"][-1] == pytest.approx(0.1 * 4.0 * 0.45)     # 4.9 .. 5.0
-    assert b["slab"] == pytest.approx(5.0 * 4.0 * 0.45)
+    assert b["lateral"] == "x" and b["nr"] == 7
+    assert b["r_centres"][-1] == pytest.approx(4.55) and b["r_edges"][-1] == 4.6
+    assert np.allclose(b["volume"][:-1], 0.75 * 4.0 * 0.45)
+    assert b["volume"][-1] == pytest.approx(0.1 * 4.0 * 0.45)     # 4.5 .. 4.6
+    assert b["slab"] == pytest.approx(4.6 * 4.0 * 0.45)
     assert contract.profile_files(scene(PERIODIC))["map"]["file"] == "profiles_xz.csv"
 
 
@@ -245,8 +247,8 @@ def planted(src, dst, what):
     ("verdict", "steady.verdict"),
     ("column renamed", "missing T_z_err; not in the contract: Tz_err"),
     ("columns swapped", "in another order"),
-    ("bin shifted", "r centres 0.36"),
-    ("bin dropped", "rows; the bins are 5 x 18 = 90"),
+    ("bin shifted", "r centres 0.385"),
+    ("bin dropped", "rows; the bins are 5 x 17 = 85"),
 ])
 def test_a_planted_divergence_is_reported(runs, tmp_path, what, found):
     h, s = runs
