@@ -160,8 +160,9 @@ def merge(dirs, out: str | Path) -> dict:
                                       for s in S)), "runs": K}
     m["performance"] = perf
     write_json_atomic(out / "summary.json", m)
-    for key, name, cols in (("z", "profiles_z.csv", Z_COLUMNS), ("rz", "profiles_rz.csv",
-                                                                  RZ_COLUMNS)):
+    for key, name, cols in (("z", "profiles_z.csv", Z_COLUMNS),
+                            ("rz", "profiles_rz.csv", RZ_COLUMNS),
+                            ("xz", "profiles_xz.csv", ["x"] + RZ_COLUMNS[1:])):
         ps = [r[key] for r in runs if r[key] is not None]
         if len(ps) != K or any(len(p["z"]) != len(ps[0]["z"]) for p in ps):
             continue
@@ -171,9 +172,8 @@ def merge(dirs, out: str | Path) -> dict:
             merged[c] = np.nanmean(stack, axis=0) if K > 1 else stack[0]
         if K > 1:
             for c in PROFILE_QUANTITIES:
-                if c in ("eta", "D_pp_par", "D_pp_perp"):
-                    stack = np.array([p[c] for p in ps])
-                    merged[c + "_err"] = np.nanstd(stack, axis=0, ddof=1) / math.sqrt(K)
+                stack = np.array([p[c] for p in ps])
+                merged[c + "_err"] = np.nanstd(stack, axis=0, ddof=1) / math.sqrt(K)
         write_profile(out / name, merged,
                       [f"mean of {K} runs: " + ", ".join(str(Path(d).name) for d in dirs),
                        "*_err: standard error of the mean over the runs"])
