@@ -331,12 +331,12 @@ def collect(sw: dict, pts: list[dict], out: Path) -> list[dict]:
         for k in ("beta", "beta_err", "beta_wall", "P_b", "D_pp", "D_pp_par", "D_pp_perp",
                   "D_pw", "time", "delta_Phi", "delta_K_par", "delta_K_perp"):
             row[k] = s.get(k)
-        # how far from a steady state the window is: stored energy change / energy input
-        try:
-            row["unsteady"] = (s["delta_Phi"] + s["delta_K_par"] + s["delta_K_perp"]) / (
-                s["P_b"] * s["time"])
-        except (KeyError, TypeError, ZeroDivisionError):
-            row["unsteady"] = None
+        # how far from a steady state the window is: stored energy change / energy input (the
+        # output contract's steady.energy_drift), and the contract's verdict
+        from . import contract
+        st = s.get("steady") or contract.steadiness(s)
+        row["unsteady"] = st.get("energy_drift")
+        row["steady"] = st.get("verdict")
         row["T_x"] = (s.get("T") or {}).get("x")
         row["T_z"] = (s.get("T") or {}).get("z")
         row["wall_seconds"] = (s.get("performance") or {}).get("wall_seconds")
