@@ -198,6 +198,15 @@ def write_maps(scene: dict, out: Path, p: dict) -> None:
     Tc, Pc = Tc[:B], Pc[:B]
     order = Tc[0, :, 0].astype(int) - 1            # chunk id - 1 = lateral * nz + z
     Tc, Pc = Tc[:, np.argsort(order)], Pc[:, np.argsort(Pc[0, :, 0].astype(int) - 1)]
+    # LAMMPS' bins are the contract's: its chunk centres (full-width lateral bins, coordinates
+    # from the bins' origin) against the contract's edges
+    lat_c = Tc[0, :, 1] - Tc[0, 0, 1]
+    z_c = Tc[0, :, 2]
+    want_lat = np.repeat(np.arange(nr) * bb["dr"], nz)
+    want_z = np.tile(bb["z_centres"], nr)
+    if not (np.allclose(lat_c, want_lat, atol=1e-9) and np.allclose(z_c, want_z, atol=1e-9)):
+        raise SoftError(f"{out}/map_T.dat: the chunks' centres are not the contract's bins "
+                        f"({bb['nr']} x {bb['nz']} of {bb['dr']:g} x {bb['dz']:g})")
     nrep = p["nfreq"] // p["sample_every"]
     cnt = Tc[:, :, 3] * nrep                       # particle samples per block and bin
     mv2 = Tc[:, :, 4:7] * cnt[:, :, None]          # sum of m v_a^2 over them

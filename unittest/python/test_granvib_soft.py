@@ -221,7 +221,8 @@ def fake_outputs(scene, out, p):
                     cid = ir * bb["nz"] + iz + 1
                     cnt = 0.5 if iz < 4 else 0.0
                     v = vals if cnt else (0.0,) * len(vals)
-                    txt.append(f"  {cid} {bb['r_centres'][ir]} {bb['z_centres'][iz]} {cnt} "
+                    rc = (ir + 0.5) * bb["dr"]     # LAMMPS: full-width bins to nr dr
+                    txt.append(f"  {cid} {rc} {bb['z_centres'][iz]} {cnt} "
                                + " ".join(str(x) for x in v))
         (out / name).write_text("\n".join(txt) + "\n")
 
