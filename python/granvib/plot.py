@@ -27,7 +27,7 @@ LABELS = {
 
 
 def _grid(rz: dict, q: str):
-    r = rz["r"]
+    r = rz["r"] if "r" in rz else rz["x"]
     z = rz["z"]
     ru, zu = np.unique(r), np.unique(z)
     G = np.full((len(zu), len(ru)), np.nan)
@@ -57,8 +57,9 @@ def plot_run(run_dir, out=None) -> list[Path]:
     s = run["summary"]
     title = _title(s)
     ztop = _ztop(run["z"])
-    if run["rz"] is not None:
-        rz = run["rz"]
+    lat = "r" if run["rz"] is not None else "x"
+    if run["rz"] is not None or run.get("xz") is not None:
+        rz = run["rz"] if run["rz"] is not None else run["xz"]
         qs = [q for q in ("T_x", "T_z", "D_pp_perp", "D_pp_par", "eta") if q in rz]
         fig, axes = plt.subplots(1, len(qs), figsize=(3.2 * len(qs), 4.2), squeeze=False)
         for ax, q in zip(axes[0], qs):
@@ -79,14 +80,14 @@ def plot_run(run_dir, out=None) -> list[Path]:
                 cs = ax.contourf(ru, zu, np.ma.masked_invalid(np.clip(G, lo, hi)),
                                  levels=np.linspace(lo, hi, 21), cmap="viridis")
             fig.colorbar(cs, ax=ax, shrink=0.85)
-            ax.set_xlabel("r")
+            ax.set_xlabel(lat)
             ax.set_ylabel("z")
             if ztop:
                 ax.set_ylim(0, ztop)
-            ax.set_title(LABELS.get(q, q) + "(r, z)")
+            ax.set_title(LABELS.get(q, q) + f"({lat}, z)")
         fig.suptitle(title, fontsize=9)
         fig.tight_layout()
-        f = out / "maps_rz.png"
+        f = out / f"maps_{lat}z.png"
         fig.savefig(f, dpi=110)
         plt.close(fig)
         files.append(f)
