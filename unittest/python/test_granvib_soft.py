@@ -283,3 +283,22 @@ def test_tiny_soft_run_end_to_end(tmp_path):
     show = subprocess.run([sys.executable, "-m", "granvib", "show", str(out)],
                           capture_output=True, text=True)
     assert "beta" in show.stdout and show.returncode == 0
+
+
+def test_without_maps_the_summary_alone_follows_the_contract(scene, tmp_path):
+    out = tmp_path / "run"
+    out.mkdir()
+    scene["base"]["frequency"] = 20.0
+    scene["soft"]["maps"] = False
+    p = soft.plan(scene)
+    fake_outputs(scene, out, p)
+    for f in ("map_T.dat", "map_P.dat"):
+        (out / f).unlink()
+    soft.collect(scene, out, p, wall=1.0, np_=1)
+    assert not (out / "profiles_rz.csv").exists()
+    assert contract.check_run(out) == []
+    # with maps on, missing profiles are a departure
+    s = res.read_summary(out)
+    s["scene"]["soft"]["maps"] = True
+    res.write_json_atomic(out / "summary.json", s)
+    assert "profiles_rz.csv: missing" in contract.check_run(out)
