@@ -318,6 +318,7 @@ def check_run(run_dir: str | Path) -> list[str]:
     if (d / other).exists():
         problems.append(f"{other}: present in a {bb['geometry']} run (its map is "
                         f"{files['map']['file']})")
+    tables = {}
     for kind, spec in files.items():
         path = d / spec["file"]
         if not path.exists():
@@ -342,6 +343,7 @@ def check_run(run_dir: str | Path) -> list[str]:
             problems.append(f"{spec['file']}: columns {', '.join(header)}; the contract's are "
                             f"{', '.join(spec['columns'])} ({'; '.join(what)})")
         col = {h: arr[:, i] for i, h in enumerate(header)}
+        tables[kind] = col
         if kind == "map":
             lat = bb["lateral"]
             n = bb["nr"] * bb["nz"]
@@ -370,7 +372,32 @@ def check_run(run_dir: str | Path) -> list[str]:
                 problems.append(f"{spec['file']}: z centres {_fmt_list(col['z'][bad])} (rows "
                                 f"{_fmt_list(bad + 1)}); the contract's bins give "
                                 f"{_fmt_list(bb['z_centres'][bad])}")
+    problems += _consistency(tables, bb, files)
     return problems
+
+
+def _consistency(tables: dict, bb: dict, files: dict) -> list[str]:
+    """The z profile is the map summed over the lateral bins: eta(z) slab = Sum eta V and
+    D(z) dz = Sum D V, layer by layer (to the CSV's 10 digits)."""
+    m, z = tables.get("map"), tables.get("z")
+    if m is None or z is None or len(m.get("z", [])) != bb["nr"] * bb["nz"] \
+            or len(z.get("z", [])) != bb["nz"]:
+        return []
+    out = []
+    V = np.repeat(bb["volume"], bb["nz"])
+    for q, scale in (("eta", bb["slab"]), ("D_pp_par", bb["dz"]), ("D_pp_perp", bb["dz"])):
+        if q not in m or q not in z:
+            continue
+        summed = np.nansum((m[q] * V).reshape(bb["nr"], bb["nz"]), axis=0)
+        prof = np.nan_to_num(z[q]) * scale
+        tol = 1e-7 * max(np.nanmax(np.abs(prof)), np.nanmax(np.abs(summed)), 1e-300) + 1e-12
+        bad = np.flatnonzero(np.abs(summed - prof) > tol)
+        if len(bad):
+            k = bad[0]
+            out.append(f"{files['z']['file']}: {q}(z) is not the map summed over the lateral bins "
+                       f"(z = {bb['z_centres'][k]:.6g}: {prof[k] / scale:.6g}; the map gives "
+                       f"{summed[k] / scale:.6g}; {len(bad)} of {bb['nz']} layers)")
+    return out
 
 
 def differences(run_a: str | Path, run_b: str | Path) -> list[str]:

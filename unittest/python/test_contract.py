@@ -237,6 +237,16 @@ def planted(src, dst, what):
     elif what == "bin dropped":
         del lines[-1]
     rz.write_text("\n".join(lines) + "\n")
+    if what == "z profile rescaled":        # eta(z) on another slab area (pi R^2 in a box)
+        zf = dst / "profiles_z.csv"
+        lines = zf.read_text().splitlines()
+        i = next(k for k, ln in enumerate(lines) if ln.startswith("z,"))
+        for k in range(i + 1, len(lines)):
+            if not lines[k].startswith("#"):
+                row = lines[k].split(",")
+                row[1] = repr(float(row[1]) * 0.8)
+                lines[k] = ",".join(row)
+        zf.write_text("\n".join(lines) + "\n")
     return dst
 
 
@@ -249,6 +259,7 @@ def planted(src, dst, what):
     ("columns swapped", "in another order"),
     ("bin shifted", "r centres 0.385"),
     ("bin dropped", "rows; the bins are 5 x 17 = 85"),
+    ("z profile rescaled", "eta(z) is not the map summed over the lateral bins"),
 ])
 def test_a_planted_divergence_is_reported(runs, tmp_path, what, found):
     h, s = runs
