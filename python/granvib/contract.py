@@ -402,7 +402,8 @@ def _consistency(tables: dict, bb: dict, files: dict) -> list[str]:
 
 def differences(run_a: str | Path, run_b: str | Path) -> list[str]:
     """What two run folders of one scene do not share: summary keys and members (beyond each
-    engine's extras), profile columns, bin centres."""
+    engine's extras), the scene's values (but the engines' own sections), profile columns, bin
+    centres."""
     a, b = Path(run_a), Path(run_b)
     C = read()
     sa = json.loads((a / "summary.json").read_text())
@@ -421,6 +422,13 @@ def differences(run_a: str | Path, run_b: str | Path) -> list[str]:
         if isinstance(sa[k], dict) and isinstance(sb[k], dict):
             for m in sorted(set(sa[k]) ^ set(sb[k])):
                 out.append(f"summary {k}.{m}: in {a.name if m in sa[k] else b.name} only")
+    qa, qb = sa.get("scene") or {}, sb.get("scene") or {}
+    for sec in sorted((set(qa) | set(qb)) - {"soft", "hard"}):
+        xa, xb = qa.get(sec) or {}, qb.get(sec) or {}
+        for k in sorted(set(xa) | set(xb)):
+            if xa.get(k, "(none)") != xb.get(k, "(none)"):
+                out.append(f"scene {sec}.{k}: {xa.get(k, '(none)')!r} in {a.name}, "
+                           f"{xb.get(k, '(none)')!r} in {b.name}")
     for name in sorted({C["profiles"][p]["file"] for p in C["profiles"]}):
         pa, pb = a / name, b / name
         if pa.exists() != pb.exists():

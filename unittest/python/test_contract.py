@@ -219,6 +219,8 @@ def planted(src, dst, what):
         del s["balance"]["perp_residual"]
     elif what == "extra key":
         s["beta_raw"] = 0.5
+    elif what == "scene changed":
+        s["scene"]["bins"]["dr"] = 0.7
     elif what == "verdict":
         s["steady"]["verdict"] = "steady" if s["steady"]["verdict"] == "unsteady" else "unsteady"
     (dst / "summary.json").write_text(json.dumps(s))
@@ -255,6 +257,7 @@ def planted(src, dst, what):
     ("member dropped", "balance.perp_residual missing"),
     ("extra key", "key beta_raw is not in the contract"),
     ("verdict", "steady.verdict"),
+    ("scene changed", "r centres"),
     ("column renamed", "missing T_z_err; not in the contract: Tz_err"),
     ("columns swapped", "in another order"),
     ("bin shifted", "r centres 0.385"),
@@ -271,7 +274,8 @@ def test_a_planted_divergence_is_reported(runs, tmp_path, what, found):
         bad = planted(src, tmp_path / src.parent.name, what)
         problems = contract.check_run(bad)
         assert any(found in p for p in problems), (what, problems)
-    if what in ("key dropped", "member dropped", "column renamed", "bin shifted", "bin dropped"):
+    if what in ("key dropped", "member dropped", "column renamed", "bin shifted", "bin dropped",
+                "scene changed"):
         diff = contract.differences(s, tmp_path / "soft")
         assert diff, what
 
