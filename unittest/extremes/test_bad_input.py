@@ -176,7 +176,7 @@ GRANVIB = [
      "key soft.skin = 0.0: must be > 0.0"),
     ("soft_particles_do_not_fit",
      "[system]\nparticles = 400\nradius = 3.0\n[run]\ninit_height = 4.0\n",
-     ["--engine", "soft"], 1, "cannot place them without overlap"),
+     ["--engine", "soft"], 1, "cannot fit in the initial fill region"),
     ("unknown_engine", "", ["--engine", "medium"], 2, "invalid choice: 'medium'"),
     ("radius_smaller_than_particle", "[system]\nradius = 0.4\n", ["--engine", "hard"], 2,
      "key system.radius = 0.4: must be > 0.5"),
