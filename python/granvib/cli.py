@@ -98,7 +98,9 @@ def show_text(run_dir: str | Path) -> str:
     L.append("")
     L.append(f"beta      = -D_pp_perp / D_pp_par = {_pm(s.get('beta'), s.get('beta_err'))}")
     bw_err = s.get("beta_wall_err")
-    L.append(f"beta_wall = -D_pw / P_b           = {_pm(s.get('beta_wall'), bw_err)}")
+    periodic = ((s.get("scene") or {}).get("system") or {}).get("geometry") == "periodic"
+    L.append(f"beta_wall = -D_pw / P_b           = {_pm(s.get('beta_wall'), bw_err)}"
+             + ("  (no wall: a periodic box)" if periodic else ""))
     T = s.get("T") or {}
     Te = s.get("T_err") or {}
     if T and Te:
