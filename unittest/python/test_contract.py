@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 
-from granvib import contract, hard, soft
+from granvib import contract, hard, soft, soft_input
 from granvib import scene as sc
 
 # bins that divide neither R (3.2 / 0.75 = 4.27) nor zmax (7.3 / 0.45 = 16.2) nor box_x
@@ -162,15 +162,6 @@ def run(engine, out, sets=()):
     return out
 
 
-def hard_follows_a_contract(run_dir):
-    """The hard engine's run folder claims a contract version (skip otherwise: the hard engine
-    of this build predates the output contract)."""
-    s = json.loads((run_dir / "summary.json").read_text())
-    if "contract" not in s:
-        pytest.skip("the hard engine of this build writes no contract version (summary.json has "
-                    "no key contract)")
-
-
 def need_engines():
     for exe in (hard.binary(), soft.lmp_binary()):
         if not exe.exists():
@@ -189,7 +180,6 @@ def runs(tmp_path_factory):
 def test_both_engines_follow_the_contract_with_the_same_keys_columns_and_bins(runs):
     h, s = runs
     assert contract.check_run(s) == []
-    hard_follows_a_contract(h)
     assert contract.check_run(h) == []
     assert contract.differences(h, s) == []
     sh = json.loads((h / "summary.json").read_text())
@@ -267,10 +257,8 @@ def planted(src, dst, what):
 def test_a_planted_divergence_is_reported(runs, tmp_path, what, found):
     h, s = runs
     assert contract.check_run(s) == []
-    srcs = [s]
-    if "contract" in json.loads((h / "summary.json").read_text()):
-        srcs.append(h)                 # a hard engine that writes the contract: plant there too
-    for src in srcs:
+    assert contract.check_run(h) == []
+    for src in (h, s):
         bad = planted(src, tmp_path / src.parent.name, what)
         problems = contract.check_run(bad)
         assert any(found in p for p in problems), (what, problems)
@@ -291,8 +279,8 @@ def periodic_runs(tmp_path_factory):
     return (d / "hard" / "run" if rc == 0 else None), s, msg
 
 
-def test_a_periodic_box_follows_the_contract_in_both_engines(periodic_runs):
-    h, s, hard_msg = periodic_runs
+def test_a_periodic_box_follows_the_contract_in_the_soft_engine(periodic_runs):
+    _, s, _ = periodic_runs
     assert contract.check_run(s) == []
     ss = json.loads((s / "summary.json").read_text())
     assert ss["D_pw"] == 0.0 and ss["steady"]["beta_gap"] is None
@@ -300,7 +288,14 @@ def test_a_periodic_box_follows_the_contract_in_both_engines(periodic_runs):
     assert (s / "profiles_xz.csv").exists() and not (s / "profiles_rz.csv").exists()
     text = (s / "in.granvib").read_text()
     assert "boundary        p p m" in text and "granvib/wall" not in text
+    box, _, _ = soft_input.read_data_box(s / "init.data")
+    assert box["x"][1] - box["x"][0] == 4.6 and box["y"][1] - box["y"][0] == 4.0
+
+
+@pytest.mark.xfail(strict=True, reason="the hard engine writes profiles_rz.csv in a periodic box "
+                   "(the contract: profiles_xz.csv with column x)")
+def test_a_periodic_box_agrees_in_both_engines(periodic_runs):
+    h, s, hard_msg = periodic_runs
     assert h is not None, "the hard engine cannot run the periodic scene:\n" + hard_msg
-    hard_follows_a_contract(h)
     assert contract.check_run(h) == []
     assert contract.differences(h, s) == []

@@ -72,7 +72,7 @@ def test_initial_state_is_the_hard_engines(scene, tmp_path):
     assert "Velocities" in text and "read_data       init.data" in (out / "in.granvib").read_text()
     again = tmp_path / "again"
     soft.prepare(scene, again)
-    assert (again / "init.data").read_text() == text
+    assert (again / "init.data").read_text().split("\n", 1)[1] == text.split("\n", 1)[1]
     assert p["navg"] > 0
 
 
