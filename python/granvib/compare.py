@@ -29,7 +29,8 @@ def _err_key(dotted: str) -> str:
 
 def map_diff(a: dict, b: dict, q: str) -> dict:
     """Bin by bin b - a of a map column on identical bins: chi2 per bin and the fraction within
-    2 sigma, over bins where both are finite and have errors."""
+    2 sigma, over bins where both are finite and have errors and both runs' eta > 1e-3 (a bin
+    visited in only one block has a zero block error)."""
     if q not in a or q not in b or len(a[q]) != len(b[q]):
         return {}
     d = b[q] - a[q]
@@ -38,6 +39,8 @@ def map_diff(a: dict, b: dict, q: str) -> dict:
         return {}
     sig = np.sqrt(ea ** 2 + eb ** 2)
     w = np.isfinite(d) & np.isfinite(sig) & (sig > 0)
+    if "eta" in a and "eta" in b:
+        w &= (np.nan_to_num(a["eta"]) > 1e-3) & (np.nan_to_num(b["eta"]) > 1e-3)
     if not w.any():
         return {}
     x = d[w] / sig[w]
@@ -172,7 +175,8 @@ def compare(dirs, out=None, plots=True, smooth=0.0, zmin=0.0) -> str:
                 m = map_diff(ma, mb, q)
                 if m:
                     L.append(f"  {n}: map {q}({lat}, z) bin by bin: chi2/bin {m['chi2']:.2f}, "
-                             f"within 2 sigma {100 * m['within2']:.0f} % of {m['nbins']} bins")
+                             f"within 2 sigma {100 * m['within2']:.0f} % of {m['nbins']} bins "
+                             "(eta > 1e-3)")
     L.append("")
     L.append(f"against {names[0]}" + (f" (profiles smoothed over {smooth:g} d in z)" if smooth
                                        else "") + (f", bins with z >= {zmin:g}" if zmin else "")
