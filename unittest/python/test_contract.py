@@ -292,8 +292,6 @@ def test_a_periodic_box_follows_the_contract_in_the_soft_engine(periodic_runs):
     assert box["x"][1] - box["x"][0] == 4.6 and box["y"][1] - box["y"][0] == 4.0
 
 
-@pytest.mark.xfail(strict=True, reason="the hard engine writes profiles_rz.csv in a periodic box "
-                   "(the contract: profiles_xz.csv with column x)")
 def test_a_periodic_box_agrees_in_both_engines(periodic_runs):
     h, s, hard_msg = periodic_runs
     assert h is not None, "the hard engine cannot run the periodic scene:\n" + hard_msg
