@@ -94,7 +94,8 @@ def ledger_columns(header: str | Path | None = None) -> list[str]:
 def block_ratio(x, y, axis: int = 0):
     """q = sum x / sum y over blocks (along `axis`) and its delta-method standard error
         q_err = sqrt(sum_k (x_k - q y_k)^2 / (B (B - 1))) / |Y / B|,
-    NaN when B < 2 or Y = 0. Scalars for 1-d input, arrays (blocks axis removed) otherwise."""
+    NaN when B < 2 or Y = 0; q_err alone is NaN when fewer than two blocks have y_k != 0.
+    Scalars for 1-d input, arrays (blocks axis removed) otherwise."""
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
     if 0 < y.ndim < x.ndim and axis == 0:     # one y per block for every x column
@@ -107,7 +108,9 @@ def block_ratio(x, y, axis: int = 0):
         if B >= 2:
             qb = np.expand_dims(q, axis)
             s = np.sum((x - qb * y) ** 2, axis=axis) / (B * (B - 1))
-            err = np.where(Y != 0, np.sqrt(s) / np.abs(np.where(Y != 0, Y, 1.0) / B), np.nan)
+            seen = np.sum(y != 0, axis=axis)
+            err = np.where((Y != 0) & (seen >= 2),
+                           np.sqrt(s) / np.abs(np.where(Y != 0, Y, 1.0) / B), np.nan)
         else:
             err = np.full_like(q, np.nan)
     if np.ndim(q) == 0:

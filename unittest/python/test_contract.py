@@ -84,6 +84,9 @@ def test_block_ratio_is_the_delta_method_error_of_the_ratio():
     assert e == pytest.approx(x.std(ddof=1) / math.sqrt(B), rel=1e-12)
     assert math.isnan(contract.block_ratio([1.0], [2.0])[1])
     assert all(math.isnan(v) for v in contract.block_ratio([1.0, 2.0], [0.0, 0.0]))
+    # a bin visited in one block only: its ratio, but no error (the residuals vanish)
+    q, e = contract.block_ratio([0.0, 3.0, 0.0], [0.0, 2.0, 0.0])
+    assert q == 1.5 and math.isnan(e)
     # columns: one y per block for every column
     Q, E = contract.block_ratio(np.stack([x, 2 * x], axis=1), y)
     assert Q[1] == pytest.approx(2 * Q[0]) and E[1] == pytest.approx(2 * E[0])
