@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 
-from granvib import contract, hard, soft
+from granvib import contract, hard, soft, soft_input
 from granvib import scene as sc
 
 # bins that divide neither R (3.2 / 0.75 = 4.27) nor zmax (7.3 / 0.45 = 16.2) nor box_x
@@ -84,6 +84,9 @@ def test_block_ratio_is_the_delta_method_error_of_the_ratio():
     assert e == pytest.approx(x.std(ddof=1) / math.sqrt(B), rel=1e-12)
     assert math.isnan(contract.block_ratio([1.0], [2.0])[1])
     assert all(math.isnan(v) for v in contract.block_ratio([1.0, 2.0], [0.0, 0.0]))
+    # a bin visited in one block only: its ratio, but no error (the residuals vanish)
+    q, e = contract.block_ratio([0.0, 3.0, 0.0], [0.0, 2.0, 0.0])
+    assert q == 1.5 and math.isnan(e)
     # columns: one y per block for every column
     Q, E = contract.block_ratio(np.stack([x, 2 * x], axis=1), y)
     assert Q[1] == pytest.approx(2 * Q[0]) and E[1] == pytest.approx(2 * E[0])
@@ -162,15 +165,6 @@ def run(engine, out, sets=()):
     return out
 
 
-def hard_follows_a_contract(run_dir):
-    """The hard engine's run folder claims a contract version (skip otherwise: the hard engine
-    of this build predates the output contract)."""
-    s = json.loads((run_dir / "summary.json").read_text())
-    if "contract" not in s:
-        pytest.skip("the hard engine of this build writes no contract version (summary.json has "
-                    "no key contract)")
-
-
 def need_engines():
     for exe in (hard.binary(), soft.lmp_binary()):
         if not exe.exists():
@@ -189,7 +183,6 @@ def runs(tmp_path_factory):
 def test_both_engines_follow_the_contract_with_the_same_keys_columns_and_bins(runs):
     h, s = runs
     assert contract.check_run(s) == []
-    hard_follows_a_contract(h)
     assert contract.check_run(h) == []
     assert contract.differences(h, s) == []
     sh = json.loads((h / "summary.json").read_text())
@@ -267,10 +260,8 @@ def planted(src, dst, what):
 def test_a_planted_divergence_is_reported(runs, tmp_path, what, found):
     h, s = runs
     assert contract.check_run(s) == []
-    srcs = [s]
-    if "contract" in json.loads((h / "summary.json").read_text()):
-        srcs.append(h)                 # a hard engine that writes the contract: plant there too
-    for src in srcs:
+    assert contract.check_run(h) == []
+    for src in (h, s):
         bad = planted(src, tmp_path / src.parent.name, what)
         problems = contract.check_run(bad)
         assert any(found in p for p in problems), (what, problems)
@@ -291,8 +282,8 @@ def periodic_runs(tmp_path_factory):
     return (d / "hard" / "run" if rc == 0 else None), s, msg
 
 
-def test_a_periodic_box_follows_the_contract_in_both_engines(periodic_runs):
-    h, s, hard_msg = periodic_runs
+def test_a_periodic_box_follows_the_contract_in_the_soft_engine(periodic_runs):
+    _, s, _ = periodic_runs
     assert contract.check_run(s) == []
     ss = json.loads((s / "summary.json").read_text())
     assert ss["D_pw"] == 0.0 and ss["steady"]["beta_gap"] is None
@@ -300,7 +291,12 @@ def test_a_periodic_box_follows_the_contract_in_both_engines(periodic_runs):
     assert (s / "profiles_xz.csv").exists() and not (s / "profiles_rz.csv").exists()
     text = (s / "in.granvib").read_text()
     assert "boundary        p p m" in text and "granvib/wall" not in text
+    box, _, _ = soft_input.read_data_box(s / "init.data")
+    assert box["x"][1] - box["x"][0] == 4.6 and box["y"][1] - box["y"][0] == 4.0
+
+
+def test_a_periodic_box_agrees_in_both_engines(periodic_runs):
+    h, s, hard_msg = periodic_runs
     assert h is not None, "the hard engine cannot run the periodic scene:\n" + hard_msg
-    hard_follows_a_contract(h)
     assert contract.check_run(h) == []
     assert contract.differences(h, s) == []
