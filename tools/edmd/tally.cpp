@@ -89,8 +89,9 @@ double block_ratio(const std::vector<double> &x, const std::vector<double> &y)
 {
   const size_t B = std::min(x.size(), y.size());
   double X = 0.0, Y = 0.0;
-  for (size_t k = 0; k < B; ++k) X += x[k], Y += y[k];
-  if (B < 2 || Y == 0.0) return kNaN;
+  size_t seen = 0;    // blocks with y_k != 0 (a bin visited in one block has no spread to show)
+  for (size_t k = 0; k < B; ++k) X += x[k], Y += y[k], seen += y[k] != 0.0;
+  if (B < 2 || Y == 0.0 || seen < 2) return kNaN;
   const double q = X / Y;
   double v = 0.0;
   for (size_t k = 0; k < B; ++k) {

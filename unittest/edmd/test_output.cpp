@@ -87,6 +87,7 @@ TEST(Output, BlockRatioIsTheContractsEstimator)
   EXPECT_EQ(block_ratio({-2, -1}, {1, 2}), block_ratio({2, 1}, {1, 2}));
   EXPECT_TRUE(std::isnan(block_ratio({1}, {1})));            // B < 2
   EXPECT_TRUE(std::isnan(block_ratio({1, 2}, {0, 0})));      // Y = 0
+  EXPECT_TRUE(std::isnan(block_ratio({0, 2, 0}, {0, 1, 0})));    // one block visited
   EXPECT_EQ(block_ratio({1, 2, 3}, {1, 2, 3}), 0.0);         // exact ratio in every block
   EXPECT_EQ(block_ratio({0, 0, 0}, {1, 0, 2}), 0.0);         // a block with y = 0 is data
 }
