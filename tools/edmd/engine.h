@@ -18,6 +18,7 @@
 #ifndef GRANVIB_EDMD_ENGINE_H
 #define GRANVIB_EDMD_ENGINE_H
 
+#include "boundary.h"
 #include "calendar.h"
 #include "cell_grid.h"
 #include "collide.h"
@@ -36,7 +37,7 @@ namespace granvib::edmd {
 
 class Engine {
 public:
-  explicit Engine(const Scene &scene);    // random initial state from the scene's seed
+  explicit Engine(const Scene &scene);    // the scene's initial state (initial.h)
   Engine(const Scene &scene, std::vector<Particle> init);    // explicit initial state
 
   const Scene &scene() const { return scene_; }
@@ -70,7 +71,7 @@ public:
   {
     return sliding(p_[i]) ? kInf
            : in_tail(p_[i]) ? tails_.end(i, p_[i])
-                            : edmd::predict_wall(p_[i], rw_);
+                            : bnd_.wall_time(p_[i]);
   }
   // earliest base contact of i from t_i; *vb receives the base velocity at contact
   // (riding: the end of its stroke, and the base's velocity after it)
@@ -172,7 +173,10 @@ public:
   // profiles and summary (output.h)
   int nr() const { return tally_.nr(); }
   int nzb() const { return tally_.nzb(); }
-  std::string profiles_rz_csv() const;
+  // the (lateral, z) map: profiles_rz.csv in the cylinder, profiles_xz.csv in the periodic box
+  // (Boundary::map_file)
+  std::string profiles_map_csv() const;
+  const Boundary &boundary() const { return bnd_; }
   std::string profiles_z_csv() const;
   std::string summary_json(double wall_seconds, uint64_t events, uint64_t collisions) const;
 
@@ -193,7 +197,6 @@ private:
   friend class Checkpoint;
   Engine() = default;
   void init_common();
-  void random_start();
   void predict_all();      // every particle's first event, and the calendar
   void reset_singles();    // all wall/base caches invalid
   void build_cells();
@@ -210,6 +213,7 @@ private:
         fill_singles_special(i);
       else
         fill_singles(sc, a, rw_, base_, g_);
+      if (!bnd_.has_wall()) sc.tw = kInf;
     }
     return sc;
   }
@@ -223,6 +227,9 @@ private:
   {
     scan_.scan(p_.data(), i, n, bound, now_, g_, tuning.simd_scan, curved_now(), &tails_, m);
   }
+  // periodic box: the members of the cells each_cell lists (f(cell, sx, sy), CellGrid's
+  // each_image_*), as copies at their images next to particle i, scanned (PairScan::images)
+  template <class EachCell> void scan_images(int i, double bound, PairMemo *m, EachCell each_cell);
   void count_sliding();
   bool curved_now() const { return n_sliding_ + n_riding_ + n_tail_ > 0; }
   void setup_tails();
@@ -253,11 +260,13 @@ private:
   Window win_;    // scene_.window(), fixed at construction
   Base base_;
   Fall g_{1.0};    // gravity, and the base riders move with
-  double rw_ = 0.0;
+  Boundary bnd_;    // the lateral boundary: the cylinder wall or the periodic box
+  double rw_ = 0.0;    // (bnd_.rw: a centre's contact radius, for the motions of slide.h)
   CollisionRules rules_;
   HugeVec<Particle> p_;
   HugeVec<Sched> sched_;    // per particle: its event and pair memo
   HugeVec<SingleCache> single_;
+  HugeVec<Particle> images_;    // periodic box: the scan's image copies (scan_images)
   CellGrid grid_;
   PairScan scan_;
   Calendar cal_;
