@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
+#include <unistd.h>
 #include <toml.hpp>
 
 namespace granvib::edmd {
@@ -404,6 +405,17 @@ void validate_run(const Scene &s)
                   "2.5e8; lower the base speed or raise the gravity)",
                   vmax, height, height * columns);
     bad(s, "base", "frequency", s.frequency, why);
+  }
+  // memory: about 600 bytes per particle (its state, event, memo and caches, the calendar) and
+  // 4 per cell, against this machine's physical memory
+  const double bytes = 600.0 * double(s.particles) + 4.0 * height * columns;
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
+  const double mem = pages > 0 && page > 0 ? double(pages) * double(page) : 0.0;
+  if (mem > 0.0 && bytes > mem) {
+    std::snprintf(why, sizeof why,
+                  "the engine needs about %.3g GB (600 bytes per particle and the cell grid), "
+                  "more than this machine's %.3g GB", bytes / 1e9, mem / 1e9);
+    bad(s, "system", "particles", double(s.particles), why);
   }
 }
 
