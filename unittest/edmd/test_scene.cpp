@@ -210,9 +210,10 @@ TEST(Scene, RefusesRunsItCannotFollow)
   EXPECT_NE(why("system.gravity=1e-8").find("must be <= 1e4 sqrt(g d) = 1"), std::string::npos);
   EXPECT_NE(why("run.average=1e11").find("1.13e+11 base periods"), std::string::npos);
   // (machines with less than 60 GB: N = 1e8 needs about 60 GB)
-  if (double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGESIZE)) < 6e10)
+  if (double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGESIZE)) < 6e10) {
     EXPECT_NE(why("system.particles=100000000 system.radius=3000").find("GB (600 bytes per"),
               std::string::npos);
+  }
   EXPECT_NE(why("base.frequency=718 run.average=2e4").find("cells (more than 2.5e8"),
             std::string::npos)
       << why("base.frequency=718 run.average=2e4");
