@@ -2,8 +2,8 @@
 // Build and run: tools/fuzz.sh (clang, -fsanitize=fuzzer,address,undefined, build-fuzz/).
 //
 // What counts as a failure (besides the sanitizers' crashes, leaks, hangs and OOMs):
-//  - any exception other than SceneError escaping parse_scene / apply_override: every bad
-//    input must be reported as a SceneError naming the file, key and value;
+//  - any exception other than SceneError escaping parse_scene / apply_override / validate:
+//    every bad input must be reported as a SceneError naming the file, key and value;
 //  - a SceneError with an empty message;
 //  - a scene that parses but whose serialised form (Scene::to_toml, what checkpoints and
 //    DIR/scene.toml store) does not parse back to the same scene.
@@ -53,6 +53,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     check_roundtrip(s);
     if (!override_.empty()) {
       granvib::edmd::apply_override(s, override_);
+      granvib::edmd::validate(s);    // (the checks across keys, once the overrides are in)
       check_roundtrip(s);
     }
   } catch (const SceneError &e) {
