@@ -14,10 +14,10 @@
 //   accel_bound     the largest |a_b| a rider feels (kFollow waveforms)
 //   level_time      the next time after t at which z_b = z rising or falling (kFollow waveforms)
 //   ride_work       the base's work on a rider and its impulse between two times
-// Base dispatches to them through with_waveform, the one registration point: a new waveform is
-// its own file pair, a line there, its name in the scene schema (python/granvib/scene_schema.toml
-// and tools/edmd/scene.cpp's waveform_of) and its kinematics in BaseMotion (which the soft
-// engine's fix granvib/base shares). The dispatch is a switch on the waveform into inlined static
+// Base dispatches to them through with_waveform, the one registration point (with waveform_of,
+// the scene's name of each): a new waveform is its own file pair, a line in each, its name in
+// the scene schema (python/granvib/scene_schema.toml) and its kinematics in BaseMotion (which the
+// soft engine's fix granvib/base shares). The dispatch is a switch on the waveform into inlined static
 // calls: no virtual call, the same branch the engine always took.
 #ifndef GRANVIB_EDMD_BASE_H
 #define GRANVIB_EDMD_BASE_H
@@ -27,9 +27,16 @@
 #include "granvib_physics.h"
 #include "records.h"
 
+#include <string>
+
 namespace granvib::edmd {
 
-// the registration point: f called with the waveform's struct
+// The registration point: the waveform of a scene's [base] waveform name, and f called with
+// the waveform's struct
+inline Waveform waveform_of(const std::string &name)
+{
+  return name == "sine" ? Waveform::Sine : Waveform::Sawtooth;
+}
 template <class F> inline decltype(auto) with_waveform(Waveform w, F &&f)
 {
   switch (w) {

@@ -63,7 +63,7 @@ void Engine::rebuild_calendar()
 void Engine::init_common()
 {
   const Scene &s = scene_;
-  base_.waveform = s.waveform == "sine" ? Waveform::Sine : Waveform::Sawtooth;
+  base_.waveform = waveform_of(s.waveform);
   base_.amplitude = s.amplitude;
   base_.frequency = s.frequency;
   base_.z0 = 0.0;

@@ -2,6 +2,7 @@
 // scene_schema.h, generated from python/granvib/scene_schema.toml.
 #include "scene.h"
 
+#include "base.h"
 #include "granvib_physics.h"
 
 #include <algorithm>
@@ -422,7 +423,7 @@ void validate_run(const Scene &s)
 double base_speed(const Scene &s)
 {
   BaseMotion b;
-  b.waveform = s.waveform == "sine" ? Waveform::Sine : Waveform::Sawtooth;
+  b.waveform = waveform_of(s.waveform);
   b.amplitude = s.amplitude;
   b.frequency = s.frequency;
   return b.peak_speed();
