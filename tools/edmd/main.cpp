@@ -160,6 +160,7 @@ int main(int argc, char **argv)
     try {
       Scene sc = load_scene(scene_path);
       for (const auto &a : sets) apply_override(sc, a);
+      validate(sc);    // (the soft engine's scene: not validate_run, the hard engine's limits)
       const std::string data = lammps_data(sc, initial_state(sc));
       std::ofstream f(initial_data, std::ios::binary | std::ios::trunc);
       f << data;
