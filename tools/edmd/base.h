@@ -17,8 +17,8 @@
 // Base dispatches to them through with_waveform, the one registration point (with waveform_of,
 // the scene's name of each): a new waveform is its own file pair, a line in each, its name in
 // the scene schema (python/granvib/scene_schema.toml) and its kinematics in BaseMotion (which the
-// soft engine's fix granvib/base shares). The dispatch is a switch on the waveform into inlined static
-// calls: no virtual call, the same branch the engine always took.
+// soft engine's fix granvib/base shares). The dispatch is a switch on the waveform into inlined
+// static calls: no virtual call, the same branch the engine always took.
 #ifndef GRANVIB_EDMD_BASE_H
 #define GRANVIB_EDMD_BASE_H
 

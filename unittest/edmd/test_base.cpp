@@ -172,3 +172,45 @@ TEST(Base, SearchWorkIndependentOfTheFlight)
                                              << ": " << cost[0] << " s, " << cost[1] << " s";
   }
 }
+
+// Any state above the base, any base and gravity a valid scene can have (g 1e-8 ... 1e2, nu
+// 1e-3 ... 1e3, A 0 ... 1e3, speeds up to 1e4 sqrt(g d)): the search ends (no exception), at a
+// finite time after t_a where the particle is at the base (h = 0 to the round-off of its terms
+// and of the time)
+TEST(Base, SearchEndsForAnyValidState)
+{
+  std::mt19937_64 rng(45);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  int n = 0;
+  for (int k = 0; k < 200000; ++k) {
+    const Waveform w = k % 2 ? Waveform::Sine : Waveform::Sawtooth;
+    const double g = std::pow(10.0, -8.0 + 10.0 * U(rng));
+    const double nu = std::pow(10.0, -3.0 + 6.0 * U(rng));
+    const double A = U(rng) < 0.1 ? 0.0 : std::pow(10.0, -4.0 + 7.0 * U(rng));
+    const BaseMotion b = base_of(w, A, nu, U(rng));
+    if (b.peak_speed() > 1e4 * std::sqrt(g)) continue;
+    const double t0 = std::pow(10.0, 4.0 * U(rng)) / nu * U(rng);
+    const double vs = std::sqrt(g) * std::pow(10.0, -6.0 + 8.0 * U(rng));    // a speed scale
+    const double zb = b.z(t0);
+    const double z = U(rng) < 0.3 ? zb + 0.5 : zb + 0.5 + (2.0 * A + 1e-3) * U(rng) * 2.0;
+    const double vz = U(rng) < 0.5 ? b.v(t0) + vs : (U(rng) - 0.5) * 4.0 * vs;
+    const Particle a = make_particle(0, 0, z, 0, 0, vz, t0);
+    double vb = 0;
+    double tp = 0;
+    ASSERT_NO_THROW(tp = predict_base(a, b, g, &vb))
+        << "case " << k << " g " << g << " nu " << nu << " A " << A << " t0 " << t0 << " z " << z
+        << " vz " << vz;
+    ASSERT_TRUE(std::isfinite(tp)) << "case " << k;
+    ASSERT_GE(tp, t0) << "case " << k;
+    const double d = tp - t0;
+    const double h = double(h_exact(a, b, g, tp));
+    const double scale = std::fabs(z) + std::fabs(vz * d) + 0.5 * g * d * d + A + 1.0;
+    // (and the time's round-off: the relative speed times 4 ulp of tp)
+    const double tol =
+        1e-9 * scale + 1e-15 * std::fabs(tp) * (std::fabs(vz) + g * d + b.peak_speed());
+    EXPECT_LT(std::fabs(h), tol) << "case " << k << " g " << g << " nu " << nu << " A " << A
+                                 << " t0 " << t0 << " z " << z << " vz " << vz << " tp " << tp;
+    ++n;
+  }
+  EXPECT_GT(n, 100000);
+}
