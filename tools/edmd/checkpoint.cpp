@@ -12,9 +12,7 @@ namespace granvib::edmd {
 
 namespace {
 constexpr char kMagic[8] = {'G', 'V', 'E', 'D', 'M', 'D', 'C', 'K'};
-// the format's version: raised with every change of the layout of what is written (records,
-// cell heads, bins); older files are refused by name
-constexpr uint32_t kVersion = 17;
+constexpr uint32_t kVersion = kCheckpointVersion;
 
 struct Writer {
   std::ofstream &f;
@@ -63,128 +61,13 @@ struct Reader {
     check();
   }
 };
-}    // namespace
-
-void Checkpoint::save(const Engine &e, const std::string &path)
-{
-  e.tally_.check_bins_flushed();
-  const Tally &t = e.tally_;
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw std::runtime_error("cannot write checkpoint " + tmp);
-    Writer w{f};
-    f.write(kMagic, 8);
-    w.pod(kVersion);
-    w.str(e.scene_.to_toml());
-    w.pod(e.now_);
-    w.pod(e.started_);
-    w.pod(e.ended_);
-    w.pod(e.next_sample_);
-    w.pod(e.events_);
-    w.pod(e.collisions_);
-    w.pod(t.e_start);
-    w.pod(t.e_end);
-    w.pod(t.led);
-    w.pod(e.clock_.wall_seconds);
-    w.pod(e.clock_.events);
-    w.pod(e.grid_.nz);
-    w.vec(e.p_);
-    w.vec(e.sched_);
-    w.vec(e.grid_.head);
-    w.vec(t.blk_);
-    w.vec(t.bin_s_);
-    w.vec(t.bin_d_);
-    w.pod(t.tsum_);
-    w.pod(t.nsamples_);
-    w.pod(e.stuck_events_);
-    w.pod(e.stuck_t_);
-    f.write(kMagic, 8);
-    if (!f) throw std::runtime_error("cannot write checkpoint " + tmp);
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0)
-    throw std::runtime_error("cannot rename checkpoint to " + path);
-}
-
-Engine Checkpoint::load(const std::string &path)
-{
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw std::runtime_error(path + ": cannot open checkpoint");
-  Reader r{f, path};
-  char magic[8];
-  f.read(magic, 8);
-  r.check();
-  if (std::memcmp(magic, kMagic, 8) != 0) throw std::runtime_error(path + ": not a checkpoint");
-  uint32_t ver = 0;
-  r.pod(ver);
-  if (ver != kVersion)
-    throw std::runtime_error(path + ": checkpoint version " + std::to_string(ver) +
-                             " not supported (expected " + std::to_string(kVersion) + ")");
-  std::string text;
-  r.str(text);
-  Engine e;
-  e.scene_ = parse_scene(text, path + " (embedded scene)");
-  e.init_common();
-  Tally &t = e.tally_;
-  r.pod(e.now_);
-  r.pod(e.started_);
-  r.pod(e.ended_);
-  r.pod(e.next_sample_);
-  r.pod(e.events_);
-  r.pod(e.collisions_);
-  r.pod(t.e_start);
-  r.pod(t.e_end);
-  r.pod(t.led);
-  r.pod(e.clock_.wall_seconds);
-  r.pod(e.clock_.events);
-  CellGrid &cg = e.grid_;
-  r.pod(cg.nz);
-  if (cg.nz >= 1 && cg.nz < (1 << 20)) cg.tiles = CellTiles(cg.nx, cg.ny, cg.nz + 1);
-  r.vec(e.p_);
-  r.vec(e.sched_);
-  e.reset_singles();
-  r.vec(cg.head);
-  if (cg.nz < 1 || cg.head.size() != cg.ncells())
-    throw std::runtime_error(path + ": inconsistent checkpoint (cells)");
-  e.scan_.resize(e.p_.size());
-  r.vec(t.blk_);
-  r.vec(t.bin_s_);
-  r.vec(t.bin_d_);
-  r.pod(t.tsum_);
-  r.pod(t.nsamples_);
-  r.pod(e.stuck_events_);
-  r.pod(e.stuck_t_);
-  f.read(magic, 8);
-  r.check();
-  if (std::memcmp(magic, kMagic, 8) != 0) throw std::runtime_error(path + ": corrupt checkpoint");
-  const size_t nbins = t.bins() * size_t(t.blocks());
-  if (e.p_.size() != size_t(e.scene_.particles) || e.sched_.size() != e.p_.size() ||
-      t.blk_.size() != size_t(e.win_.blocks) || t.bin_s_.size() != nbins ||
-      t.bin_d_.size() != nbins)
-    throw std::runtime_error(path + ": inconsistent checkpoint");
-  check(e, path);
-  e.count_sliding();
-  e.setup_tails();
-  // a pending base event's base velocity is in the wall/base cache, which is not stored:
-  // recomputed from the particle's state (the same bits as when it was predicted)
-  for (size_t i = 0; i < e.p_.size(); ++i)
-    if (e.sched_[i].ev.type == kBase) {
-      SingleCache &sc = e.single_[i];
-      e.singles(int(i));
-      sc.tb = e.predict_base(int(i), &sc.vb);
-    }
-  e.rebuild_calendar();
-  return e;
-}
 
 // A loaded state must be one the engine could have made: every index in range, every particle
 // exactly once in the list of the cell it names, inside the grid (a walk of a corrupted list
 // would loop or leave the arrays). O(N + cells); a file that fails is refused with what failed.
-void Checkpoint::check(const Engine &e, const std::string &path)
+void check_state(const HugeVec<Particle> &p, const HugeVec<Sched> &sched, const CellGrid &cg,
+                 const std::string &path)
 {
-  const CellGrid &cg = e.grid_;
-  const auto &p = e.p_;
-  const auto &sched = e.sched_;
   const auto bad = [&](const std::string &what) {
     throw std::runtime_error(path + ": inconsistent checkpoint (" + what + ")");
   };
@@ -220,6 +103,80 @@ void Checkpoint::check(const Engine &e, const std::string &path)
       ++listed;
     }
   if (listed != size_t(n)) bad(std::to_string(n - listed) + " particles in no cell list");
+}
+
+}    // namespace
+
+void Engine::save(const std::string &path) const
+{
+  tally_.check_bins_flushed();
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) throw std::runtime_error("cannot write checkpoint " + tmp);
+    Writer w{f};
+    f.write(kMagic, 8);
+    w.pod(kVersion);
+    w.str(scene_.to_toml());
+    fields(w);
+    f.write(kMagic, 8);
+    if (!f) throw std::runtime_error("cannot write checkpoint " + tmp);
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0)
+    throw std::runtime_error("cannot rename checkpoint to " + path);
+}
+
+Engine Engine::load(const std::string &path)
+{
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw std::runtime_error(path + ": cannot open checkpoint");
+  Reader r{f, path};
+  char magic[8];
+  f.read(magic, 8);
+  r.check();
+  if (std::memcmp(magic, kMagic, 8) != 0) throw std::runtime_error(path + ": not a checkpoint");
+  uint32_t ver = 0;
+  r.pod(ver);
+  if (ver != kVersion)
+    throw std::runtime_error(path + ": checkpoint version " + std::to_string(ver) +
+                             " not supported (expected " + std::to_string(kVersion) + ")");
+  std::string text;
+  r.str(text);
+  Engine e;
+  e.scene_ = parse_scene(text, path + " (embedded scene)");
+  e.init_common();
+  e.fields(r);
+  f.read(magic, 8);
+  r.check();
+  if (std::memcmp(magic, kMagic, 8) != 0) throw std::runtime_error(path + ": corrupt checkpoint");
+  e.restore(path);
+  return e;
+}
+
+void Engine::restore(const std::string &path)
+{
+  CellGrid &cg = grid_;
+  if (cg.nz < 1 || cg.nz >= (1 << 20))
+    throw std::runtime_error(path + ": inconsistent checkpoint (cells)");
+  cg.tiles = CellTiles(cg.nx, cg.ny, cg.nz + 1);
+  if (cg.head.size() != cg.ncells())
+    throw std::runtime_error(path + ": inconsistent checkpoint (cells)");
+  if (p_.size() != size_t(scene_.particles) || sched_.size() != p_.size() || !tally_.fits(win_))
+    throw std::runtime_error(path + ": inconsistent checkpoint");
+  check_state(p_, sched_, cg, path);
+  reset_singles();
+  setup_scan();
+  count_sliding();
+  setup_tails();
+  // a pending base event's base velocity is in the wall/base cache, which is not stored:
+  // recomputed from the particle's state (the same bits as when it was predicted)
+  for (size_t i = 0; i < p_.size(); ++i)
+    if (sched_[i].ev.type == kBase) {
+      SingleCache &sc = single_[i];
+      singles(int(i));
+      sc.tb = predict_base(int(i), &sc.vb);
+    }
+  rebuild_calendar();
 }
 
 }    // namespace granvib::edmd

@@ -1,25 +1,20 @@
 // GRANVIB EDMD: checkpoints: a binary, versioned image of the engine's state (everything a
 // continued run needs; the calendar, the wall/base cache and the scan buffers are rebuilt), and
 // the check that a loaded state is one the engine could have made.
+//
+// The file: the magic GVEDMDCK, the format version, the resolved scene (TOML), the fields
+// Engine::fields lists (with Tally::fields), the magic again. One list of fields serves the
+// writer and the reader (Engine::save and Engine::load, checkpoint.cpp): a field added to the
+// list is saved and loaded, and the format's version is raised with every change of the list
+// or of a record's layout (older files are refused by name).
 #ifndef GRANVIB_EDMD_CHECKPOINT_H
 #define GRANVIB_EDMD_CHECKPOINT_H
 
-#include <string>
+#include <cstdint>
 
 namespace granvib::edmd {
 
-class Engine;
-
-class Checkpoint {
-public:
-  // written to path + ".tmp", then renamed (a crash leaves the previous checkpoint)
-  static void save(const Engine &e, const std::string &path);
-  // throws std::runtime_error naming the file and what is wrong with it
-  static Engine load(const std::string &path);
-
-private:
-  static void check(const Engine &e, const std::string &path);
-};
+constexpr uint32_t kCheckpointVersion = 18;
 
 }    // namespace granvib::edmd
 

@@ -2,7 +2,6 @@
 // loop and the averaging window's phases. The parts are in their own files (engine.h).
 #include "engine.h"
 
-#include "checkpoint.h"
 #include "initial.h"
 #include "output.h"
 
@@ -92,11 +91,16 @@ void Engine::init_common()
   tuning.wall_tails = base_speed(s) >= 4.0;
 }
 
-void Engine::build_cells()
+void Engine::setup_scan()
 {
   scan_.resize(p_.size());
   scan_.images = grid_.periodic;
   if (grid_.periodic) images_.resize(p_.size() + 8);
+}
+
+void Engine::build_cells()
+{
+  setup_scan();
   grid_.build(p_);
 }
 
@@ -757,7 +761,5 @@ std::string Engine::summary_json(double wall_seconds, uint64_t events, uint64_t 
 }
 std::string Engine::profiles_rz_csv() const { return edmd::profiles_rz_csv(*this); }
 std::string Engine::profiles_z_csv() const { return edmd::profiles_z_csv(*this); }
-void Engine::save(const std::string &path) const { Checkpoint::save(*this, path); }
-Engine Engine::load(const std::string &path) { return Checkpoint::load(path); }
 
 }    // namespace granvib::edmd

@@ -176,9 +176,15 @@ public:
   std::string profiles_z_csv() const;
   std::string summary_json(double wall_seconds, uint64_t events, uint64_t collisions) const;
 
-  // checkpoint (checkpoint.h)
+  // checkpoint (checkpoint.h): written to path + ".tmp", then renamed; a load throws
+  // std::runtime_error naming the file and what is wrong with it
   void save(const std::string &path) const;
   static Engine load(const std::string &path);
+  // The checkpointed state, each field once, in the file's order: v.pod(x) for a plain value,
+  // v.vec(x) for an array (the checkpoint's writer and reader are the visitors). The rest is
+  // rebuilt from these and the scene on load (restore).
+  template <class V> void fields(V &v) { visit(*this, v); }
+  template <class V> void fields(V &v) const { visit(*this, v); }
 
   // the wall-clock time and events of earlier run segments (kept in checkpoints, so that a
   // resumed run reports the whole run's speed)
@@ -190,12 +196,33 @@ public:
   const RunClock &run_clock() const { return clock_; }
 
 private:
-  friend class Checkpoint;
+  template <class Self, class V> static void visit(Self &e, V &v)
+  {
+    v.pod(e.now_);
+    v.pod(e.started_);
+    v.pod(e.ended_);
+    v.pod(e.next_sample_);
+    v.pod(e.events_);
+    v.pod(e.collisions_);
+    v.pod(e.clock_.wall_seconds);
+    v.pod(e.clock_.events);
+    v.pod(e.stuck_events_);
+    v.pod(e.stuck_t_);
+    v.pod(e.grid_.nz);
+    v.vec(e.p_);
+    v.vec(e.sched_);
+    v.vec(e.grid_.head);
+    e.tally_.fields(v);
+  }
+  // after the fields are read: their consistency checked, the calendar, caches and scan
+  // buffers rebuilt (checkpoint.cpp)
+  void restore(const std::string &path);
   Engine() = default;
   void init_common();
   void predict_all();      // every particle's first event, and the calendar
   void reset_singles();    // all wall/base caches invalid
   void build_cells();
+  void setup_scan();    // the scan buffers for the particles (and their images)
   void reorder();
   void grow_z(int iz);
   // predictions

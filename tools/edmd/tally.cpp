@@ -13,6 +13,7 @@ void Tally::setup(const Scene &s, const Window &w)
   dr_ = s.dr;
   dz_ = s.dz;
   attribute_particles_ = s.attribution == "particles";
+  wall_ = !s.periodic();
   nr_ = std::max(1, int(std::ceil(s.radius / s.dr - 1e-12)));
   nzb_ = std::max(1, int(std::ceil(s.zmax / s.dz - 1e-12)));
   nbins_ = size_t(nr_) * size_t(nzb_);
@@ -186,7 +187,7 @@ Results Tally::results(double T, bool started, const Energies &e1, size_t n, dou
   const double ns = double(nsamples_) * double(n);
   for (int a = 0; a < 3; ++a) R.T[a] = ns > 0 ? tsum_[a] / ns : 0.0;
   R.samples = nsamples_;
-  R.wall = true;
+  R.wall = wall_;
   R.steady = steadiness(R);
   return R;
 }

@@ -181,8 +181,28 @@ public:
   Ledger led;
   Energies e_start, e_end;
 
+  // the checkpointed sums, each once (Engine::fields), and whether loaded ones fit the window
+  // and the bins
+  template <class V> void fields(V &v) { visit(*this, v); }
+  template <class V> void fields(V &v) const { visit(*this, v); }
+  bool fits(const Window &w) const
+  {
+    const size_t n = nbins_ * blk_.size();
+    return blk_.size() == size_t(w.blocks) && bin_s_.size() == n && bin_d_.size() == n;
+  }
+
 private:
-  friend class Checkpoint;
+  template <class Self, class V> static void visit(Self &t, V &v)
+  {
+    v.pod(t.e_start);
+    v.pod(t.e_end);
+    v.pod(t.led);
+    v.vec(t.blk_);
+    v.vec(t.bin_s_);
+    v.vec(t.bin_d_);
+    v.pod(t.tsum_);
+    v.pod(t.nsamples_);
+  }
   int block_of(double t) const
   {
     const int nb = int(blk_.size());
@@ -201,6 +221,7 @@ private:
 
   double t0_ = 0.0, len_ = 1.0, dr_ = 0.5, dz_ = 0.25;
   bool attribute_particles_ = false;    // [bins] attribution = "particles"
+  bool wall_ = true;                    // a cylinder's wall (not a periodic box)
   std::vector<Block> blk_;
   int nr_ = 0, nzb_ = 0;
   size_t nbins_ = 0;

@@ -15,11 +15,16 @@
 using namespace granvib::edmd;
 
 namespace {
-Scene ck_scene()
+Scene ck_scene(bool periodic = false)
 {
   Scene s;
   s.particles = 150;
   s.radius = 4.5;
+  if (periodic) {    // a periodic box of the same cross-section
+    s.geometry = "periodic";
+    s.box_x = 8.0;
+    s.box_y = 8.0;
+  }
   s.seed = 17;
   s.equilibrate = 5;
   s.average = 10;
@@ -44,6 +49,9 @@ void expect_same_ledger(const Results &a, const Results &b)
   EXPECT_EQ(a.beta_err, b.beta_err);
   EXPECT_EQ(a.beta_wall_err, b.beta_wall_err);
   EXPECT_EQ(a.base_force_mean, b.base_force_mean);
+  EXPECT_EQ(a.P_b_err, b.P_b_err);
+  EXPECT_EQ(a.D_pp_par_err, b.D_pp_par_err);
+  EXPECT_EQ(a.base_force_err, b.base_force_err);
 }
 void expect_same(const Results &a, const Results &b)
 {
@@ -55,23 +63,34 @@ void expect_same(const Results &a, const Results &b)
 }
 }    // namespace
 
+// (in the cylinder and in the periodic box, whose scans need their image buffers on load)
 TEST(Checkpoint, ResumeIsBitForBit)
 {
-  Engine full(ck_scene());
-  ASSERT_TRUE(full.run_until(kInf));
-  const std::string path = "edmd_ck_test_" + std::to_string(::getpid()) + ".bin";
-  for (double split : {2.5, 7.5}) {    // during the transient and during averaging
-    Engine first(ck_scene());
-    ASSERT_FALSE(first.run_until(split));
-    first.save(path);
-    Engine second = Engine::load(path);
-    EXPECT_EQ(second.now(), first.now());
-    ASSERT_TRUE(second.run_until(kInf));
-    expect_same(full.results(), second.results());
-    EXPECT_EQ(full.profiles_rz_csv(), second.profiles_rz_csv());
-    EXPECT_EQ(full.events(), second.events());
+  for (bool periodic : {false, true}) {
+    Engine full(ck_scene(periodic));
+    ASSERT_TRUE(full.run_until(kInf));
+    const std::string path = "edmd_ck_test_" + std::to_string(::getpid()) + ".bin";
+    for (double split : {2.5, 7.5}) {    // during the transient and during averaging
+      Engine first(ck_scene(periodic));
+      ASSERT_FALSE(first.run_until(split));
+      first.save(path);
+      Engine second = Engine::load(path);
+      EXPECT_EQ(second.now(), first.now());
+      ASSERT_TRUE(second.run_until(kInf));
+      expect_same(full.results(), second.results());
+      EXPECT_EQ(full.profiles_rz_csv(), second.profiles_rz_csv());
+      EXPECT_EQ(full.profiles_z_csv(), second.profiles_z_csv());
+      // (all but performance, whose scheduler counters are the process's own)
+      const auto state = [](const Engine &e) {
+        const std::string j = e.summary_json(1, 1, 1);
+        const size_t a = j.find("\n  \"performance\""), b = j.find('\n', a + 1);
+        return j.substr(0, a) + j.substr(b);
+      };
+      EXPECT_EQ(state(full), state(second));
+      EXPECT_EQ(full.events(), second.events());
+    }
+    std::remove(path.c_str());
   }
-  std::remove(path.c_str());
 }
 
 // A checkpoint saved from the poll hook in the middle of run_until, as granvib-edmd writes its
