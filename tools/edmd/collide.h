@@ -59,7 +59,7 @@ public:
   void note(Particle &a, int i, double t, EventType kind) const
   {
     a.*clock(kind) = t;
-    ++a.count;
+    bump(a);
     if (t - a.burst_t > kBurstWindow) {
       a.burst_t = t;
       a.burst_n = 1;

@@ -540,7 +540,7 @@ void Engine::apply_base(int i, double t, double vb)
     // the top of a stroke, or a sine base's acceleration below -g: the base drops away, the
     // particle flies on at the base's speed
     if (base_.flies_off(vb)) {
-      ++a.count;
+      bump(a);
       if (tail) start_tail(a);
       single_[size_t(i)].tw = kNaN;
       return;

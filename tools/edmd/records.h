@@ -43,7 +43,8 @@ struct alignas(64) Particle {
   // hot part (one cache line): read by every pair prediction
   double x, y, z, vx, vy, vz;    // state at time t
   double t;                      // time of the stored state
-  uint32_t count;                // collision counter (invalidates partners' predictions)
+  uint32_t count;                // collision counter (low kCountBits; invalidates partners'
+                                 // predictions) and state flags (the bits above: kStateFlags)
   int32_t next;                  // next member of the particle's cell list (-1: last)
   // cold part
   double t_last;                 // TC model clock: time of the last pair collision (per-kind
@@ -58,6 +59,18 @@ struct alignas(64) Particle {
   double ride_t;
 };
 static_assert(sizeof(Particle) == 128, "Particle: a hot and a cold cache line");
+
+// Particle::count holds the collision counter in its low kCountBits bits and the state flags
+// (sliding, riding, in a tail: slide.h, tail.h) in the bits above, so that every prediction
+// reads both in its one hot line and a flag change (always at a collision) also invalidates the
+// partners' predictions. The counter advances only through bump, which wraps within its bits
+// (after 2^29 collisions it starts again at 0; a partner's stored counter could match again only
+// if the particle collided 2^29 times while the prediction waited) and never touches a flag.
+constexpr int kCountBits = 29;
+constexpr uint32_t kCountMask = (uint32_t(1) << kCountBits) - 1u;
+constexpr uint32_t kStateFlags = ~kCountMask;
+inline uint32_t collisions_of(const Particle &a) { return a.count & kCountMask; }
+inline void bump(Particle &a) { a.count = (a.count & kStateFlags) | ((a.count + 1u) & kCountMask); }
 
 // (a base event's base velocity is the particle's wall/base cache entry vb, SingleCache)
 struct Event {

@@ -12,8 +12,8 @@
 // only through a pair collision; it keeps sliding through base collisions (they change v_z only).
 //
 // A sliding particle's stored state is its position on the circle and its (tangential) velocity
-// at time t; its flag is the top bit of its collision counter (kSlideBit), which changes only at a
-// collision, when the counter does anyway.
+// at time t; its flag is the top bit of its collision counter (kSlideBit, records.h:
+// kStateFlags), which changes only at a collision, when the counter does anyway.
 //
 // Riding. Bounces on the base converge the same way: on either stroke of the sawtooth the base
 // frame is inertial (the relative speed shrinks by c_b at each bounce, the bounces' total
@@ -49,6 +49,7 @@ inline bool riding(const Particle &a) { return (a.count & kRideBit) != 0; }
 inline bool curved(const Particle &a) { return (a.count & (kSlideBit | kRideBit)) != 0; }
 // sliding, riding or in a tail (tail.h: kTailBit): not on the free particles' path
 constexpr uint32_t kSpecialBits = kSlideBit | kRideBit | 0x20000000u;
+static_assert((kSpecialBits & kCountMask) == 0, "records.h: the flags lie above the counter");
 inline bool special(const Particle &a) { return (a.count & kSpecialBits) != 0; }
 
 // sqrt(2 eps): bounces of a relative speed below kRideU sqrt(g) rise less than the round-off of
