@@ -18,6 +18,7 @@
 #ifndef GRANVIB_EDMD_ENGINE_H
 #define GRANVIB_EDMD_ENGINE_H
 
+#include "boundary.h"
 #include "calendar.h"
 #include "cell_grid.h"
 #include "collide.h"
@@ -70,7 +71,7 @@ public:
   {
     return sliding(p_[i]) ? kInf
            : in_tail(p_[i]) ? tails_.end(i, p_[i])
-                            : edmd::predict_wall(p_[i], rw_);
+                            : bnd_.wall_time(p_[i]);
   }
   // earliest base contact of i from t_i; *vb receives the base velocity at contact
   // (riding: the end of its stroke, and the base's velocity after it)
@@ -172,7 +173,10 @@ public:
   // profiles and summary (output.h)
   int nr() const { return tally_.nr(); }
   int nzb() const { return tally_.nzb(); }
-  std::string profiles_rz_csv() const;
+  // the (lateral, z) map: profiles_rz.csv in the cylinder, profiles_xz.csv in the periodic box
+  // (Boundary::map_file)
+  std::string profiles_map_csv() const;
+  const Boundary &boundary() const { return bnd_; }
   std::string profiles_z_csv() const;
   std::string summary_json(double wall_seconds, uint64_t events, uint64_t collisions) const;
 
@@ -236,7 +240,7 @@ private:
         fill_singles_special(i);
       else
         fill_singles(sc, a, rw_, base_, g_);
-      if (grid_.periodic) sc.tw = kInf;    // no wall
+      if (!bnd_.has_wall()) sc.tw = kInf;
     }
     return sc;
   }
@@ -283,7 +287,8 @@ private:
   Window win_;    // scene_.window(), fixed at construction
   Base base_;
   Fall g_{1.0};    // gravity, and the base riders move with
-  double rw_ = 0.0;
+  Boundary bnd_;    // the lateral boundary: the cylinder wall or the periodic box
+  double rw_ = 0.0;    // (bnd_.rw: a centre's contact radius, for the motions of slide.h)
   CollisionRules rules_;
   HugeVec<Particle> p_;
   HugeVec<Sched> sched_;    // per particle: its event and pair memo

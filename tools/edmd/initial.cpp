@@ -1,6 +1,7 @@
 // GRANVIB EDMD: the initial state (initial.h).
 #include "initial.h"
 
+#include "boundary.h"
 #include "cell_grid.h"
 #include "granvib_physics.h"
 
@@ -16,6 +17,8 @@ namespace {
 // the placement, in placement order (cells: a grid of the scene's, for the overlap tests)
 HugeVec<Particle> place(const Scene &s, CellGrid &cg)
 {
+  Boundary wall;
+  wall.setup(s);
   const int n = int(s.particles);
   std::mt19937_64 rng(static_cast<uint64_t>(s.seed));
   std::uniform_real_distribution<double> U(0.0, 1.0);
@@ -23,7 +26,7 @@ HugeVec<Particle> place(const Scene &s, CellGrid &cg)
   const double zlo = s.amplitude + 0.5 + 1e-9;
   double zhi = s.init_height;
   if (!(zhi > 0)) {
-    const double area = s.periodic() ? s.box_x * s.box_y : kPi * s.radius * s.radius;
+    const double area = wall.area();
     zhi = zlo + n * (kPi / 6.0) / (0.2 * area) + 1.0;
   }
   HugeVec<Particle> p(size_t(n), Particle{});
@@ -31,18 +34,11 @@ HugeVec<Particle> place(const Scene &s, CellGrid &cg)
   cg.head.clear();
   CellTiles unused;
   cg.grow(int(std::floor((zhi - cg.z0) / cg.cz)) + 2, p, &unused);
-  const double rmax = std::max(s.radius - 0.5, 0.0);
   for (int i = 0; i < n; ++i) {
     bool placed = false;
     for (int attempt = 0; attempt < 1000000 && !placed; ++attempt) {
       double x, y;
-      if (cg.periodic) {
-        x = cg.x0 + cg.lx * U(rng);
-        y = cg.y0 + cg.ly * U(rng);
-      } else {
-        const double r = rmax * std::sqrt(U(rng)), th = 2.0 * kPi * U(rng);
-        x = r * std::cos(th), y = r * std::sin(th);
-      }
+      wall.place([&] { return U(rng); }, &x, &y);
       const double z = zlo + (zhi - zlo) * U(rng);
       int ix, iy, iz;
       cg.coords_of(x, y, z, &ix, &iy, &iz);

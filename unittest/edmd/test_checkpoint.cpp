@@ -47,7 +47,8 @@ void expect_same_ledger(const Results &a, const Results &b)
   EXPECT_EQ(a.D_pw, b.D_pw);
   EXPECT_EQ(a.beta, b.beta);
   EXPECT_EQ(a.beta_err, b.beta_err);
-  EXPECT_EQ(a.beta_wall_err, b.beta_wall_err);
+  // (the same double, or both NaN: a periodic box's beta_wall)
+  EXPECT_EQ(std::memcmp(&a.beta_wall_err, &b.beta_wall_err, sizeof(double)), 0);
   EXPECT_EQ(a.base_force_mean, b.base_force_mean);
   EXPECT_EQ(a.P_b_err, b.P_b_err);
   EXPECT_EQ(a.D_pp_par_err, b.D_pp_par_err);
@@ -78,7 +79,7 @@ TEST(Checkpoint, ResumeIsBitForBit)
       EXPECT_EQ(second.now(), first.now());
       ASSERT_TRUE(second.run_until(kInf));
       expect_same(full.results(), second.results());
-      EXPECT_EQ(full.profiles_rz_csv(), second.profiles_rz_csv());
+      EXPECT_EQ(full.profiles_map_csv(), second.profiles_map_csv());
       EXPECT_EQ(full.profiles_z_csv(), second.profiles_z_csv());
       // (all but performance, whose scheduler counters are the process's own)
       const auto state = [](const Engine &e) {
@@ -123,7 +124,7 @@ TEST(Checkpoint, SavedFromPollMidRun)
   std::remove(ctx.path.c_str());
   ASSERT_TRUE(second.run_until(kInf));
   expect_same(full.results(), second.results());
-  EXPECT_EQ(full.profiles_rz_csv(), second.profiles_rz_csv());
+  EXPECT_EQ(full.profiles_map_csv(), second.profiles_map_csv());
   EXPECT_EQ(full.profiles_z_csv(), second.profiles_z_csv());
 }
 

@@ -71,8 +71,9 @@ TEST(Initial, LammpsDataRoundTripsToTheBit)
       }
       for (int a = 0; a < 3; ++a) {
         const std::string key = std::string(1, "xyz"[a]) + "lo " + "xyz"[a] + "hi";
-        if (line.find(key) != std::string::npos)
+        if (line.find(key) != std::string::npos) {
           ASSERT_EQ(std::sscanf(line.c_str(), "%lf %lf", &lo[a], &hi[a]), 2) << line;
+        }
       }
       if (line == "Atoms # sphere") section = 1;
       else if (line == "Velocities") section = 2;
