@@ -51,23 +51,24 @@ template <class Bins> BinStats bin_stats(const Tally &t, const Bins &bins,
   std::vector<double> n(nB), v2[3], par(nB), perp(nB), ns(nB);
   for (auto &v : v2) v.assign(nB, 0.0);
   BinStats s;
+  for (const size_t b : bins) {    // the window's sums (in bin order, as the profiles add them)
+    const Tally::BinSample &q = t.bin_sample(b);
+    const Tally::BinPP &d = t.bin_pp_sums(b);
+    s.n += q.n;
+    for (int a = 0; a < 3; ++a) s.v2[a] += q.v2[a];
+    s.par += d.par;
+    s.perp += d.perp;
+  }
   for (int k = 0; k < B; ++k) {
     ns[size_t(k)] = t.block(k).samples;
     for (const size_t b : bins) {
-      const Tally::BinSample &q = t.bin_sample(k, b);
-      const Tally::BinPP &d = t.bin_pp_sums(k, b);
+      const Tally::BinSample q = t.bin_sample(k, b);
+      const Tally::BinPP d = t.bin_pp_sums(k, b);
       n[size_t(k)] += q.n;
       for (int a = 0; a < 3; ++a) v2[a][size_t(k)] += q.v2[a];
       par[size_t(k)] += d.par;
       perp[size_t(k)] += d.perp;
     }
-  }
-  // totals in the order the bins were filled (block by block)
-  for (int k = 0; k < B; ++k) {
-    s.n += n[size_t(k)];
-    for (int a = 0; a < 3; ++a) s.v2[a] += v2[a][size_t(k)];
-    s.par += par[size_t(k)];
-    s.perp += perp[size_t(k)];
   }
   s.n_err = block_ratio(n, ns);
   for (int a = 0; a < 3; ++a) s.v2_err[a] = block_ratio(v2[a], n);

@@ -26,8 +26,11 @@ void Tally::setup(const Scene &s, const Window &w)
                      " (r, z) bins needs " + std::to_string(bytes / 1073741824.0) +
                      " GB for the per-block maps (at most 4): fewer [run] blocks, or larger "
                      "[bins] dr, dz");
-  bin_s_.assign(nbins_ * nk, BinSample{0.0, {0.0, 0.0, 0.0}});
-  bin_d_.assign(nbins_ * nk, BinPP{0.0, 0.0});
+  bin_s_.assign(nbins_, BinSample{0.0, {0.0, 0.0, 0.0}});
+  bin_d_.assign(nbins_, BinPP{0.0, 0.0});
+  snap_s_.assign(nbins_ * nk, BinSample{0.0, {0.0, 0.0, 0.0}});
+  snap_d_.assign(nbins_ * nk, BinPP{0.0, 0.0});
+  cur_block_ = 0;
   t0_ = w.start;
   len_ = w.end - w.start;
   blk_.assign(nk, Block{});
@@ -38,7 +41,8 @@ void Tally::sample(const Particle *p, int n, double t, const Fall &fall, bool sl
 {
   const double g = fall.g;    // (a local: the loop's stores cannot alias it)
   const int k = block_of(t);
-  BinSample *row = &bin_s_[size_t(k) * nbins_];
+  if (k != cur_block_) enter_block(k);
+  BinSample *row = bin_s_.data();
   double bv[3] = {0.0, 0.0, 0.0};    // the block's sums
   constexpr int kAhead = 16;    // records ahead: the sweep streams them from memory at large N
   for (int i = 0; i < n; ++i) {
@@ -76,6 +80,36 @@ void Tally::flush_bins()
     d.perp += bin_pend_[k].perp;
   }
   bin_pend_n_ = 0;
+}
+
+__attribute__((noinline)) void Tally::enter_block(int k)
+{
+  if (k <= cur_block_) return;    // (bookings come in time order)
+  flush_bins();                   // the updates of the blocks before
+  for (int j = cur_block_ + 1; j <= k; ++j) {
+    std::copy(bin_s_.begin(), bin_s_.end(), snap_s_.begin() + std::ptrdiff_t(size_t(j) * nbins_));
+    std::copy(bin_d_.begin(), bin_d_.end(), snap_d_.begin() + std::ptrdiff_t(size_t(j) * nbins_));
+  }
+  cur_block_ = k;
+}
+
+Tally::BinSample Tally::bin_sample(int k, size_t b) const
+{
+  BinSample r{0.0, {0.0, 0.0, 0.0}};
+  if (k > cur_block_) return r;
+  const BinSample &e = k < cur_block_ ? snap_s_[size_t(k + 1) * nbins_ + b] : bin_s_[b];
+  const BinSample &s = snap_s_[size_t(k) * nbins_ + b];
+  r.n = e.n - s.n;
+  for (int a = 0; a < 3; ++a) r.v2[a] = e.v2[a] - s.v2[a];
+  return r;
+}
+
+Tally::BinPP Tally::bin_pp_sums(int k, size_t b) const
+{
+  if (k > cur_block_) return BinPP{0.0, 0.0};
+  const BinPP &e = k < cur_block_ ? snap_d_[size_t(k + 1) * nbins_ + b] : bin_d_[b];
+  const BinPP &s = snap_d_[size_t(k) * nbins_ + b];
+  return BinPP{e.par - s.par, e.perp - s.perp};
 }
 
 void Tally::check_bins_flushed() const

@@ -4,8 +4,11 @@
 //
 // Every sum the outputs report is also kept per block of the averaging window (whole base
 // periods, Scene::window): the rates' energy changes, the base impulse, the samples and their
-// v_a^2 sums, and the bins (one row of bins per block, block-major), so that every reported ratio
-// q = X / Y has its error from the block sums (block_ratio, the output contract's estimator).
+// v_a^2 sums, and the bins, so that every reported ratio q = X / Y has its error from the block
+// sums (block_ratio, the output contract's estimator). The bins hold the window's running sums
+// (the profiles' values, summed in event order) and, block-major, a copy of them at the start of
+// each block (taken when the first booking of a block arrives: no cost per booking), so that a
+// block's bin sums are the difference of two copies.
 #ifndef GRANVIB_EDMD_TALLY_H
 #define GRANVIB_EDMD_TALLY_H
 
@@ -109,13 +112,13 @@ public:
     const int k = block_of(t);
     blk_[size_t(k)].par += de.par;
     blk_[size_t(k)].perp += de.perp;
-    const size_t row = size_t(k) * nbins_;
+    if (k != cur_block_) enter_block(k);
     if (attribute_particles_) {    // as LAMMPS' per-atom power: half at each centre
       const EnergySplit half{0.5 * de.par, 0.5 * de.perp};
-      bin_pp(row, a.x, a.y, a.z, half);
-      bin_pp(row, b.x, b.y, b.z, half);
+      bin_pp(a.x, a.y, a.z, half);
+      bin_pp(b.x, b.y, b.z, half);
     } else {
-      bin_pp(row, 0.5 * (a.x + b.x), 0.5 * (a.y + b.y), 0.5 * (a.z + b.z), de);
+      bin_pp(0.5 * (a.x + b.x), 0.5 * (a.y + b.y), 0.5 * (a.z + b.z), de);
     }
   }
   void wall(double t, bool elastic, double de, bool slide, bool tail = false, bool pushed = false)
@@ -173,9 +176,11 @@ public:
   size_t bin_index(int ir, int iz) const { return size_t(iz) * size_t(nr_) + size_t(ir); }
   size_t bins() const { return nbins_; }
   int blocks() const { return int(blk_.size()); }
-  // bin b's sums in block k, and the block's own sums
-  const BinSample &bin_sample(int k, size_t b) const { return bin_s_[size_t(k) * nbins_ + b]; }
-  const BinPP &bin_pp_sums(int k, size_t b) const { return bin_d_[size_t(k) * nbins_ + b]; }
+  // bin b's window sums; its sums in block k; the block's own sums
+  const BinSample &bin_sample(size_t b) const { return bin_s_[b]; }
+  const BinPP &bin_pp_sums(size_t b) const { return bin_d_[b]; }
+  BinSample bin_sample(int k, size_t b) const;
+  BinPP bin_pp_sums(int k, size_t b) const;
   const Block &block(int k) const { return blk_[size_t(k)]; }
   uint64_t samples() const { return nsamples_; }
 
@@ -189,7 +194,9 @@ public:
   bool fits(const Window &w) const
   {
     const size_t n = nbins_ * blk_.size();
-    return blk_.size() == size_t(w.blocks) && bin_s_.size() == n && bin_d_.size() == n;
+    return blk_.size() == size_t(w.blocks) && bin_s_.size() == nbins_ &&
+           bin_d_.size() == nbins_ && snap_s_.size() == n && snap_d_.size() == n &&
+           cur_block_ >= 0 && size_t(cur_block_) < blk_.size();
   }
 
 private:
@@ -201,6 +208,9 @@ private:
     v.vec(t.blk_);
     v.vec(t.bin_s_);
     v.vec(t.bin_d_);
+    v.vec(t.snap_s_);
+    v.vec(t.snap_d_);
+    v.pod(t.cur_block_);
     v.pod(t.tsum_);
     v.pod(t.nsamples_);
   }
@@ -210,13 +220,12 @@ private:
     const int b = int((t - t0_) / len_ * nb);
     return std::clamp(b, 0, nb - 1);
   }
-  // (row: the block's first bin)
-  void bin_pp(size_t row, double x, double y, double z, const EnergySplit &de)
+  void bin_pp(double x, double y, double z, const EnergySplit &de)
   {
     const int iz = int(std::floor(z / dz_));
     if (iz < 0 || iz >= nzb_) return;
     const int ir = std::min(nr_ - 1, int(wall_.lateral(x, y) / dr_));
-    bin_pend_[bin_pend_n_++] = BinUpdate{row + bin_index(ir, iz), de.par, de.perp};
+    bin_pend_[bin_pend_n_++] = BinUpdate{bin_index(ir, iz), de.par, de.perp};
     if (bin_pend_n_ == kBinPend) flush_bins();
   }
 
@@ -226,8 +235,14 @@ private:
   std::vector<Block> blk_;
   int nr_ = 0, nzb_ = 0;
   size_t nbins_ = 0;
-  std::vector<BinSample> bin_s_;    // block-major: block k's bins at k * nbins_
+  std::vector<BinSample> bin_s_;    // the window's sums
   std::vector<BinPP> bin_d_;
+  // block-major: the sums at the start of block k at k * nbins_ (block 0: zero), for the blocks
+  // up to the current one
+  std::vector<BinSample> snap_s_;
+  std::vector<BinPP> snap_d_;
+  int cur_block_ = 0;
+  void enter_block(int k);    // the bookings reached block k: the copies up to its start
   static constexpr int kBinPend = 32;
   struct BinUpdate {
     size_t b;

@@ -196,3 +196,39 @@ TEST(Output, SteadinessVerdict)
   EXPECT_TRUE(std::isnan(s.beta_gap));
   EXPECT_EQ(s.reasons.size(), 2u);
 }
+
+// mid-window: the blocks the window has reached hold the bins' sums (their differences of the
+// copies taken at the blocks' starts add up to the running sums), the later ones nothing
+TEST(Output, BinBlocksMidWindow)
+{
+  Scene s = contract_scene();
+  s.zmax = 80;    // every pair and every sample binned
+  Engine e(s);
+  const double mid = 0.5 * (e.t_start() + e.t_end());
+  ASSERT_FALSE(e.run_until(mid));
+  const Tally &t = e.tally();
+  const Results R = e.results();
+  const int B = t.blocks_covered(R.time);
+  ASSERT_GT(B, 1);
+  ASSERT_LT(B, t.blocks());
+  double tot_n = 0, blk_n = 0, later = 0;
+  std::vector<double> par(size_t(t.blocks()), 0.0), n(size_t(t.blocks()), 0.0);
+  for (size_t b = 0; b < t.bins(); ++b) {
+    tot_n += t.bin_sample(b).n;
+    for (int k = 0; k < t.blocks(); ++k) {
+      (k < B ? blk_n : later) += t.bin_sample(k, b).n;
+      if (k >= B) later += std::fabs(t.bin_pp_sums(k, b).par);
+      par[size_t(k)] += t.bin_pp_sums(k, b).par;
+      n[size_t(k)] += t.bin_sample(k, b).n;
+    }
+  }
+  EXPECT_EQ(blk_n, tot_n);    // integers
+  EXPECT_EQ(later, 0.0);
+  // each block's bins hold that block's bookings
+  for (int k = 0; k < B; ++k) {
+    EXPECT_NEAR(par[size_t(k)], t.block(k).par, 1e-9 * std::fabs(t.block(k).par)) << k;
+    EXPECT_EQ(n[size_t(k)], t.block(k).samples * 120.0) << k;
+  }
+  EXPECT_TRUE(std::isfinite(R.beta_err));
+  EXPECT_EQ(t.block_lengths(R.time).size(), size_t(B));
+}
