@@ -12,7 +12,7 @@ add_custom_command(OUTPUT ${_schema_h}
   COMMENT "Generating scene_schema.h from scene_schema.toml" VERBATIM)
 add_custom_target(granvib_scene_schema DEPENDS ${_schema_h})
 
-add_library(granvib_edmd_core STATIC engine.cpp calendar.cpp cell_grid.cpp checkpoint.cpp collide.cpp initial.cpp
+add_library(granvib_edmd_core STATIC engine.cpp calendar.cpp calendar_prefetch.cpp cell_grid.cpp checkpoint.cpp collide.cpp initial.cpp
                                      output.cpp base_sawtooth.cpp base_sine.cpp predict.cpp records.cpp scene.cpp slide.cpp tail.cpp tally.cpp
                                      ${_schema_h})
 add_dependencies(granvib_edmd_core granvib_scene_schema)

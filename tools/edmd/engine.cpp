@@ -387,92 +387,6 @@ void Engine::predict_after_cross(int i, int face)
 }
 
 // ------------------------------------------------------------------------------------------
-// prefetching (memory latency at large N)
-// ------------------------------------------------------------------------------------------
-// Depth 1 (prefetch_next): while an event is processed, the data of the next ones (the other
-// entries of the small heap, else the first entry of the next bucket's slot) are prefetched:
-// their particle, event and calendar entries and the tiles of cell heads around their cells.
-inline void Engine::prefetch_particle(int j) const
-{
-  prefetch(&p_[size_t(j)]);
-  prefetch(reinterpret_cast<const char *>(&p_[size_t(j)]) + 64);
-  prefetch(&sched_[size_t(j)]);    // event and memo
-  prefetch(&single_[size_t(j)]);
-  prefetch(cal_.loc_ptr(j));
-}
-
-// The cell whose 27-cell neighbourhood an event will scan: a crossing scans the plane beyond the
-// face, one layer past its old neighbourhood, so the new cell (kept inside the grid: the top
-// layer and the padding have no neighbours beyond them).
-inline int Engine::scan_cell(const Event &e) const
-{
-  if (e.type != kCell) return e.cell;
-  // (x and y neighbours of a cell a particle can enter exist: it is never in the padding; above
-  // the grid's top layer each stack has a spare empty one)
-  return e.cell + grid_.face_offset(e.cell, e.partner);
-}
-
-// Depth 2: when the calendar enters a new bucket, the events of the next five buckets (about
-// 4 - 20 events ahead at 4 events per bucket) are prefetched in stages, one bucket apart, so
-// that each stage's loads find the previous stage's lines: bucket cur + 5 its slot record,
-// cur + 4 its entries' calendar locations (which tell the live entries from the dead), cur + 3
-// the live ones' events and hot lines, cur + 2 the particles' other entries, their pair
-// partners and the cell heads around the cell each will scan (scan_cell), cur + 1 the first
-// members of those 27 cells and of the partners' 27 cells. Entries in a slot's pool chunks are
-// not prefetched (at depth 2 slots of 14 hold a bucket's ~7 entries). Measured alternatives
-// (doc/performance.md): a fourth stage for the cells' second members cost 5 %, dropping the
-// partners' cells 9 %; spreading the stages over more buckets, or running them after the
-// bucket's first event, lost. Events inserted since their bucket's stages are not prefetched
-// (few: most events are predicted far ahead); the per-event prefetch (depth 1) is off.
-__attribute__((noinline)) void Engine::prefetch_ahead() const
-{
-  const int64_t mask = cal_.slots() - 1, cur = cal_.cur();
-  const int s1 = int((cur + 1) & mask), s2 = int((cur + 2) & mask);
-  const int s3 = int((cur + 3) & mask);
-  const Calendar::QSlot &b1 = cal_.slot(s1), &b2 = cal_.slot(s2), &b3 = cal_.slot(s3);
-  const Particle *pp = p_.data();
-  for (int q = 0; q < b1.n; ++q) {
-    const int k = b1.e[q];
-    if (cal_.loc(k) != s1) continue;    // dead entry
-    const Event &e = sched_[size_t(k)].ev;
-    grid_.prefetch_members(pp, scan_cell(e));
-    if (e.type == kPair) grid_.prefetch_members(pp, p_[size_t(e.partner)].cell);
-  }
-  for (int q = 0; q < b2.n; ++q) {
-    const int k = b2.e[q];
-    if (cal_.loc(k) != s2) continue;
-    prefetch_particle(k);
-    const Event &e = sched_[size_t(k)].ev;
-    grid_.prefetch_heads(scan_cell(e));
-    if (e.type == kPair) prefetch_particle(e.partner);
-  }
-  for (int q = 0; q < b3.n; ++q) {
-    const int k = b3.e[q];
-    if (cal_.loc(k) != s3) continue;
-    prefetch(&sched_[size_t(k)].ev);
-    prefetch(&p_[size_t(k)]);
-  }
-  const Calendar::QSlot &b4 = cal_.slot(int((cur + 4) & mask));
-  for (int q = 0; q < b4.n; ++q) prefetch(cal_.loc_ptr(b4.e[q]));
-  prefetch(&cal_.slot(int((cur + 5) & mask)));
-}
-
-inline void Engine::prefetch_next() const
-{
-  if (tuning.prefetch_depth != 1) return;    // depth 2: prefetch_ahead
-  const auto &heap = cal_.heap();
-  const size_t hs = heap.size();
-  for (size_t k = 1; k < hs && k < 3; ++k) {
-    prefetch_particle(heap[k].i);
-    grid_.prefetch_heads(heap[k].cell);
-  }
-  if (hs < 3) {
-    const Calendar::QSlot &b = cal_.slot(int((cal_.cur() + 1) & (cal_.slots() - 1)));
-    if (b.n > 0) prefetch_particle(b.e[0]);
-  }
-}
-
-// ------------------------------------------------------------------------------------------
 // collisions
 // ------------------------------------------------------------------------------------------
 inline void Engine::note_collision(int i, double t, EventType kind)
@@ -554,22 +468,7 @@ void Engine::apply_base(int i, double t, double vb)
   double impulse;
   double de = base_collision(a, t, g_, rw_, cr, vb, &impulse);
   const double vz0 = a.vz - impulse;    // at the contact
-  // ride when the rest of the bounces is within round-off of the base and ends before the ride
-  // would (an elastic hit of the TC model, or the round-off guard's rebound, bounces below
-  // round-off for the rest of the ride: riding too); ge: the base frame's gravity
-  const double u = a.vz - vb, ge = base_.frame_g(g_, t);
-  bool ride = false;
-  double umax = ride_u * std::sqrt(ge);
-  const double hu = base_.unresolved(t);    // bounces the base's search cannot resolve
-  if (hu > 0.0 && ride_u > 0.0 && ge > 0.0) umax = std::max(umax, std::sqrt(2.0 * ge * hu));
-  if (ride_u > 0.0 && ge > 0.0 && u <= umax) {
-    double vnext;
-    Particle probe = a;
-    probe.t = t;
-    probe.vz = vb;
-    ride = cr == 1.0 || u <= kMinRebound ||
-           t + 2.0 * u / (ge * (1.0 - cr)) < base_.ride_end(probe, g_, &vnext);
-  }
+  const bool ride = starts_riding(a, t, vb, cr, ride_u, base_, g_);    // (slide.h)
   if (ride) {
     a.vz = vb;
     a.z = base_.z(t) + 0.5;
@@ -645,7 +544,7 @@ int Engine::step(double t_stop)
 {
   if (ended_) return 0;
   const int i = cal_.top([this] {
-    if (tuning.prefetch_depth >= 2) prefetch_ahead();
+    if (tuning.prefetch_depth >= 2) edmd::prefetch_ahead(event_data());
   });
   const double te = i >= 0 ? sched_[size_t(i)].ev.t : kInf;
   const double tg = next_global();
@@ -655,7 +554,7 @@ int Engine::step(double t_stop)
     return 1;
   }
   if (te >= t_stop) return 0;
-  prefetch_next();
+  if (tuning.prefetch_depth == 1) edmd::prefetch_next(event_data());    // (2: prefetch_ahead)
   const Event e = sched_[size_t(i)].ev;
   if (e.t > now_) now_ = e.t;
   ++events_;

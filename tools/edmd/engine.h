@@ -20,6 +20,7 @@
 
 #include "boundary.h"
 #include "calendar.h"
+#include "calendar_prefetch.h"
 #include "cell_grid.h"
 #include "collide.h"
 #include "granvib_physics.h"
@@ -277,11 +278,11 @@ private:
   int step(double t_stop);    // 0 = stop, 1 = global action, 2 = particle event
   double next_global() const;
   void handle_global(double t);
-  // prefetching (Tuning::prefetch_depth)
-  void prefetch_particle(int j) const;
-  int scan_cell(const Event &e) const;
-  void prefetch_next() const;
-  void prefetch_ahead() const;
+  // prefetching (Tuning::prefetch_depth; calendar_prefetch.h)
+  EventData event_data() const
+  {
+    return {cal_, p_.data(), sched_.data(), single_.data(), grid_};
+  }
 
   Scene scene_;
   Window win_;    // scene_.window(), fixed at construction

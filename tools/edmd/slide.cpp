@@ -1,6 +1,8 @@
 // GRANVIB EDMD: sliding on the wall: the pair and cell predictors (slide.h).
 #include "slide.h"
 
+#include "collide.h"
+
 #include <algorithm>
 
 namespace granvib::edmd {
@@ -185,6 +187,23 @@ double ride_cell_crossing(const Particle &q, double now, const CellGrid &grid, c
     }
   }
   return best;
+}
+
+bool starts_riding(const Particle &a, double t, double vb, double cr, double ride_u,
+                   const Base &base, double g)
+{
+  const double u = a.vz - vb, ge = base.frame_g(g, t);
+  if (!(ride_u > 0.0 && ge > 0.0)) return false;
+  double umax = ride_u * std::sqrt(ge);
+  const double hu = base.unresolved(t);    // bounces the base's search cannot resolve
+  if (hu > 0.0) umax = std::max(umax, std::sqrt(2.0 * ge * hu));
+  if (!(u <= umax)) return false;
+  double vnext;
+  Particle probe = a;
+  probe.t = t;
+  probe.vz = vb;
+  return cr == 1.0 || u <= kMinRebound ||
+         t + 2.0 * u / (ge * (1.0 - cr)) < base.ride_end(probe, g, &vnext);
 }
 
 }    // namespace granvib::edmd

@@ -60,6 +60,16 @@ constexpr double kRideU = 2.1e-8;
 // than the round-off of the position (1 - cos alpha < eps)
 constexpr double kSlideAlpha = 2.1e-8;
 
+// Whether a base hit at t starts the particle riding: a's state just after the hit (rebound
+// v_z), the base's velocity vb, the hit's restitution cr, the threshold ride_u (Engine::ride_u;
+// 0: never). It rides when the rest of its bounces is within round-off of the base (relative
+// rebound speed u below ride_u sqrt(g_e), g_e = g + a_b the base frame's gravity, or below what
+// the base's search resolves: Base::unresolved) and ends before the ride would (an elastic hit
+// of the TC model, or the round-off guard's rebound, bounces below round-off for the rest of the
+// ride: riding too).
+bool starts_riding(const Particle &a, double t, double vb, double cr, double ride_u,
+                   const Base &base, double g);
+
 // signed angular speed of a sliding particle
 inline double slide_omega(const Particle &q)
 {
