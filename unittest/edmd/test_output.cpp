@@ -6,7 +6,6 @@
 
 #include <toml.hpp>
 
-#include <regex>
 #include <sstream>
 
 using namespace granvib::edmd;
@@ -40,15 +39,20 @@ std::vector<std::string> strings(const toml::value &v, const std::string &table,
   return toml::get<std::vector<std::string>>(toml::find(v, table, key));
 }
 
-// the top-level keys of summary.json, in order (its members sit at two spaces' indentation)
-std::vector<std::string> top_keys(const std::string &json)
+// the keys at the starts `lead` marks in text: lead, then "key":
+std::vector<std::string> keys_after(const std::string &text, const std::string &lead)
 {
   std::vector<std::string> k;
-  const std::regex re("\n  \"([A-Za-z_0-9]+)\":");
-  for (std::sregex_iterator it(json.begin(), json.end(), re), end; it != end; ++it)
-    k.push_back((*it)[1]);
+  for (size_t p = text.find(lead); p != std::string::npos; p = text.find(lead, p + 1)) {
+    const size_t a = p + lead.size(), e = text.find('"', a);
+    if (e != std::string::npos && e + 1 < text.size() && text[e + 1] == ':')
+      k.push_back(text.substr(a, e - a));
+  }
   return k;
 }
+
+// the top-level keys of summary.json, in order (its members sit at two spaces' indentation)
+std::vector<std::string> top_keys(const std::string &json) { return keys_after(json, "\n  \""); }
 
 // the member keys of the flat object `name` (strings and arrays inside it hold no '{', '}')
 std::vector<std::string> member_keys(const std::string &json, const std::string &name)
@@ -57,10 +61,9 @@ std::vector<std::string> member_keys(const std::string &json, const std::string 
   if (a == std::string::npos) return {};
   const size_t b = json.find('{', a), e = json.find('}', b);
   const std::string body = json.substr(b, e - b);
-  std::vector<std::string> k;
-  const std::regex re("[{,] ?\"([A-Za-z_0-9]+)\":");
-  for (std::sregex_iterator it(body.begin(), body.end(), re), end; it != end; ++it)
-    k.push_back((*it)[1]);
+  std::vector<std::string> k = keys_after(body, "{\"");
+  const std::vector<std::string> more = keys_after(body, ", \"");
+  k.insert(k.end(), more.begin(), more.end());
   return k;
 }
 
