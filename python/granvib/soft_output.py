@@ -120,6 +120,8 @@ def collect(scene: dict, out: Path, p: dict, wall: float, np_: int) -> dict:
     D_pw, D_pw_err = rate("E_pw")
     beta, beta_err = _pair(br(-bk["E_pp_perp"], bk["E_pp_par"]))
     beta_wall, beta_wall_err = _pair(br(-bk["E_pw"], bk["E_b"]))
+    if contract.geometry(scene) == "periodic":    # no wall: undefined, as the hard engine writes
+        beta_wall = beta_wall_err = None
     # total momentum: dP_z/dt = F_base - N m g (pair forces cancel, a smooth wall has no z force)
     F, F_err = _pair(br(N * g * dt + bk["P_z"], dt))
     T = {a: _pair(br(bk["mv2"][:, i], bk["samples"])) for i, a in enumerate("xyz")}
