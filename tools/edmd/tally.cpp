@@ -243,16 +243,19 @@ Steadiness steadiness(const Results &R)
       s.reasons.push_back(b);
     }
   }
-  const double sig = std::hypot(R.beta_err, R.beta_wall_err);
-  if (R.wall && std::isfinite(sig)) {
-    s.beta_gap = (R.beta - R.beta_wall) / std::max(sig, 0.01 * std::fabs(R.beta));
+  // (a missing error counts as 0: the floor 0.01 |beta| keeps the gap defined)
+  const auto or0 = [](double e) { return std::isfinite(e) ? e : 0.0; };
+  const double scale = std::max(std::hypot(or0(R.beta_err), or0(R.beta_wall_err)),
+                                0.01 * std::fabs(R.beta));
+  if (R.wall && std::isfinite(R.beta) && std::isfinite(R.beta_wall) && scale > 0.0) {
+    s.beta_gap = (R.beta - R.beta_wall) / scale;
     if (!(std::fabs(s.beta_gap) <= Steadiness::kBetaGapMax)) {
       std::snprintf(b, sizeof b, "beta_gap = %.3g: beta and beta_wall differ by more than %g sigma",
                     s.beta_gap, Steadiness::kBetaGapMax);
       s.reasons.push_back(b);
     }
   }
-  if (R.base_force_expected != 0.0 && R.time > 0.0) {
+  if (R.base_force_expected != 0.0 && std::isfinite(R.base_force_mean)) {
     s.force_gap = R.base_force_mean / R.base_force_expected - 1.0;
     if (!(std::fabs(s.force_gap) <= Steadiness::kForceGapMax)) {
       std::snprintf(b, sizeof b,

@@ -93,6 +93,7 @@ TEST(Output, BlockRatioIsTheContractsEstimator)
   EXPECT_TRUE(std::isnan(block_ratio({0, 2, 0}, {0, 1, 0})));    // one block visited
   EXPECT_EQ(block_ratio({1, 2, 3}, {1, 2, 3}), 0.0);         // exact ratio in every block
   EXPECT_EQ(block_ratio({0, 0, 0}, {1, 0, 2}), 0.0);         // a block with y = 0 is data
+  EXPECT_TRUE(std::isnan(block_ratio({0, 3, 0}, {0, 1, 0})));    // y != 0 in one block only
 }
 
 TEST(Output, SummaryKeysAndProfileColumnsFollowTheContract)
@@ -194,8 +195,10 @@ TEST(Output, SteadinessVerdict)
   EXPECT_NE(s.reasons[0].find("energy_drift"), std::string::npos);
   EXPECT_NE(s.reasons[1].find("beta_gap"), std::string::npos);
   EXPECT_NE(s.reasons[2].find("force_gap"), std::string::npos);
+  R.beta_err = R.beta_wall_err = kNaN;    // errors missing (one block): the floor 0.01 beta
+  s = steadiness(R);
+  EXPECT_NEAR(s.beta_gap, -0.01 / 0.0015, 1e-12);
   R.wall = false;    // no wall: no beta_gap
-  R.beta_err = kNaN;
   s = steadiness(R);
   EXPECT_TRUE(std::isnan(s.beta_gap));
   EXPECT_EQ(s.reasons.size(), 2u);
