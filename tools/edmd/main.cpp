@@ -260,11 +260,15 @@ int main(int argc, char **argv)
   }
   if (!quiet) {
     const Results r = e.results();
+    char wall_ratio[64] = "no wall";
+    if (r.wall)
+      std::snprintf(wall_ratio, sizeof wall_ratio, "beta_wall = %.4f +- %.4f", r.beta_wall,
+                    r.beta_wall_err);
     std::fprintf(stderr,
                  "granvib-edmd: done, t = %g, %llu events in %.2f s (%.3g events/s, %.3g "
-                 "collisions/s), beta = %.4f +- %.4f, beta_wall = %.4f +- %.4f -> %s\n",
+                 "collisions/s), beta = %.4f +- %.4f, %s -> %s\n",
                  r.time, (unsigned long long)events, wall, events / wall, colls / wall, r.beta,
-                 r.beta_err, r.beta_wall, r.beta_wall_err, out.c_str());
+                 r.beta_err, wall_ratio, out.c_str());
     if (!r.steady.steady) {
       std::fprintf(stderr, "granvib-edmd: warning: the averaging window is not steady:\n");
       for (const std::string &why : r.steady.reasons)
