@@ -29,6 +29,16 @@ Scene periodic_scene(int n = 60, double lx = 5.0, double ly = 6.0)
   return s;
 }
 
+// elastic pairs and base on a resting base: energy is conserved
+Scene elastic_periodic_scene(int n, double lx, double ly)
+{
+  Scene s = periodic_scene(n, lx, ly);
+  s.restitution = 1.0;
+  s.base_restitution = 1.0;
+  s.amplitude = 0.0;
+  return s;
+}
+
 // the nearest image's centre distance^2 of every pair, its minimum
 double min_pair_distance2(const Engine &e, double t)
 {
@@ -129,10 +139,7 @@ TEST(Periodic, NoOverlapsMomentumAndCrossings)
 // the difference grows from 1e-16 at collision 80 to 1e-12 at 280, so 250 are compared).
 TEST(Periodic, MatchesBruteForceOverImages)
 {
-  Scene s = periodic_scene(40, 5.0, 4.5);
-  s.restitution = 1.0;
-  s.base_restitution = 1.0;
-  s.amplitude = 0.0;
+  const Scene s = elastic_periodic_scene(40, 5.0, 4.5);
   Engine fast(s);
   fast.ride_u = 0.0;
   fast.tuning.reorder_every = 0;
@@ -189,10 +196,7 @@ TEST(Periodic, MatchesBruteForceOverImages)
 // ledger's channels close with no wall term.
 TEST(Periodic, ElasticEnergyAndLedger)
 {
-  Scene s = periodic_scene(80, 6.0, 6.0);
-  s.restitution = 1.0;
-  s.base_restitution = 1.0;
-  s.amplitude = 0.0;
+  const Scene s = elastic_periodic_scene(80, 6.0, 6.0);
   Engine e(s);
   const double e0 = e.total_energy_at(0.0);
   e.run_events(30000);
