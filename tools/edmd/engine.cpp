@@ -69,7 +69,6 @@ void Engine::init_common()
   base_.phase = 0.0;
   g_ = Fall(s.gravity, base_);
   bnd_.setup(s);
-  rw_ = bnd_.rw;
   rules_.setup(s);
   grid_.setup(s);
   win_ = s.window();
@@ -293,7 +292,7 @@ __attribute__((noinline)) void Engine::fill_singles_special(int i)
   SingleCache &sc = single_[size_t(i)];
   const Particle &a = p_[size_t(i)];
   if (!in_tail(a)) {
-    fill_singles_curved(sc, a, rw_, base_, g_);
+    fill_singles_curved(sc, a, bnd_.rw, base_, g_);
     return;
   }
   sc.tw = tails_.end(i, a);
@@ -404,7 +403,7 @@ void Engine::apply_pair(int i, int j, double t)
   EnergySplit de;
   for (Particle *q : {&a, &b})    // a rider's base work up to the collision, at its velocity then
     if (riding(*q)) book_ride(*q, t);
-  const bool ok = pair_collision(a, b, t, g_, rw_, c, &de, bnd_.lx, bnd_.ly);
+  const bool ok = pair_collision(a, b, t, g_, bnd_.rw, c, &de, bnd_.lx, bnd_.ly);
   // a pair collision ends sliding and riding: the particle is free at the contact on the wall or
   // the base (a velocity into it hits it at once, one away from it flies off)
   for (Particle *q : {&a, &b}) {
@@ -451,7 +450,7 @@ void Engine::apply_base(int i, double t, double vb)
   land(i, t);
   if (riding(a)) {    // the end of its ride
     book_ride(a, t);
-    advance_any(a, t, g_, rw_);
+    advance_any(a, t, g_, bnd_.rw);
     a.count &= ~kRideBit, --n_riding_, ++stats_.ride_ends;
     // the top of a stroke, or a sine base's acceleration below -g: the base drops away, the
     // particle flies on at the base's speed
@@ -466,7 +465,7 @@ void Engine::apply_base(int i, double t, double vb)
   }
   const double cr = rules_.restitution(a, nullptr, rules_.cb, t, kBase);
   double impulse;
-  double de = base_collision(a, t, g_, rw_, cr, vb, &impulse);
+  double de = base_collision(a, t, g_, bnd_.rw, cr, vb, &impulse);
   const double vz0 = a.vz - impulse;    // at the contact
   const bool ride = starts_riding(a, t, vb, cr, ride_u, base_, g_);    // (slide.h)
   if (ride) {
@@ -586,7 +585,7 @@ int Engine::step(double t_stop)
   default: {    // re-prediction after a search stop (predict)
     const bool tail = in_tail(p_[size_t(i)]);
     land(i, now_);
-    advance_any(p_[size_t(i)], now_, g_, rw_);
+    advance_any(p_[size_t(i)], now_, g_, bnd_.rw);
     if (tail) start_tail(p_[size_t(i)]);
     predict(i);
     break;

@@ -240,7 +240,7 @@ private:
       if (special(a))    // one test on the free particles' path
         fill_singles_special(i);
       else
-        fill_singles(sc, a, rw_, base_, g_);
+        fill_singles(sc, a, bnd_.rw, base_, g_);
       if (!bnd_.has_wall()) sc.tw = kInf;
     }
     return sc;
@@ -289,7 +289,6 @@ private:
   Base base_;
   Fall g_{1.0};    // gravity, and the base riders move with
   Boundary bnd_;    // the lateral boundary: the cylinder wall or the periodic box
-  double rw_ = 0.0;    // (bnd_.rw: a centre's contact radius, for the motions of slide.h)
   CollisionRules rules_;
   HugeVec<Particle> p_;
   HugeVec<Sched> sched_;    // per particle: its event and pair memo
