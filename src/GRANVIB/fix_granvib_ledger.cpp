@@ -32,6 +32,9 @@
    (every step), a gravity vector that changes, and a run that does not start
    from the state the previous one ended with (or the restart file holds):
    atom count, mass, kinetic energies, gravitational energy, base and wall work.
+   Those continuity guards and the checks of the other styles are in
+   granvib_ledger_guards.cpp; the restart record (and the older format it
+   still reads) in granvib_ledger_restart.cpp.
 ------------------------------------------------------------------------- */
 
 #include "fix_granvib_ledger.h"
@@ -45,6 +48,7 @@
 #include "fix_granvib_wall.h"
 #include "force.h"
 #include "granvib_compat.h"
+#include "granvib_ledger_guards.h"
 #include "group.h"
 #include "modify.h"
 #include "update.h"
@@ -56,14 +60,8 @@
 using namespace LAMMPS_NS;
 using namespace FixConst;
 
-// first value of the restart record: the format with the end-of-run state and the rotational
-// channel; RESTART_TAG_NOROT: the same without the rotational state (read; the rotational
-// columns then count from the first run after read_restart)
-static constexpr double RESTART_TAG = -5.0e300;
-static constexpr double RESTART_TAG_NOROT = -4.0e300;
-static constexpr int NSNAP_NOROT = 8;
-// moment of inertia prefactor of fix nve/sphere (and nve/sphere/omp) in 3d
-static constexpr double INERTIA = 0.4;
+using granvib_ledger::INERTIA;
+
 // a window shorter than this many base periods gets a warning at the end of a run
 static constexpr double MIN_PERIODS = 20.0;
 
@@ -125,97 +123,6 @@ FixGranvibLedger::FixGranvibLedger(LAMMPS *lmp_, int narg, char **arg) :
   natoms_run = count_run = 0;
 }
 
-/* ----------------------------------------------------------------------
-   find the base, wall and power styles; strict: also their order and groups
-------------------------------------------------------------------------- */
-
-void FixGranvibLedger::resolve(bool strict)
-{
-  Fix *fb = granvib_compat::fix_by_id(lmp, id_base);
-  if (!fb) error->all(FLERR, "Fix granvib/ledger: base fix ID {} does not exist", id_base);
-  if (strcmp(fb->style, "granvib/base") != 0)
-    error->all(FLERR, "Fix granvib/ledger: fix {} is of style {}, not granvib/base", id_base,
-               fb->style);
-  Fix *fw = nullptr;
-  if (!id_wall.empty()) {
-    fw = granvib_compat::fix_by_id(lmp, id_wall);
-    if (!fw) error->all(FLERR, "Fix granvib/ledger: wall fix ID {} does not exist", id_wall);
-    if (strcmp(fw->style, "granvib/wall") != 0)
-      error->all(FLERR, "Fix granvib/ledger: fix {} is of style {}, not granvib/wall", id_wall,
-                 fw->style);
-  } else if (!domain->xperiodic || !domain->yperiodic)
-    error->all(FLERR,
-               "Fix granvib/ledger without keyword wall requires periodic x and y boundaries "
-               "(a bed without a side wall)");
-  Compute *cp = granvib_compat::compute_by_id(lmp, id_power);
-  if (!cp)
-    error->all(FLERR, "Fix granvib/ledger: power compute ID {} does not exist", id_power);
-  if (strcmp(cp->style, "granvib/power") != 0)
-    error->all(FLERR, "Fix granvib/ledger: compute {} is of style {}, not granvib/power",
-               id_power, cp->style);
-  base = static_cast<FixGranvibBase *>(fb);
-  wall = fw ? static_cast<FixGranvibWall *>(fw) : nullptr;
-  power = static_cast<ComputeGranvibPower *>(cp);
-
-  gravity.clear();
-  gvec.clear();
-  for (int i = 0; i < modify->nfix; i++) {
-    Fix *f = modify->fix[i];
-    if (granvib_compat::style_or_omp(f->style, "gravity")) {
-      int dim = 0;
-      auto *g = (double *) f->extract("gvec", dim);
-      if (!g) error->all(FLERR, "Fix granvib/ledger cannot read the vector of fix gravity {}", f->id);
-      gravity.push_back(f);
-      gvec.push_back(g);
-    }
-  }
-  if (!strict) return;
-
-  const int me = granvib_compat::fix_index(lmp, this);
-  if (granvib_compat::fix_index(lmp, fb) > me)
-    error->all(FLERR, "Fix granvib/ledger must be defined after fix {}", id_base);
-  if (fw && granvib_compat::fix_index(lmp, fw) > me)
-    error->all(FLERR, "Fix granvib/ledger must be defined after fix {}", id_wall);
-  for (auto *g : gravity)
-    if (granvib_compat::fix_index(lmp, g) > me)
-      error->all(FLERR, "Fix granvib/ledger must be defined after fix gravity {}", g->id);
-  if (fb->igroup != igroup)
-    error->all(FLERR, "Fix granvib/ledger must use the same group as fix {}", id_base);
-  if (fw && fw->igroup != igroup)
-    error->all(FLERR, "Fix granvib/ledger must use the same group as fix {}", id_wall);
-  if (cp->igroup != igroup)
-    error->all(FLERR, "Fix granvib/ledger must use the same group as compute {}", id_power);
-  for (int i = 0; i < modify->nfix; i++) {
-    Fix *f = modify->fix[i];
-    if (f != fb && strcmp(f->style, "granvib/base") == 0)
-      error->all(FLERR,
-                 "Fix granvib/ledger: fix {} is a second granvib/base besides {}; the ledger "
-                 "books the work of one base",
-                 f->id, id_base);
-    if (f != fw && strcmp(f->style, "granvib/wall") == 0) {
-      if (fw)
-        error->all(FLERR,
-                   "Fix granvib/ledger: fix {} is a second granvib/wall besides {}; the ledger "
-                   "books the work of one wall",
-                   f->id, id_wall);
-      error->all(FLERR,
-                 "Fix granvib/ledger: fix {} (granvib/wall) acts, but the ledger has no keyword "
-                 "wall",
-                 f->id);
-    }
-  }
-  for (int i = 0; i < modify->nfix; i++) {
-    Fix *f = modify->fix[i];
-    if (f == this || f == fb || f == fw || granvib_compat::style_or_omp(f->style, "gravity"))
-      continue;
-    if ((modify->fmask[i] & POST_FORCE) && comm->me == 0)
-      error->warning(FLERR,
-                     "Fix granvib/ledger: fix {} (style {}) may add forces; they are counted "
-                     "as pair work",
-                     f->id, f->style);
-  }
-}
-
 /* ---------------------------------------------------------------------- */
 
 int FixGranvibLedger::setmask()
@@ -234,185 +141,6 @@ void FixGranvibLedger::init()
     error->all(FLERR, "Fix granvib/ledger does not support run_style respa");
   resolve(true);
   check_integrator();
-}
-
-/* ----------------------------------------------------------------------
-   with contact torques, the rotational identity needs fix nve/sphere on every atom of the group
-------------------------------------------------------------------------- */
-
-void FixGranvibLedger::check_integrator() const
-{
-  if (!power->pair_torques()) return;
-  const char *gname = group->names[igroup];
-  const char *ps = force->pair_style;
-  if (!atom->omega_flag || !atom->torque_flag || !atom->radius_flag)
-    error->all(FLERR,
-               "Fix granvib/ledger: pair_style {} exerts contact torques; the ledger needs atom "
-               "attributes radius, omega and torque (atom_style sphere)",
-               ps);
-  int *mask = atom->mask;
-  const int nlocal = atom->nlocal;
-  // atoms of the group (over all ranks) in (inside = true) or outside the groups of `bits`
-  const auto count = [&](int bits, bool inside) {
-    bigint loc = 0, all = 0;
-    for (int i = 0; i < nlocal; i++)
-      if ((mask[i] & groupbit) && ((mask[i] & bits) != 0) == inside) loc++;
-    MPI_Allreduce(&loc, &all, 1, MPI_LMP_BIGINT, MPI_SUM, world);
-    return all;
-  };
-  int sphere_bits = 0;
-  for (int k = 0; k < modify->nfix; k++) {
-    Fix *f = modify->fix[k];
-    if (!f->time_integrate) continue;
-    const bool sphere = granvib_compat::style_or_omp(f->style, "nve/sphere");
-    if (sphere) {
-      sphere_bits |= f->groupbit;
-      continue;
-    }
-    if (count(f->groupbit, true) > 0)
-      error->all(FLERR,
-                 "Fix granvib/ledger: pair_style {} exerts contact torques, and fix {} (style {}) "
-                 "integrates atoms of group {}; the rotational energy identity is implemented "
-                 "for fix nve/sphere and nve/sphere/omp only",
-                 ps, f->id, f->style, gname);
-  }
-  const bigint all = count(sphere_bits, false);
-  if (all > 0)
-    error->all(FLERR,
-               "Fix granvib/ledger: pair_style {} exerts contact torques, and {} atoms of group "
-               "{} are not integrated by fix nve/sphere (or nve/sphere/omp), the integrator whose "
-               "rotational energy identity the ledger implements",
-               ps, all, gname);
-}
-
-/* ----------------------------------------------------------------------
-   at setup, after fix gravity has set its vector (a variable one only then)
-------------------------------------------------------------------------- */
-
-void FixGranvibLedger::check_gravity_direction() const
-{
-  for (auto *g : gvec) {
-    if (g[0] != 0.0 || g[1] != 0.0)
-      error->all(FLERR, "Fix granvib/ledger requires gravity along z, got ({}, {}, {})", g[0],
-                 g[1], g[2]);
-    if (g[2] > 0.0)
-      error->all(FLERR,
-                 "Fix granvib/ledger: gravity points up (+z, got ({}, {}, {})); the base pushes "
-                 "along +z, so gravity must point along -z",
-                 g[0], g[1], g[2]);
-  }
-}
-
-/* ----------------------------------------------------------------------
-   the state a run ends with, global (group count and mass, kinetic energies,
-   sum f_g . x, base and wall work, sum of the gravity z components)
-------------------------------------------------------------------------- */
-
-void FixGranvibLedger::take_snapshot(double *sn) const
-{
-  sn[S_COUNT] = (double) group->count(igroup);
-  sn[S_MASS] = group->mass(igroup);
-  double k[3];
-  kinetic(k);
-  sn[S_KPAR] = k[0];
-  sn[S_KPERP] = k[1];
-  sn[S_KROT] = k[2];
-  sn[S_GRAV] = gravity_sum();
-  double loc[2] = {base->energy_local(), wall_energy_local()}, all[2];
-  MPI_Allreduce(loc, all, 2, MPI_DOUBLE, MPI_SUM, world);
-  sn[S_EBASE] = all[0];
-  sn[S_EWALL] = all[1];
-  double gz = 0.0;
-  for (auto *g : gvec) gz += g[2];
-  sn[S_GZ] = gz;
-}
-
-/* ----------------------------------------------------------------------
-   setup of a later run: the state must be the one the last run ended with
-------------------------------------------------------------------------- */
-
-void FixGranvibLedger::check_snapshot() const
-{
-  double now[NSNAP];
-  take_snapshot(now);
-  const char *gname = group->names[igroup];
-  if (now[S_COUNT] != snap[S_COUNT])
-    error->all(FLERR,
-               "Fix granvib/ledger: the number of atoms in group {} changed from {} to {} "
-               "while the ledger integrates (delete_atoms, create_atoms, lost atoms?); it "
-               "cannot book atoms that leave or enter: unfix it and define a new ledger",
-               gname, (bigint) snap[S_COUNT], (bigint) now[S_COUNT]);
-  auto differs = [](double a, double b, double scale) {
-    return std::fabs(a - b) > 1.0e-9 * scale + 1.0e-300;
-  };
-  if (differs(now[S_MASS], snap[S_MASS], std::fabs(snap[S_MASS])))
-    error->all(FLERR,
-               "Fix granvib/ledger: the mass of group {} changed from {} to {} while the ledger "
-               "integrates (set mass/density?): unfix it and define a new ledger",
-               gname, snap[S_MASS], now[S_MASS]);
-  if (now[S_GZ] != snap[S_GZ])
-    error->all(FLERR,
-               "Fix granvib/ledger: gravity changed while the ledger integrates (sum of g_z "
-               "from {} to {}): unfix it and define a new ledger",
-               snap[S_GZ], now[S_GZ]);
-  const double scale = std::fabs(snap[S_KPAR]) + std::fabs(snap[S_KPERP]) +
-      std::fabs(snap[S_GRAV]) + (rot_pending ? 0.0 : std::fabs(snap[S_KROT]));
-  if (differs(now[S_KPAR], snap[S_KPAR], scale) || differs(now[S_KPERP], snap[S_KPERP], scale))
-    error->all(FLERR,
-               "Fix granvib/ledger: the kinetic energy changed between runs (par {} -> {}, "
-               "perp {} -> {}: a velocity command?); the ledger cannot book it: unfix it and "
-               "define a new ledger",
-               snap[S_KPAR], now[S_KPAR], snap[S_KPERP], now[S_KPERP]);
-  if (!rot_pending && differs(now[S_KROT], snap[S_KROT], scale))
-    error->all(FLERR,
-               "Fix granvib/ledger: the rotational kinetic energy changed between runs ({} -> "
-               "{}: a velocity or set omega/angmom command?); the ledger cannot book it: unfix "
-               "it and define a new ledger",
-               snap[S_KROT], now[S_KROT]);
-  if (differs(now[S_GRAV], snap[S_GRAV], scale))
-    error->all(FLERR,
-               "Fix granvib/ledger: the potential energy changed between runs (sum m g z "
-               "{} -> {}: displace_atoms or set?); the ledger cannot book it: unfix it and "
-               "define a new ledger",
-               -snap[S_GRAV], -now[S_GRAV]);
-  const double escale = std::fabs(snap[S_EBASE]) + std::fabs(snap[S_EWALL]) + scale;
-  if (differs(now[S_EBASE], snap[S_EBASE], escale))
-    error->all(FLERR,
-               "Fix granvib/ledger: the work of fix {} is {}, not {} as the ledger has it: the "
-               "fix was redefined, or not restored from the restart file (it must have the same "
-               "ID and values as before)",
-               id_base, now[S_EBASE], snap[S_EBASE]);
-  if (differs(now[S_EWALL], snap[S_EWALL], escale))
-    error->all(FLERR,
-               "Fix granvib/ledger: the work of fix {} is {}, not {} as the ledger has it: the "
-               "fix was redefined, or not restored from the restart file (it must have the same "
-               "ID and values as before)",
-               id_wall, now[S_EWALL], snap[S_EWALL]);
-}
-
-/* ----------------------------------------------------------------------
-   every step, without communication: the atom count and gravity unchanged
-------------------------------------------------------------------------- */
-
-void FixGranvibLedger::check_during_run()
-{
-  if (atom->natoms != natoms_run) {
-    const bigint c = group->count(igroup);
-    if (c != count_run)
-      error->all(FLERR,
-                 "Fix granvib/ledger: the number of atoms in group {} changed from {} to {} "
-                 "during the run (atoms lost, evaporated or deposited?); it cannot book atoms "
-                 "that leave or enter",
-                 group->names[igroup], count_run, c);
-    natoms_run = atom->natoms;
-  }
-  for (std::size_t k = 0; k < gvec.size(); k++)
-    for (int a = 0; a < 3; a++)
-      if (gvec[k][a] != gvec_run[3 * k + a])
-        error->all(FLERR,
-                   "Fix granvib/ledger: the vector of fix gravity {} changed during the run "
-                   "(g_{} {} -> {}); the ledger needs constant gravity",
-                   gravity[k]->id, "xyz"[a], gvec_run[3 * k + a], gvec[k][a]);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -740,92 +468,4 @@ double FixGranvibLedger::compute_vector(int n)
     reduced_step = update->ntimestep;
   }
   return vector_all[n];
-}
-
-/* ----------------------------------------------------------------------
-   global state: start references, pair work, accumulated end-point terms,
-   then the state at writing (the snapshot the next run is checked against)
-------------------------------------------------------------------------- */
-
-void FixGranvibLedger::write_restart(FILE *fp)
-{
-  double loc[3] = {epp[0].value(), epp[1].value(), epp[2].value()}, all[3];
-  MPI_Allreduce(loc, all, 3, MPI_DOUBLE, MPI_SUM, world);
-  double c[3] = {0.0, 0.0, 0.0};
-  if (segment_open) correction_now(c);
-  double now[NSNAP];
-  take_snapshot(now);
-  double list[17 + NSNAP];
-  int n = 0;
-  list[n++] = RESTART_TAG;
-  list[n++] = started;
-  list[n++] = elapsed();
-  list[n++] = eb0;
-  list[n++] = ew0;
-  list[n++] = k0[0];
-  list[n++] = k0[1];
-  list[n++] = g0;
-  list[n++] = u0;
-  for (int a = 0; a < 2; a++)
-    list[n++] = corr_closed[a] + (segment_open ? c[a] - c_start[a] : 0.0);
-  list[n++] = all[0];
-  list[n++] = all[1];
-  // the rotational channel (absent from the older format)
-  list[n++] = k0[2];
-  list[n++] = corr_closed[2] + (segment_open ? c[2] - c_start[2] : 0.0);
-  list[n++] = all[2];
-  list[n++] = rot_pending;
-  for (double v : now) list[n++] = v;
-  granvib_tally::write_restart_record(fp, list, n, comm->me);
-}
-
-/* ---------------------------------------------------------------------- */
-
-void FixGranvibLedger::restart(char *buf)
-{
-  auto *list = (double *) buf;
-  const bool norot = (list[0] == RESTART_TAG_NOROT);
-  if (list[0] != RESTART_TAG && !norot)
-    error->all(FLERR,
-               "Fix granvib/ledger {}: the restart file holds its state in an older format; use "
-               "another fix ID to start a new ledger",
-               id);
-  int n = 1;
-  started = (int) list[n++];
-  t_ref = list[n++];
-  step_ref = update->ntimestep;
-  dt_ref = update->dt;
-  eb0 = list[n++];
-  ew0 = list[n++];
-  k0[0] = list[n++];
-  k0[1] = list[n++];
-  g0 = list[n++];
-  u0 = list[n++];
-  corr_closed[0] = list[n++];
-  corr_closed[1] = list[n++];
-  const double e0 = list[n++], e1 = list[n++];
-  epp[0].set(comm->me == 0 ? e0 : 0.0);
-  epp[1].set(comm->me == 0 ? e1 : 0.0);
-  if (norot) {
-    // written without the rotational state: that channel starts at the next run
-    for (int k = 0; k < NSNAP_NOROT; k++) snap[k] = list[n++];
-    snap[S_KROT] = 0.0;
-    k0[2] = corr_closed[2] = 0.0;
-    epp[2].set(0.0);
-    rot_pending = started;
-    if (started && comm->me == 0)
-      error->warning(FLERR,
-                     "Fix granvib/ledger {}: the restart file holds no rotational state; the "
-                     "rotational columns (14-16) count from the next run",
-                     id);
-  } else {
-    k0[2] = list[n++];
-    corr_closed[2] = list[n++];
-    const double e2 = list[n++];
-    epp[2].set(comm->me == 0 ? e2 : 0.0);
-    rot_pending = (int) list[n++];
-    for (double &v : snap) v = list[n++];
-  }
-  snap_valid = 1;
-  segment_open = 0;
 }

@@ -70,15 +70,19 @@ class FixGranvibLedger : public Fix {
   bigint reduced_step;
   double vector_all[NVALUES];
 
+  // granvib_ledger_guards.cpp
   void resolve(bool strict);
   void take_snapshot(double *s) const;
   void check_snapshot() const;
   void check_during_run();
   void check_gravity_direction() const;
+  void check_integrator() const;
+  // granvib_ledger_restart.cpp: the older record format (no rotational state)
+  void restart_norot(const double *list);
+  // fix_granvib_ledger.cpp
   double wall_energy_local() const;
   double elapsed() const;
   void pp_power_local(double *p) const;
-  void check_integrator() const;
   // global values (one MPI_Allreduce each, for setup, post_run, restart) and their local parts
   void kinetic(double *k) const;
   void kinetic_local(double *loc) const;
