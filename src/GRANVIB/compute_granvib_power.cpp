@@ -37,23 +37,28 @@
 #include "atom.h"
 #include "comm.h"
 #include "error.h"
+#include "fix_granvib_base.h"
 #include "fix_granvib_pairforce.h"
 #include "force.h"
 #include "granvib_compat.h"
 #include "granvib_physics.h"
 #include "memory.h"
+#include "modify.h"
 #include "neigh_list.h"
 #include "neighbor.h"
 #include "pair.h"
 #include "update.h"
 #include "utils.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
 using namespace LAMMPS_NS;
 
 static constexpr double BIG = 1.0e300;
+// undamped Hertz contact time over delta_max / v (Johnson, Contact Mechanics, 11.2)
+static constexpr double HERTZ_TC = 2.9432;
 
 /* ---------------------------------------------------------------------- */
 
@@ -77,6 +82,8 @@ ComputeGranvibPower::ComputeGranvibPower(LAMMPS *lmp_, int narg, char **arg) :
   kn = gamman = 0.0;
   limit_damping = 0;
   freeze_group_bit = 0;
+  pair_law = LAW_OTHER;
+  kn_pair = gamman_pair = 0.0;
   hooke_normal = 0;
   contact_mode = 1;
 
@@ -136,8 +143,16 @@ void ComputeGranvibPower::check_pair()
                ps);
   const bool hooke = (base == "gran/hooke");
   const bool history = (base == "gran/hooke/history");
+  const bool hertz = (base == "gran/hertz/history");
   hooke_normal = 0;
   kn = gamman = 0.0;
+  pair_law = (hooke || history) ? LAW_HOOKE : hertz ? LAW_HERTZ : LAW_OTHER;
+  kn_pair = gamman_pair = 0.0;
+  if (hooke || history || hertz) {
+    auto c = granvib_compat::GranHookeAccess::get(force->pair);
+    kn_pair = c.kn;
+    gamman_pair = c.gamman;
+  }
   if (hooke || history) {
     auto c = granvib_compat::GranHookeAccess::get(force->pair);
     const bool tangential = (c.xmu > 0.0) && (c.gammat > 0.0 || (history && c.kt > 0.0));
@@ -180,38 +195,143 @@ void ComputeGranvibPower::init()
   if (utils::strmatch(update->integrate_style, "^respa"))
     error->all(FLERR, "Compute granvib/power does not support run_style respa");
 
-  // timestep against the pair contact time (m_eff = m/2 of the lightest atom)
-
-  double mmin = BIG;
-  for (int i = 0; i < atom->nlocal; i++)
-    if (atom->rmass[i] < mmin) mmin = atom->rmass[i];
-  double mall;
-  MPI_Allreduce(&mmin, &mall, 1, MPI_DOUBLE, MPI_MIN, world);
-  if (mall < BIG && kn > 0.0 && hooke_normal) {
-    const double meff = 0.5 * mall;
-    const double f = force->ftm2v;    // acceleration = ftm2v F / m in every unit style
-    const double w2 = f * kn / meff - 0.25 * (f * gamman) * (f * gamman);
-    if (w2 <= 0.0)
-      error->all(FLERR,
-                 "Compute granvib/power: pair contact is overdamped (kn = {}, gamma_n = {}, "
-                 "m_eff = {}); no rebound",
-                 kn, gamman, meff);
-    const double tc = granvib::kPi / std::sqrt(w2);
-    const double dt = update->dt;
-    if (dt > tc / 5.0)
-      error->all(FLERR,
-                 "Compute granvib/power timestep {} exceeds t_c/5 = {} (pair contact time "
-                 "t_c = {} for kn = {}, gamma_n = {}, m_eff = {})",
-                 dt, tc / 5.0, tc, kn, gamman, meff);
-    else if (dt > tc / 20.0 && comm->me == 0)
-      error->warning(FLERR,
-                     "Compute granvib/power timestep {} exceeds t_c/20 = {} (pair contact "
-                     "time t_c = {} for kn = {}, gamma_n = {}, m_eff = {})",
-                     dt, tc / 20.0, tc, kn, gamman, meff);
-  }
+  check_pair_timestep();
 
   granvib_compat::request_size_list(lmp, this, instance_me);
   eval_step = -1;
+}
+
+/* ----------------------------------------------------------------------
+   the timestep against the pair contact time: gran/hooke and gran/hooke/history from kn and
+   gamma_n (m_eff = m/2 of the lightest atom of the group); gran/hertz/history from kn, the
+   undamped Hertz contact time at an impact speed (the largest of the group's speeds, the peak
+   speed of every granvib/base, and sqrt(2 g d) with d the largest diameter) and R_eff = r/2 of
+   the smallest atom. Pair granular is not checked here (fix granvib/ledger watches its
+   overlaps and its work).
+------------------------------------------------------------------------- */
+
+void ComputeGranvibPower::check_pair_timestep()
+{
+  if (pair_law == LAW_OTHER || kn_pair <= 0.0) return;
+  double *rmass = atom->rmass;
+  double *radius = atom->radius;
+  double **v = atom->v;
+  int *mask = atom->mask;
+  // min mass, min radius, -(max speed), -(max radius): one MPI_MIN
+  double loc[4] = {BIG, BIG, 0.0, 0.0};
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    loc[0] = std::min(loc[0], rmass[i]);
+    loc[1] = std::min(loc[1], radius[i]);
+    loc[2] = std::min(loc[2], -std::sqrt(v[i][0] * v[i][0] + v[i][1] * v[i][1] + v[i][2] * v[i][2]));
+    loc[3] = std::min(loc[3], -radius[i]);
+  }
+  double all[4];
+  MPI_Allreduce(loc, all, 4, MPI_DOUBLE, MPI_MIN, world);
+  if (all[0] >= BIG || all[0] <= 0.0) return;
+  const double meff = 0.5 * all[0];
+  const double f = force->ftm2v;    // acceleration = ftm2v F / m in every unit style
+  const double dt = update->dt;
+  const char *ps = force->pair_style;
+  if (pair_law == LAW_HOOKE) {
+    const double w2 = f * kn_pair / meff - 0.25 * (f * gamman_pair) * (f * gamman_pair);
+    if (w2 <= 0.0)
+      error->all(FLERR,
+                 "Compute granvib/power: pair contact is overdamped (kn = {}, gamma_n = {}, "
+                 "m_eff = {} of pair_style {}, in units {}); no rebound",
+                 kn_pair, gamman_pair, meff, ps, update->unit_style);
+    const double tc = granvib::kPi / std::sqrt(w2);
+    if (dt > tc / 5.0)
+      error->all(FLERR,
+                 "Compute granvib/power timestep {} exceeds t_c/5 = {} (pair contact time "
+                 "t_c = {} for kn = {}, gamma_n = {}, m_eff = {} of pair_style {}, in units {})",
+                 dt, tc / 5.0, tc, kn_pair, gamman_pair, meff, ps, update->unit_style);
+    else if (dt > tc / 20.0 && comm->me == 0)
+      error->warning(FLERR,
+                     "Compute granvib/power timestep {} exceeds t_c/20 = {} (pair contact "
+                     "time t_c = {} for kn = {}, gamma_n = {}, m_eff = {} of pair_style {}, in units "
+                     "{})",
+                     dt, tc / 20.0, tc, kn_pair, gamman_pair, meff, ps, update->unit_style);
+    return;
+  }
+  // Hertz: F = kn sqrt(R_eff) delta^(3/2); t_c = 2.9432 delta_max / v for an impact at speed v
+  double vimp = -all[2];
+  double g = 0.0;
+  for (int k = 0; k < modify->nfix; k++) {
+    Fix *fx = modify->fix[k];
+    if (strcmp(fx->style, "granvib/base") == 0) {
+      auto *b = static_cast<FixGranvibBase *>(fx);
+      vimp = std::max(vimp, 2.0 * granvib::kPi * b->amplitude() * b->frequency());
+    } else if (granvib_compat::style_or_omp(fx->style, "gravity")) {
+      int dim = 0;
+      auto *gv = (double *) fx->extract("gvec", dim);
+      if (gv) g += std::sqrt(gv[0] * gv[0] + gv[1] * gv[1] + gv[2] * gv[2]);
+    }
+  }
+  if (std::isfinite(g)) vimp = std::max(vimp, std::sqrt(2.0 * g * 2.0 * (-all[3])));
+  if (!(vimp > 0.0)) return;
+  const double reff = 0.5 * all[1];
+  const double stiff = f * kn_pair * std::sqrt(reff);
+  const double dmax = std::pow(1.25 * meff * vimp * vimp / stiff, 0.4);
+  const double tc = HERTZ_TC * dmax / vimp;
+  if (dt > tc / 5.0)
+    error->all(FLERR,
+               "Compute granvib/power timestep {} exceeds t_c/5 = {} (pair_style {}: contact "
+               "time t_c = {} at impact speed {} for kn = {}, m_eff = {}, R_eff = {}, in units {})",
+               dt, tc / 5.0, ps, tc, vimp, kn_pair, meff, reff, update->unit_style);
+  else if (dt > tc / 20.0 && comm->me == 0)
+    error->warning(FLERR,
+                   "Compute granvib/power timestep {} exceeds t_c/20 = {} (pair_style {}: "
+                   "contact time t_c = {} at impact speed {} for kn = {}, m_eff = {}, R_eff = {}, "
+                   "in units {})",
+                   dt, tc / 20.0, ps, tc, vimp, kn_pair, meff, reff, update->unit_style);
+}
+
+/* ----------------------------------------------------------------------
+   the largest overlap of two atoms of the group relative to their contact distance r_i + r_j
+   (over all ranks, from the neighbor list of the last build); *ti, *tj: their IDs (0 if none)
+------------------------------------------------------------------------- */
+
+double ComputeGranvibPower::max_overlap(tagint *ti, tagint *tj)
+{
+  *ti = *tj = 0;
+  struct {
+    double value;
+    int rank;
+  } loc = {0.0, comm->me}, all = {0.0, 0};
+  tagint tags[2] = {0, 0};
+  if (list) {
+    double **x = atom->x;
+    double *radius = atom->radius;
+    int *mask = atom->mask;
+    tagint *tag = atom->tag;
+    for (int ii = 0; ii < list->inum; ii++) {
+      const int i = list->ilist[ii];
+      if (!(mask[i] & groupbit)) continue;
+      int *jlist = list->firstneigh[i];
+      for (int jj = 0; jj < list->numneigh[i]; jj++) {
+        const int j = jlist[jj] & NEIGHMASK;
+        if (!(mask[j] & groupbit)) continue;
+        const double delx = x[i][0] - x[j][0];
+        const double dely = x[i][1] - x[j][1];
+        const double delz = x[i][2] - x[j][2];
+        const double rsq = delx * delx + dely * dely + delz * delz;
+        const double radsum = radius[i] + radius[j];
+        if (rsq >= radsum * radsum) continue;
+        const double frac = (radsum - sqrt(rsq)) / radsum;
+        if (frac > loc.value) {
+          loc.value = frac;
+          tags[0] = std::min(tag[i], tag[j]);
+          tags[1] = std::max(tag[i], tag[j]);
+        }
+      }
+    }
+  }
+  MPI_Allreduce(&loc, &all, 1, MPI_DOUBLE_INT, MPI_MAXLOC, world);
+  MPI_Bcast(tags, 2, MPI_LMP_TAGINT, all.rank, world);
+  *ti = tags[0];
+  *tj = tags[1];
+  return all.value;
 }
 
 /* ---------------------------------------------------------------------- */

@@ -38,12 +38,18 @@ class ComputeGranvibPower : public Compute {
   // for fix granvib/ledger: whether the current pair style can exert contact torques
   // (tangential friction, rolling or twisting); pair style granular counts as one that can
   bool pair_torques() const;
+  // for fix granvib/ledger: the largest overlap of two atoms of the group over their contact
+  // distance r_i + r_j (global), and the IDs of that pair
+  double max_overlap(tagint *ti, tagint *tj);
 
  private:
   void grow_peratom();
   class NeighList *list;
   double kn, gamman;
   int limit_damping, freeze_group_bit;
+  enum { LAW_HOOKE, LAW_HERTZ, LAW_OTHER };
+  int pair_law;                     // the force law of the pair style, for the timestep check
+  double kn_pair, gamman_pair;      // its coefficients (gran/hooke, gran/hooke/history, hertz)
   int hooke_normal;    // gran/hooke(/history) with normal forces only: pair re-evaluation
   int contact_mode;    // 1: per contact, half to each atom; 0: per atom from the pair forces
   std::string id_fix;
@@ -59,6 +65,7 @@ class ComputeGranvibPower : public Compute {
   int eval_setup, eval_peratom;
 
   void check_pair();
+  void check_pair_timestep();
   bool evaluated(int peratom) const;
   void evaluate(int peratom);
   void evaluate_atoms(int peratom);

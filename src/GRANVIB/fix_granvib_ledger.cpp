@@ -121,6 +121,8 @@ FixGranvibLedger::FixGranvibLedger(LAMMPS *lmp_, int narg, char **arg) :
   snap_valid = 0;
   for (double &v : snap) v = 0.0;
   natoms_run = count_run = 0;
+  warned = 0;
+  run_start[0] = run_start[1] = run_start[2] = 0.0;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -382,6 +384,11 @@ void FixGranvibLedger::setup(int /*vflag*/)
   for (int a = 0; a < 3; a++) epp[a].start(p[a], update->dt);
   correction_now(c_start);
   segment_open = 1;
+  compute_vector(0);
+  run_start[0] = vector_all[EPP_PAR] + vector_all[EPP_PERP] + vector_all[EPP_ROT];
+  run_start[1] = vector_all[EBASE];
+  run_start[2] = vector_all[EWALL];
+  check_overlaps();
 }
 
 /* ---------------------------------------------------------------------- */
@@ -392,6 +399,7 @@ void FixGranvibLedger::end_of_step()
   double p[3];
   pp_power_local(p);
   for (int a = 0; a < 3; a++) epp[a].add(p[a]);
+  if (update->ntimestep % granvib_ledger::OVERLAP_EVERY == 0) check_overlaps();
 }
 
 /* ---------------------------------------------------------------------- */
@@ -408,6 +416,10 @@ void FixGranvibLedger::post_run()
   segment_open = 0;
   take_snapshot(snap);
   snap_valid = 1;
+  check_overlaps();
+  reduced_step = -1;
+  compute_vector(0);
+  check_pair_work();
 
   const double periods = elapsed() * base->frequency();
   if (periods > 0.0 && periods < MIN_PERIODS && comm->me == 0)

@@ -70,6 +70,11 @@ class FixGranvibLedger : public Fix {
   bigint reduced_step;
   double vector_all[NVALUES];
 
+  // numerical-safety warnings given (once per ledger); pair work, base and wall work at setup
+  enum { WARN_OVERLAP = 1, WARN_WORK = 2 };
+  int warned;
+  double run_start[3];
+
   // granvib_ledger_guards.cpp
   void resolve(bool strict);
   void take_snapshot(double *s) const;
@@ -77,6 +82,8 @@ class FixGranvibLedger : public Fix {
   void check_during_run();
   void check_gravity_direction() const;
   void check_integrator() const;
+  void check_overlaps();
+  void check_pair_work();
   // granvib_ledger_restart.cpp: the older record format (no rotational state)
   void restart_norot(const double *list);
   // fix_granvib_ledger.cpp

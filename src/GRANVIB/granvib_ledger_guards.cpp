@@ -110,6 +110,17 @@ void FixGranvibLedger::resolve(bool strict)
                  f->id);
     }
   }
+  // stock walls (wall/gran, wall/gran/region, wall/reflect, wall/lj93, ...) act on the atoms
+  // with forces or velocity changes the ledger would book as pair work (or not at all)
+  for (int i = 0; i < modify->nfix; i++) {
+    Fix *f = modify->fix[i];
+    if (utils::strmatch(f->style, "^wall/"))
+      error->all(FLERR,
+                 "Fix granvib/ledger: fix {} (style {}) is a wall the ledger cannot book (its "
+                 "work would be counted as pair work and beta would be wrong); a side wall the "
+                 "ledger books is fix granvib/wall (keyword wall): unfix {} or the ledger",
+                 f->id, f->style, f->id);
+  }
   for (int i = 0; i < modify->nfix; i++) {
     Fix *f = modify->fix[i];
     if (f == this || f == fb || f == fw || granvib_compat::style_or_omp(f->style, "gravity"))
@@ -296,4 +307,67 @@ void FixGranvibLedger::check_during_run()
                    "Fix granvib/ledger: the vector of fix gravity {} changed during the run "
                    "(g_{} {} -> {}); the ledger needs constant gravity",
                    gravity[k]->id, "xyz"[a], gvec_run[3 * k + a], gvec[k][a]);
+}
+
+/* ----------------------------------------------------------------------
+   the pair contacts resolved: no two atoms of the group overlapping by more than
+   OVERLAP_WARN of their contact distance (at setup, every OVERLAP_EVERY steps, at the end of a
+   run); one warning per ledger
+------------------------------------------------------------------------- */
+
+void FixGranvibLedger::check_overlaps()
+{
+  if (warned & WARN_OVERLAP) return;
+  tagint ti = 0, tj = 0;
+  const double frac = power->max_overlap(&ti, &tj);
+  if (frac <= granvib_ledger::OVERLAP_WARN) return;
+  warned |= WARN_OVERLAP;
+  if (comm->me == 0)
+    error->warning(FLERR,
+                   "Fix granvib/ledger: atoms {} and {} overlap by {:.3g} of their contact "
+                   "distance r_i + r_j at step {} (more than {}): the pair contacts are not "
+                   "resolved (pair stiffness too low for the load or the speeds, coefficients "
+                   "meant for another unit style than units {}, or atoms overlapping from the "
+                   "start)",
+                   ti, tj, frac, update->ntimestep, granvib_ledger::OVERLAP_WARN,
+                   update->unit_style);
+}
+
+/* ----------------------------------------------------------------------
+   end of a run: the pair contacts dissipate, their work over the window and over the run is
+   not positive beyond the elastic energy they may hold and 1% of the base and wall work of the
+   same span and of the kinetic energy; one warning per ledger
+------------------------------------------------------------------------- */
+
+void FixGranvibLedger::check_pair_work()
+{
+  if (warned & WARN_WORK) return;
+  const double *r = vector_all;
+  const double w = r[EPP_PAR] + r[EPP_PERP] + r[EPP_ROT];
+  const double u = std::fabs(r[DELASTIC] + u0) + std::fabs(u0);
+  const double tol = 1.0e-9 * (std::fabs(r[DK_PAR]) + std::fabs(r[DK_PERP]) + std::fabs(r[DPHI]));
+  const double wrun = w - run_start[0];
+  // the kinetic energy at the start of the window and now (an elastic contact integrated by
+  // velocity Verlet may end with a small positive error of this order)
+  const double kin = k0[0] + k0[1] + k0[2] + std::fabs(k0[0] + r[DK_PAR]) +
+      std::fabs(k0[1] + r[DK_PERP]) + std::fabs(k0[2] + r[DK_ROT]);
+  const double frac = granvib_ledger::WORK_FRACTION;
+  const double allow_window = frac * (std::fabs(r[EBASE]) + std::fabs(r[EWALL]) + kin) + u + tol;
+  const double allow_run =
+      frac * (std::fabs(r[EBASE] - run_start[1]) + std::fabs(r[EWALL] - run_start[2]) + kin) + u +
+      tol;
+  const bool window = (w > allow_window);
+  if (!window && !(wrun > allow_run)) return;
+  warned |= WARN_WORK;
+  if (comm->me == 0)
+    error->warning(FLERR,
+                   "Fix granvib/ledger: the pair contacts did positive work {:.6g} over the {} "
+                   "(base and wall work {:.6g}); dissipative contacts cannot add energy: their "
+                   "collisions are not resolved (timestep too large for the pair stiffness, "
+                   "stiffness too low for the speeds, or coefficients meant for another unit "
+                   "style than units {})",
+                   window ? w : wrun, window ? "ledger's window" : "last run",
+                   window ? r[EBASE] + r[EWALL]
+                          : r[EBASE] - run_start[1] + r[EWALL] - run_start[2],
+                   update->unit_style);
 }

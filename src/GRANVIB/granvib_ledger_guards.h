@@ -16,6 +16,14 @@ namespace granvib_ledger {
   // moment of inertia prefactor of fix nve/sphere (and nve/sphere/omp) in 3d
   constexpr double INERTIA = 0.4;
 
+  // the numerical-safety warnings: an overlap of two atoms above this fraction of r_i + r_j
+  // (checked at setup, every OVERLAP_EVERY steps and at the end of a run); positive pair work
+  // above this fraction of the base and wall work and of the kinetic energy (plus the elastic
+  // energy the contacts hold)
+  constexpr double OVERLAP_WARN = 0.05;
+  constexpr int OVERLAP_EVERY = 100;
+  constexpr double WORK_FRACTION = 0.01;
+
   // two states of the ledger's continuity guards differ (relative to scale)
   inline bool differs(double a, double b, double scale)
   {
