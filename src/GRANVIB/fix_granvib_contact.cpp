@@ -21,8 +21,12 @@
 #include "update.h"
 #include "utils.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <string>
+#include <utility>
+#include <vector>
 
 using namespace LAMMPS_NS;
 using namespace FixConst;
@@ -174,6 +178,8 @@ void FixGranvibContact::init()
                "read_restart as it was",
                name, force->pair_style, ld, pair_ld_saved);
 
+  check_integrated_in_group();
+
   // every particle in the group must have a radius
   {
     int bad = 0;
@@ -199,6 +205,56 @@ void FixGranvibContact::init()
   if (mall < BIG)
     granvib_contact::check_timestep(error, comm->me, name.c_str(), ename, restitution, kn, mall,
                                     update->dt, ftm2v);
+}
+
+/* ----------------------------------------------------------------------
+   every atom a time integrator moves is in the group: the base and the wall hold only the atoms
+   of their group, the others would fall through the base or pass through the wall (and end as
+   LAMMPS' "Lost atoms"). The error names the integrator, the count and the first atom IDs.
+------------------------------------------------------------------------- */
+
+void FixGranvibContact::check_integrated_in_group()
+{
+  static constexpr int NSHOW = 5;
+  int *mask = atom->mask;
+  tagint *tag = atom->tag;
+  const int nlocal = atom->nlocal;
+  for (int k = 0; k < modify->nfix; k++) {
+    Fix *f = modify->fix[k];
+    if (!f->time_integrate) continue;
+    const int bit = f->groupbit;
+    bigint loc = 0, all = 0;
+    // this rank's smallest IDs outside the group (0: none)
+    tagint mine[NSHOW];
+    for (tagint &t : mine) t = 0;
+    for (int i = 0; i < nlocal; i++) {
+      if (!(mask[i] & bit) || (mask[i] & groupbit)) continue;
+      loc++;
+      tagint t = tag[i];
+      for (int m = 0; m < NSHOW && t; m++)
+        if (mine[m] == 0 || t < mine[m]) std::swap(t, mine[m]);
+    }
+    MPI_Allreduce(&loc, &all, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+    if (all == 0) continue;
+    std::vector<tagint> every((std::size_t) NSHOW * comm->nprocs);
+    MPI_Allgather(mine, NSHOW, MPI_LMP_TAGINT, every.data(), NSHOW, MPI_LMP_TAGINT, world);
+    std::vector<tagint> ids;
+    for (tagint t : every)
+      if (t > 0) ids.push_back(t);
+    std::sort(ids.begin(), ids.end());
+    std::string list;
+    for (std::size_t m = 0; m < ids.size() && m < (std::size_t) NSHOW; m++)
+      list += (m ? ", " : "") + std::to_string(ids[m]);
+    if (all > NSHOW) list += ", ...";
+    const bool isbase = (strcmp(style, "granvib/base") == 0);
+    error->all(FLERR,
+               "{}: {} atoms integrated by fix {} (group {}) are outside its group {} (atom IDs "
+               "{}); the {} holds only the atoms of its group, these would {}: use a group "
+               "that holds every integrated atom",
+               name, all, f->id, group->names[f->igroup], group->names[igroup], list,
+               isbase ? "base" : "wall",
+               isbase ? "fall through the base" : "pass through the wall");
+  }
 }
 
 /* ---------------------------------------------------------------------- */

@@ -75,6 +75,8 @@ class FixGranvibContact : public Fix {
   double overlap_allowed(double r, double m, double vmax) const;
   double static_overlap;
   void set_static_overlap();
+  // init(): every atom of a time integrator's group is in this fix's group
+  void check_integrated_in_group();
   // a restored value that differs from the one given now is an error
   void check_restored(const char *what, double now, double saved) const;
 

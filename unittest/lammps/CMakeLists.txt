@@ -8,8 +8,8 @@ endif()
 set(_env "GRANVIB_LMP=${GRANVIB_TEST_LMP}" ${GRANVIB_TEST_ENV} "GRANVIB_ROOT=${PROJECT_SOURCE_DIR}"
          "PYTHONDONTWRITEBYTECODE=1")
 
-foreach(t potentials collisions base_motion ledger errors guard_rails numerics pair_styles rotation
-          contact_models omp)
+foreach(t potentials collisions base_motion ledger errors guard_rails numerics groups pair_styles
+          rotation contact_models omp)
   add_test(NAME lammps_${t}
            COMMAND ${_py} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.py
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
