@@ -164,18 +164,20 @@ void FixGranvibContact::init()
     error->all(FLERR, "{} does not support run_style respa", name);
   init_geometry();
 
-  // LAMMPS 29Sep2021 does not restore limit_damping of gran/hooke in read_restart
+  // read_restart does not restore limit_damping of gran/hooke: a fix restored from a restart
+  // file has set it (restart()); without one, a value other than 0 or 1 is memory contents
   const int ld = pair_limit_damping();
   if (ld != -1 && ld != 0 && ld != 1)
     error->all(FLERR,
                "{}: pair style {} has limit_damping = {}, an uninitialised value (read_restart "
-               "does not restore it): restate pair_style after read_restart",
+               "does not restore it, and no GRANVIB fix was restored from the restart file): "
+               "restate pair_style after read_restart",
                name, force->pair_style, ld);
   if (restored && ld >= 0 && pair_ld_saved >= 0 && ld != pair_ld_saved)
     error->all(FLERR,
                "{}: pair style {} has limit_damping = {} but had {} when the restart file was "
-               "written (read_restart does not restore it): restate pair_style after "
-               "read_restart as it was",
+               "written (the fix restored it from there; a pair_style restated after the fix "
+               "must keep it)",
                name, force->pair_style, ld, pair_ld_saved);
 
   check_integrated_in_group();
@@ -356,6 +358,14 @@ void FixGranvibContact::restart(char *buf)
                name, id);
   restored = 1;
   pair_ld_saved = (int) list[1];
+  // read_restart leaves limit_damping of a gran/hooke-family pair style unset (every LAMMPS
+  // version from 2021 to 2026): restore it from this record, so that the run does not depend
+  // on what that memory held. A pair_style restated after this fix must give the same value
+  // (init() checks it).
+  if (pair_ld_saved == 0 || pair_ld_saved == 1) {
+    if (pair_limit_damping() != -1)
+      granvib_compat::GranHookeAccess::set_limit_damping(force->pair, pair_ld_saved);
+  }
   const int n = 2 + unpack_restart_head(list + 2);
   tally.set(comm->me == 0 ? list[n] : 0.0);
 }

@@ -210,8 +210,8 @@ namespace granvib_compat {
     return utils::numeric(FLERR, str, false, lmp);
   }
 
-  // read-only access to the protected gran/hooke(/history) coefficients (legal through a
-  // pointer-to-member formed in a derived class)
+  // access to the protected gran/hooke(/history) coefficients (legal through a
+  // pointer-to-member formed in a derived class): read them all, set limit_damping
   struct GranHookeCoeffs {
     double kn, kt, gamman, gammat, xmu;
     int dampflag, limit_damping, freeze_group_bit;
@@ -230,6 +230,13 @@ namespace granvib_compat {
       c.limit_damping = q->*(&GranHookeAccess::limit_damping);
       c.freeze_group_bit = q->*(&GranHookeAccess::freeze_group_bit);
       return c;
+    }
+    // read_restart does not restore limit_damping (2021 to 2026): a GRANVIB fix restored from
+    // a restart file sets it to the value that file was written with
+    static void set_limit_damping(Pair *p, int value)
+    {
+      auto *q = static_cast<PairGranHookeHistory *>(p);
+      q->*(&GranHookeAccess::limit_damping) = value;
     }
   };
 

@@ -282,11 +282,14 @@ RESTARTS = [
      BASE_RST.replace("fix base", "fix b2") + wall(5.0) + POW
      + "fix ledger all granvib/ledger base b2 wall wall power pow\nrun 10\n",
      "Fix granvib/ledger: the work of fix b2 is 0, not"),
-    ("limit_damping_lost", "limited", "", BASE_RST + wall(5.0) + POW + LEDGER + "run 10\n",
-     "pair style gran/hooke has limit_damping = "),
-    ("limit_damping_changed", "limited", PAIR, BASE_RST + wall(5.0) + "run 10\n",
+    # read_restart leaves limit_damping unset; the restored base sets it from its record
+    ("limit_damping_restored", "limited", "", BASE_RST + wall(5.0) + POW + LEDGER + "run 10\n",
+     None),
+    # a pair_style restated after the restored fixes must keep the flag of the restart file
+    ("limit_damping_changed", "limited", "", BASE_RST + wall(5.0) + PAIR + "run 10\n",
      "Fix granvib/base: pair style gran/hooke has limit_damping = 0 but had 1 when the restart "
-     "file was written"),
+     "file was written (the fix restored it from there; a pair_style restated after the fix "
+     "must keep it)"),
 ]
 
 
@@ -303,17 +306,29 @@ def test_restart(tmp_path, restart_files, name, rst, pair, cmds, msg):
         expect_error(tmp_path, text, msg)
 
 
-def test_limit_damping_lost_with_plain_restart(tmp_path, restart_files):
-    """Without restating pair_style, limit_damping holds whatever the memory held (a large
-    number here, different in every process): refused by name."""
-    text = (RESTART_HEAD.format(pot=POT, rst=os.path.join(str(restart_files), "plain.rst"))
-            + RESTART_TAIL + BASE_RST + "run 0\n")
-    rc, out = run_lmp(text, tmp_path, check=False)
-    assert rc != 0, out[-2500:]
-    err = first_error(out)
-    assert "Fix granvib/base: pair style gran/hooke has limit_damping = " in err
-    assert ("an uninitialised value (read_restart does not restore it): restate pair_style "
-            "after read_restart") in err
+PRINT_X = 'print "X $(xcm(all,x):%.17g) $(xcm(all,z):%.17g) $(vcm(all,z):%.17g) $(ke:%.17g)"\n'
+
+
+@pytest.mark.parametrize("rst,flag", [("plain", ""), ("limited", " limit_damping")])
+def test_limit_damping_from_restart_is_deterministic(tmp_path, restart_files, rst, flag):
+    """read_restart leaves the flag of gran/hooke unset (2021 to 2026): the restored base sets
+    it from its record, so a continuation without pair_style, one restating it after the fixes
+    as it was, and one restating it before the fixes give the same trajectory to all digits."""
+    head = RESTART_HEAD.format(pot=POT, rst=os.path.join(str(restart_files), rst + ".rst"))
+    pair = PAIR.replace(" 0\n", " 0" + flag + "\n", 1)
+    body = BASE_RST + wall(5.0) + POW + LEDGER
+    runs = {"none": head + RESTART_TAIL + body,
+            "after": head + RESTART_TAIL + body + pair,
+            "before": head + pair + RESTART_TAIL + body}
+    out = {}
+    for k, text in runs.items():
+        d = tmp_path / k
+        d.mkdir()
+        _, o = run_lmp(text + "run 300\n" + PRINT_X + LEDGER_PRINT, d)
+        out[k] = (tagged(o, "X"), tagged(o, "LEDGER"))
+    assert out["none"] == out["after"] == out["before"]
+    led = out["none"][1]
+    assert abs(led[RPAR]) < 1e-9 * abs(led[EB]) + 1e-9
 
 
 # --------------------------------------------------------------------------------------------

@@ -58,8 +58,8 @@ atom_style sphere
 boundary p p m
 comm_modify vel yes
 read_restart {rst}
-# LAMMPS (2021, 2025, 2026) leaves limit_damping of gran/hooke uninitialised after read_restart:
-# restate the pair style
+# LAMMPS (2021, 2025, 2026) leaves limit_damping of gran/hooke unset after read_restart; the
+# restored base and wall set it from their records, and the pair style is restated as it was
 pair_style gran/hooke ${{gv_kn_pp}} 0.0 ${{gv_gamma_pp}} 0.0 0.0 0
 pair_coeff * *
 neighbor 0.2 bin
