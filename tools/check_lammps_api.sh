@@ -2,8 +2,10 @@
 # Syntax-only compile of every GRANVIB source (styles, plugin, registration) against the LAMMPS
 # headers of Debian's installed version (29 Sep 2021, C++11 as that LAMMPS builds) and of the
 # current releases Debian ships as sources (trixie, sid: C++17), serial (STUBS) headers; plus a
-# probe that the API granvib_compat.h detects is the tree's. Fast (~20 s; the first call downloads
-# and unpacks the sources, tools/lammps_sources.sh). Usage: tools/check_lammps_api.sh [BUILD]
+# probe that the API granvib_compat.h detects is the tree's. Fast (~20 s). It never downloads:
+# tools/setup.sh fetches the current sources (tools/lammps_sources.sh) into BUILD/current-src;
+# where they are missing it exits with status 77 (CTest: skipped) and says which.
+# Usage: tools/check_lammps_api.sh [BUILD]
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 build=${1:-${GRANVIB_BUILD:-$here/build}}
@@ -19,8 +21,12 @@ done
 trees=("29Sep2021:$build/lammps-src/tree:c++11:0")
 while read -r suite ver tree; do
   trees+=("$suite-$ver:$tree:c++17:1")
-done < <("$here/tools/lammps_sources.sh" --build "$build" trixie sid)
-[ ${#trees[@]} -eq 3 ] || { echo "check_lammps_api: missing LAMMPS sources" >&2; exit 1; }
+done < <("$here/tools/lammps_sources.sh" --build "$build" --cached trixie sid || true)
+if [ ${#trees[@]} -ne 3 ]; then
+  echo "check_lammps_api: SKIPPED: the LAMMPS sources of trixie and sid are not in" \
+       "$build/current-src (tools/setup.sh fetches them; see its message)" >&2
+  exit 77
+fi
 srcs=("$here"/src/GRANVIB/*.cpp "$here"/src/plugin/granvib_plugin.cpp "$here"/src/driver/granvib_register.cpp)
 check_tree() {
   local name=$1 tree=$2 std=$3 expect=$4 f n=0 bad=0 extra

@@ -4,13 +4,38 @@
 # private apt configuration made from the machine's own apt sources (deb-src entries on the same
 # mirror; lists, downloads and trees under BUILD, never committed), unpacked without doc,
 # examples, bench and potentials. Cached: a second call neither downloads nor unpacks.
-# Usage: tools/lammps_sources.sh [--build BUILD] [SUITE ...]
-# Prints one line per suite: SUITE VERSION TREE   (exit status 1 if one is missing)
+# tools/setup.sh calls it; the tests read the cache only (--cached: no network, no apt).
+# Usage: tools/lammps_sources.sh [--build BUILD] [--cached] [SUITE ...]
+# Prints one line per suite: SUITE VERSION TREE   (exit status 1 if one is missing; with
+# --cached, a suite is missing when no earlier call fetched it: BUILD/current-src/suites lists
+# what was fetched)
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 build=${GRANVIB_BUILD:-$here/build}
-if [ "${1:-}" = "--build" ]; then build=$2; shift 2; fi
+cached=0
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --build) build=$2; shift 2 ;;
+    --cached) cached=1; shift ;;
+    *) break ;;
+  esac
+done
 suites=${*:-bookworm trixie sid}
+manifest=$build/current-src/suites
+if [ $cached -eq 1 ]; then
+  fail=0
+  for suite in $suites; do
+    line=$(awk -v s="$suite" '$1 == s' "$manifest" 2>/dev/null | tail -1 || true)
+    tree=${line##* }
+    if [ -z "$line" ] || [ ! -f "$tree/src/lammps.h" ]; then
+      echo "[lammps-sources] no cached LAMMPS source of $suite in $build/current-src" >&2
+      fail=1
+      continue
+    fi
+    echo "$line"
+  done
+  exit $fail
+fi
 # the private lists always hold these suites (and any other asked for): one update serves all
 aptsuites=$(echo bookworm trixie sid $suites | tr ' ' '\n' | awk '!seen[$0]++' | tr '\n' ' ')
 srcroot=$build/current-src
@@ -93,5 +118,8 @@ for suite in $suites; do
   ver=$(suite_version "$suite") || { log "no lammps source package in $suite"; fail=1; continue; }
   tree=$(get_tree "$ver") || { fail=1; continue; }
   echo "$suite $ver $tree"
+  # the manifest --cached reads: one line per suite, the newest fetch last
+  { grep -v "^$suite " "$manifest" 2>/dev/null || true; echo "$suite $ver $tree"; } >"$manifest.tmp"
+  mv "$manifest.tmp" "$manifest"
 done
 exit $fail

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # GRANVIB set-up: installs the Debian packages the project needs (idempotent, fast when done),
-# and fetches Debian's LAMMPS source package (for internal headers) into the build folder.
+# fetches Debian's LAMMPS source package (for internal headers) and the sources of the current
+# LAMMPS releases (trixie, sid; for the API test) into the build folder, once (cached).
 # Usage: tools/setup.sh [BUILD_DIR]     (run as root on Debian bookworm)
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -50,6 +51,18 @@ if [ ! -f "$srcdir/.version" ] || [ "$(cat "$srcdir/.version")" != "$ver" ]; the
   echo "$ver" >"$srcdir/.version"
 fi
 echo "[setup] ok (lammps $ver, source in $srcdir/tree)" >&2
+# the current LAMMPS releases' sources (trixie, sid) the API test compiles against: fetched once
+# into $build/current-src (cached; tools/lammps_sources.sh), never by the tests themselves
+cached_sources() { "$here/tools/lammps_sources.sh" --build "$build" --cached trixie sid; }
+if ! cached_sources >/dev/null 2>&1; then
+  echo "[setup] fetching the LAMMPS sources of trixie and sid (for lammps_api_current)" >&2
+  if ! "$here/tools/lammps_sources.sh" --build "$build" trixie sid >/dev/null; then
+    missing_src=$(cached_sources 2>&1 >/dev/null | sed -n 's/.*LAMMPS source of \([a-z]*\) .*/\1/p')
+    echo "[setup] WARNING: could not fetch the LAMMPS sources of $(echo $missing_src) (see the" \
+         "messages above); the test lammps_api_current is skipped until tools/setup.sh fetches" \
+         "them" >&2
+  fi
+fi
 # Python: make `import granvib` work for Debian's /usr/bin/python3 (points at this checkout)
 pth=$(/usr/bin/python3 -c 'import sys; print(next(p for p in sys.path if p.startswith("/usr/local/lib/python3") and p.endswith("dist-packages")))')
 mkdir -p "$pth"

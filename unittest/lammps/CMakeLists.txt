@@ -9,7 +9,7 @@ set(_env "GRANVIB_LMP=${GRANVIB_TEST_LMP}" ${GRANVIB_TEST_ENV} "GRANVIB_ROOT=${P
          "PYTHONDONTWRITEBYTECODE=1")
 
 foreach(t potentials collisions base_motion ledger errors guard_rails numerics groups pair_styles
-          rotation contact_models omp)
+          rotation contact_models omp sources)
   add_test(NAME lammps_${t}
            COMMAND ${_py} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.py
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
@@ -27,5 +27,7 @@ set_tests_properties(lammps_validation PROPERTIES ENVIRONMENT "${_env}" LABELS "
 if(TARGET lmp_granvib)
   add_test(NAME lammps_api_current
            COMMAND ${PROJECT_SOURCE_DIR}/tools/check_lammps_api.sh ${CMAKE_BINARY_DIR})
-  set_tests_properties(lammps_api_current PROPERTIES LABELS "unit" TIMEOUT 300)
+  # exit status 77: the current sources were not fetched by tools/setup.sh (skipped, says why)
+  set_tests_properties(lammps_api_current PROPERTIES LABELS "unit" TIMEOUT 300
+                                                     SKIP_RETURN_CODE 77)
 endif()
