@@ -10,8 +10,9 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(GRANVIB_WITH_LAMMPS "Build the LAMMPS package (libgranvib.so, lmp_granvib)" ON)
-option(GRANVIB_WITH_TESTS "Build the tests" ON)
-option(GRANVIB_WITH_BENCH "Build the benchmarks" ON)
+option(GRANVIB_WITH_TESTS
+       "Register the tests: the LAMMPS ones (pytest) always, the GoogleTest ones if it is found" ON)
+option(GRANVIB_WITH_BENCH "Build the benchmarks (with the EDMD engine)" ON)
 option(GRANVIB_NATIVE "Build the EDMD engine for this CPU only (-march=native, FMA; not portable)"
        OFF)
 set(GRANVIB_SANITIZE "" CACHE STRING "Sanitizers, e.g. address;undefined (empty = off)")
@@ -20,6 +21,15 @@ set(GRANVIB_LAMMPS_BUILD "" CACHE PATH
 plugin granvibplugin.so for it instead of lmp_granvib against Debian's LAMMPS")
 set(GRANVIB_LAMMPS_SOURCE "${CMAKE_BINARY_DIR}/lammps-src/tree" CACHE PATH
     "Unpacked Debian LAMMPS source tree (internal headers); tools/setup.sh fetches it")
+# The EDMD engine reads its scenes with toml11 (toml.hpp): built when that is found, except in a
+# plugin build (GRANVIB_LAMMPS_BUILD), which needs nothing but the LAMMPS build
+find_path(GRANVIB_TOML11_INCLUDE toml.hpp)
+set(_edmd_default OFF)
+if(GRANVIB_TOML11_INCLUDE AND NOT GRANVIB_LAMMPS_BUILD)
+  set(_edmd_default ON)
+endif()
+option(GRANVIB_WITH_EDMD "Build the EDMD engine tools/edmd (needs toml11's toml.hpp)"
+       ${_edmd_default})
 
 # Common warnings and sanitizers for every project target
 add_library(granvib_options INTERFACE)
@@ -36,15 +46,19 @@ endif()
 add_library(granvib_physics INTERFACE)
 target_include_directories(granvib_physics INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src/GRANVIB)
 
-find_package(Python3 REQUIRED COMPONENTS Interpreter)
+if(GRANVIB_WITH_EDMD OR GRANVIB_WITH_TESTS)
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+endif()
 
 if(GRANVIB_WITH_TESTS)
   enable_testing()
-  find_package(GTest REQUIRED)
-  include(GoogleTest)
+  find_package(GTest QUIET)
+  if(GTest_FOUND)
+    include(GoogleTest)
+  endif()
 endif()
 
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tools/edmd/CMakeLists.txt)
+if(GRANVIB_WITH_EDMD AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tools/edmd/CMakeLists.txt)
   add_subdirectory(tools/edmd)
 endif()
 if(GRANVIB_WITH_LAMMPS)
@@ -52,8 +66,15 @@ if(GRANVIB_WITH_LAMMPS)
 endif()
 
 if(GRANVIB_WITH_TESTS)
-  add_subdirectory(unittest)
+  if(GTest_FOUND AND GRANVIB_WITH_EDMD)
+    add_subdirectory(unittest)
+  elseif(GRANVIB_WITH_LAMMPS)
+    # without GoogleTest or the engine (a plugin build): the LAMMPS tests alone
+    message(STATUS "GRANVIB: only the LAMMPS tests (unittest/lammps): GoogleTest "
+                   "${GTest_FOUND}, EDMD engine ${GRANVIB_WITH_EDMD}")
+    add_subdirectory(unittest/lammps)
+  endif()
 endif()
-if(GRANVIB_WITH_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+if(GRANVIB_WITH_BENCH AND GRANVIB_WITH_EDMD AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)
 endif()

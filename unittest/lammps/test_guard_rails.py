@@ -212,6 +212,10 @@ def _clean_env():
     ("ledger", 15, None),    # the last one is fine
 ])
 def test_extract_fix_index(tmp_path, lmp_exists, fix, index, msg):
+    lib = _clean_env()["GRANVIB_LIB"]
+    if not os.path.exists(lib):
+        pytest.skip(f"needs libgranvib.so of the Debian build (python/granvib loads it), not at "
+                    f"{lib}: a plugin or package build has none")
     inp = tmp_path / "in.extract"
     inp.write_text(FULL + "run 10\n")
     code = (

@@ -1,17 +1,30 @@
 """The OPENMP variants (-sf omp -pk omp 2, two threads): compute granvib/power and the ledger
-give what the plain styles give. Needs a LAMMPS with the OPENMP package: runs when
-GRANVIB_TEST_OMP=1 (the omp kind of tools/test_lammps_current.sh), skipped otherwise."""
+give what the plain styles give. Runs when the LAMMPS under test has the OPENMP package (its
+"lmp -h" lists the installed packages; Debian's LAMMPS has none: skipped with that reason)."""
 import os
 import re
+import subprocess
 
 import pytest
 
-from conftest import EXAMPLES, POTENTIALS, potential_file, run_lmp, tagged
+from conftest import EXAMPLES, LMP, POTENTIALS, potential_file, run_lmp, tagged
 from test_pair_styles import PAIRS
 from test_rotation import FRICTION, ISOLATED, LEDGER, bed_text
 
-pytestmark = pytest.mark.skipif(os.environ.get("GRANVIB_TEST_OMP") != "1",
-                                reason="needs a LAMMPS with the OPENMP package (GRANVIB_TEST_OMP=1)")
+
+def installed_packages(lmp):
+    """The package names "lmp -h" lists under "Installed packages:" (empty if it cannot run)."""
+    if not os.path.exists(lmp):
+        return set()
+    p = subprocess.run([lmp, "-h"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                       universal_newlines=True, timeout=60, stdin=subprocess.DEVNULL)
+    m = re.search(r"Installed packages:\s*\n\s*\n(.*?)\n\s*\n", p.stdout, re.S)
+    return set(m.group(1).split()) if m else set()
+
+
+HAS_OPENMP = "OPENMP" in installed_packages(LMP)
+pytestmark = pytest.mark.skipif(not HAS_OPENMP,
+                                reason=f"the LAMMPS under test ({LMP}) has no OPENMP package")
 
 OMP = ["-sf", "omp", "-pk", "omp", "2"]
 ENV = {"OMP_NUM_THREADS": "2"}
