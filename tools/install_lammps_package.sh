@@ -13,10 +13,10 @@ tree=$(cd "$1" && pwd)
 for f in src/lammps.h src/Makefile cmake/CMakeLists.txt src/GRANULAR/pair_gran_hooke_history.h; do
   [ -f "$tree/$f" ] || { echo "install_lammps_package: $tree/$f not found (not a LAMMPS source tree?)" >&2; exit 1; }
 done
-# the package folder: sources and headers only
+# the package folder: sources, headers and its README
 rm -rf "$tree/src/GRANVIB"
 mkdir -p "$tree/src/GRANVIB"
-cp "$here"/src/GRANVIB/*.cpp "$here"/src/GRANVIB/*.h "$tree/src/GRANVIB/"
+cp "$here"/src/GRANVIB/*.cpp "$here"/src/GRANVIB/*.h "$here"/src/GRANVIB/README "$tree/src/GRANVIB/"
 # LAMMPS' CMake reads the package names from its own list
 cm="$tree/cmake/CMakeLists.txt"
 if ! grep -Eq '^[[:space:]]+GRANVIB$' "$cm"; then

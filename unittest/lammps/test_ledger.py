@@ -180,3 +180,29 @@ def test_power_vector_after_peratom_same_step(tmp_path, lmp_exists):
         assert (ba1, ba2) == (b1, b2), f"{np} ranks: after per-atom {ba1} {ba2}, alone {b1} {b2}"
         assert sa == pytest.approx(b1, rel=1e-10)
         assert p == b1
+
+
+def test_per_step_sum_matches_trapezoid(tmp_path, lmp_exists):
+    """What the ledger's page says about matching per-step sums: fix ave/time with Nevery = 1
+    samples P(t_1) ... P(t_N) of a run; times dt, plus dt (P(t_0) - P(t_N))/2, it is the
+    ledger's pair work to round-off (and differs from it without that term)."""
+    from test_guard_rails import BASE_HIGH, bed, wall
+    n, dt = 2000, 1e-4
+    text = (bed() + BASE_HIGH + wall(5.0) + "compute pow all granvib/power\n"
+            "fix ledger all granvib/ledger base base wall wall power pow\n"
+            f"fix avp all ave/time 1 {n} {n} c_pow[1] c_pow[2]\n"
+            f"thermo {n}\nthermo_style custom step c_pow[1] c_pow[2]\n"
+            "thermo_modify format float %.17g\n"
+            f"run {n}\n"
+            'print "SUMS $(f_avp[1]:%.17g) $(f_avp[2]:%.17g) $(f_ledger[4]:%.17g) '
+            '$(f_ledger[5]:%.17g)"\n')
+    _, out = run_lmp(text, tmp_path)
+    rows = [l.split() for l in out.splitlines()
+            if l.split()[:1] in (["0"], [str(n)]) and len(l.split()) == 3]
+    (_, p0par, p0perp), (_, pnpar, pnperp) = [[float(x) for x in r] for r in rows[:2]]
+    apar, aperp, epar, eperp = tagged(out, "SUMS")
+    for avg, p0, pn, e in ((apar, p0par, pnpar, epar), (aperp, p0perp, pnperp, eperp)):
+        plain = dt * n * avg
+        assert abs(e) > 1.0
+        assert plain + 0.5 * dt * (p0 - pn) == pytest.approx(e, rel=1e-10, abs=1e-12)
+        assert abs(plain - e) > 1e-8 * abs(e)
