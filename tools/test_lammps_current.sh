@@ -85,7 +85,7 @@ run_suite() {
   # test_omp.py runs where the LAMMPS has the OPENMP package (the omp kind), skips elsewhere
   local tests=(test_potentials.py test_collisions.py test_base_motion.py test_ledger.py test_errors.py
                test_guard_rails.py test_numerics.py test_groups.py test_pair_styles.py
-               test_rotation.py test_contact_models.py test_omp.py)
+               test_rotation.py test_contact_models.py test_omp.py test_coding_standard.py)
   out=$(cd "$here/unittest/lammps" && env "${envs[@]}" /usr/bin/python3 -m pytest -q -p no:cacheprovider \
         "${tests[@]}" 2>&1) || rc=$?
   summary=$(echo "$out" | tail -1)
