@@ -7,6 +7,7 @@
 #
 #   tools/test_lammps_current.sh [--suites "bookworm trixie sid"] [--kinds "serial mpi omp"]
 #                                [--routes "plugin package make prefix"] [--append]
+#                                [--update-yaml]
 #
 # kinds: serial, mpi, omp (MPI with OpenMP and the OPENMP package: the suite, then the /omp
 # styles through -sf omp against the plain ones, unittest/lammps/test_omp.py; not by default).
@@ -20,7 +21,13 @@
 #   plugin   the project's CMake builds granvibplugin.so against that build folder; lmp loads it
 #            from LAMMPS_PLUGIN_PATH
 #   package  tools/install_lammps_package.sh puts GRANVIB into the source tree, the same build
-#            folder is reconfigured with -DPKG_GRANVIB=on (only what changes is recompiled)
+#            folder is reconfigured with -DPKG_GRANVIB=on (only what changes is recompiled);
+#            on LAMMPS 4 Jul 2026 also LAMMPS' own force-style harness: that folder with
+#            -DENABLE_TESTING=on (googletest from Debian's /usr/src/googletest, libyaml-dev)
+#            builds test_fix_timestep and runs it on unittest/lammps/force-styles/*.yaml
+#            (fix granvib/base, granvib/wall, granvib/ledger with compute granvib/power: positions,
+#            velocities and global vectors after a run, after a restart, against the reference
+#            data in the files; --update-yaml regenerates that data with the harness's -u)
 #   make     (serial and mpi kinds) a copy of the tree built with LAMMPS' make: make yes-granular
 #            yes-granvib serial (or mpi: Open MPI's mpicxx)
 # Results: build/current/results.txt (one line per version, kind and route; --append adds to it
@@ -32,13 +39,15 @@ suites="bookworm trixie sid"
 kinds="serial mpi"
 routes="plugin package make"
 append=0
+update_yaml=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --suites) suites=$2; shift 2 ;;
     --kinds) kinds=$2; shift 2 ;;
     --routes) routes=$2; shift 2 ;;
     --append) append=1; shift ;;
-    -h|--help) sed -n '2,27p' "$0"; exit 0 ;;
+    --update-yaml) update_yaml=1; shift ;;
+    -h|--help) sed -n '2,35p' "$0"; exit 0 ;;
     *) echo "unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -58,6 +67,11 @@ if ! command -v ccache >/dev/null; then
   log "installing ccache"
   DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends ccache >/dev/null
 fi
+# LAMMPS' force-style harness reads its YAML files with libyaml
+if ! dpkg-query -W -f='${Status}' libyaml-dev 2>/dev/null | grep -q "ok installed"; then
+  log "installing libyaml-dev"
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends libyaml-dev >/dev/null
+fi
 
 # the sources of each suite (tools/lammps_sources.sh: cached download and unpacked tree)
 sources=$("$here/tools/lammps_sources.sh" --build "$build" $suites) || fail=1
@@ -70,10 +84,44 @@ build_lammps() {
   cmake -S "$tree/cmake" -B "$bdir" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O2 -DNDEBUG" \
     -DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache \
     -DBUILD_SHARED_LIBS=on -DBUILD_MPI=$mpi -DBUILD_OMP=$omp -DPKG_OPENMP=$omp -DPKG_GRANULAR=on -DPKG_PLUGIN=on \
-    -DPKG_GRANVIB=$pkg -DBUILD_TOOLS=off -DBUILD_LAMMPS_SHELL=off -DWITH_JPEG=off -DWITH_PNG=off \
+    -DPKG_GRANVIB=$pkg -DENABLE_TESTING=off -DBUILD_TOOLS=off -DBUILD_LAMMPS_SHELL=off -DWITH_JPEG=off -DWITH_PNG=off \
     -DWITH_FFMPEG=off -DWITH_GZIP=off -DWITH_CURL=off -DLAMMPS_MACHINE= >"$bdir.cmake.log" 2>&1 ||
     { tail -20 "$bdir.cmake.log" >&2; return 1; }
   cmake --build "$bdir" -j "$jobs" >"$bdir.build.log" 2>&1 || { grep -B2 -A8 'error' "$bdir.build.log" | head -40 >&2; return 1; }
+}
+
+# LAMMPS' force-style harness (test_fix_timestep) on the GRANVIB YAML files, in the package
+# build folder reconfigured with the tests on; one line into $results
+run_yaml() {
+  local label=$1 bdir=$2 gt=$cur/googletest-debian.tar.gz sha exe y out n=0 bad=0
+  [ -f "$gt" ] || tar czf "$gt" -C /usr/src googletest
+  sha=$(sha256sum "$gt" | cut -d' ' -f1)
+  if ! cmake "$bdir" -DENABLE_TESTING=on -DGTEST_URL="file://$gt" -DGTEST_SHA256="$sha" \
+         >"$bdir.yaml.cmake.log" 2>&1 ||
+     ! cmake --build "$bdir" --target test_fix_timestep -j "$jobs" >"$bdir.yaml.build.log" 2>&1; then
+    tail -20 "$bdir.yaml.cmake.log" "$bdir.yaml.build.log" >&2
+    echo "$label: force-style YAML: BUILD FAILED" | tee -a "$results"; fail=1
+    return
+  fi
+  exe=$(find "$bdir" -name test_fix_timestep -type f -perm -u+x | head -1)
+  local passed=()
+  for y in "$here"/unittest/lammps/force-styles/fix-timestep-*.yaml; do
+    n=$((n + 1))
+    if [ "$update_yaml" = 1 ]; then
+      "$exe" -d "$here/unittest/lammps/force-styles" -u "$y" >"$bdir.yaml.update.log" 2>&1 || true
+    fi
+    # FixTimestep.plain must run and pass (the omp and kokkos variants skip: no such styles)
+    if out=$("$exe" -d "$here/unittest/lammps/force-styles" "$y" 2>&1) &&
+       echo "$out" | grep -q '^\[       OK \] FixTimestep.plain'; then
+      passed+=("$(basename "$y" .yaml)")
+    else
+      bad=$((bad + 1))
+      echo "$out" | grep -E 'Failure|FAILED|Expected|Which is|ERROR|Error' | head -20 >&2
+    fi
+  done
+  [ $bad -eq 0 ] || fail=1
+  echo "$label: force-style YAML (test_fix_timestep): $((n - bad)) of $n pass (${passed[*]})" |
+    tee -a "$results"
 }
 
 # the LAMMPS pytest suite and the small example's ledger; one line into $results
@@ -194,6 +242,7 @@ while read -r suite ver tree <&3; do
       "$here/tools/install_lammps_package.sh" "$tree" >/dev/null
       if build_lammps "$tree" "$bdir" "$kind" on; then
         run_suite "$lver $kind package" "$bdir/lmp" "$kind"
+        [ "$date" != 20260704 ] || run_yaml "$lver $kind package" "$bdir"
       else
         echo "$lver $kind package: BUILD FAILED" | tee -a "$results"; fail=1
       fi

@@ -1,0 +1,24 @@
+---
+lammps_version: 4 Jul 2026
+tags: no_respa
+date_generated: (to be generated)
+epsilon: 1e-12
+skip_tests:
+prerequisites: |
+  atom sphere
+  pair gran/hooke
+  fix nve/sphere
+  fix gravity
+  fix granvib/base
+pre_commands: ""
+post_commands: |
+  pair_style gran/hooke ${gv_kn_pp} 0.0 ${gv_gamma_pp} 0.0 0.0 0
+  pair_coeff * *
+  fix integ all nve/sphere
+  fix grav all gravity 1.0 vector 0 0 -1
+  fix test all granvib/base 0.05 1.13 ${gv_c_base} ${gv_kn_base}
+input_file: in.granvib
+input_coeffs: coeffs.granvib
+natoms: 6
+timestep: 0.0001
+...
