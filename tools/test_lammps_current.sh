@@ -93,13 +93,24 @@ build_lammps() {
 # LAMMPS' force-style harness (test_fix_timestep) on the GRANVIB YAML files, in the package
 # build folder reconfigured with the tests on; one line into $results
 run_yaml() {
-  local label=$1 bdir=$2 gt=$cur/googletest-debian.tar.gz sha exe y out n=0 bad=0
+  local label=$1 bdir=$2 tree=$3 ver=$4 gt=$cur/googletest-debian.tar.gz sha exe y out n=0 bad=0
+  local tb top d
   [ -f "$gt" ] || tar czf "$gt" -C /usr/src googletest
+  # LAMMPS' unittest CMake adds three example folders the unpacked tree leaves out: from the
+  # cached orig tarball
+  tb=$(ls "$srcroot/$ver"/lammps_*.orig.tar.* 2>/dev/null | head -1)
+  for d in examples/plugins examples/COUPLE/plugin examples/COUPLE/simple; do
+    [ -d "$tree/$d" ] || [ -z "$tb" ] || {
+      top=$(tar tf "$tb" | grep -m1 "$d/" | sed "s|$d/.*||")
+      tar xf "$tb" -C "$tree" --strip-components="$(echo -n "$top" | tr -cd / | wc -c)" \
+        "$top$d"
+    }
+  done
   sha=$(sha256sum "$gt" | cut -d' ' -f1)
   if ! cmake "$bdir" -DENABLE_TESTING=on -DGTEST_URL="file://$gt" -DGTEST_SHA256="$sha" \
          >"$bdir.yaml.cmake.log" 2>&1 ||
      ! cmake --build "$bdir" --target test_fix_timestep -j "$jobs" >"$bdir.yaml.build.log" 2>&1; then
-    tail -20 "$bdir.yaml.cmake.log" "$bdir.yaml.build.log" >&2
+    tail -n 20 "$bdir.yaml.cmake.log" "$bdir.yaml.build.log" >&2
     echo "$label: force-style YAML: BUILD FAILED" | tee -a "$results"; fail=1
     return
   fi
@@ -108,10 +119,10 @@ run_yaml() {
   for y in "$here"/unittest/lammps/force-styles/fix-timestep-*.yaml; do
     n=$((n + 1))
     if [ "$update_yaml" = 1 ]; then
-      "$exe" -d "$here/unittest/lammps/force-styles" -u "$y" >"$bdir.yaml.update.log" 2>&1 || true
+      "$exe" "$y" -d "$here/unittest/lammps/force-styles" -u >"$bdir.yaml.update.log" 2>&1 || true
     fi
     # FixTimestep.plain must run and pass (the omp and kokkos variants skip: no such styles)
-    if out=$("$exe" -d "$here/unittest/lammps/force-styles" "$y" 2>&1) &&
+    if out=$("$exe" "$y" -d "$here/unittest/lammps/force-styles" 2>&1) &&
        echo "$out" | grep -q '^\[       OK \] FixTimestep.plain'; then
       passed+=("$(basename "$y" .yaml)")
     else
@@ -242,7 +253,7 @@ while read -r suite ver tree <&3; do
       "$here/tools/install_lammps_package.sh" "$tree" >/dev/null
       if build_lammps "$tree" "$bdir" "$kind" on; then
         run_suite "$lver $kind package" "$bdir/lmp" "$kind"
-        [ "$date" != 20260704 ] || run_yaml "$lver $kind package" "$bdir"
+        [ "$date" != 20260704 ] || run_yaml "$lver $kind package" "$bdir" "$tree" "$ver"
       else
         echo "$lver $kind package: BUILD FAILED" | tee -a "$results"; fail=1
       fi
