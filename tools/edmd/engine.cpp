@@ -3,12 +3,12 @@
 #include "engine.h"
 
 #include "checkpoint.h"
+#include "initial.h"
 #include "output.h"
 
 #include <algorithm>
 #include <cmath>
 #include <new>
-#include <random>
 #include <stdexcept>
 #include <utility>
 
@@ -20,15 +20,10 @@ namespace granvib::edmd {
 Engine::Engine(const Scene &scene) : scene_(scene)
 {
   init_common();
-  random_start();
-  // number the particles in cell order (memory locality of the neighbour scans)
-  {
-    const std::vector<int> order = grid_.order(p_);
-    HugeVec<Particle> q(p_.size());
-    for (size_t k = 0; k < order.size(); ++k) q[k] = p_[size_t(order[k])];
-    p_.swap(q);
-    build_cells();
-  }
+  // the scene's initial state, in cell order (initial.h)
+  const std::vector<Particle> init = initial_state(scene_);
+  p_.assign(init.begin(), init.end());
+  build_cells();
   predict_all();
 }
 
@@ -45,7 +40,7 @@ Engine::Engine(const Scene &scene, std::vector<Particle> init) : scene_(scene)
 // no wall/base prediction known yet (singles() computes them)
 void Engine::reset_singles() { single_.assign(p_.size(), kNoSingles); }
 
-void Engine::setup_tails() { tails_.setup(p_.size(), rw_, g_, rules_.cw, slide_alpha); }
+void Engine::setup_tails() { tails_.setup(p_.size(), bnd_, g_, rules_.cw, slide_alpha); }
 
 void Engine::predict_all()
 {
@@ -74,7 +69,8 @@ void Engine::init_common()
   base_.z0 = 0.0;
   base_.phase = 0.0;
   g_ = Fall(s.gravity, base_);
-  rw_ = s.radius - 0.5;
+  bnd_.setup(s);
+  rw_ = bnd_.rw;
   rules_.setup(s);
   grid_.setup(s);
   win_ = s.window();
@@ -100,7 +96,30 @@ void Engine::init_common()
 void Engine::build_cells()
 {
   scan_.resize(p_.size());
+  scan_.images = grid_.periodic;
+  if (grid_.periodic) images_.resize(p_.size() + 8);
   grid_.build(p_);
+}
+
+template <class EachCell> void Engine::scan_images(int i, double bound, PairMemo *m, EachCell each_cell)
+{
+  Particle *img = images_.data();
+  int32_t *idx = scan_.idx();
+  int n = 0;
+  each_cell([&](int c, double sx, double sy) {
+    for (int k = grid_.head[size_t(c)]; k >= 0; k = p_[size_t(k)].next) {
+      Particle &q = img[n];
+      q = p_[size_t(k)];
+      q.x += sx;
+      q.y += sy;
+      q.next = k;
+      idx[n] = n;
+      ++n;
+    }
+  });
+  img[n] = p_[size_t(i)];    // the particle itself: the scan's own (and padding) entry
+  img[n].next = i;
+  scan_.scan(img, n, n, bound, now_, g_, tuning.simd_scan, curved_now(), nullptr, m);
 }
 
 void Engine::reorder()
@@ -141,75 +160,6 @@ void Engine::grow_z(int iz)
   ++stats_.grid_grows;
 }
 
-void Engine::random_start()
-{
-  const Scene &s = scene_;
-  const int n = int(s.particles);
-  std::mt19937_64 rng(static_cast<uint64_t>(s.seed));
-  std::uniform_real_distribution<double> U(0.0, 1.0);
-  std::normal_distribution<double> G(0.0, std::sqrt(s.temperature));
-  const double zlo = s.amplitude + 0.5 + 1e-9;
-  double zhi = s.init_height;
-  if (!(zhi > 0)) {
-    const double area = kPi * s.radius * s.radius;
-    zhi = zlo + n * (kPi / 6.0) / (0.2 * area) + 1.0;
-  }
-  p_.assign(size_t(n), Particle{});
-  CellGrid &cg = grid_;
-  cg.nz = 0;
-  cg.head.clear();
-  CellTiles unused;
-  cg.grow(int(std::floor((zhi - cg.z0) / cg.cz)) + 2, p_, &unused);
-  const double rmax = std::max(rw_, 0.0);
-  for (int i = 0; i < n; ++i) {
-    bool placed = false;
-    for (int attempt = 0; attempt < 1000000 && !placed; ++attempt) {
-      const double r = rmax * std::sqrt(U(rng)), th = 2.0 * kPi * U(rng);
-      const double x = r * std::cos(th), y = r * std::sin(th), z = zlo + (zhi - zlo) * U(rng);
-      int ix, iy, iz;
-      cg.coords_of(x, y, z, &ix, &iy, &iz);
-      bool ok = true;
-      for (int dz = -1; dz <= 1 && ok; ++dz)
-        for (int dy = -1; dy <= 1 && ok; ++dy)
-          for (int dx = -1; dx <= 1 && ok; ++dx) {
-            const int jx = ix + dx, jy = iy + dy, jz = iz + dz;
-            if (jx < 0 || jy < 0 || jz < 0 || jx >= cg.nx || jy >= cg.ny || jz >= cg.nz) continue;
-            for (int k = cg.head[size_t(cg.cell_of(jx, jy, jz))]; k >= 0; k = p_[size_t(k)].next) {
-              const Particle &b = p_[size_t(k)];
-              const double ddx = b.x - x, ddy = b.y - y, ddz = b.z - z;
-              if (ddx * ddx + ddy * ddy + ddz * ddz < 1.0 + 1e-9) {
-                ok = false;
-                break;
-              }
-            }
-          }
-      if (!ok) continue;
-      Particle &a = p_[size_t(i)];
-      a.x = x;
-      a.y = y;
-      a.z = z;
-      a.ix = ix;
-      a.iy = iy;
-      a.iz = iz;
-      cg.insert(p_.data(), i, cg.cell_of(ix, iy, iz));
-      placed = true;
-    }
-    if (!placed)
-      throw SceneError(s.source + ": [system] particles = " + std::to_string(n) +
-                       ": cannot place the particles without overlap ([run] init_height)");
-  }
-  for (auto &a : p_) {
-    a.vx = G(rng);
-    a.vy = G(rng);
-    a.vz = G(rng);
-    a.t = 0.0;
-    a.t_last = a.t_wall = a.t_base = -kInf;
-    a.count = 0;
-    a.burst_t = -kInf;
-    a.burst_n = 0;
-  }
-}
-
 // ------------------------------------------------------------------------------------------
 // kinematics
 // ------------------------------------------------------------------------------------------
@@ -234,10 +184,10 @@ void Engine::land_tail(int i, double t)
   Particle &a = p_[size_t(i)];
   a.count &= ~kTailBit, --n_tail_;
   for (;;) {
-    const double th = edmd::predict_wall(a, rw_);
+    const double th = bnd_.wall_time(a);
     if (!(th < t)) break;
     bool slide = false;    // (false before the tail's end, its explicit event)
-    const double de = wall_collision(a, th, g_, rw_, rules_.cw, slide_alpha, &slide);
+    const double de = bnd_.hit(a, th, g_, rules_.cw, slide_alpha, &slide);
     rules_.note(a, i, th, kWall);
     ++collisions_, ++stats_.tail_hits;
     if (started_ && !ended_ && th >= win_.start) tally_.wall(th, false, de, false, true);
@@ -257,21 +207,13 @@ void Engine::land_tails()
 }
 
 // The base carries a riding particle: the work of its force m (g + a_b) (m = 1) and its impulse
-// since ride_t, booked inside the averaging window. Sawtooth: m g v_b dt and m g dt; sine:
-// m g dz_b + m d(v_b^2) / 2 and m g dt + m dv_b (the rider's potential and kinetic energy
-// changes, with the arithmetic of its motion: ride_z)
+// since ride_t, booked inside the averaging window (Base::ride_work)
 void Engine::book_ride(Particle &a, double t)
 {
   if (in_window() && t > a.ride_t) {
-    const double dt = t - a.ride_t;
-    if (g_.sine) {
-      double z0, v0, z1, v1;
-      ride_z(base_, a.ride_t, &z0, &v0);
-      ride_z(base_, t, &z1, &v1);
-      tally_.ride(t, g_ * (z1 - z0) + 0.5 * (v1 * v1 - v0 * v0), g_ * dt + (v1 - v0));
-    } else {
-      tally_.ride(t, g_ * a.vz * dt, g_ * dt);
-    }
+    double work, impulse;
+    base_.ride_work(a.vz, a.ride_t, t, g_, &work, &impulse);
+    tally_.ride(t, work, impulse);
   }
   a.ride_t = t;
 }
@@ -372,11 +314,16 @@ void Engine::predict(int i)
   PairMemo m = kNoMemo;
   m.h = kInf;
   const double bound = std::min(sc.tw, sc.tb);
-  int n = 0;
-  int32_t *idx = scan_.idx();
-  const Particle *pp = p_.data();
-  grid_.tiles.each_neighbour(p_[size_t(i)].cell, [&](int k) { n = grid_.gather(pp, k, idx, n); });
-  scan(i, n, bound, &m);
+  if (grid_.periodic) {
+    const Particle &a = p_[size_t(i)];
+    scan_images(i, bound, &m, [&](auto f) { grid_.each_image_neighbour(a.ix, a.iy, a.iz, f); });
+  } else {
+    int n = 0;
+    int32_t *idx = scan_.idx();
+    const Particle *pp = p_.data();
+    grid_.tiles.each_neighbour(p_[size_t(i)].cell, [&](int k) { n = grid_.gather(pp, k, idx, n); });
+    scan(i, n, bound, &m);
+  }
   // the chosen event is <= t1 <= h, or (no entry) <= tw = h: accepted, unless a curved pair's
   // search stopped short of the bound (its step cap, near a grazing contact), which lowers h:
   // then the particle re-predicts at h (a kNone event: its state advanced to h, so that the
@@ -415,12 +362,18 @@ void Engine::predict_after_cross(int i, int face)
   memo_drop_stale(m, p_.data());
   const double bound = m.k2 >= 0 ? m.t2 : m.h;
   // the plane of 9 cells beyond the crossed face (padding cells are empty), in scan order
-  int n = 0;
-  int32_t *idx = scan_.idx();
-  const Particle *pp = p_.data();
-  grid_.tiles.each_in_plane(p_[size_t(i)].cell, face,
-                            [&](int k) { n = grid_.gather(pp, k, idx, n); });
-  scan(i, n, bound, &m);
+  if (grid_.periodic) {
+    const Particle &a = p_[size_t(i)];
+    scan_images(i, bound, &m,
+                [&](auto f) { grid_.each_image_in_plane(a.ix, a.iy, a.iz, face, f); });
+  } else {
+    int n = 0;
+    int32_t *idx = scan_.idx();
+    const Particle *pp = p_.data();
+    grid_.tiles.each_in_plane(p_[size_t(i)].cell, face,
+                              [&](int k) { n = grid_.gather(pp, k, idx, n); });
+    scan(i, n, bound, &m);
+  }
   if (finish_memo(i, m)) {
     ++stats_.cross_memo;
   } else {
@@ -533,7 +486,7 @@ void Engine::apply_pair(int i, int j, double t)
   EnergySplit de;
   for (Particle *q : {&a, &b})    // a rider's base work up to the collision, at its velocity then
     if (riding(*q)) book_ride(*q, t);
-  const bool ok = pair_collision(a, b, t, g_, rw_, c, &de);
+  const bool ok = pair_collision(a, b, t, g_, rw_, c, &de, bnd_.lx, bnd_.ly);
   // a pair collision ends sliding and riding: the particle is free at the contact on the wall or
   // the base (a velocity into it hits it at once, one away from it flies off)
   for (Particle *q : {&a, &b}) {
@@ -542,7 +495,17 @@ void Engine::apply_pair(int i, int j, double t)
   }
   note_collision(i, t, kPair);
   note_collision(j, t, kPair);
-  if (in_window()) tally_.pair(t, a, b, ok, c != rules_.c, de);
+  if (in_window()) {
+    if (bnd_.periodic()) {    // b's image next to a, for the contact point's bin
+      Particle bi = b;
+      double dx = b.x - a.x, dy = b.y - a.y;
+      bnd_.nearest(&dx, &dy);
+      bi.x = a.x + dx, bi.y = a.y + dy;
+      tally_.pair(t, a, bi, ok, c != rules_.c, de);
+    } else {
+      tally_.pair(t, a, b, ok, c != rules_.c, de);
+    }
+  }
   if (hooks.on_collision) hooks.on_collision(hooks.on_collision_ctx, kPair, i, j, t);
 }
 
@@ -552,7 +515,7 @@ void Engine::apply_wall(int i, double t)
   land(i, t);    // (the tail's end: its hits before this one)
   const double cr = rules_.restitution(a, nullptr, rules_.cw, t, kWall);
   bool slide = false;
-  const double de = wall_collision(a, t, g_, rw_, cr, slide_alpha, &slide);
+  const double de = bnd_.hit(a, t, g_, cr, slide_alpha, &slide);
   note_collision(i, t, kWall);
   if (slide) a.count |= kSlideBit, ++n_sliding_;
   else if (tails_allowed() && grazing(a, tuning.tail_alpha)) start_tail(a);
@@ -574,7 +537,7 @@ void Engine::apply_base(int i, double t, double vb)
     a.count &= ~kRideBit, --n_riding_, ++stats_.ride_ends;
     // the top of a stroke, or a sine base's acceleration below -g: the base drops away, the
     // particle flies on at the base's speed
-    if (vb < 0.0 || g_.sine) {
+    if (base_.flies_off(vb)) {
       ++a.count;
       if (tail) start_tail(a);
       single_[size_t(i)].tw = kNaN;
@@ -590,18 +553,18 @@ void Engine::apply_base(int i, double t, double vb)
   // ride when the rest of the bounces is within round-off of the base and ends before the ride
   // would (an elastic hit of the TC model, or the round-off guard's rebound, bounces below
   // round-off for the rest of the ride: riding too); ge: the base frame's gravity
-  const double u = a.vz - vb, ge = base_frame_g(base_, g_, t);
+  const double u = a.vz - vb, ge = base_.frame_g(g_, t);
   bool ride = false;
   double umax = ride_u * std::sqrt(ge);
-  if (g_.sine && ride_u > 0.0 && ge > 0.0)    // bounces the sine search cannot resolve
-    umax = std::max(umax, std::sqrt(2.0 * ge * sine_height_resolution(base_, t)));
+  const double hu = base_.unresolved(t);    // bounces the base's search cannot resolve
+  if (hu > 0.0 && ride_u > 0.0 && ge > 0.0) umax = std::max(umax, std::sqrt(2.0 * ge * hu));
   if (ride_u > 0.0 && ge > 0.0 && u <= umax) {
     double vnext;
     Particle probe = a;
     probe.t = t;
     probe.vz = vb;
     ride = cr == 1.0 || u <= kMinRebound ||
-           t + 2.0 * u / (ge * (1.0 - cr)) < ride_end(probe, base_, g_, &vnext);
+           t + 2.0 * u / (ge * (1.0 - cr)) < base_.ride_end(probe, g_, &vnext);
   }
   if (ride) {
     a.vz = vb;
@@ -626,6 +589,12 @@ void Engine::apply_cell(int i, int face)
     a.ix += kStep[face][0];
     a.iy += kStep[face][1];
     a.iz += kStep[face][2];
+  }
+  if (grid_.periodic) {    // out of the box: in at the opposite side (its stored state moved)
+    if (a.ix < 0) a.ix += grid_.nx, a.x += grid_.lx;
+    else if (a.ix >= grid_.nx) a.ix -= grid_.nx, a.x -= grid_.lx;
+    if (a.iy < 0) a.iy += grid_.ny, a.y += grid_.ly;
+    else if (a.iy >= grid_.ny) a.iy -= grid_.ny, a.y -= grid_.ly;
   }
   grid_.remove(p_.data(), i);
   if (a.iz + 1 >= grid_.nz) grow_z(a.iz + 1);    // the layer above must exist (scans)
@@ -770,7 +739,7 @@ Results Engine::results() const
 {
   const double T = ended_ ? win_.end - win_.start : std::max(0.0, now_ - win_.start);
   const Energies e1 = ended_ ? tally_.e_end : energies_at(now_);
-  return tally_.results(T, started_, e1, p_.size());
+  return tally_.results(T, started_, e1, p_.size(), scene_.gravity);
 }
 
 Engine::SchedStats Engine::sched_stats() const
@@ -788,7 +757,7 @@ std::string Engine::summary_json(double wall_seconds, uint64_t events, uint64_t 
 {
   return edmd::summary_json(*this, wall_seconds, events, collisions);
 }
-std::string Engine::profiles_rz_csv() const { return edmd::profiles_rz_csv(*this); }
+std::string Engine::profiles_map_csv() const { return edmd::profiles_map_csv(*this); }
 std::string Engine::profiles_z_csv() const { return edmd::profiles_z_csv(*this); }
 void Engine::save(const std::string &path) const { Checkpoint::save(*this, path); }
 Engine Engine::load(const std::string &path) { return Checkpoint::load(path); }

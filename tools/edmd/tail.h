@@ -27,6 +27,7 @@
 #ifndef GRANVIB_EDMD_TAIL_H
 #define GRANVIB_EDMD_TAIL_H
 
+#include "boundary.h"
 #include "cell_grid.h"
 #include "granvib_physics.h"
 #include "records.h"
@@ -53,7 +54,7 @@ public:
   // hits followed per tail before one is an event again (bounds the windows a prediction walks)
   static constexpr int kCap = 64;
 
-  void setup(size_t n, double rw, const Fall &g, double cw, double slide_alpha);
+  void setup(size_t n, const Boundary &wall, const Fall &g, double cw, double slide_alpha);
   void resize(size_t n) { seq_.assign(n, Seq{}); }
   void invalidate() { for (auto &s : seq_) s.key.t = kNaN; }
   // the slide threshold the chords end at (Engine::slide_alpha, which tests change)
@@ -72,13 +73,13 @@ public:
   double pair(int i, const Particle &a, int j, const Particle &b, const Fall &g, double now,
               double t_max, double *reached) const;
   // the base event after now
-  double base(int i, const Particle &q, const BaseMotion &base, double g, double now,
+  double base(int i, const Particle &q, const Base &base, double g, double now,
               double *vb) const;
   // the next cell crossing after now
   double cell(int i, const Particle &q, double now, const CellGrid &grid, const Fall &g,
               int *face) const;
   // a lower bound of the base contact (the cheap test before base())
-  double base_bound(const Particle &q, const BaseMotion &base, double g) const;
+  double base_bound(const Particle &q, const Base &base, double g) const;
 
 private:
   struct Key {
@@ -102,7 +103,8 @@ private:
   size_t first(Seq &s, const Particle &q, double t) const;
   // window k's state: a free or riding particle, the tail flag cleared
   static void state_of(const Seq &s, const Particle &q, size_t k, Particle *a);
-  double rw_ = 0.0, cw_ = 1.0, slide_alpha_ = 0.0;
+  Boundary wall_;
+  double cw_ = 1.0, slide_alpha_ = 0.0;
   Fall g_{1.0};
   mutable std::vector<Seq> seq_;
 };
