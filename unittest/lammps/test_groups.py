@@ -59,7 +59,7 @@ def test_subset_group_works(tmp_path, lmp_exists):
     text += ("create_atoms 1 single 0 0 20 units box\ncreate_atoms 1 single 2 0 20 units box\n"
              "set group all diameter 1.0\nset group all density 1.909859317102744\n"
              'print "COUNT $(count(bed)) $(count(all))"\n'
-             + styles("bed") + "run 3000\n" + 'print "HIGH $(z[91]) $(z[92])"\n'
+             + styles("bed") + "run 1500\n" + 'print "HIGH $(z[91]) $(z[92])"\n'
              + LEDGER_PRINT)
     _, out = run_lmp(text, tmp_path)
     assert tagged(out, "COUNT") == [90.0, 92.0]

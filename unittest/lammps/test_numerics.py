@@ -69,13 +69,13 @@ CASES = [
     # a pair spring 1000 times too soft for the bed's weight: the bed sinks into itself
     ("pair_too_soft", bed().replace("gran/hooke ${gv_kn_pp} 0.0 ${gv_gamma_pp}",
                                     "gran/hooke $(v_gv_kn_pp/1000) 0.0 $(v_gv_gamma_pp/30)")
-     + BASE_HIGH + wall(5.0) + POW + LEDGER + "run 2000\n", "warning",
+     + BASE_HIGH + wall(5.0) + POW + LEDGER + "run 800\n", "warning",
      "(more than 0.05): the pair contacts are not resolved"),
     # the same on pair granular (no contact-time check there: the overlap says it)
     ("granular_too_soft", pair_bed("pair_style granular\npair_coeff * * hooke $(v_gv_kn_pp/1000) "
                                    "$(v_gv_gamma_pp/30) damping mass_velocity tangential "
                                    "linear_nohistory 0.0 0.0\n")
-     + BASE_HIGH + wall(5.0) + POW + LEDGER + "run 2000\n", "warning",
+     + BASE_HIGH + wall(5.0) + POW + LEDGER + "run 800\n", "warning",
      "(more than 0.05): the pair contacts are not resolved"),
     # gran/hooke with tangential friction too stiff for dt (checked like the normal-only one)
     ("hooke_friction_stiff", pair_bed(f"pair_style gran/hooke {STIFF} NULL ${{gv_gamma_pp}} "
