@@ -70,8 +70,12 @@ if(GRANVIB_WITH_TESTS)
     add_subdirectory(unittest)
   elseif(GRANVIB_WITH_LAMMPS)
     # without GoogleTest or the engine (a plugin build): the LAMMPS tests alone
-    message(STATUS "GRANVIB: only the LAMMPS tests (unittest/lammps): GoogleTest "
-                   "${GTest_FOUND}, EDMD engine ${GRANVIB_WITH_EDMD}")
+    set(_gt "not found")
+    if(GTest_FOUND)
+      set(_gt "found")
+    endif()
+    message(STATUS "GRANVIB: only the LAMMPS tests (unittest/lammps): GoogleTest ${_gt}, "
+                   "EDMD engine ${GRANVIB_WITH_EDMD}")
     add_subdirectory(unittest/lammps)
   endif()
 endif()
