@@ -53,6 +53,48 @@ TC5 = "Compute granvib/power timestep "
 # a stiff pair: kn 10^4 times the shipped one (t_c / 100 = dt)
 STIFF = "$(1e4*v_gv_kn_pp)"
 
+# a window whose pair work is negative while its last run's is positive: a damped pair (type
+# 1) collides in the first run and dissipates about 99; an elastic, too stiff pair (type 2,
+# the Hertz contact of granular_dt_positive_work below) collides in the second and gains 31
+TWO_RUNS = f"""
+include {POT}
+units lj
+atom_style sphere
+atom_modify map array
+boundary f f m
+comm_modify vel yes
+region box block -6 6 -6 6 -1 10 units box
+create_box 2 box
+create_atoms 1 single -0.51 -2 2 units box
+create_atoms 1 single 0.51 -2 2 units box
+create_atoms 2 single -0.55 2 2 units box
+create_atoms 2 single 0.55 2 2 units box
+set group all diameter 1.0
+set group all density 1.909859317102744
+pair_style granular
+pair_coeff 1 1 hooke ${{gv_kn_pp}} $(20*v_gv_gamma_pp) damping mass_velocity tangential &
+  linear_nohistory 0.0 0.0
+pair_coeff 2 2 hertz $(3000*v_gv_kn_pp) 0.0 damping mass_velocity tangential &
+  linear_nohistory 0.0 0.0
+pair_coeff 1 2 hooke ${{gv_kn_pp}} 0.0 damping mass_velocity tangential linear_nohistory 0.0 0.0
+neighbor 0.3 bin
+neigh_modify delay 0 every 1 check yes
+timestep 0.001
+fix integ all nve/sphere
+fix grav all gravity 0.0 vector 0 0 -1
+fix base all granvib/base 0.0 1.13 ${{gv_c_base}} ${{gv_kn_base}}
+fix wall all granvib/wall 5.0 ${{gv_c_wall}} ${{gv_kn_wall}}
+compute pow all granvib/power
+fix ledger all granvib/ledger base base wall wall power pow
+velocity all set 0 0 0
+set atom 1 vx 10.0
+set atom 2 vx -10.0
+set atom 3 vx 1.0
+set atom 4 vx -1.0
+run 20
+run 400
+"""
+
 # (id, input, kind, message): kind "warning" (the run ends normally) or "error"
 CASES = [
     # atoms overlapping from the start: half a diameter
@@ -121,6 +163,8 @@ CASES = [
                                                       "fix grav all gravity 0.0")
      + "velocity all set 0 0 0\nset atom 1 vx 1.0\nset atom 2 vx -1.0\nrun 400\n",
      "warning", WORK),
+    ("positive_work_last_run", TWO_RUNS, "warning",
+     WORK + "30.6597 over the last run (base and wall work 0)"),
 ]
 
 
