@@ -54,13 +54,25 @@ echo "[setup] ok (lammps $ver, source in $srcdir/tree)" >&2
 # the current LAMMPS releases' sources (trixie, sid) the API test compiles against: fetched once
 # into $build/current-src (cached; tools/lammps_sources.sh), never by the tests themselves
 cached_sources() { "$here/tools/lammps_sources.sh" --build "$build" --cached trixie sid; }
+failed_mark=$build/current-src/.fetch-failed
 if ! cached_sources >/dev/null 2>&1; then
-  echo "[setup] fetching the LAMMPS sources of trixie and sid (for lammps_api_current)" >&2
-  if ! "$here/tools/lammps_sources.sh" --build "$build" trixie sid >/dev/null; then
-    missing_src=$(cached_sources 2>&1 >/dev/null | sed -n 's/.*LAMMPS source of \([a-z]*\) .*/\1/p')
-    echo "[setup] WARNING: could not fetch the LAMMPS sources of $(echo $missing_src) (see the" \
-         "messages above); the test lammps_api_current is skipped until tools/setup.sh fetches" \
-         "them" >&2
+  if [ -n "$(find "$failed_mark" -mmin -1440 2>/dev/null)" ]; then
+    # a fetch failed less than a day ago: not retried on every build (rm the mark to retry now)
+    echo "[setup] WARNING: the LAMMPS sources of trixie and sid could not be fetched at" \
+         "$(date -r "$failed_mark" '+%F %R'); lammps_api_current is skipped (rm $failed_mark" \
+         "to retry now)" >&2
+  else
+    echo "[setup] fetching the LAMMPS sources of trixie and sid (for lammps_api_current)" >&2
+    if "$here/tools/lammps_sources.sh" --build "$build" trixie sid >/dev/null; then
+      rm -f "$failed_mark"
+    else
+      missing_src=$(cached_sources 2>&1 >/dev/null |
+                    sed -n 's/.*LAMMPS source of \([a-z]*\) .*/\1/p' || true)
+      mkdir -p "$(dirname "$failed_mark")"; touch "$failed_mark"
+      echo "[setup] WARNING: could not fetch the LAMMPS sources of $(echo $missing_src) (see the" \
+           "messages above); the test lammps_api_current is skipped until tools/setup.sh" \
+           "fetches them (retried after a day, or at once after rm $failed_mark)" >&2
+    fi
   fi
 fi
 # Python: make `import granvib` work for Debian's /usr/bin/python3 (points at this checkout)

@@ -45,3 +45,33 @@ def test_api_check_skips_without_sources(tmp_path):
     assert ("check_lammps_api: SKIPPED: the LAMMPS sources of trixie and sid are not in "
             f"{tmp_path}/current-src (tools/setup.sh fetches them") in p.stdout
     assert not (tmp_path / "apt-current").exists()
+
+
+def test_setup_says_what_it_could_not_fetch(tmp_path):
+    """tools/setup.sh where apt-get fails (a stand-in on PATH: a mirror that refuses its
+    Release file): it finishes, names the sources it could not fetch, and does not retry on the
+    next call within a day (the default suite must not wait for the network each time)."""
+    stub = tmp_path / "stub"
+    stub.mkdir()
+    (stub / "apt-get").write_text("#!/bin/sh\necho 'E: the mirror refuses the Release file' >&2\n"
+                                  "exit 100\n")
+    (stub / "apt-get").chmod(0o755)
+    build = tmp_path / "build"
+    (build / "lammps-src").mkdir(parents=True)
+    ver = subprocess.run(["dpkg-query", "-W", "-f=${source:Version}", "lammps"],
+                         stdout=subprocess.PIPE, universal_newlines=True).stdout
+    (build / "lammps-src" / ".version").write_text(ver + "\n")    # Debian's source: "fetched"
+    env = {"PATH": f"{stub}:{os.environ['PATH']}"}
+    setup = os.path.join(ROOT, "tools", "setup.sh")
+    first = run([setup, str(build)], env=env)
+    assert first.returncode == 0, first.stdout
+    assert "E: the mirror refuses the Release file" in first.stdout
+    assert ("[setup] WARNING: could not fetch the LAMMPS sources of trixie sid (see the messages "
+            "above); the test lammps_api_current is skipped until tools/setup.sh fetches them"
+            ) in first.stdout
+    second = run([setup, str(build)], env=env)
+    assert second.returncode == 0, second.stdout
+    assert "the mirror refuses" not in second.stdout
+    assert ("[setup] WARNING: the LAMMPS sources of trixie and sid could not be fetched at "
+            in second.stdout)
+    assert run([CHECK, str(build)]).returncode == 77
