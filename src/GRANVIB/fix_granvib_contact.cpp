@@ -21,8 +21,12 @@
 #include "update.h"
 #include "utils.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <string>
+#include <utility>
+#include <vector>
 
 using namespace LAMMPS_NS;
 using namespace FixConst;
@@ -160,19 +164,23 @@ void FixGranvibContact::init()
     error->all(FLERR, "{} does not support run_style respa", name);
   init_geometry();
 
-  // LAMMPS 29Sep2021 does not restore limit_damping of gran/hooke in read_restart
+  // read_restart does not restore limit_damping of gran/hooke: a fix restored from a restart
+  // file has set it (restart()); without one, a value other than 0 or 1 is memory contents
   const int ld = pair_limit_damping();
   if (ld != -1 && ld != 0 && ld != 1)
     error->all(FLERR,
                "{}: pair style {} has limit_damping = {}, an uninitialised value (read_restart "
-               "does not restore it): restate pair_style after read_restart",
+               "does not restore it, and no GRANVIB fix was restored from the restart file): "
+               "restate pair_style after read_restart",
                name, force->pair_style, ld);
   if (restored && ld >= 0 && pair_ld_saved >= 0 && ld != pair_ld_saved)
     error->all(FLERR,
                "{}: pair style {} has limit_damping = {} but had {} when the restart file was "
-               "written (read_restart does not restore it): restate pair_style after "
-               "read_restart as it was",
+               "written (the fix restored it from there; a pair_style restated after the fix "
+               "must keep it)",
                name, force->pair_style, ld, pair_ld_saved);
+
+  check_integrated_in_group();
 
   // every particle in the group must have a radius
   {
@@ -199,6 +207,56 @@ void FixGranvibContact::init()
   if (mall < BIG)
     granvib_contact::check_timestep(error, comm->me, name.c_str(), ename, restitution, kn, mall,
                                     update->dt, ftm2v);
+}
+
+/* ----------------------------------------------------------------------
+   every atom a time integrator moves is in the group: the base and the wall hold only the atoms
+   of their group, the others would fall through the base or pass through the wall (and end as
+   LAMMPS' "Lost atoms"). The error names the integrator, the count and the first atom IDs.
+------------------------------------------------------------------------- */
+
+void FixGranvibContact::check_integrated_in_group()
+{
+  static constexpr int NSHOW = 5;
+  int *mask = atom->mask;
+  tagint *tag = atom->tag;
+  const int nlocal = atom->nlocal;
+  for (int k = 0; k < modify->nfix; k++) {
+    Fix *f = modify->fix[k];
+    if (!f->time_integrate) continue;
+    const int bit = f->groupbit;
+    bigint loc = 0, all = 0;
+    // this rank's smallest IDs outside the group (0: none)
+    tagint mine[NSHOW];
+    for (tagint &t : mine) t = 0;
+    for (int i = 0; i < nlocal; i++) {
+      if (!(mask[i] & bit) || (mask[i] & groupbit)) continue;
+      loc++;
+      tagint t = tag[i];
+      for (int m = 0; m < NSHOW && t; m++)
+        if (mine[m] == 0 || t < mine[m]) std::swap(t, mine[m]);
+    }
+    MPI_Allreduce(&loc, &all, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+    if (all == 0) continue;
+    std::vector<tagint> every((std::size_t) NSHOW * comm->nprocs);
+    MPI_Allgather(mine, NSHOW, MPI_LMP_TAGINT, every.data(), NSHOW, MPI_LMP_TAGINT, world);
+    std::vector<tagint> ids;
+    for (tagint t : every)
+      if (t > 0) ids.push_back(t);
+    std::sort(ids.begin(), ids.end());
+    std::string list;
+    for (std::size_t m = 0; m < ids.size() && m < (std::size_t) NSHOW; m++)
+      list += (m ? ", " : "") + std::to_string(ids[m]);
+    if (all > NSHOW) list += ", ...";
+    const bool isbase = (strcmp(style, "granvib/base") == 0);
+    error->all(FLERR,
+               "{}: {} atoms integrated by fix {} (group {}) are outside its group {} (atom IDs "
+               "{}); the {} holds only the atoms of its group, these would {}: use a group "
+               "that holds every integrated atom",
+               name, all, f->id, group->names[f->igroup], group->names[igroup], list,
+               isbase ? "base" : "wall",
+               isbase ? "fall through the base" : "pass through the wall");
+  }
 }
 
 /* ---------------------------------------------------------------------- */
@@ -300,6 +358,14 @@ void FixGranvibContact::restart(char *buf)
                name, id);
   restored = 1;
   pair_ld_saved = (int) list[1];
+  // read_restart leaves limit_damping of a gran/hooke-family pair style unset (every LAMMPS
+  // version from 2021 to 2026): restore it from this record, so that the run does not depend
+  // on what that memory held. A pair_style restated after this fix must give the same value
+  // (init() checks it).
+  if (pair_ld_saved == 0 || pair_ld_saved == 1) {
+    if (pair_limit_damping() != -1)
+      granvib_compat::GranHookeAccess::set_limit_damping(force->pair, pair_ld_saved);
+  }
   const int n = 2 + unpack_restart_head(list + 2);
   tally.set(comm->me == 0 ? list[n] : 0.0);
 }
