@@ -6,7 +6,6 @@
 
 #include <toml.hpp>
 
-#include <regex>
 #include <sstream>
 
 using namespace granvib::edmd;
@@ -40,15 +39,20 @@ std::vector<std::string> strings(const toml::value &v, const std::string &table,
   return toml::get<std::vector<std::string>>(toml::find(v, table, key));
 }
 
-// the top-level keys of summary.json, in order (its members sit at two spaces' indentation)
-std::vector<std::string> top_keys(const std::string &json)
+// the keys at the starts `lead` marks in text: lead, then "key":
+std::vector<std::string> keys_after(const std::string &text, const std::string &lead)
 {
   std::vector<std::string> k;
-  const std::regex re("\n  \"([A-Za-z_0-9]+)\":");
-  for (std::sregex_iterator it(json.begin(), json.end(), re), end; it != end; ++it)
-    k.push_back((*it)[1]);
+  for (size_t p = text.find(lead); p != std::string::npos; p = text.find(lead, p + 1)) {
+    const size_t a = p + lead.size(), e = text.find('"', a);
+    if (e != std::string::npos && e + 1 < text.size() && text[e + 1] == ':')
+      k.push_back(text.substr(a, e - a));
+  }
   return k;
 }
+
+// the top-level keys of summary.json, in order (its members sit at two spaces' indentation)
+std::vector<std::string> top_keys(const std::string &json) { return keys_after(json, "\n  \""); }
 
 // the member keys of the flat object `name` (strings and arrays inside it hold no '{', '}')
 std::vector<std::string> member_keys(const std::string &json, const std::string &name)
@@ -57,10 +61,9 @@ std::vector<std::string> member_keys(const std::string &json, const std::string 
   if (a == std::string::npos) return {};
   const size_t b = json.find('{', a), e = json.find('}', b);
   const std::string body = json.substr(b, e - b);
-  std::vector<std::string> k;
-  const std::regex re("[{,] ?\"([A-Za-z_0-9]+)\":");
-  for (std::sregex_iterator it(body.begin(), body.end(), re), end; it != end; ++it)
-    k.push_back((*it)[1]);
+  std::vector<std::string> k = keys_after(body, "{\"");
+  const std::vector<std::string> more = keys_after(body, ", \"");
+  k.insert(k.end(), more.begin(), more.end());
   return k;
 }
 
@@ -90,6 +93,7 @@ TEST(Output, BlockRatioIsTheContractsEstimator)
   EXPECT_TRUE(std::isnan(block_ratio({0, 2, 0}, {0, 1, 0})));    // one block visited
   EXPECT_EQ(block_ratio({1, 2, 3}, {1, 2, 3}), 0.0);         // exact ratio in every block
   EXPECT_EQ(block_ratio({0, 0, 0}, {1, 0, 2}), 0.0);         // a block with y = 0 is data
+  EXPECT_TRUE(std::isnan(block_ratio({0, 3, 0}, {0, 1, 0})));    // y != 0 in one block only
 }
 
 TEST(Output, SummaryKeysAndProfileColumnsFollowTheContract)
@@ -191,9 +195,47 @@ TEST(Output, SteadinessVerdict)
   EXPECT_NE(s.reasons[0].find("energy_drift"), std::string::npos);
   EXPECT_NE(s.reasons[1].find("beta_gap"), std::string::npos);
   EXPECT_NE(s.reasons[2].find("force_gap"), std::string::npos);
+  R.beta_err = R.beta_wall_err = kNaN;    // errors missing (one block): the floor 0.01 beta
+  s = steadiness(R);
+  EXPECT_NEAR(s.beta_gap, -0.01 / 0.0015, 1e-12);
   R.wall = false;    // no wall: no beta_gap
-  R.beta_err = kNaN;
   s = steadiness(R);
   EXPECT_TRUE(std::isnan(s.beta_gap));
   EXPECT_EQ(s.reasons.size(), 2u);
+}
+
+// mid-window: the blocks the window has reached hold the bins' sums (their differences of the
+// copies taken at the blocks' starts add up to the running sums), the later ones nothing
+TEST(Output, BinBlocksMidWindow)
+{
+  Scene s = contract_scene();
+  s.zmax = 80;    // every pair and every sample binned
+  Engine e(s);
+  const double mid = 0.5 * (e.t_start() + e.t_end());
+  ASSERT_FALSE(e.run_until(mid));
+  const Tally &t = e.tally();
+  const Results R = e.results();
+  const int B = t.blocks_covered(R.time);
+  ASSERT_GT(B, 1);
+  ASSERT_LT(B, t.blocks());
+  double tot_n = 0, blk_n = 0, later = 0;
+  std::vector<double> par(size_t(t.blocks()), 0.0), n(size_t(t.blocks()), 0.0);
+  for (size_t b = 0; b < t.bins(); ++b) {
+    tot_n += t.bin_sample(b).n;
+    for (int k = 0; k < t.blocks(); ++k) {
+      (k < B ? blk_n : later) += t.bin_sample(k, b).n;
+      if (k >= B) later += std::fabs(t.bin_pp_sums(k, b).par);
+      par[size_t(k)] += t.bin_pp_sums(k, b).par;
+      n[size_t(k)] += t.bin_sample(k, b).n;
+    }
+  }
+  EXPECT_EQ(blk_n, tot_n);    // integers
+  EXPECT_EQ(later, 0.0);
+  // each block's bins hold that block's bookings
+  for (int k = 0; k < B; ++k) {
+    EXPECT_NEAR(par[size_t(k)], t.block(k).par, 1e-9 * std::fabs(t.block(k).par)) << k;
+    EXPECT_EQ(n[size_t(k)], t.block(k).samples * 120.0) << k;
+  }
+  EXPECT_TRUE(std::isfinite(R.beta_err));
+  EXPECT_EQ(t.block_lengths(R.time).size(), size_t(B));
 }
