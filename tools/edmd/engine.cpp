@@ -534,7 +534,10 @@ void Engine::handle_global(double t)
   if (n_riding_ > 0)    // and up to its end
     for (auto &a : p_)
       if (riding(a)) book_ride(a, t);
-  if (n_tail_ > 0) land_tails();    // the tails' hits inside the window, booked
+  // the tails' hits inside the window booked, up to its end t (every event before t is done, and
+  // e_end holds the states at t: a hit between the last event and t is the window's too)
+  now_ = t;
+  if (n_tail_ > 0) land_tails();
   tally_.e_end = energies_at(t);
   ended_ = true;
 }

@@ -135,3 +135,23 @@ TEST(Tail, LedgerClosesWithTails)
   EXPECT_LT(std::fabs(R.par_residual), 1e-12);
   EXPECT_LT(std::fabs(R.perp_residual), 1e-12);
 }
+
+// A tail open at the window's end: its hits between the last event and the end are the window's
+// (the end's states hold them) and are booked. N = 700 in R = 8.5 at v_b = 15.7, 5 + 20: landed
+// only up to the last event, the x, y ledger misses 0.0067 (6e-8 of the flows)
+TEST(Tail, LedgerClosesWithATailOpenAtTheWindowsEnd)
+{
+  Scene s = strong_scene(11.3);
+  s.particles = 700;
+  s.radius = 8.5;
+  s.seed = 1;
+  s.sample_interval = 0.1;
+  s.blocks = 10;
+  s.zmax = 30;
+  Engine e(s);
+  ASSERT_TRUE(e.run_until(kInf));
+  EXPECT_GT(e.tails_now(), 0);    // (landed at the end and open again)
+  const Results R = e.results();
+  EXPECT_LT(std::fabs(R.par_residual), 1e-12);
+  EXPECT_LT(std::fabs(R.perp_residual), 1e-12);
+}

@@ -60,11 +60,7 @@ CASES = [
     ("g=1e2, tc=1e-4", SMALL + ["system.gravity=1e2", "hard.tc=1e-4"], "costly",
      "a bed the base cannot lift: dense, 1.6e6 events per time unit"),
     # base speed over gravity
-    pytest.param("v_b/g=15.7", SMALL + ["base.frequency=11.3"], "run", "",
-                 marks=pytest.mark.xfail(strict=True, reason=(
-                     "the x, y ledger misses 6e-8 of the flows (0.0067) when a wall-hit tail "
-                     "spans the window's start; closes with tails off (next case) or a window "
-                     "from t = 0")), id="v_b/g=15.7"),
+    ("v_b/g=15.7", SMALL + ["base.frequency=11.3"], "run", ""),
     ("v_b/g=15.7, no tails", SMALL + ["base.frequency=11.3", "hard.tc=1e-4",
                                       "hard.tc_clocks=shared"], "run", ""),
     ("v_b/g=1e2", SMALL + ["base.frequency=71.8"], "run", ""),
