@@ -597,9 +597,11 @@ int Engine::step(double t_stop)
   if (tuning.reorder_every && events_ % tuning.reorder_every == 0) reorder();
   if ((events_ & 0xFFFFF) == 0) {
     if (stuck_t_ >= 0.0 && now_ - stuck_t_ <= 1e-12 * std::max(1.0, now_))
-      throw CollapseError("inelastic collapse: simulated time stopped advancing at t = " +
-                          std::to_string(now_) +
-                          "; remedy: set [hard] tc = 1e-4 (e.g. --set hard.tc=1e-4)");
+      throw CollapseError(
+          "inelastic collapse: simulated time stopped advancing at t = " + std::to_string(now_) +
+          (rules_.tc > 0.0 ? " despite the TC model ([hard] tc = " + std::to_string(rules_.tc) +
+                                 "); remedy: use restitution coefficients > 0 or a larger [hard] tc"
+                           : "; remedy: set [hard] tc = 1e-4 (e.g. --set hard.tc=1e-4)"));
     stuck_t_ = now_;
   }
   return 2;
