@@ -80,6 +80,12 @@ public:
     *link = nx_;
   }
 
+  // Periodic box: the particle's cell is in an outer column or row, so that its neighbourhood
+  // wraps (elsewhere the scans read the particles themselves, as in the cylinder)
+  bool at_side(const Particle &a) const
+  {
+    return a.ix == 0 || a.iy == 0 || a.ix == nx - 1 || a.iy == ny - 1;
+  }
   // Periodic box: f(cell, sx, sy) for the 27 cells around (ix, iy, iz) in scan order (z, y, x),
   // with the shift (sx, sy) that moves a member of that cell to its image next to (ix, iy)
   // (0, or one box length across the boundary). nx, ny >= 3: each cell appears once.

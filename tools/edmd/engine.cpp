@@ -94,7 +94,6 @@ void Engine::init_common()
 void Engine::setup_scan()
 {
   scan_.resize(p_.size());
-  scan_.images = grid_.periodic;
   if (grid_.periodic) images_.resize(p_.size() + 8);
 }
 
@@ -122,7 +121,9 @@ template <class EachCell> void Engine::scan_images(int i, double bound, PairMemo
   });
   img[n] = p_[size_t(i)];    // the particle itself: the scan's own (and padding) entry
   img[n].next = i;
+  scan_.images = true;
   scan_.scan(img, n, n, bound, now_, g_, tuning.simd_scan, curved_now(), nullptr, m);
+  scan_.images = false;
 }
 
 void Engine::reorder()
@@ -317,7 +318,7 @@ void Engine::predict(int i)
   PairMemo m = kNoMemo;
   m.h = kInf;
   const double bound = std::min(sc.tw, sc.tb);
-  if (grid_.periodic) {
+  if (grid_.periodic && grid_.at_side(p_[size_t(i)])) {
     const Particle &a = p_[size_t(i)];
     scan_images(i, bound, &m, [&](auto f) { grid_.each_image_neighbour(a.ix, a.iy, a.iz, f); });
   } else {
@@ -365,7 +366,7 @@ void Engine::predict_after_cross(int i, int face)
   memo_drop_stale(m, p_.data());
   const double bound = m.k2 >= 0 ? m.t2 : m.h;
   // the plane of 9 cells beyond the crossed face (padding cells are empty), in scan order
-  if (grid_.periodic) {
+  if (grid_.periodic && grid_.at_side(p_[size_t(i)])) {
     const Particle &a = p_[size_t(i)];
     scan_images(i, bound, &m,
                 [&](auto f) { grid_.each_image_in_plane(a.ix, a.iy, a.iz, face, f); });

@@ -212,8 +212,9 @@ public:
   // tails: the tails' windows (tail.h; pairs with a particle in a tail take Tails::pair)
   void scan(const Particle *p, int i, int n, double bound, double now, const Fall &g, bool simd,
             bool slides, const Tails *tails, PairMemo *m);
-  // images: p holds copies of the particles moved to their periodic images next to particle i
-  // (the copy p[i] is i itself), each copy's `next` the particle's index, which the memo gets
+  // images (Engine::scan_images sets it for one scan): p holds copies of the particles moved to
+  // their periodic images next to particle i (the copy p[i] is i itself), each copy's `next` the
+  // particle's index, which the memo gets
   bool images = false;
 
 private:
