@@ -51,7 +51,11 @@ def test_every_path_the_readme_names_exists():
         elif not (ROOT / p).exists():
             missing.append(p)
     assert not missing, f"README names paths that do not exist: {missing}"
+    cache = BUILD / "CMakeCache.txt"
+    no_bench = cache.exists() and "GRANVIB_WITH_BENCH:BOOL=OFF" in cache.read_text()
     for exe in set(re.findall(r"build/bin/([\w-]+)", README)):
         if exe == "lmp_granvib" and not (BUILD / "bin" / exe).exists():
             continue
+        if no_bench and exe in ("granvib-edmd-bench", "granvib-memlat"):
+            continue    # (a build without the benchmarks: the sanitizer build)
         assert (BUILD / "bin" / exe).exists(), f"README names build/bin/{exe}, not built"
