@@ -3,10 +3,10 @@
 // headline areal density, so the bed height stays the same).
 //   granvib-edmd-bench [--repeat K] [--sizes 700,2100,21000,210000] [--measure T] [--warm T]
 //                      [--reorder K] [--prefetch K] [--tail-alpha A] [--no-headline] [--no-strong]
-//                      [--verbose]
+//                      [--no-high] [--no-periodic] [--verbose]
 // (--tail-alpha: Engine::Tuning::tail_alpha; 0 = no tails, every wall hit an event)
 // (--no-strong: without the v_b = 15.7 headline case; --no-high: without the high flights, the
-// headline base under gravity 0.01)
+// headline base under gravity 0.01; --no-periodic: without the headline bed in a periodic box)
 // Each case: equilibrate, then time run_until over `measure` simulated time units (includes the
 // averaging bookkeeping: ledger, binning, sampling). Process CPU time; medians over K repeats
 // (different seeds). Under `valgrind --tool=callgrind --collect-atstart=no` only the timed
@@ -98,7 +98,7 @@ int main(int argc, char **argv)
 {
   int repeat = 3;
   double measure = 20.0, warm = 30.0;
-  bool headline = true, strong = true, high = true;
+  bool headline = true, strong = true, high = true, periodic = true;
   std::vector<long long> sizes = {700, 2100, 21000, 210000};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -122,6 +122,8 @@ int main(int argc, char **argv)
       strong = false;
     else if (a == "--no-high")
       high = false;
+    else if (a == "--no-periodic")
+      periodic = false;
     else if (a == "--sizes" && i + 1 < argc) {
       sizes.clear();
       std::stringstream ss(argv[++i]);
@@ -131,7 +133,7 @@ int main(int argc, char **argv)
       std::fprintf(stderr,
                    "usage: %s [--repeat K] [--measure T] [--warm T] [--sizes a,b,c] "
                    "[--reorder K] [--prefetch K] [--tail-alpha A] [--no-headline] [--no-strong] "
-                   "[--no-high] [--verbose]\n",
+                   "[--no-high] [--no-periodic] [--verbose]\n",
                    argv[0]);
       return 2;
     }
@@ -140,51 +142,43 @@ int main(int argc, char **argv)
   head.tc = 1e-4;
   std::printf("# GRANVIB EDMD benchmark: headline scene (N=2100 R=14.5 A=0.348 c=0.91 c_w=0.68 "
               "c_b=0.88, [hard] tc=1e-4), one core\n");
-  if (headline) {
+  // one case: `rep` seeds of the headline scene as `edit` changes it, reported as one line
+  const auto bench = [&](const char *name, long long n, double vb, int rep, double w, auto edit) {
     std::vector<Sample> ss;
-    for (int k = 0; k < repeat; ++k) {
-      Scene s = head;
-      s.seed = 1 + k;
-      ss.push_back(run_case(s, 50.0, measure));
-    }
-    report("headline", 2100, 1.57, ss);
-  }
-  if (headline && strong) {
-    std::vector<Sample> ss;
-    for (int k = 0; k < repeat; ++k) {
-      Scene s = head;
-      s.seed = 1 + k;
-      s.frequency = 11.3;
-      s.zmax = 200;
-      ss.push_back(run_case(s, 50.0, measure));
-    }
-    report("headline nu=11.3", 2100, 15.7, ss);
-  }
-  if (headline && high) {
-    // high flights: the headline base under gravity 0.01 (v_b / g = 157: flights of ~300 time
-    // units, ~340 base periods, up to ~120 d high)
-    std::vector<Sample> ss;
-    for (int k = 0; k < repeat; ++k) {
-      Scene s = head;
-      s.seed = 1 + k;
-      s.gravity = 0.01;
-      s.zmax = 500;
-      s.dz = 2.0;
-      ss.push_back(run_case(s, 50.0, measure));
-    }
-    report("high flights g=0.01", 2100, 1.57, ss);
-  }
-  for (long long n : sizes) {
-    std::vector<Sample> ss;
-    const int rep = n > 50000 ? 1 : repeat;    // one repeat for the largest (minutes each)
     for (int k = 0; k < rep; ++k) {
       Scene s = head;
       s.seed = 1 + k;
-      s.particles = n;
-      s.radius = 14.5 * std::sqrt(double(n) / 2100.0);    // same particles per base area
-      ss.push_back(run_case(s, warm, measure));
+      edit(s);
+      ss.push_back(run_case(s, w, measure));
     }
-    report("width scaling", n, 1.57, ss);
-  }
+    report(name, n, vb, ss);
+  };
+  if (headline) bench("headline", 2100, 1.57, repeat, 50.0, [](Scene &) {});
+  if (headline && strong)
+    bench("headline nu=11.3", 2100, 15.7, repeat, 50.0, [](Scene &s) {
+      s.frequency = 11.3;
+      s.zmax = 200;
+    });
+  if (headline && high)
+    // high flights: the headline base under gravity 0.01 (v_b / g = 157: flights of ~300 time
+    // units, ~340 base periods, up to ~120 d high)
+    bench("high flights g=0.01", 2100, 1.57, repeat, 50.0, [](Scene &s) {
+      s.gravity = 0.01;
+      s.zmax = 500;
+      s.dz = 2.0;
+    });
+  if (headline && periodic)
+    // the headline bed in a box periodic in x and y of the cylinder's cross-section
+    bench("periodic box", 2100, 1.57, repeat, 50.0, [](Scene &s) {
+      s.geometry = "periodic";
+      s.box_x = s.box_y = std::sqrt(granvib::kPi) * s.radius;
+    });
+  for (long long n : sizes)
+    // one repeat for the largest (minutes each); the radius grows with sqrt(N): the same
+    // particles per base area
+    bench("width scaling", n, 1.57, n > 50000 ? 1 : repeat, warm, [n](Scene &s) {
+      s.particles = n;
+      s.radius = 14.5 * std::sqrt(double(n) / 2100.0);
+    });
   return 0;
 }
