@@ -4,13 +4,57 @@ from __future__ import annotations
 
 import math
 
+from . import contract
 from . import scene as sc
-from .soft_params import contact_parameters
+from .soft_params import SoftError, contact_parameters
+
+# the largest compression of a contact, in d, that still stands for a hard-sphere collision:
+# under the weight of one sphere (the LAMMPS ledger warns above 5 % of a pair's contact
+# distance) and at the impact of a sphere leaving the base at 2 v_b (half a diameter; the
+# cylinder's LAMMPS box ends 1.5 d beyond the wall contact: deeper wall hits lose atoms)
+WEIGHT_OVERLAP = 0.05
+IMPACT_OVERLAP = 0.5
 
 
 def _divisors(n: int) -> list[int]:
     small = [d for d in range(1, math.isqrt(n) + 1) if n % d == 0]
     return small + [n // d for d in reversed(small)]
+
+
+def check_contacts(scene: dict, cp: dict, period: float) -> None:
+    """Refuse, before LAMMPS starts, contacts too soft for the scene's driving: a contact longer
+    than half a base period (the base reverses within it), one that a sphere leaving the base at
+    2 v_b compresses by more than IMPACT_OVERLAP (v t_c / pi for a linear contact), or one that
+    the weight of a sphere compresses by more than WEIGHT_OVERLAP (m g / k_n). The messages name
+    the key, the numbers and the largest contact time that passes."""
+    soft = scene["soft"]
+    pair = "soft.level" if soft["level"] else "soft.tc"
+    kinds = [("pair", pair, cp["tc"], cp["kn_pp"])]
+    if contract.geometry(scene) != "periodic":
+        kinds.append(("wall", "soft.tc_wall" if soft["tc_wall"] else pair, cp["tc_wall"],
+                      cp["kn_wall"]))
+    kinds.append(("base", "soft.tc_base" if soft["tc_base"] else pair, cp["tc_base"],
+                  cp["kn_base"]))
+    nu = scene["base"]["frequency"]
+    v = 2.0 * sc.base_speed(scene)
+    g = scene["system"]["gravity"]
+    for what, key, tc, kn in kinds:
+        where = f"{key} = {tc:g} (the {what} contact time)"
+        if tc > 0.5 * period:
+            raise SoftError(f"{where}: longer than half the base period 1 / (2 nu) = "
+                            f"{0.5 * period:g} (nu = {nu:g}): the base reverses within one "
+                            f"contact; use a contact time well below it (e.g. {0.05 * period:.3g})")
+        if v * tc / math.pi > IMPACT_OVERLAP:
+            raise SoftError(f"{where}: a sphere leaving the base at 2 v_b = {v:g} compresses "
+                            f"the {what} contact by about 2 v_b t_c / pi = {v * tc / math.pi:.3g} d,"
+                            f" more than {IMPACT_OVERLAP:g} d; use a contact time below "
+                            f"{IMPACT_OVERLAP * math.pi / v:.3g}")
+        sink = g / kn            # the weight m g = g of one sphere resting on the contact
+        if sink > WEIGHT_OVERLAP:
+            raise SoftError(f"{where}: the weight of one sphere (g = {g:g}) compresses the "
+                            f"{what} contact by m g / k_n = {sink:.3g} d (k_n = {kn:.6g}), more "
+                            f"than {WEIGHT_OVERLAP:g} d; use a contact time below "
+                            f"{tc * math.sqrt(WEIGHT_OVERLAP / sink):.3g}")
 
 
 def plan(scene: dict) -> dict:
@@ -26,6 +70,7 @@ def plan(scene: dict) -> dict:
     cp = contact_parameters(scene)
     w = sc.averaging_window(scene)
     T, kb = w["period"], w["periods_per_block"]
+    check_contacts(scene, cp, T)
     pe = scene["soft"]["power_every"] or max(1, round(0.1 * cp["tc"] / cp["dt"]))
     c0 = math.ceil(T / cp["dt"] / pe)
     best = None
