@@ -14,13 +14,13 @@ class SoftError(RuntimeError):
     """A scene the soft engine cannot run, or a failed LAMMPS run."""
 
 
-def spring_dashpot(c: float, tc: float, meff: float) -> tuple[float, float]:
+def spring_dashpot(c: float, tc: float, meff: float, key: str = "") -> tuple[float, float]:
     """(k_n, gamma_n) of a linear spring-dashpot contact with restitution c and contact time tc
     for effective mass meff; force = k_n delta - meff gamma_n v_n (gran/hooke convention); the
-    relation is granvib.physics.spring_dashpot."""
+    relation is granvib.physics.spring_dashpot; key names the restitution's scene key."""
     if not 0.0 < c <= 1.0:
-        raise SoftError(f"restitution {c}: the soft engine needs 0 < c <= 1 (a linear dashpot "
-                        "cannot give c = 0)")
+        raise SoftError(f"{key or 'restitution'} {c}: the soft engine needs 0 < c <= 1 (a "
+                        "linear dashpot cannot give c = 0)")
     return physics.spring_dashpot(c, tc, meff)
 
 
@@ -87,6 +87,9 @@ def contact_parameters(scene: dict) -> dict:
     c = scene["particle"]["restitution"]
     cw = scene["wall"]["restitution"]
     cb = scene["base"]["restitution"]
+    for key, v in (("particle.restitution", c), ("wall.restitution", cw),
+                   ("base.restitution", cb)):
+        spring_dashpot(v, 1.0, 1.0, key)       # c = 0 is refused, whichever the source
     source = None
     p = None
     if soft["level"]:

@@ -23,6 +23,14 @@ granvib_extremes_pytest(generated_input test_generated_input.py "unit" 60)
 granvib_extremes_pytest(faults test_faults.py "validation" 900)
 granvib_extremes_pytest(physics test_extremes.py "validation" 3600)
 granvib_extremes_pytest(sweep test_extremes_sweep.py "validation" 3600)
+granvib_extremes_pytest(soft_sweep test_extremes_soft_sweep.py "validation" 1200)
+# the soft sweep's refusals alone (before LAMMPS starts: a few seconds) in the unit tier
+add_test(NAME extremes.soft_sweep_refusals
+         COMMAND ${_py} -m pytest -q -p no:cacheprovider -k refused
+                 ${CMAKE_CURRENT_SOURCE_DIR}/test_extremes_soft_sweep.py
+         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(extremes.soft_sweep_refusals PROPERTIES ENVIRONMENT "${_env}" LABELS "unit"
+                                                             TIMEOUT 120)
 
 # hard-engine extremes in process (energy over 1e7 events, long-run invariants, equilibrium gas)
 add_executable(granvib_extremes_hard test_extremes_hard.cpp)
