@@ -24,9 +24,9 @@ def _divisors(n: int) -> list[int]:
 def check_contacts(scene: dict, cp: dict, period: float) -> None:
     """Refuse, before LAMMPS starts, contacts too soft for the scene's driving: a contact longer
     than half a base period (the base reverses within it), one that a sphere leaving the base at
-    2 v_b compresses by more than IMPACT_OVERLAP (v t_c / pi for a linear contact), or one that
-    the weight of a sphere compresses by more than WEIGHT_OVERLAP (m g / k_n). The messages name
-    the key, the numbers and the largest contact time that passes."""
+    2 v_b compresses by more than IMPACT_OVERLAP (v t_c / pi for a linear contact), or a pair or
+    base contact that the weight of a sphere compresses by more than WEIGHT_OVERLAP (m g / k_n).
+    The messages name the key, the numbers and a contact time that passes."""
     soft = scene["soft"]
     pair = "soft.level" if soft["level"] else "soft.tc"
     kinds = [("pair", pair, cp["tc"], cp["kn_pp"])]
@@ -50,7 +50,7 @@ def check_contacts(scene: dict, cp: dict, period: float) -> None:
                             f" more than {IMPACT_OVERLAP:g} d; use a contact time below "
                             f"{IMPACT_OVERLAP * math.pi / v:.3g}")
         sink = g / kn            # the weight m g = g of one sphere resting on the contact
-        if sink > WEIGHT_OVERLAP:
+        if what != "wall" and sink > WEIGHT_OVERLAP:
             raise SoftError(f"{where}: the weight of one sphere (g = {g:g}) compresses the "
                             f"{what} contact by m g / k_n = {sink:.3g} d (k_n = {kn:.6g}), more "
                             f"than {WEIGHT_OVERLAP:g} d; use a contact time below "
