@@ -44,10 +44,11 @@ def check_contacts(scene: dict, cp: dict, period: float) -> None:
             raise SoftError(f"{where}: longer than half the base period 1 / (2 nu) = "
                             f"{0.5 * period:g} (nu = {nu:g}): the base reverses within one "
                             f"contact; use a contact time well below it (e.g. {0.05 * period:.3g})")
-        if v * tc / math.pi > IMPACT_OVERLAP:
+        hit = v * tc / math.pi
+        if hit > IMPACT_OVERLAP:
             raise SoftError(f"{where}: a sphere leaving the base at 2 v_b = {v:g} compresses "
-                            f"the {what} contact by about 2 v_b t_c / pi = {v * tc / math.pi:.3g} d,"
-                            f" more than {IMPACT_OVERLAP:g} d; use a contact time below "
+                            f"the {what} contact by about 2 v_b t_c / pi = {hit:.3g} d, more "
+                            f"than {IMPACT_OVERLAP:g} d; use a contact time below "
                             f"{IMPACT_OVERLAP * math.pi / v:.3g}")
         sink = g / kn            # the weight m g = g of one sphere resting on the contact
         if what != "wall" and sink > WEIGHT_OVERLAP:
