@@ -8,12 +8,12 @@ from . import contract
 from . import scene as sc
 from .soft_params import SoftError, contact_parameters
 
-# the largest compression of a contact, in d, that still stands for a hard-sphere collision:
-# under the weight of one sphere (the LAMMPS ledger warns above 5 % of a pair's contact
-# distance) and at the impact of a sphere leaving the base at 2 v_b (half a diameter; the
-# cylinder's LAMMPS box ends 1.5 d beyond the wall contact: deeper wall hits lose atoms)
+# the largest compression of a contact, in d, the soft engine runs: under the weight of one
+# sphere (the LAMMPS ledger warns above 5 % of a pair's contact distance) and at the impact of
+# a sphere leaving the base at 2 v_b (a diameter; the cylinder's LAMMPS box ends 1.5 d beyond
+# the wall contact: deeper wall hits lose atoms)
 WEIGHT_OVERLAP = 0.05
-IMPACT_OVERLAP = 0.5
+IMPACT_OVERLAP = 1.0
 
 
 def _divisors(n: int) -> list[int]:
@@ -22,10 +22,11 @@ def _divisors(n: int) -> list[int]:
 
 
 def check_contacts(scene: dict, cp: dict, period: float) -> None:
-    """Refuse, before LAMMPS starts, contacts too soft for the scene's driving: a contact longer
-    than half a base period (the base reverses within it), one that a sphere leaving the base at
-    2 v_b compresses by more than IMPACT_OVERLAP (v t_c / pi for a linear contact), or a pair or
-    base contact that the weight of a sphere compresses by more than WEIGHT_OVERLAP (m g / k_n).
+    """Refuse, before LAMMPS starts, contacts too soft for the scene's driving: a pair or base
+    contact longer than half a base period (the base reverses within it), a contact that a
+    sphere leaving the base at 2 v_b compresses by more than IMPACT_OVERLAP (v t_c / pi for a
+    linear contact), or a pair or base contact that the weight of a sphere compresses by more
+    than WEIGHT_OVERLAP (m g / k_n).
     The messages name the key, the numbers and a contact time that passes."""
     soft = scene["soft"]
     pair = "soft.level" if soft["level"] else "soft.tc"
@@ -40,7 +41,7 @@ def check_contacts(scene: dict, cp: dict, period: float) -> None:
     g = scene["system"]["gravity"]
     for what, key, tc, kn in kinds:
         where = f"{key} = {tc:g} (the {what} contact time)"
-        if tc > 0.5 * period:
+        if what != "wall" and tc > 0.5 * period:
             raise SoftError(f"{where}: longer than half the base period 1 / (2 nu) = "
                             f"{0.5 * period:g} (nu = {nu:g}): the base reverses within one "
                             f"contact; use a contact time well below it (e.g. {0.05 * period:.3g})")

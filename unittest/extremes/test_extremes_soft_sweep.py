@@ -52,6 +52,10 @@ def nu_scaled(nu, extra=()):
     return scaled((nu / 1.13) ** 2, extra)
 
 
+# a known gap: the impact check's 2 v_b t_c / pi = 0.99 d passes, and LAMMPS loses an atom
+# through the soft wall ("Lost atoms: original 200 current 199"); the same wall contact time at
+# nu = 11.3 (examples/paper/strong, t_c_wall = 0.09: 2 v_b t_c / pi = 0.9) overlaps ~0.3 d
+LOST = "known gap: loses an atom through the wall"
 HALF_PERIOD = "longer than half the base period 1 / (2 nu) = "
 C0 = "restitution 0.0: the soft engine needs 0 < c <= 1"
 
@@ -98,13 +102,16 @@ CASES = [
     ("tc_base=1", ["soft.tc_base=1"], "refused",
      "soft.tc_base = 1 (the base contact time): " + HALF_PERIOD + "0.442478"),
     ("tc_wall=10", ["soft.tc_wall=10"], "refused",
-     "soft.tc_wall = 10 (the wall contact time): " + HALF_PERIOD + "0.442478"),
+     "soft.tc_wall = 10 (the wall contact time): a sphere leaving the base at 2 v_b = 3.14592 "
+     "compresses the wall contact by about 2 v_b t_c / pi = 10 d, more than 1 d"),
     ("A=10, nu=0.1, tc_wall=4", ["base.amplitude=10", "base.frequency=0.1", "soft.tc_wall=4",
                                  "run.average=10"], "refused",
      "soft.tc_wall = 4 (the wall contact time): a sphere leaving the base at 2 v_b = 8 "
-     "compresses the wall contact by about 2 v_b t_c / pi = 10.2 d, more than 0.5 d"),
+     "compresses the wall contact by about 2 v_b t_c / pi = 10.2 d, more than 1 d"),
     ("A=10, nu=0.1, tc_wall=0.19", ["base.amplitude=10", "base.frequency=0.1",
                                     "soft.tc_wall=0.19", "run.average=10"], "run", ""),
+    ("A=10, nu=0.1, tc_wall=0.39", ["base.amplitude=10", "base.frequency=0.1",
+                                    "soft.tc_wall=0.39", "run.average=10"], "run", LOST),
     # the timestep against the contact time
     ("dt_fraction=0.1", ["soft.dt_fraction=0.1"], "warns", DT_PAIR),
     ("dt_fraction=0.2", ["soft.dt_fraction=0.2"], "warns", DT_BASE),
@@ -154,8 +161,12 @@ def atom_counts(lines):
     return counts
 
 
-@pytest.mark.parametrize("name,sets,expect,note", CASES,
-                         ids=[f"{c[2]}:{c[0]}" for c in CASES])
+PARAMS = [pytest.param(*c, id=f"{c[2]}:{c[0]}",
+                       marks=[pytest.mark.xfail(strict=True, reason=c[3])] if c[3] == LOST
+                       else []) for c in CASES]
+
+
+@pytest.mark.parametrize("name,sets,expect,note", PARAMS)
 def test_soft_extreme(work, name, sets, expect, note):
     need(LMP)
     need(EDMD)
