@@ -287,6 +287,32 @@ void ComputeGranvibPower::check_pair_timestep()
                    dt, tc / 20.0, ps, tc, vimp, kn_pair, meff, reff, update->unit_style);
 }
 
+/* ---------------------------------------------------------------------- */
+
+template <class F> void ComputeGranvibPower::each_overlap(F &&f) const
+{
+  if (!list) return;
+  double **x = atom->x;
+  double *radius = atom->radius;
+  int *mask = atom->mask;
+  for (int ii = 0; ii < list->inum; ii++) {
+    const int i = list->ilist[ii];
+    if (!(mask[i] & groupbit)) continue;
+    int *jlist = list->firstneigh[i];
+    for (int jj = 0; jj < list->numneigh[i]; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      if (!(mask[j] & groupbit)) continue;
+      const double delx = x[i][0] - x[j][0];
+      const double dely = x[i][1] - x[j][1];
+      const double delz = x[i][2] - x[j][2];
+      const double rsq = delx * delx + dely * dely + delz * delz;
+      const double radsum = radius[i] + radius[j];
+      if (rsq >= radsum * radsum) continue;
+      f(i, j, radsum, sqrt(rsq));
+    }
+  }
+}
+
 /* ----------------------------------------------------------------------
    the largest overlap of two atoms of the group relative to their contact distance r_i + r_j
    (over all ranks, from the neighbor list of the last build); *ti, *tj: their IDs (0 if none)
@@ -300,33 +326,15 @@ double ComputeGranvibPower::max_overlap(tagint *ti, tagint *tj)
     int rank;
   } loc = {0.0, comm->me}, all = {0.0, 0};
   tagint tags[2] = {0, 0};
-  if (list) {
-    double **x = atom->x;
-    double *radius = atom->radius;
-    int *mask = atom->mask;
-    tagint *tag = atom->tag;
-    for (int ii = 0; ii < list->inum; ii++) {
-      const int i = list->ilist[ii];
-      if (!(mask[i] & groupbit)) continue;
-      int *jlist = list->firstneigh[i];
-      for (int jj = 0; jj < list->numneigh[i]; jj++) {
-        const int j = jlist[jj] & NEIGHMASK;
-        if (!(mask[j] & groupbit)) continue;
-        const double delx = x[i][0] - x[j][0];
-        const double dely = x[i][1] - x[j][1];
-        const double delz = x[i][2] - x[j][2];
-        const double rsq = delx * delx + dely * dely + delz * delz;
-        const double radsum = radius[i] + radius[j];
-        if (rsq >= radsum * radsum) continue;
-        const double frac = (radsum - sqrt(rsq)) / radsum;
-        if (frac > loc.value) {
-          loc.value = frac;
-          tags[0] = std::min(tag[i], tag[j]);
-          tags[1] = std::max(tag[i], tag[j]);
-        }
-      }
+  tagint *tag = atom->tag;
+  each_overlap([&](int i, int j, double radsum, double dist) {
+    const double frac = (radsum - dist) / radsum;
+    if (frac > loc.value) {
+      loc.value = frac;
+      tags[0] = std::min(tag[i], tag[j]);
+      tags[1] = std::max(tag[i], tag[j]);
     }
-  }
+  });
   MPI_Allreduce(&loc, &all, 1, MPI_DOUBLE_INT, MPI_MAXLOC, world);
   MPI_Bcast(tags, 2, MPI_LMP_TAGINT, all.rank, world);
   *ti = tags[0];
@@ -523,29 +531,13 @@ double ComputeGranvibPower::elastic_local()
 {
   // the normal springs of gran/hooke(/history); other force laws are not re-evaluated here
   if (kn <= 0.0 || list == nullptr) return 0.0;
-  double **x = atom->x;
-  double *radius = atom->radius;
-  int *mask = atom->mask;
   const int nlocal = atom->nlocal;
   const int newton_pair = force->newton_pair;
   double e = 0.0;
-  for (int ii = 0; ii < list->inum; ii++) {
-    const int i = list->ilist[ii];
-    if (!(mask[i] & groupbit)) continue;
-    int *jlist = list->firstneigh[i];
-    for (int jj = 0; jj < list->numneigh[i]; jj++) {
-      const int j = jlist[jj] & NEIGHMASK;
-      if (!(mask[j] & groupbit)) continue;
-      const double delx = x[i][0] - x[j][0];
-      const double dely = x[i][1] - x[j][1];
-      const double delz = x[i][2] - x[j][2];
-      const double rsq = delx * delx + dely * dely + delz * delz;
-      const double radsum = radius[i] + radius[j];
-      if (rsq >= radsum * radsum) continue;
-      const double delta = radsum - sqrt(rsq);
-      e += ((newton_pair || j < nlocal) ? 0.5 : 0.25) * kn * delta * delta;
-    }
-  }
+  each_overlap([&](int, int j, double radsum, double dist) {
+    const double delta = radsum - dist;
+    e += ((newton_pair || j < nlocal) ? 0.5 : 0.25) * kn * delta * delta;
+  });
   return e;
 }
 

@@ -66,6 +66,9 @@ class ComputeGranvibPower : public Compute {
 
   void check_pair();
   void check_pair_timestep();
+  // f(i, j, radsum, dist) for every overlapping pair of group atoms in the neighbor list (of the
+  // last build)
+  template <class F> void each_overlap(F &&f) const;
   bool evaluated(int peratom) const;
   void evaluate(int peratom);
   void evaluate_atoms(int peratom);
