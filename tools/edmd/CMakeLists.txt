@@ -13,7 +13,7 @@ add_custom_command(OUTPUT ${_schema_h}
 add_custom_target(granvib_scene_schema DEPENDS ${_schema_h})
 
 add_library(granvib_edmd_core STATIC engine.cpp calendar.cpp cell_grid.cpp checkpoint.cpp collide.cpp initial.cpp
-                                     output.cpp base_sawtooth.cpp base_sine.cpp predict.cpp records.cpp scene.cpp slide.cpp tail.cpp tally.cpp
+                                     output.cpp base_sawtooth.cpp base_sine.cpp predict.cpp records.cpp scene.cpp slide.cpp snapshot.cpp tail.cpp tally.cpp
                                      ${_schema_h})
 add_dependencies(granvib_edmd_core granvib_scene_schema)
 target_include_directories(granvib_edmd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}

@@ -14,7 +14,7 @@ namespace {
 constexpr char kMagic[8] = {'G', 'V', 'E', 'D', 'M', 'D', 'C', 'K'};
 // the format's version: raised with every change of the layout of what is written (records,
 // cell heads, bins); older files are refused by name
-constexpr uint32_t kVersion = 17;
+constexpr uint32_t kVersion = 18;
 
 struct Writer {
   std::ofstream &f;
@@ -81,6 +81,7 @@ void Checkpoint::save(const Engine &e, const std::string &path)
     w.pod(e.started_);
     w.pod(e.ended_);
     w.pod(e.next_sample_);
+    w.pod(e.next_snap_);
     w.pod(e.events_);
     w.pod(e.collisions_);
     w.pod(t.e_start);
@@ -130,6 +131,7 @@ Engine Checkpoint::load(const std::string &path)
   r.pod(e.started_);
   r.pod(e.ended_);
   r.pod(e.next_sample_);
+  r.pod(e.next_snap_);
   r.pod(e.events_);
   r.pod(e.collisions_);
   r.pod(t.e_start);

@@ -23,6 +23,7 @@ Engine::Engine(const Scene &scene) : scene_(scene)
   // the scene's initial state, in cell order (initial.h)
   const std::vector<Particle> init = initial_state(scene_);
   p_.assign(init.begin(), init.end());
+  for (size_t i = 0; i < p_.size(); ++i) p_[i].id = uint32_t(i);
   build_cells();
   predict_all();
 }
@@ -31,6 +32,7 @@ Engine::Engine(const Scene &scene, std::vector<Particle> init) : scene_(scene)
 {
   init_common();
   p_.assign(init.begin(), init.end());
+  for (size_t i = 0; i < p_.size(); ++i) p_[i].id = uint32_t(i);
   scene_.particles = static_cast<long long>(p_.size());
   count_sliding();
   build_cells();
@@ -608,13 +610,18 @@ void Engine::apply_cell(int i, int face)
 // ------------------------------------------------------------------------------------------
 double Engine::next_global() const
 {
-  if (!started_) return win_.start;
   if (ended_) return kInf;
-  return next_sample_ < t_end() ? next_sample_ : t_end();
+  const double tw = !started_ ? win_.start : next_sample_ < t_end() ? next_sample_ : t_end();
+  return scene_.snapshot_interval > 0 ? std::min(tw, snapshot_time(next_snap_)) : tw;
 }
 
 void Engine::handle_global(double t)
 {
+  if (scene_.snapshot_interval > 0 && t == snapshot_time(next_snap_)) {    // (before the rest)
+    if (hooks.on_snapshot) hooks.on_snapshot(hooks.on_snapshot_ctx, next_snap_, t);
+    ++next_snap_;
+    return;
+  }
   if (!started_) {
     started_ = true;
     tally_.e_start = energies_at(t);

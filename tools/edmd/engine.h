@@ -49,6 +49,10 @@ public:
   bool started() const { return started_; }
   bool finished() const { return ended_; }
   uint64_t events() const { return events_; }
+  // the next snapshot's index k (at t = k [run] snapshot_interval; checkpointed); none when
+  // the interval is 0 or the run has passed its last one
+  uint64_t next_snapshot() const { return next_snap_; }
+  double snapshot_time(uint64_t k) const { return double(k) * scene_.snapshot_interval; }
   uint64_t collisions() const { return collisions_; }
 
   // Process events and global actions (sampling, window start/end) up to simulated time t_stop
@@ -89,12 +93,17 @@ public:
   const Tally &tally() const { return tally_; }
   Results results() const;
 
-  // Hooks: on_collision is called after each collision with (ctx, type, i, j, t) (tests); poll
-  // every 4096 events by run_until (the profile bins are complete then, so it may save a
-  // checkpoint); returning true interrupts the run.
+  // Hooks: on_collision is called after each collision with (ctx, type, i, j, t) (tests);
+  // on_snapshot with (ctx, k, t) at t = k [run] snapshot_interval, k = 0, 1, ... while t <= the
+  // window's end (a global action, like the sampling: every event before t has been applied,
+  // none at or after it, and state_at(i, t) gives the particles' states; nothing changes the
+  // trajectory); poll every 4096 events by run_until (the profile bins are complete then, so it
+  // may save a checkpoint); returning true interrupts the run.
   struct Hooks {
     void (*on_collision)(void *, int, int, int, double) = nullptr;
     void *on_collision_ctx = nullptr;
+    void (*on_snapshot)(void *, uint64_t, double) = nullptr;
+    void *on_snapshot_ctx = nullptr;
     bool (*poll)(void *) = nullptr;
     void *poll_ctx = nullptr;
   };
@@ -277,6 +286,7 @@ private:
   double now_ = 0.0;
   bool started_ = false, ended_ = false;
   double next_sample_ = 0.0;
+  uint64_t next_snap_ = 0;    // the next snapshot's index (Hooks::on_snapshot)
   uint64_t events_ = 0, collisions_ = 0;
   int n_sliding_ = 0;    // particles sliding (their flag in the counter: kSlideBit)
   int n_riding_ = 0;     // particles riding (kRideBit)

@@ -3,10 +3,12 @@
 //                [--stop-at T]
 //   granvib-edmd SCENE.toml [--set ...] --initial-data FILE
 //     writes the scene's initial state as a LAMMPS data file (initial.h) and exits
+// DIR/snapshots.dump: a LAMMPS text dump every [run] snapshot_interval (snapshot.h).
 // Exit codes: 0 done (or stopped at --stop-at with a checkpoint), 1 runtime error,
 // 2 usage/scene error, 3 inelastic collapse (tc = 0), 130 interrupted (checkpoint written).
 #include "engine.h"
 #include "initial.h"
+#include "snapshot.h"
 
 #include <chrono>
 #include <csignal>
@@ -221,6 +223,17 @@ int main(int argc, char **argv)
   engine->hooks.poll = poll;
   engine->hooks.poll_ctx = &d;
   Engine &e = *engine;
+  std::unique_ptr<SnapshotWriter> snapshots;
+  try {
+    if (e.scene().snapshot_interval > 0) {
+      snapshots = std::make_unique<SnapshotWriter>(out + "/snapshots.dump", !resume.empty(),
+                                                   e.next_snapshot());
+      snapshots->attach(e);
+    }
+  } catch (const std::exception &ex) {
+    std::fprintf(stderr, "granvib-edmd: error: %s\n", ex.what());
+    return 1;
+  }
   try {
     write_atomic(out + "/scene.toml", e.scene().to_toml());
     const double t_stop = stop_at >= 0 ? stop_at : granvib::edmd::kInf;

@@ -54,6 +54,7 @@ struct alignas(64) Particle {
   // collapse detector: collisions in the current burst window
   double burst_t;
   uint32_t burst_n;
+  uint32_t id;    // its index in the initial state (kept through renumbering; snapshots' id - 1)
   // riding on the base (slide.h): from when its base work is not booked yet
   double ride_t;
 };

@@ -3,7 +3,7 @@ add_executable(granvib_edmd_tests test_collisions.cpp test_predictors.cpp test_s
                                   test_physics.cpp test_scene.cpp test_checkpoint.cpp
                                   test_calendar.cpp test_slide.cpp test_tail.cpp
                                   test_ride_sine.cpp test_periodic.cpp test_output.cpp
-                                  test_initial.cpp)
+                                  test_initial.cpp test_snapshot.cpp)
 target_link_libraries(granvib_edmd_tests PRIVATE granvib_edmd_core granvib_options GTest::gtest_main)
 target_compile_definitions(granvib_edmd_tests PRIVATE
                            GRANVIB_CONTRACT="${PROJECT_SOURCE_DIR}/python/granvib/output_contract.toml")
