@@ -152,6 +152,13 @@ def input_script(scene: dict, p: dict, box: dict | None = None) -> str:
           f"{p['kn_wall']:.10g} center 0.0 0.0")
     a("fix             integrate all nve")
     a("")
+    if p.get("snapshot_every"):
+        a(f"# snapshots every {p['snapshot_every']} steps (t = {p['snapshot_every'] * p['dt']:.6g},"
+          " [run] snapshot_interval) from step 0: the hard engine's columns (OVITO, read_dump)")
+        a(f"dump            snap all custom {p['snapshot_every']} snapshots.dump id type x y z "
+          "vx vy vz radius")
+        a('dump_modify     snap time yes sort id format float %.17g')
+        a("")
     a("# transient")
     a(f"thermo          {p['thermo']}")
     a("thermo_style    custom step time atoms ke f_base[2]")

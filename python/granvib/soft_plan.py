@@ -46,6 +46,9 @@ def plan(scene: dict) -> dict:
     navg = B * nfreq
     neq = w["start_blocks"] * nfreq
     thermo = max(1, min(navg, neq or navg) // 100)
+    # snapshots: every the whole number of steps nearest to [run] snapshot_interval (0: none)
+    si = scene["run"].get("snapshot_interval", 0.0)
+    snap = max(1, round(si / dt)) if si > 0 else 0
     cp = dict(cp, dt=dt, dt_requested=cp["dt"])
     return dict(cp, blocks=B, sample_every=ns, power_every=pe, nfreq=nfreq, navg=navg, neq=neq,
-                thermo=thermo, period_steps=P, window=w)
+                thermo=thermo, period_steps=P, window=w, snapshot_every=snap)
