@@ -2,6 +2,7 @@
 soft engine's `dump custom`, the same columns; the first frames of one scene in both engines
 are the one initial state."""
 import subprocess
+from pathlib import Path
 import sys
 
 import numpy as np
@@ -115,3 +116,25 @@ def test_soft_dump_has_the_hard_columns_and_starts_from_the_same_state(scene_fil
     # one initial state: the same ids, positions and velocities bit for bit
     np.testing.assert_array_equal(s[0][4][:, :8], h[0][4][:, :8])
     np.testing.assert_array_equal(s[0][4][:, 8], 0.5)
+
+
+@pytest.mark.skipif(not hard.binary().exists(), reason="granvib-edmd not built")
+def test_hard_resume_appends_the_missing_frames(tmp_path):
+    """granvib-edmd --stop-at, then --resume: the dump of the uninterrupted run, byte for byte;
+    a new run in the same folder starts the file afresh."""
+    exe = str(hard.binary())
+    scene = str(Path(__file__).resolve().parents[2] / "examples" / "scenes" / "small.toml")
+    s = ["--set", "run.snapshot_interval=0.7", "--quiet"]
+    full, split = tmp_path / "full", tmp_path / "split"
+    subprocess.run([exe, scene, *s, "--out", str(full)], check=True, timeout=120)
+    subprocess.run([exe, scene, *s, "--out", str(split), "--stop-at", "30.2"], check=True,
+                   timeout=120)
+    part = read_dump(split / "snapshots.dump")
+    assert [f[1] for f in part] == list(range(44))    # t = 0 ... 30.1
+    subprocess.run([exe, "--resume", str(split), "--quiet"], check=True, timeout=120)
+    want = (full / "snapshots.dump").read_bytes()
+    assert (split / "snapshots.dump").read_bytes() == want
+    assert [f[1] for f in read_dump(full / "snapshots.dump")] == list(range(len(read_dump(
+        full / "snapshots.dump"))))
+    subprocess.run([exe, scene, *s, "--out", str(split)], check=True, timeout=120)
+    assert (split / "snapshots.dump").read_bytes() == want
