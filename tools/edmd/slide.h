@@ -12,8 +12,8 @@
 // only through a pair collision; it keeps sliding through base collisions (they change v_z only).
 //
 // A sliding particle's stored state is its position on the circle and its (tangential) velocity
-// at time t; its flag is the top bit of its collision counter (kSlideBit), which changes only at a
-// collision, when the counter does anyway.
+// at time t; its flag is the top bit of its collision counter (kSlideBit, records.h:
+// kStateFlags), which changes only at a collision, when the counter does anyway.
 //
 // Riding. Bounces on the base converge the same way: on either stroke of the sawtooth the base
 // frame is inertial (the relative speed shrinks by c_b at each bounce, the bounces' total
@@ -49,6 +49,7 @@ inline bool riding(const Particle &a) { return (a.count & kRideBit) != 0; }
 inline bool curved(const Particle &a) { return (a.count & (kSlideBit | kRideBit)) != 0; }
 // sliding, riding or in a tail (tail.h: kTailBit): not on the free particles' path
 constexpr uint32_t kSpecialBits = kSlideBit | kRideBit | 0x20000000u;
+static_assert((kSpecialBits & kCountMask) == 0, "records.h: the flags lie above the counter");
 inline bool special(const Particle &a) { return (a.count & kSpecialBits) != 0; }
 
 // sqrt(2 eps): bounces of a relative speed below kRideU sqrt(g) rise less than the round-off of
@@ -58,6 +59,16 @@ constexpr double kRideU = 2.1e-8;
 // sqrt(2 eps): a chord whose angle to the wall is below this deviates from the circle by less
 // than the round-off of the position (1 - cos alpha < eps)
 constexpr double kSlideAlpha = 2.1e-8;
+
+// Whether a base hit at t starts the particle riding: a's state just after the hit (rebound
+// v_z), the base's velocity vb, the hit's restitution cr, the threshold ride_u (Engine::ride_u;
+// 0: never). It rides when the rest of its bounces is within round-off of the base (relative
+// rebound speed u below ride_u sqrt(g_e), g_e = g + a_b the base frame's gravity, or below what
+// the base's search resolves: Base::unresolved) and ends before the ride would (an elastic hit
+// of the TC model, or the round-off guard's rebound, bounces below round-off for the rest of the
+// ride: riding too).
+bool starts_riding(const Particle &a, double t, double vb, double cr, double ride_u,
+                   const Base &base, double g);
 
 // signed angular speed of a sliding particle
 inline double slide_omega(const Particle &q)
