@@ -137,12 +137,16 @@ def cmd_run(a) -> int:
     out = Path(a.out)
     if a.np is not None:
         scene["soft"]["np"] = a.np
+    if a.start_from is not None and a.engine != "soft":
+        print("granvib run: --start-from HARD_RUN_DIR starts a soft run from a hard state: it "
+              "needs --engine soft", file=sys.stderr)
+        return 2
     if a.engine == "hard":
         from . import hard
         hard.run(scene, out, quiet=a.quiet, resume=a.resume)
     else:
         from . import soft
-        soft.run(scene, out, np_=a.np, progress=not a.quiet)
+        soft.run(scene, out, np_=a.np, progress=not a.quiet, start_from=a.start_from)
     if not a.quiet:
         print(f"wrote {out}/summary.json", file=sys.stderr)
     return 0
@@ -220,6 +224,9 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--np", type=int, default=None, help="MPI ranks (soft engine)")
     r.add_argument("--out", required=True, help="run directory")
     r.add_argument("--quiet", action="store_true", help="no progress output")
+    r.add_argument("--start-from", default=None, metavar="HARD_RUN_DIR",
+                   help="soft engine: start from a finished hard run's final state "
+                        "(HARD_RUN_DIR/final.data); [run] equilibrate is 0 unless given")
     r.add_argument("--resume", action="store_true",
                    help="hard engine: continue from the checkpoint in --out")
     r.set_defaults(func=cmd_run)

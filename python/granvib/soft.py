@@ -34,20 +34,35 @@ from .soft_run import command, lmp_binary  # noqa: F401
 from . import soft_input, soft_run
 
 
-def prepare(scene: dict, out: Path) -> dict:
-    """Write scene.toml, init.data and in.granvib into out; returns the plan."""
+def prepare(scene: dict, out: Path, start_from: Path | None = None) -> dict:
+    """Write scene.toml, init.data and in.granvib into out; returns the plan.
+
+    start_from: a finished hard run's folder; the soft run starts from its final state
+    (final.data, soft_input.start_state) with the base at the phase of that state's time, and
+    its averaging window starts at the first block boundary (from the soft run's t = 0, when
+    the base is at that phase) not before [run] equilibrate, which is then 0 unless the scene or
+    --set gives it.
+    """
+    st = None
+    if start_from is not None:
+        st = soft_input.start_state(scene, Path(start_from))
+        if "equilibrate" not in scene.get("_meta", {}).get("explicit", {}).get("run", {}):
+            scene["run"]["equilibrate"] = 0.0
     p = plan(scene)
+    p["start_from"] = st
     soft_input.prepare(scene, Path(out), p)
     return p
 
 
-def run(scene: dict, out: Path, np_: int | None = None, progress: bool = True) -> dict:
-    """Run the scene with LAMMPS in the folder out; returns the summary."""
+def run(scene: dict, out: Path, np_: int | None = None, progress: bool = True,
+        start_from: Path | None = None) -> dict:
+    """Run the scene with LAMMPS in the folder out (from a hard run's final state: prepare);
+    returns the summary."""
     out = Path(out)
     lmp = lmp_binary()
     if not lmp.exists():
         raise SoftError(f"{lmp}: lmp_granvib not built (run tools/build.sh, or set GRANVIB_LMP)")
-    p = prepare(scene, out)
+    p = prepare(scene, out, start_from)
     np_ = np_ or scene["soft"]["np"]
     wall = soft_run.run_lammps(out, np_, p["neq"] + p["navg"], progress)
     return collect(scene, out, p, wall, np_)

@@ -2,6 +2,10 @@
 init.data, and the readable LAMMPS input in.granvib."""
 from __future__ import annotations
 
+import json
+import math
+import re
+import shutil
 import subprocess
 from pathlib import Path
 
@@ -35,6 +39,63 @@ def initial_data(scene_file: Path, out: Path) -> Path:
         raise SoftError(f"granvib-edmd --initial-data failed (exit {p.returncode}) for "
                         f"{scene_file}" + (f":\n{msg}" if msg else ""))
     return path
+
+
+# the keys a hard state must share with the soft run it starts (the bed and its driving)
+START_KEYS = ("system.particles", "system.geometry", "system.radius", "system.box_x",
+              "system.box_y", "system.gravity", "base.waveform", "base.amplitude",
+              "base.frequency", "base.restitution", "particle.restitution", "wall.restitution")
+
+
+def data_time(path: Path) -> float:
+    """The time in a GRANVIB data file's comment line (`t = T`)."""
+    with open(path) as f:
+        title = f.readline()
+    m = re.search(r"\bt = ([-+0-9.eE]+|inf|nan)", title)
+    if not m:
+        raise SoftError(f"{path}: no `t = ...` in its first line: not a data file of "
+                        "granvib-edmd")
+    return float(m.group(1))
+
+
+def start_state(scene: dict, hard_dir: Path) -> dict:
+    """The state a soft run starts from with --start-from HARD_DIR: the finished hard run's
+    final.data, its time t and the base's phase frac(nu t) there (in periods; within 1e-9 of a
+    whole period: 0). The hard run's bed and driving must be the scene's (START_KEYS)."""
+    hard_dir = Path(hard_dir)
+    summ = hard_dir / "summary.json"
+    data = hard_dir / "final.data"
+    if not hard_dir.is_dir():
+        raise SoftError(f"--start-from {hard_dir}: no such run folder")
+    if not summ.exists():
+        raise SoftError(f"--start-from {hard_dir}: no summary.json: not a finished run")
+    s = json.loads(summ.read_text())
+    if s.get("engine") != "hard":
+        raise SoftError(f"--start-from {hard_dir}: a run of the {s.get('engine')} engine; a soft "
+                        "run starts from a hard engine's final state")
+    if not data.exists():
+        raise SoftError(f"--start-from {hard_dir}: no final.data (the hard engine's final state; "
+                        "written by granvib-edmd at the end of a run)")
+    hs = s.get("scene", {})
+    periodic = contract.geometry(scene) == "periodic"
+    for key in START_KEYS:
+        sec, name = key.split(".")
+        if (name == "radius" and periodic) or (name in ("box_x", "box_y") and not periodic) \
+                or (sec == "wall" and periodic):
+            continue
+        mine = scene[sec][name]
+        theirs = hs.get(sec, {}).get(name, sc.SCHEMA[sec][name].default)
+        if mine != theirs:
+            raise SoftError(f"--start-from {hard_dir}: its {key} = {theirs!r} differs from this "
+                            f"scene's {mine!r} (a soft run starts from a hard state of the same "
+                            "bed and driving)")
+    t = data_time(data)
+    nu = scene["base"]["frequency"]
+    phase = nu * t - math.floor(nu * t)
+    if phase < 1e-9 or phase > 1.0 - 1e-9:
+        phase = 0.0
+    return {"dir": str(hard_dir.resolve()), "data": str(data.resolve()), "time": t,
+            "phase": phase}
 
 
 def read_data_box(path: Path) -> tuple[dict, float, float]:
@@ -133,7 +194,12 @@ def input_script(scene: dict, p: dict, box: dict | None = None) -> str:
         a("boundary        f f m          # cylinder inside a fixed x-y box; z shrink-wrapped (tall)")
     a("newton          on")
     a("comm_modify     vel yes        # granular pair styles need ghost velocities")
-    a("read_data       init.data      # the scene's initial state (granvib-edmd --initial-data)")
+    st = p.get("start_from")
+    if st:
+        a(f"read_data       init.data      # the hard engine's state at t = {st['time']:.17g}:")
+        a(f"#   {st['data']}")
+    else:
+        a("read_data       init.data      # the scene's initial state (granvib-edmd --initial-data)")
     a("")
     a("# smooth spheres: normal linear spring-dashpot only (xmu = 0: no tangential force, no")
     a("# history, no torque), so translational fix nve suffices")
@@ -146,7 +212,8 @@ def input_script(scene: dict, p: dict, box: dict | None = None) -> str:
     if g > 0:
         a(f"fix             grav all gravity {g} vector 0 0 -1")
     a(f"fix             base all granvib/base {b['amplitude']} {b['frequency']} "
-      f"{b['restitution']} {p['kn_base']:.10g} waveform {b['waveform']} z0 0.0")
+      f"{b['restitution']} {p['kn_base']:.10g} waveform {b['waveform']} z0 0.0"
+      + (f" phase {st['phase']:.17g}   # the base's phase at the hard state's time" if st else ""))
     if not periodic:
         a(f"fix             wall all granvib/wall {R} {s['wall']['restitution']} "
           f"{p['kn_wall']:.10g} center 0.0 0.0")
@@ -223,11 +290,16 @@ def input_script(scene: dict, p: dict, box: dict | None = None) -> str:
 
 
 def prepare(scene: dict, out: Path, p: dict) -> dict:
-    """Write scene.toml, init.data and in.granvib into out; returns the simulation box."""
+    """Write scene.toml, init.data and in.granvib into out; returns the simulation box. With
+    p["start_from"] (start_state) init.data is that hard run's final.data."""
     out.mkdir(parents=True, exist_ok=True)
     scene_file = out / "scene.toml"
     scene_file.write_text(sc.full_scene_text(scene))
-    data = initial_data(scene_file, out)
+    if p.get("start_from"):
+        data = out / "init.data"
+        shutil.copyfile(p["start_from"]["data"], data)
+    else:
+        data = initial_data(scene_file, out)
     data_box, zmin, zmax = read_data_box(data)
     box = simulation_box(scene, data_box, zmin, zmax)
     set_data_box(data, box)

@@ -107,7 +107,8 @@ std::vector<Particle> initial_state(const Scene &s)
   return q;
 }
 
-std::string lammps_data(const Scene &s, const std::vector<Particle> &p)
+std::string lammps_data(const Scene &s, const std::vector<Particle> &p, double t,
+                        const std::string &what)
 {
   const auto g = [](double v) {
     char b[40];
@@ -123,9 +124,8 @@ std::string lammps_data(const Scene &s, const std::vector<Particle> &p)
   double ztop = s.amplitude + 0.5;
   for (const Particle &a : p) ztop = std::max(ztop, a.z);
   std::ostringstream o;
-  o << "GRANVIB initial state (granvib-edmd --initial-data): " << s.source << ", seed "
-    << s.seed << ", N = " << p.size() << ", t = 0, z from the mean base height, ids in the hard "
-    << "engine's numbering\n\n"
+  o << "GRANVIB " << what << ": " << s.source << ", seed " << s.seed << ", N = " << p.size()
+    << ", t = " << g(t) << ", z from the mean base height, ids in the hard engine's numbering\n\n"
     << p.size() << " atoms\n1 atom types\n\n"
     << g(xlo) << ' ' << g(xhi) << " xlo xhi\n"
     << g(ylo) << ' ' << g(yhi) << " ylo yhi\n"

@@ -28,8 +28,10 @@ std::vector<Particle> initial_state(const Scene &s);
 // box; z: from A + 1 below the mean base height to 1 above the highest centre), `Atoms # sphere`
 // rows `id type diameter density x y z` (type 1, diameter 1, density 6/pi so that m = 1, z from
 // the mean base height) and `Velocities` rows `id vx vy vz 0 0 0`; numbers as %.17g, so that a
-// reader's strtod gives back the same doubles.
-std::string lammps_data(const Scene &s, const std::vector<Particle> &p);
+// reader's strtod gives back the same doubles. The comment line names what the state is (what)
+// and its time t as `t = %.17g` (the soft engine's --start-from reads it: the base's phase).
+std::string lammps_data(const Scene &s, const std::vector<Particle> &p, double t = 0.0,
+                        const std::string &what = "initial state (granvib-edmd --initial-data)");
 
 }    // namespace granvib::edmd
 

@@ -3,7 +3,9 @@
 //                [--stop-at T]
 //   granvib-edmd SCENE.toml [--set ...] --initial-data FILE
 //     writes the scene's initial state as a LAMMPS data file (initial.h) and exits
-// DIR/snapshots.dump: a LAMMPS text dump every [run] snapshot_interval (snapshot.h).
+// DIR/snapshots.dump: a LAMMPS text dump every [run] snapshot_interval (snapshot.h);
+// DIR/final.data: the state at the window's end as a LAMMPS data file (initial.h), from which
+// `granvib run --engine soft --start-from DIR` starts a soft run.
 // Exit codes: 0 done (or stopped at --stop-at with a checkpoint), 1 runtime error,
 // 2 usage/scene error, 3 inelastic collapse (tc = 0), 130 interrupted (checkpoint written).
 #include "engine.h"
@@ -266,6 +268,9 @@ int main(int argc, char **argv)
     // summary.json marks a finished run: it is written last, after the profiles
     write_atomic(out + "/" + e.boundary().map_file(), e.profiles_map_csv());
     write_atomic(out + "/profiles_z.csv", e.profiles_z_csv());
+    write_atomic(out + "/final.data",
+                 lammps_data(e.scene(), states_by_id(e, e.t_end()), e.t_end(),
+                             "state at the end of the run (granvib-edmd DIR/final.data)"));
     write_atomic(out + "/summary.json", e.summary_json(wall, events, colls));
   } catch (const std::exception &ex) {
     std::fprintf(stderr, "granvib-edmd: error: %s\n", ex.what());

@@ -21,17 +21,24 @@ void num(std::string &o, double v)
 }
 }    // namespace
 
+std::vector<Particle> states_by_id(const Engine &e, double t)
+{
+  const int n = int(e.particles().size());
+  std::vector<Particle> q(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    const Particle a = e.state_at(i, t);
+    q[size_t(a.id)] = a;
+  }
+  return q;
+}
+
 std::string dump_frame(const Engine &e, uint64_t k, double t)
 {
   const Scene &s = e.scene();
   const int n = int(e.particles().size());
-  std::vector<Particle> q(static_cast<size_t>(n));
+  const std::vector<Particle> q = states_by_id(e, t);
   double ztop = s.amplitude + 0.5;
-  for (int i = 0; i < n; ++i) {
-    const Particle a = e.state_at(i, t);
-    q[size_t(a.id)] = a;
-    ztop = std::max(ztop, a.z);
-  }
+  for (const Particle &a : q) ztop = std::max(ztop, a.z);
   double xlo = -s.radius, xhi = s.radius, ylo = -s.radius, yhi = s.radius;
   if (s.periodic()) {
     CellGrid cg;

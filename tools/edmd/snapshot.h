@@ -23,6 +23,11 @@
 namespace granvib::edmd {
 
 class Engine;
+struct Particle;
+
+// every particle's state at t (Engine::state_at) in the order of the ids, the initial state's
+// numbering (t: not before the engine's last event)
+std::vector<Particle> states_by_id(const Engine &e, double t);
 
 // the frame of the engine's state at t (frame k)
 std::string dump_frame(const Engine &e, uint64_t k, double t);
