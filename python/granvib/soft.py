@@ -16,7 +16,8 @@ periods, as in the hard engine: scene.averaging_window).
 The jobs, one module each: soft_params (contact parameters), soft_plan (the run plan),
 soft_input (the initial state and the LAMMPS input), soft_run (the process), soft_output (the
 contract's summary and maps). Run layout: scene.toml (the full resolved scene), init.data (the
-hard engine's initial state for the scene's seed: granvib-edmd --initial-data), in.granvib,
+hard engine's initial state for the scene's seed: granvib-edmd --initial-data; with
+--start-from HARD_RUN_DIR that hard run's final state, its final.data), in.granvib,
 log.lammps, ledger.dat (the ledger fix, the global m<v_a^2> and the total z momentum every
 sample), map_T.dat and map_P.dat (fix ave/chunk, one block per output) when maps are on; then
 summary.json, profiles_rz.csv (profiles_xz.csv in a periodic box), profiles_z.csv.

@@ -253,3 +253,46 @@ TEST(Snapshot, FramesBeforeAnIndex)
   EXPECT_EQ(read_dump(all)[1].time, 0.5);
   EXPECT_THROW(read_dump(a + b.substr(0, b.size() - 5)), std::runtime_error);
 }
+
+// The final state as granvib-edmd writes it (DIR/final.data): the states at the window's end
+// by id, read back from the data file to the same doubles, with the time in the comment line.
+TEST(Snapshot, FinalStateDataFile)
+{
+  Engine e(snap_scene(0.0));
+  ASSERT_TRUE(e.run_until(kInf));
+  const double t = e.t_end();
+  const std::string text = lammps_data(e.scene(), states_by_id(e, t), t, "final state");
+  char title[64];
+  std::snprintf(title, sizeof title, ", t = %.17g,", t);
+  EXPECT_NE(text.substr(0, text.find('\n')).find(title), std::string::npos);
+  std::vector<Particle> want(150);
+  for (int i = 0; i < 150; ++i) {
+    const Particle a = e.state_at(i, t);
+    want[a.id] = a;
+  }
+  std::istringstream in(text);
+  std::string line;
+  int section = 0, atoms = 0, vels = 0;
+  while (std::getline(in, line)) {
+    if (line.rfind("Atoms", 0) == 0) section = 1;
+    else if (line.rfind("Velocities", 0) == 0) section = 2;
+    std::istringstream r(line);
+    int id = 0, type = 0;
+    double a = 0, b = 0, c = 0, d = 0, f = 0;
+    if (section == 1 && (r >> id >> type >> a >> b >> c >> d >> f)) {
+      ASSERT_GE(id, 1);
+      ASSERT_LE(id, 150);
+      EXPECT_EQ(c, want[id - 1].x);
+      EXPECT_EQ(d, want[id - 1].y);
+      EXPECT_EQ(f, want[id - 1].z);
+      ++atoms;
+    } else if (section == 2 && (r >> id >> a >> b >> c)) {
+      EXPECT_EQ(a, want[id - 1].vx);
+      EXPECT_EQ(b, want[id - 1].vy);
+      EXPECT_EQ(c, want[id - 1].vz);
+      ++vels;
+    }
+  }
+  EXPECT_EQ(atoms, 150);
+  EXPECT_EQ(vels, 150);
+}
