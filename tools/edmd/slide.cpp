@@ -202,7 +202,8 @@ bool starts_riding(const Particle &a, double t, double vb, double cr, double rid
   Particle probe = a;
   probe.t = t;
   probe.vz = vb;
-  return cr == 1.0 || u <= kMinRebound ||
+  // (kMinRebound in the scene's speed unit sqrt(g d), as in collide.h)
+  return cr == 1.0 || u <= kMinRebound * std::sqrt(g) ||
          t + 2.0 * u / (ge * (1.0 - cr)) < base.ride_end(probe, g, &vnext);
 }
 
