@@ -96,7 +96,6 @@ void Engine::init_common()
 void Engine::setup_scan()
 {
   scan_.resize(p_.size());
-  scan_.images = grid_.periodic;
   if (grid_.periodic) images_.resize(p_.size() + 8);
 }
 
@@ -124,7 +123,9 @@ template <class EachCell> void Engine::scan_images(int i, double bound, PairMemo
   });
   img[n] = p_[size_t(i)];    // the particle itself: the scan's own (and padding) entry
   img[n].next = i;
+  scan_.images = true;
   scan_.scan(img, n, n, bound, now_, g_, tuning.simd_scan, curved_now(), nullptr, m);
+  scan_.images = false;
 }
 
 void Engine::reorder()
@@ -319,7 +320,7 @@ void Engine::predict(int i)
   PairMemo m = kNoMemo;
   m.h = kInf;
   const double bound = std::min(sc.tw, sc.tb);
-  if (grid_.periodic) {
+  if (grid_.periodic && grid_.at_side(p_[size_t(i)])) {
     const Particle &a = p_[size_t(i)];
     scan_images(i, bound, &m, [&](auto f) { grid_.each_image_neighbour(a.ix, a.iy, a.iz, f); });
   } else {
@@ -367,7 +368,7 @@ void Engine::predict_after_cross(int i, int face)
   memo_drop_stale(m, p_.data());
   const double bound = m.k2 >= 0 ? m.t2 : m.h;
   // the plane of 9 cells beyond the crossed face (padding cells are empty), in scan order
-  if (grid_.periodic) {
+  if (grid_.periodic && grid_.at_side(p_[size_t(i)])) {
     const Particle &a = p_[size_t(i)];
     scan_images(i, bound, &m,
                 [&](auto f) { grid_.each_image_in_plane(a.ix, a.iy, a.iz, face, f); });
@@ -541,7 +542,10 @@ void Engine::handle_global(double t)
   if (n_riding_ > 0)    // and up to its end
     for (auto &a : p_)
       if (riding(a)) book_ride(a, t);
-  if (n_tail_ > 0) land_tails();    // the tails' hits inside the window, booked
+  // the tails' hits inside the window booked, up to its end t (every event before t is done, and
+  // e_end holds the states at t: a hit between the last event and t is the window's too)
+  now_ = t;
+  if (n_tail_ > 0) land_tails();
   tally_.e_end = energies_at(t);
   ended_ = true;
 }
@@ -601,9 +605,11 @@ int Engine::step(double t_stop)
   if (tuning.reorder_every && events_ % tuning.reorder_every == 0) reorder();
   if ((events_ & 0xFFFFF) == 0) {
     if (stuck_t_ >= 0.0 && now_ - stuck_t_ <= 1e-12 * std::max(1.0, now_))
-      throw CollapseError("inelastic collapse: simulated time stopped advancing at t = " +
-                          std::to_string(now_) +
-                          "; remedy: set [hard] tc = 1e-4 (e.g. --set hard.tc=1e-4)");
+      throw CollapseError(
+          "inelastic collapse: simulated time stopped advancing at t = " + std::to_string(now_) +
+          (rules_.tc > 0.0 ? " despite the TC model ([hard] tc = " + std::to_string(rules_.tc) +
+                                 "); remedy: use restitution coefficients > 0 or a larger [hard] tc"
+                           : "; remedy: set [hard] tc = 1e-4 (e.g. --set hard.tc=1e-4)"));
     stuck_t_ = now_;
   }
   return 2;
