@@ -16,10 +16,11 @@ import functools
 import json
 import math
 import re
-import tomllib
 from pathlib import Path
 
 import numpy as np
+
+from .scene import read_toml
 
 CONTRACT_FILE = Path(__file__).with_name("output_contract.toml")
 
@@ -31,13 +32,7 @@ class ContractError(ValueError):
 @functools.lru_cache(maxsize=4)
 def read(path: str | Path = CONTRACT_FILE) -> dict:
     """The contract file as a dict."""
-    try:
-        with open(path, "rb") as f:
-            return tomllib.load(f)
-    except FileNotFoundError:
-        raise ContractError(f"{path}: no such contract file") from None
-    except tomllib.TOMLDecodeError as e:
-        raise ContractError(f"{path}: not valid TOML: {e}") from None
+    return read_toml(Path(path), "contract", ContractError)
 
 
 def version() -> int:
