@@ -26,6 +26,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <utility>
 
 using namespace LAMMPS_NS;
 using namespace FixConst;
@@ -270,18 +271,15 @@ void FixGranvibLedger::check_snapshot() const
                "define a new ledger",
                -snap[S_GRAV], -now[S_GRAV]);
   const double escale = std::fabs(snap[S_EBASE]) + std::fabs(snap[S_EWALL]) + scale;
-  if (differs(now[S_EBASE], snap[S_EBASE], escale))
-    error->all(FLERR,
-               "Fix granvib/ledger: the work of fix {} is {}, not {} as the ledger has it: the "
-               "fix was redefined, or not restored from the restart file (it must have the same "
-               "ID and values as before)",
-               id_base, now[S_EBASE], snap[S_EBASE]);
-  if (differs(now[S_EWALL], snap[S_EWALL], escale))
-    error->all(FLERR,
-               "Fix granvib/ledger: the work of fix {} is {}, not {} as the ledger has it: the "
-               "fix was redefined, or not restored from the restart file (it must have the same "
-               "ID and values as before)",
-               id_wall, now[S_EWALL], snap[S_EWALL]);
+  // the base's and the wall's work, each against its fix
+  const std::pair<const std::string *, int> works[2] = {{&id_base, S_EBASE}, {&id_wall, S_EWALL}};
+  for (const auto &w : works)
+    if (differs(now[w.second], snap[w.second], escale))
+      error->all(FLERR,
+                 "Fix granvib/ledger: the work of fix {} is {}, not {} as the ledger has it: the "
+                 "fix was redefined, or not restored from the restart file (it must have the same "
+                 "ID and values as before)",
+                 *w.first, now[w.second], snap[w.second]);
 }
 
 /* ----------------------------------------------------------------------
