@@ -51,12 +51,15 @@ class Key:
 _TYPES = {"int": int, "float": float, "string": str, "bool": bool}
 
 
-def read_schema(path: Path = SCHEMA_FILE) -> dict[str, dict[str, Key]]:
-    """The scene schema file as {section: {name: Key}}, in its order."""
+def read_schema(path: Path = SCHEMA_FILE, lists: bool = False) -> dict[str, dict[str, Key]]:
+    """The scene schema file as {section: {name: Key}}, in its order: the scalar sections, or
+    with `lists` the arrays of tables ([[species]], [[species_pair]]: their entries' fields)."""
     with open(path, "rb") as f:
         raw = tomllib.load(f)
     out: dict[str, dict[str, Key]] = {}
     for section, keys in raw.items():
+        if any(k.get("list", False) for k in keys.values()) != lists:
+            continue
         out[section] = {}
         for name, k in keys.items():
             out[section][name] = Key(
@@ -69,6 +72,9 @@ def read_schema(path: Path = SCHEMA_FILE) -> dict[str, dict[str, Key]]:
 
 
 SCHEMA: dict[str, dict[str, Key]] = read_schema()
+# the arrays of tables: [[species]] (name, count, diameter, mass) and [[species_pair]]
+LISTS: dict[str, dict[str, Key]] = read_schema(lists=True)
+_REQUIRED = {"species": ("name", "count"), "species_pair": ("a", "b")}
 
 HARD_SECTIONS = ("system", "base", "particle", "wall", "run", "bins", "hard")
 
@@ -129,11 +135,16 @@ def parse_override(text: str) -> tuple[str, str, Any]:
 
 def validate(raw: dict, where: str = "<scene>") -> dict:
     """Check a raw scene dict and return the full scene (every key, defaults filled in)."""
-    full: dict[str, dict[str, Any]] = {}
+    full: dict[str, Any] = {}
     for section, value in raw.items():
+        if section in LISTS:
+            if not isinstance(value, list) or not all(isinstance(e, dict) for e in value):
+                raise SceneError(f"{where}: [{section}] must be an array of tables, "
+                                 f"[[{section}]]")
+            continue
         if section not in SCHEMA:
             raise SceneError(f"{where}: unknown section [{section}] (known: "
-                             + ", ".join(SCHEMA) + ")")
+                             + ", ".join(list(SCHEMA) + list(LISTS)) + ")")
         if not isinstance(value, dict):
             raise SceneError(f"{where}: {section} = {_fmt(value)}: expected a [{section}] table")
     for section, keys in SCHEMA.items():
@@ -148,8 +159,87 @@ def validate(raw: dict, where: str = "<scene>") -> dict:
                 full[section][name] = _check_value(where, f"{section}.{name}", key, given[name])
             else:
                 full[section][name] = key.default
+    for section, fields in LISTS.items():
+        full[section] = []
+        for n, entry in enumerate(raw.get(section, []), 1):
+            at = f"[[{section}]] {n}"
+            out = {}
+            for name in entry:
+                if name not in fields:
+                    raise SceneError(f"{where}: {at}: unknown field {name} (known: "
+                                     + ", ".join(fields) + ")")
+            for name, key in fields.items():
+                if name in entry:
+                    out[name] = _check_value(where, f"{at}: {name}", key, entry[name])
+                elif name in _REQUIRED[section]:
+                    raise SceneError(f"{where}: {at}: {name} missing ({key.doc})")
+                else:
+                    out[name] = key.default
+            full[section].append(out)
+    _check_species(full, raw, where)
     _check_scene(full, where)
     return full
+
+
+def _check_species(s: dict, raw: dict, where: str) -> None:
+    """[[species]] and [[species_pair]]: names, units, counts (the hard engine's rules,
+    tools/edmd/scene.cpp); the defaults filled in (mass = diameter^3)."""
+    names = []
+    for n, e in enumerate(s["species"], 1):
+        at = f"{where}: [[species]] {n}: "
+        if not e["name"] or not all(c.isalnum() or c in "_-" for c in e["name"]):
+            raise SceneError(at + f"name = {e['name']!r}: letters, digits, _ and - only "
+                             "(it names output keys and files)")
+        if e["name"] in names:
+            raise SceneError(at + f"name = {e['name']!r}: given twice")
+        names.append(e["name"])
+        if e["mass"] is None:
+            e["mass"] = e["diameter"] ** 3
+        if n == 1 and (e["diameter"] != 1.0 or e["mass"] != 1.0):
+            raise SceneError(at + f"diameter = {e['diameter']}, mass = {e['mass']}: the first "
+                             "species sets the units d = m = 1 (give it diameter = 1 and "
+                             "mass = 1, and the others relative to it)")
+    if s["species"]:
+        total = sum(e["count"] for e in s["species"])
+        if "particles" not in raw.get("system", {}):
+            s["system"]["particles"] = total
+        elif s["system"]["particles"] != total:
+            raise SceneError(f"{where}: key system.particles = {s['system']['particles']}: must "
+                             f"equal the [[species]] counts' sum {total} (or be left out)")
+    seen = []
+    for n, e in enumerate(s["species_pair"], 1):
+        at = f"{where}: [[species_pair]] {n}: "
+        for f in ("a", "b"):
+            if e[f] not in names:
+                raise SceneError(at + f"{f} = {e[f]!r}: not a [[species]] name")
+        pair = frozenset((e["a"], e["b"]))
+        if pair in seen:
+            raise SceneError(at + f"the pair {e['a']}, {e['b']} given twice")
+        seen.append(pair)
+
+
+def is_rough(scene: dict) -> bool:
+    """Any rough contact (friction > 0 and tangential restitution > -1): pairs, wall or base."""
+    def rough(mu, b0):
+        return mu is not None and b0 is not None and mu > 0.0 and b0 > -1.0
+    p = scene["particle"]
+    if rough(p["friction"], p["tangential_restitution"]):
+        return True
+    for e in scene.get("species_pair", []):
+        if rough(p["friction"] if e["friction"] is None else e["friction"],
+                 p["tangential_restitution"] if e["tangential_restitution"] is None
+                 else e["tangential_restitution"]):
+            return True
+    w = scene["wall"]
+    if scene["system"]["geometry"] != "periodic" and rough(w["friction"],
+                                                           w["tangential_restitution"]):
+        return True
+    b = scene["base"]
+    return rough(b["friction"], b["tangential_restitution"])
+
+
+def is_polydisperse(scene: dict) -> bool:
+    return any(e["diameter"] != 1.0 or e["mass"] != 1.0 for e in scene.get("species", []))
 
 
 def _check_scene(s: dict, where: str) -> None:
@@ -220,6 +310,9 @@ def apply_overrides(raw: dict, overrides, where: str = "<scene>") -> dict:
     raw = copy.deepcopy(raw)
     for text in overrides:
         section, name, value = parse_override(text)
+        if section in LISTS:
+            raise SceneError(f"{where}: --set {text}: [[{section}]] entries are given in the "
+                             "scene file, not by --set")
         if section not in SCHEMA:
             raise SceneError(f"{where}: --set {text}: unknown section [{section}]")
         if name not in SCHEMA[section]:
@@ -241,6 +334,12 @@ def to_toml(sections: dict, header: str = "") -> str:
     for section, keys in sections.items():
         if section.startswith("_"):
             continue
+        if isinstance(keys, list):    # an array of tables
+            for entry in keys:
+                lines.append(f"[[{section}]]")
+                lines += [f"{k} = {_literal(v)}" for k, v in entry.items() if v is not None]
+                lines.append("")
+            continue
         items = [(k, v) for k, v in keys.items() if v is not None]
         if not items:
             continue
@@ -258,12 +357,21 @@ def to_toml(sections: dict, header: str = "") -> str:
     return "\n".join(lines) + "\n"
 
 
+def _literal(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return f'"{v}"'
+    return repr(v) if isinstance(v, float) else str(v)
+
+
 def hard_scene_text(scene: dict) -> str:
     """The scene as the hard engine reads it: only its sections, only the keys the user gave
     (file + overrides), so the engine applies its own documented defaults for the rest."""
     explicit = scene.get("_meta", {}).get("explicit")
     src = explicit if explicit is not None else scene
     sections = {s: {k: scene[s][k] for k in src.get(s, {})} for s in HARD_SECTIONS if s in src}
+    sections.update({s: scene[s] for s in LISTS if scene.get(s)})
     meta = scene.get("_meta", {})
     head = (f"resolved by granvib from {meta.get('file', '?')}"
             + (f" with --set {' '.join(meta['overrides'])}" if meta.get("overrides") else ""))
@@ -274,7 +382,7 @@ def full_scene_text(scene: dict) -> str:
     meta = scene.get("_meta", {})
     head = (f"full resolved scene (defaults filled in) from {meta.get('file', '?')}"
             + (f" with --set {' '.join(meta['overrides'])}" if meta.get("overrides") else ""))
-    return to_toml({s: scene[s] for s in SCHEMA}, head)
+    return to_toml({s: scene[s] for s in list(SCHEMA) + list(LISTS) if s in scene}, head)
 
 
 def get(scene: dict, dotted: str) -> Any:
@@ -309,8 +417,10 @@ def derived(scene: dict, keys: dict[str, tuple[str, ...]] | None = None) -> dict
     "base_speed", "soft_contact". With `keys` ({section: names}), only those keys are passed
     (the rest at their defaults)."""
     sections = keys if keys is not None else {s: tuple(SCHEMA[s]) for s in SCHEMA}
-    return copy.deepcopy(_derived(to_toml({s: {k: scene[s][k] for k in names}
-                                           for s, names in sections.items()})))
+    chosen = {s: {k: scene[s][k] for k in names} for s, names in sections.items()}
+    if keys is None:
+        chosen.update({s: scene[s] for s in LISTS if scene.get(s)})
+    return copy.deepcopy(_derived(to_toml(chosen)))
 
 
 def averaging_window(scene: dict) -> dict:
@@ -354,4 +464,9 @@ def describe() -> str:
             d = "none" if k.default is None else _fmt(k.default)
             out.append(f"  {name:16s} {k.type.__name__:5s} default {d:10s} [{k.unit}] "
                        f"{k.doc}" + (f" ({', '.join(rng)})" if rng else ""))
+    for section, keys in LISTS.items():
+        out.append(f"[[{section}]]   (an array of tables: one entry per {section.replace('_', ' ')})")
+        for name, k in keys.items():
+            d = "none" if k.default is None else _fmt(k.default)
+            out.append(f"  {name:16s} {k.type.__name__:5s} default {d:10s} [{k.unit}] {k.doc}")
     return "\n".join(out)

@@ -142,13 +142,90 @@ void set_value(Scene &s, const std::string &file, const std::string &sec, const 
   throw SceneError(where(file, sec, key) + " = " + literal(v) + ": unknown key");
 }
 
+void entry_field(SpeciesKeys &e, const std::string &key, const toml::value &v, double x);
+void entry_field(SpeciesPairKeys &e, const std::string &key, const toml::value &v, double x);
+bool within(const KeyInfo &k, double v);
+std::string bounds_text(const KeyInfo &k);
+
+bool list_section(const std::string &sec) { return sec == "species" || sec == "species_pair"; }
+
+// one field of a [[species]] or [[species_pair]] entry (number n of the array, from 1)
+template <class E>
+void set_entry(E &e, const std::string &file, const std::string &sec, size_t n,
+               const std::string &key, const toml::value &v)
+{
+  const std::string at = file + ": [[" + sec + "]] " + std::to_string(n) + ": " + key + " = " +
+                         literal(v) + ": ";
+  const KeyInfo *d = find_key(sec, key);
+  if (!d) throw SceneError(at + "unknown field (known: " + known_keys(sec) + ")");
+  if (d->type == KeyType::String && !v.is_string()) throw SceneError(at + "must be a string");
+  if (d->type == KeyType::Int && !v.is_integer()) throw SceneError(at + "must be an integer");
+  if (d->type == KeyType::Float && !(v.is_integer() || v.is_floating()))
+    throw SceneError(at + "must be a number");
+  const double x = v.is_integer() ? double(v.as_integer()) : v.is_floating() ? v.as_floating() : 0.0;
+  if (d->type != KeyType::String && (!std::isfinite(x) || !within(*d, x)))
+    throw SceneError(at + "must be " + bounds_text(*d) + " (" + d->help + ")");
+  entry_field(e, key, v, x);
+}
+
+void entry_field(SpeciesKeys &e, const std::string &key, const toml::value &v, double x)
+{
+  if (key == "name") e.name = v.as_string().str;
+  if (key == "count") e.count = (long long) x;
+  if (key == "diameter") e.diameter = x;
+  if (key == "mass") e.mass = x;
+}
+void entry_field(SpeciesPairKeys &e, const std::string &key, const toml::value &v, double x)
+{
+  if (key == "a") e.a = v.as_string().str;
+  if (key == "b") e.b = v.as_string().str;
+  if (key == "restitution") e.restitution = x;
+  if (key == "friction") e.friction = x;
+  if (key == "tangential_restitution") e.tangential_restitution = x;
+}
+
+template <class E>
+void set_list(std::vector<E> &out, const std::string &file, const std::string &sec,
+              const toml::value &arr)
+{
+  if (!arr.is_array())
+    throw SceneError(file + ": [" + sec + "] must be an array of tables, [[" + sec + "]]");
+  out.clear();
+  for (const toml::value &entry : arr.as_array()) {
+    if (!entry.is_table())
+      throw SceneError(file + ": [[" + sec + "]] entries must be tables");
+    E e;
+    for (const auto &[key, v] : entry.as_table()) set_entry(e, file, sec, out.size() + 1, key, v);
+    out.push_back(e);
+  }
+}
+
 void apply_table(Scene &s, const toml::value &root, const std::string &file)
 {
   if (!root.is_table()) throw SceneError(file + ": not a TOML table");
+  bool particles_given = false;
   for (const auto &[sec, tab] : root.as_table()) {
     if (!known_section(sec)) throw SceneError(file + ": unknown section [" + sec + "]");
+    if (sec == "species") {
+      set_list(s.species, file, sec, tab);
+      continue;
+    }
+    if (sec == "species_pair") {
+      set_list(s.species_pairs, file, sec, tab);
+      continue;
+    }
+    if (sec == "system" && tab.is_table() && tab.as_table().count("particles")) particles_given = true;
     if (!tab.is_table()) throw SceneError(file + ": [" + sec + "] must be a table");
     for (const auto &[key, v] : tab.as_table()) set_value(s, file, sec, key, v);
+  }
+  // a species' mass defaults to the first species' density; [system] particles is the
+  // species' sum (given as well, it must equal it: validate)
+  for (SpeciesKeys &e : s.species)
+    if (std::isnan(e.mass)) e.mass = e.diameter * e.diameter * e.diameter;
+  if (!s.species.empty() && !particles_given) {
+    long long n = 0;
+    for (const SpeciesKeys &e : s.species) n += e.count;
+    s.particles = n;
   }
 }
 
@@ -312,6 +389,8 @@ void apply_override(Scene &s, const std::string &a)
   }
   const std::string file = "--set";
   if (!known_section(sec)) throw SceneError("--set " + a + ": unknown section [" + sec + "]");
+  if (list_section(sec))
+    throw SceneError("--set " + a + ": [[" + sec + "]] entries are given in the scene file, not by --set");
   const std::string saved = s.source;
   set_value(s, file, sec, key, v);
   s.source = "--set " + a;
@@ -347,14 +426,106 @@ void validate_across(const Scene &s)
 
 }    // namespace
 
+// [[species]] and [[species_pair]]: names, units, counts; the defaults filled in
+void validate_species(const Scene &s)
+{
+  auto at = [&](const char *sec, size_t n) {
+    return s.source + ": [[" + sec + "]] " + std::to_string(n + 1) + ": ";
+  };
+  long long total = 0;
+  for (size_t i = 0; i < s.species.size(); ++i) {
+    const SpeciesKeys &e = s.species[i];
+    if (e.name.empty()) throw SceneError(at("species", i) + "name missing");
+    for (const char ch : e.name)
+      if (!(std::isalnum((unsigned char) ch) || ch == '_' || ch == '-'))
+        throw SceneError(at("species", i) + "name = \"" + e.name +
+                         "\": letters, digits, _ and - only (it names output keys and files)");
+    for (size_t j = 0; j < i; ++j)
+      if (s.species[j].name == e.name)
+        throw SceneError(at("species", i) + "name = \"" + e.name + "\": given twice");
+    if (e.count < 1) throw SceneError(at("species", i) + "count missing (number of spheres, >= 1)");
+    if (i == 0 && (e.diameter != 1.0 || e.mass != 1.0))
+      throw SceneError(at("species", i) + "diameter = " + fmt(e.diameter) + ", mass = " +
+                       fmt(e.mass) + ": the first species sets the units d = m = 1 (give it "
+                       "diameter = 1 and mass = 1, and the others relative to it)");
+    total += e.count;
+  }
+  if (!s.species.empty() && total != s.particles)
+    bad(s, "system", "particles", double(s.particles),
+        ("must equal the [[species]] counts' sum " + std::to_string(total) +
+         " (or be left out)").c_str());
+  auto index = [&](const std::string &name, size_t i, const char *field) {
+    for (size_t k = 0; k < s.species.size(); ++k)
+      if (s.species[k].name == name) return k;
+    throw SceneError(at("species_pair", i) + field + " = \"" + name +
+                     "\": not a [[species]] name");
+  };
+  for (size_t i = 0; i < s.species_pairs.size(); ++i) {
+    const SpeciesPairKeys &e = s.species_pairs[i];
+    const size_t a = index(e.a, i, "a"), b = index(e.b, i, "b");
+    for (size_t j = 0; j < i; ++j) {
+      const SpeciesPairKeys &o = s.species_pairs[j];
+      if ((o.a == e.a && o.b == e.b) || (o.a == e.b && o.b == e.a))
+        throw SceneError(at("species_pair", i) + "the pair " + e.a + ", " + e.b + " given twice");
+    }
+    (void) a, (void) b;
+  }
+}
+
 void validate(const Scene &s)
 {
   validate_keys(s);
+  validate_species(s);
   validate_across(s);
+}
+
+double Scene::max_diameter() const
+{
+  double d = 1.0;
+  for (const SpeciesKeys &e : species) d = std::max(d, e.diameter);
+  return d;
+}
+
+bool Scene::polydisperse() const
+{
+  for (const SpeciesKeys &e : species)
+    if (e.diameter != 1.0 || e.mass != 1.0) return true;
+  return false;
+}
+
+Scene::Contact Scene::pair_contact(int a, int b) const
+{
+  Contact c{restitution, friction, tangential_restitution};
+  const std::string &na = species.empty() ? std::string() : species[size_t(a)].name;
+  const std::string &nb = species.empty() ? std::string() : species[size_t(b)].name;
+  for (const SpeciesPairKeys &e : species_pairs)
+    if ((e.a == na && e.b == nb) || (e.a == nb && e.b == na)) {
+      if (!std::isnan(e.restitution)) c.restitution = e.restitution;
+      if (!std::isnan(e.friction)) c.friction = e.friction;
+      if (!std::isnan(e.tangential_restitution)) c.tangential_restitution = e.tangential_restitution;
+    }
+  return c;
+}
+
+bool Scene::rough() const
+{
+  if (wall_contact().rough() && !periodic()) return true;
+  if (base_contact().rough()) return true;
+  for (int a = 0; a < n_species(); ++a)
+    for (int b = a; b < n_species(); ++b)
+      if (pair_contact(a, b).rough()) return true;
+  return false;
 }
 
 void validate_run(const Scene &s)
 {
+  if (s.rough())
+    throw SceneError(s.source + ": rough contacts (friction > 0 and tangential_restitution > -1 "
+                     "in [particle], [wall], [base] or a [[species_pair]]): the hard engine "
+                     "models smooth spheres only");
+  if (s.polydisperse())
+    throw SceneError(s.source + ": [[species]] of other diameters or masses than the first: the "
+                     "hard engine models identical spheres only");
   {
     // the base predictor resolves base segments in time; beyond this speed (the paper's largest
     // is 15.7 sqrt(g d)) round-off in the base phase exceeds the collision tolerance
@@ -454,6 +625,16 @@ std::string Scene::to_toml() const
     }
     o << k.name << " = " << value_text(*this, k) << "\n";
   }
+  for (const SpeciesKeys &e : species)
+    o << "\n[[species]]\nname = \"" << e.name << "\"\ncount = " << e.count
+      << "\ndiameter = " << fmt(e.diameter) << "\nmass = " << fmt(e.mass) << "\n";
+  for (const SpeciesPairKeys &e : species_pairs) {
+    o << "\n[[species_pair]]\na = \"" << e.a << "\"\nb = \"" << e.b << "\"\n";
+    if (!std::isnan(e.restitution)) o << "restitution = " << fmt(e.restitution) << "\n";
+    if (!std::isnan(e.friction)) o << "friction = " << fmt(e.friction) << "\n";
+    if (!std::isnan(e.tangential_restitution))
+      o << "tangential_restitution = " << fmt(e.tangential_restitution) << "\n";
+  }
   if (!soft.empty()) {
     o << "\n[soft]\n";
     for (const auto &[k, v] : soft) o << k << " = " << v << "\n";
@@ -483,7 +664,22 @@ std::string Scene::to_json() const
     }
     o << "\"" << k.name << "\": " << value_text(*this, k);
   }
-  o << "}, \"soft\": {";
+  o << "}, \"species\": [";
+  for (size_t i = 0; i < species.size(); ++i) {
+    const SpeciesKeys &e = species[i];
+    o << (i ? ", " : "") << "{\"name\": \"" << e.name << "\", \"count\": " << e.count
+      << ", \"diameter\": " << fmt(e.diameter) << ", \"mass\": " << fmt(e.mass) << "}";
+  }
+  o << "], \"species_pair\": [";
+  for (size_t i = 0; i < species_pairs.size(); ++i) {
+    const SpeciesPairKeys &e = species_pairs[i];
+    auto num = [&](double x) { return std::isnan(x) ? std::string("null") : fmt(x); };
+    o << (i ? ", " : "") << "{\"a\": \"" << e.a << "\", \"b\": \"" << e.b
+      << "\", \"restitution\": " << num(e.restitution) << ", \"friction\": "
+      << num(e.friction) << ", \"tangential_restitution\": " << num(e.tangential_restitution)
+      << "}";
+  }
+  o << "], \"soft\": {";
   bool first = true;
   for (const auto &[k, v] : soft) {
     o << (first ? "" : ", ") << "\"" << k << "\": " << js(v);
@@ -546,7 +742,8 @@ std::string schema_json()
       << ", \"min_open\": " << (k.min_open ? "true" : "false")
       << ", \"max\": " << (k.has_max ? fmt(k.max) : "null")
       << ", \"max_open\": " << (k.max_open ? "true" : "false")
-      << ", \"max_key\": " << (*k.max_key ? json_string(k.max_key) : "null") << ", \"choices\": [";
+      << ", \"max_key\": " << (*k.max_key ? json_string(k.max_key) : "null")
+      << ", \"list\": " << (k.list ? "true" : "false") << ", \"choices\": [";
     for (size_t i = 0; i < k.choices.size(); ++i) o << (i ? ", " : "") << json_string(k.choices[i]);
     o << "]}";
   }

@@ -36,6 +36,28 @@ struct Window {
 // temperature, equilibrate, average, sample_interval, blocks, checkpoint_interval, init_height
 // ([run]); dr, dz, zmax, attribution ([bins]); tc, tc_clocks ([hard]).
 struct Scene : SceneKeys {
+  // [[species]] (empty: one kind of sphere, d = m = 1) and [[species_pair]] (the contact
+  // parameters of particular pairs); validate() fills in the defaults (mass = diameter^3, a
+  // pair's missing values from [particle])
+  std::vector<SpeciesKeys> species;
+  std::vector<SpeciesPairKeys> species_pairs;
+  int n_species() const { return species.empty() ? 1 : int(species.size()); }
+  double diameter_of(int k) const { return species.empty() ? 1.0 : species[size_t(k)].diameter; }
+  double mass_of(int k) const { return species.empty() ? 1.0 : species[size_t(k)].mass; }
+  double max_diameter() const;
+  // spheres of more than one size or mass
+  bool polydisperse() const;
+  // the contact parameters of a pair of species a, b (a [[species_pair]] or [particle])
+  struct Contact {
+    double restitution, friction, tangential_restitution;
+    bool rough() const { return friction > 0.0 && tangential_restitution > -1.0; }
+  };
+  Contact pair_contact(int a, int b) const;
+  Contact wall_contact() const { return {wall_restitution, wall_friction, wall_tangential_restitution}; }
+  Contact base_contact() const { return {base_restitution, base_friction, base_tangential_restitution}; }
+  // any rough contact (pairs, wall or base): the particles carry spin
+  bool rough() const;
+
   // [soft] (not used by the hard engine; kept verbatim for the dump), key -> TOML literal
   std::map<std::string, std::string> soft;
 

@@ -40,7 +40,8 @@ def py_accepts(raw):
 
 def test_every_key_type_default_bound_and_help_agree():
     cxx = compiled_schema()
-    py = [(s, n, k) for s, keys in sc.SCHEMA.items() for n, k in keys.items()]
+    py = [(s, n, k) for s, keys in list(sc.SCHEMA.items()) + list(sc.LISTS.items())
+          for n, k in keys.items()]
     assert [(k["section"], k["name"]) for k in cxx] == [(s, n) for s, n, _ in py]
     for c, (s, n, k) in zip(cxx, py):
         where = f"{s}.{n}"
@@ -51,7 +52,8 @@ def test_every_key_type_default_bound_and_help_agree():
         assert (c["min_open"], c["max_open"]) == (k.lo_open, k.hi_open), where
         assert c["max_key"] == k.max_key, where
         assert tuple(c["choices"]) == (k.choices or ()), where
-        assert c["field"] == k.field, where
+        assert c["field"] == (k.field if s not in sc.LISTS else None), where
+        assert c["list"] == (s in sc.LISTS), where
 
 
 def test_resolved_defaults_agree():
