@@ -16,14 +16,15 @@ void CellGrid::setup(const Scene &s)
   // at most max(1024, 8 N) columns: a wide dilute cylinder gets wider cells, not a grid that
   // outgrows memory; any cell edge >= d is exact, and the paper's systems are far below the cap
   const double max_columns = std::max(1024.0, 8.0 * double(s.particles));
+  const double edge = s.max_diameter() * kCellMargin;    // the largest contact distance
   periodic = s.periodic();
   if (periodic) {
     // (box lengths >= 4 d: at least 3 columns and rows, so that a wrapped neighbourhood holds
     // each cell once)
     lx = s.box_x;
     ly = s.box_y;
-    nx = std::max(3, int(std::floor(lx / kCellMargin)));
-    ny = std::max(3, int(std::floor(ly / kCellMargin)));
+    nx = std::max(3, int(std::floor(lx / edge)));
+    ny = std::max(3, int(std::floor(ly / edge)));
     const double shrink = std::sqrt(max_columns / (double(nx) * double(ny)));
     if (shrink < 1.0) {
       nx = std::max(3, int(std::floor(nx * shrink)));
@@ -34,12 +35,12 @@ void CellGrid::setup(const Scene &s)
     x0 = -0.5 * lx;
     y0 = -0.5 * ly;
   } else {
-    nx = ny = std::max(1, int(std::floor(2.0 * s.radius / kCellMargin)));
+    nx = ny = std::max(1, int(std::floor(2.0 * s.radius / edge)));
     if (double(nx) * double(ny) > max_columns) nx = ny = int(std::floor(std::sqrt(max_columns)));
     cx = cy = 2.0 * s.radius / nx;
     x0 = y0 = -s.radius;
   }
-  cz = kCellMargin;
+  cz = edge;
   z0 = -s.amplitude - 1.0;
   nz = 1;
   tiles = CellTiles(nx, ny, nz + 1);

@@ -161,8 +161,12 @@ void Engine::restore(const std::string &path)
   cg.tiles = CellTiles(cg.nx, cg.ny, cg.nz + 1);
   if (cg.head.size() != cg.ncells())
     throw std::runtime_error(path + ": inconsistent checkpoint (cells)");
-  if (p_.size() != size_t(scene_.particles) || sched_.size() != p_.size() || !tally_.fits(win_))
+  if (p_.size() != size_t(scene_.particles) || sched_.size() != p_.size() ||
+      ext_.size() != p_.size() || !tally_.fits(win_))
     throw std::runtime_error(path + ": inconsistent checkpoint");
+  for (const Extra &x : ext_)
+    if (x.species < 0 || x.species >= ns_ || x.r != kinds_[size_t(x.species)].r)
+      throw std::runtime_error(path + ": inconsistent checkpoint (species)");
   check_state(p_, sched_, cg, path);
   reset_singles();
   setup_scan();

@@ -14,7 +14,7 @@
 
 namespace granvib::edmd {
 
-constexpr uint32_t kCheckpointVersion = 19;
+constexpr uint32_t kCheckpointVersion = 20;
 
 }    // namespace granvib::edmd
 

@@ -20,17 +20,32 @@ Engine::Engine(const Scene &scene) : scene_(scene)
 {
   init_common();
   // the scene's initial state, in cell order (initial.h)
-  const std::vector<Particle> init = initial_state(scene_);
+  std::vector<Extra> ext;
+  const std::vector<Particle> init = initial_state(scene_, &ext);
   p_.assign(init.begin(), init.end());
+  ext_.assign(ext.begin(), ext.end());
   for (size_t i = 0; i < p_.size(); ++i) p_[i].id = uint32_t(i);
   build_cells();
   predict_all();
 }
 
-Engine::Engine(const Scene &scene, std::vector<Particle> init) : scene_(scene)
+Engine::Engine(const Scene &scene, std::vector<Particle> init, std::vector<Extra> ext)
+    : scene_(scene)
 {
   init_common();
   p_.assign(init.begin(), init.end());
+  if (ext.empty()) ext.assign(p_.size(), Extra{});
+  if (ext.size() != p_.size())
+    throw std::invalid_argument("Engine: " + std::to_string(ext.size()) + " extras for " +
+                                std::to_string(p_.size()) + " particles");
+  for (Extra &x : ext) {
+    if (x.species < 0 || x.species >= ns_)
+      throw std::invalid_argument("Engine: species " + std::to_string(x.species) +
+                                  " of a particle is not one of the scene's " +
+                                  std::to_string(ns_));
+    x.r = kinds_[size_t(x.species)].r;
+  }
+  ext_.assign(ext.begin(), ext.end());
   for (size_t i = 0; i < p_.size(); ++i) p_[i].id = uint32_t(i);
   scene_.particles = static_cast<long long>(p_.size());
   count_sliding();
@@ -74,6 +89,32 @@ void Engine::init_common()
   rules_.setup(s);
   grid_.setup(s);
   win_ = s.window();
+  // species and contact laws (rough.h)
+  ns_ = s.n_species();
+  kinds_.assign(size_t(ns_), Kind{});
+  for (int k = 0; k < ns_; ++k) {
+    const double r = 0.5 * s.diameter_of(k), m = s.mass_of(k);
+    kinds_[size_t(k)] = Kind{r, m, s.inertia * m * r * r};
+  }
+  laws_.assign(size_t(ns_ * ns_), ContactLaw{});
+  for (int a = 0; a < ns_; ++a)
+    for (int b = 0; b < ns_; ++b) {
+      const Scene::Contact c = s.pair_contact(a, b);
+      laws_[size_t(a * ns_ + b)] = ContactLaw{c.restitution, c.friction, c.tangential_restitution};
+    }
+  wall_law_ = ContactLaw{s.wall_restitution, s.wall_friction, s.wall_tangential_restitution};
+  base_law_ = ContactLaw{s.base_restitution, s.base_friction, s.base_tangential_restitution};
+  rough_ = s.rough();
+  poly_ = s.polydisperse();
+  rough_wall_ = wall_law_.rough() && bnd_.has_wall();
+  rough_pairs_ = false;
+  for (const ContactLaw &l : laws_) rough_pairs_ = rough_pairs_ || l.rough();
+  rough_base_ = base_law_.rough();
+  // the exact continuations (sliding on the wall, riding on the base, the wall's tails) are
+  // those of smooth unit spheres: a rough wall or base, or spheres of other sizes, take the TC
+  // model there instead (validate_run asks for [hard] tc > 0), with a wall clock
+  if (poly_ || rough_wall_) slide_alpha = 0.0, rules_.tc_pairs = false;
+  if (poly_ || rough_base_) ride_u = 0.0;
   tally_.setup(s, win_);
   next_sample_ = win_.start;
   // renumbering every 16 N events costs more than it gains at N <= 50000 in a fluidised bed
@@ -90,12 +131,13 @@ void Engine::init_common()
   // wall events per pair collision 34 -> 5, the same speed); at v_b = 1.57 they save nothing
   // (the headline: wall hits are 5 % of the collisions, few of them grazing) and cost 6 %
   // (bench/edmd, paired)
-  tuning.wall_tails = base_speed(s) >= 4.0;
+  tuning.wall_tails = base_speed(s) >= 4.0 && !(poly_ || rough_wall_);
 }
 
 void Engine::setup_scan()
 {
   scan_.resize(p_.size());
+  scan_.radii = poly_ ? ext_.data() : nullptr;
   if (grid_.periodic) images_.resize(p_.size() + 8);
 }
 
@@ -137,9 +179,11 @@ void Engine::reorder()
   HugeVec<Particle> q(n);
   HugeVec<Sched> e(n);
   HugeVec<SingleCache> sc(n);
+  HugeVec<Extra> x(n);
   for (size_t k = 0; k < n; ++k) {
     const size_t o = size_t(order[k]);
     q[k] = p_[o];
+    x[k] = ext_[o];
     e[k] = sched_[o];
     if (e[k].ev.type == kPair) e[k].ev.partner = newof[size_t(e[k].ev.partner)];
     PairMemo &m = e[k].memo;
@@ -148,6 +192,8 @@ void Engine::reorder()
     sc[k] = single_[o];
   }
   p_.swap(q);
+  ext_.swap(x);
+  scan_.radii = poly_ ? ext_.data() : nullptr;
   sched_.swap(e);
   single_.swap(sc);
   tails_.invalidate();    // (keyed by the stored states: recomputed, the same bits)
@@ -196,7 +242,10 @@ void Engine::land_tail(int i, double t)
     const double de = bnd_.hit(a, th, g_, rules_.cw, slide_alpha, &slide);
     rules_.note(a, i, th, kWall);
     ++collisions_, ++stats_.tail_hits;
-    if (started_ && !ended_ && th >= win_.start) tally_.wall(th, false, de, false, true);
+    if (started_ && !ended_ && th >= win_.start) {
+      tally_.wall(th, false, de, false, true);
+      if (ns_ > 1) tally_.wall_extra(th, 0.0, 0.0, ext_[size_t(i)].species, de);
+    }
     if (hooks.on_collision) hooks.on_collision(hooks.on_collision_ctx, kWall, i, -1, th);
   }
   single_[size_t(i)].tw = kNaN;
@@ -226,20 +275,29 @@ void Engine::book_ride(Particle &a, double t)
 
 Energies Engine::energies_at(double t) const
 {
-  KSum kp, kq, ph;
+  KSum kp, kq, ph, kr;
   for (int i = 0; i < int(p_.size()); ++i) {
     const Particle a = state_at(i, t);
+    if (poly_ || rough_) {
+      const Extra &x = ext_[size_t(i)];
+      const Kind &k = kinds_[size_t(x.species)];
+      kp.add(0.5 * k.m * a.vz * a.vz);
+      kq.add(0.5 * k.m * (a.vx * a.vx + a.vy * a.vy));
+      ph.add(k.m * (g_ * a.z));
+      kr.add(0.5 * k.I * (x.wx * x.wx + x.wy * x.wy + x.wz * x.wz));
+      continue;
+    }
     kp.add(0.5 * a.vz * a.vz);
     kq.add(0.5 * (a.vx * a.vx + a.vy * a.vy));
     ph.add(g_ * a.z);
   }
-  return {kp.value(), kq.value(), ph.value()};
+  return {kp.value(), kq.value(), ph.value(), kr.value()};
 }
 
 double Engine::total_energy_at(double t) const
 {
   const Energies e = energies_at(t);
-  return e.K_par + e.K_perp + e.Phi;
+  return e.K_par + e.K_perp + e.Phi + e.K_rot;
 }
 
 // ------------------------------------------------------------------------------------------
@@ -288,6 +346,12 @@ bool Engine::finish_memo(int i, const PairMemo &m)
   sched_[size_t(i)].ev = best;
   queue(i);
   return true;
+}
+
+__attribute__((noinline)) void Engine::fill_singles_poly(int i)
+{
+  SingleCache &sc = single_[size_t(i)];
+  fill_singles(sc, base_view(i), wall_reach(i), base_, g_);
 }
 
 __attribute__((noinline)) void Engine::fill_singles_special(int i)
@@ -402,11 +466,16 @@ void Engine::apply_pair(int i, int j, double t)
   Particle &a = p_[size_t(i)], &b = p_[size_t(j)];
   land(i, t);
   land(j, t);
-  const double c = rules_.restitution(a, &b, rules_.c, t, kPair);
+  const bool special_pair = poly_ || rough_pairs_ || ns_ > 1;
+  const double c0 = special_pair ? pair_law(ext_[size_t(i)].species, ext_[size_t(j)].species).c
+                                 : rules_.c;
+  const double c = rules_.restitution(a, &b, c0, t, kPair);
   EnergySplit de;
+  RoughChange rc;
   for (Particle *q : {&a, &b})    // a rider's base work up to the collision, at its velocity then
     if (riding(*q)) book_ride(*q, t);
-  const bool ok = pair_collision(a, b, t, g_, bnd_.rw, c, &de, bnd_.lx, bnd_.ly);
+  const bool ok = special_pair ? rough_pair(i, j, t, c, &de, &rc)
+                               : pair_collision(a, b, t, g_, bnd_.rw, c, &de, bnd_.lx, bnd_.ly);
   // a pair collision ends sliding and riding: the particle is free at the contact on the wall or
   // the base (a velocity into it hits it at once, one away from it flies off)
   for (Particle *q : {&a, &b}) {
@@ -421,10 +490,13 @@ void Engine::apply_pair(int i, int j, double t)
       double dx = b.x - a.x, dy = b.y - a.y;
       bnd_.nearest(&dx, &dy);
       bi.x = a.x + dx, bi.y = a.y + dy;
-      tally_.pair(t, a, bi, ok, c != rules_.c, de);
+      tally_.pair(t, a, bi, ok, c != c0, de);
     } else {
-      tally_.pair(t, a, b, ok, c != rules_.c, de);
+      tally_.pair(t, a, b, ok, c != c0, de);
     }
+    if (special_pair && ok)
+      tally_.pair_extra(t, rc.rot, ext_[size_t(i)].species, rc.de_i, ext_[size_t(j)].species,
+                        rc.de_j);
   }
   if (hooks.on_collision) hooks.on_collision(hooks.on_collision_ctx, kPair, i, j, t);
 }
@@ -435,14 +507,21 @@ void Engine::apply_wall(int i, double t)
   land(i, t);    // (the tail's end: its hits before this one)
   const double cr = rules_.restitution(a, nullptr, rules_.cw, t, kWall);
   bool slide = false;
-  const double de = bnd_.hit(a, t, g_, cr, slide_alpha, &slide);
+  RoughChange rc;
+  const bool special_wall = poly_ || rough_wall_;
+  const double de = special_wall ? rough_wall(i, t, cr, &rc)
+                                 : bnd_.hit(a, t, g_, cr, slide_alpha, &slide);
   note_collision(i, t, kWall);
   if (slide) a.count |= kSlideBit, ++n_sliding_;
   else if (tails_allowed() && grazing(a, tuning.tail_alpha)) start_tail(a);
   // pushed into the wall by a pair collision at this instant (t_last: the pair clock, unless
   // the TC model's clocks are shared)
   const bool pushed = !rules_.tc_shared && a.t_last == t;
-  if (in_window()) tally_.wall(t, cr != rules_.cw, de, slide, false, pushed);
+  if (in_window()) {
+    tally_.wall(t, cr != rules_.cw, de, slide, false, pushed);
+    if (special_wall || ns_ > 1)
+      tally_.wall_extra(t, rc.par, rc.rot, ext_[size_t(i)].species, special_wall ? rc.de_i : de);
+  }
   if (hooks.on_collision) hooks.on_collision(hooks.on_collision_ctx, kWall, i, -1, t);
 }
 
@@ -468,7 +547,10 @@ void Engine::apply_base(int i, double t, double vb)
   }
   const double cr = rules_.restitution(a, nullptr, rules_.cb, t, kBase);
   double impulse;
-  double de = base_collision(a, t, g_, bnd_.rw, cr, vb, &impulse);
+  RoughChange rc;
+  const bool special_base = poly_ || rough_base_;
+  double de = special_base ? rough_base(i, t, cr, vb, &impulse, &rc)
+                           : base_collision(a, t, g_, bnd_.rw, cr, vb, &impulse);
   const double vz0 = a.vz - impulse;    // at the contact
   const bool ride = starts_riding(a, t, vb, cr, ride_u, base_, g_);    // (slide.h)
   if (ride) {
@@ -480,8 +562,101 @@ void Engine::apply_base(int i, double t, double vb)
   note_collision(i, t, kBase);
   if (tail) start_tail(a);
   if (ride) a.count |= kRideBit, ++n_riding_, a.ride_t = t;
-  if (in_window()) tally_.base(t, cr != rules_.cb, de, impulse, ride);
+  if (in_window()) {
+    tally_.base(t, cr != rules_.cb, de, impulse, ride);
+    if (special_base || ns_ > 1)
+      tally_.base_extra(t, rc.perp, rc.rot, ext_[size_t(i)].species, special_base ? rc.de_i : de);
+  }
   if (hooks.on_collision) hooks.on_collision(hooks.on_collision_ctx, kBase, i, -1, t);
+}
+
+// Rough or polydisperse collisions (rough.h): Walton's rule with the species' masses, radii and
+// moments of inertia. A collision the TC model makes elastic (c = 1) is also smooth: no
+// tangential impulse, no energy change. Returns as pair_collision, wall_collision and
+// base_collision do: *de (pair) the translational change by channel, the wall's total change,
+// the base's total change and its impulse on v_z; *rc every channel and each body's share.
+bool Engine::rough_pair(int i, int j, double t, double c, EnergySplit *de, RoughChange *rc)
+{
+  Particle &a = p_[size_t(i)], &b = p_[size_t(j)];
+  advance_any(a, t, g_, bnd_.rw);
+  advance_any(b, t, g_, bnd_.rw);
+  double n[3] = {b.x - a.x, b.y - a.y, b.z - a.z};
+  if (bnd_.periodic()) bnd_.nearest(&n[0], &n[1]);
+  const double inv = 1.0 / std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+  n[0] *= inv, n[1] *= inv, n[2] *= inv;
+  Extra &xa = ext_[size_t(i)], &xb = ext_[size_t(j)];
+  const Kind &ka = kinds_[size_t(xa.species)], &kb = kinds_[size_t(xb.species)];
+  ContactLaw law = pair_law(xa.species, xb.species);
+  if (c != law.c) law = ContactLaw{c, 0.0, -1.0};    // made elastic by the TC model
+  double va[3] = {a.vx, a.vy, a.vz}, vb[3] = {b.vx, b.vy, b.vz};
+  double wa[3] = {xa.wx, xa.wy, xa.wz}, wb[3] = {xb.wx, xb.wy, xb.wz};
+  if (!walton(law, n, Body{va, wa, 1.0 / ka.m, ka.r, 1.0 / ka.I}, ka.m,
+              Body{vb, wb, 1.0 / kb.m, kb.r, 1.0 / kb.I}, kb.m, rc))
+    return false;
+  a.vx = va[0], a.vy = va[1], a.vz = va[2];
+  b.vx = vb[0], b.vy = vb[1], b.vz = vb[2];
+  xa.wx = wa[0], xa.wy = wa[1], xa.wz = wa[2];
+  xb.wx = wb[0], xb.wy = wb[1], xb.wz = wb[2];
+  de->par = rc->par;
+  de->perp = rc->perp;
+  return true;
+}
+
+double Engine::rough_wall(int i, double t, double c, RoughChange *rc)
+{
+  Particle &a = p_[size_t(i)];
+  advance_any(a, t, g_, bnd_.rw);
+  const double r = std::sqrt(a.x * a.x + a.y * a.y);
+  const double n[3] = {a.x / r, a.y / r, 0.0};    // outward: from the centre to the wall
+  Extra &x = ext_[size_t(i)];
+  const Kind &k = kinds_[size_t(x.species)];
+  ContactLaw law = wall_law_;
+  if (c != law.c) law = ContactLaw{c, 0.0, -1.0};
+  double v[3] = {a.vx, a.vy, a.vz}, w[3] = {x.wx, x.wy, x.wz};
+  double v0[3] = {0.0, 0.0, 0.0}, w0[3] = {0.0, 0.0, 0.0};
+  *rc = RoughChange{};
+  if (walton(law, n, Body{v, w, 1.0 / k.m, k.r, 1.0 / k.I}, k.m, Body{v0, w0, 0.0, 0.0, 0.0},
+             0.0, rc)) {
+    // the round-off guard of wall_collision: a normal rebound of at least kMinRebound
+    const double vn = v[0] * n[0] + v[1] * n[1], vmin = kMinRebound * g_.vscale;
+    if (vn > -vmin) {
+      const double e0 = 0.5 * k.m * (v[0] * v[0] + v[1] * v[1]);
+      v[0] -= (vn + vmin) * n[0];
+      v[1] -= (vn + vmin) * n[1];
+      rc->perp += 0.5 * k.m * (v[0] * v[0] + v[1] * v[1]) - e0;
+    }
+  }
+  a.vx = v[0], a.vy = v[1], a.vz = v[2];
+  x.wx = w[0], x.wy = w[1], x.wz = w[2];
+  rc->de_i = rc->par + rc->perp + rc->rot;
+  return rc->de_i;
+}
+
+double Engine::rough_base(int i, double t, double c, double vb, double *impulse, RoughChange *rc)
+{
+  Particle &a = p_[size_t(i)];
+  advance_any(a, t, g_, bnd_.rw);
+  const double n[3] = {0.0, 0.0, -1.0};    // from the centre down to the base
+  Extra &x = ext_[size_t(i)];
+  const Kind &k = kinds_[size_t(x.species)];
+  ContactLaw law = base_law_;
+  if (c != law.c) law = ContactLaw{c, 0.0, -1.0};
+  double v[3] = {a.vx, a.vy, a.vz}, w[3] = {x.wx, x.wy, x.wz};
+  double v0[3] = {0.0, 0.0, vb}, w0[3] = {0.0, 0.0, 0.0};
+  const double vz0 = a.vz;
+  *rc = RoughChange{};
+  walton(law, n, Body{v, w, 1.0 / k.m, k.r, 1.0 / k.I}, k.m, Body{v0, w0, 0.0, 0.0, 0.0}, 0.0,
+         rc);
+  const double vmin = kMinRebound * g_.vscale;    // the round-off guard of base_collision
+  if (v[2] - vb < vmin) {
+    rc->par += 0.5 * k.m * ((vb + vmin) * (vb + vmin) - v[2] * v[2]);
+    v[2] = vb + vmin;
+  }
+  a.vx = v[0], a.vy = v[1], a.vz = v[2];
+  x.wx = w[0], x.wy = w[1], x.wz = w[2];
+  *impulse = k.m * (a.vz - vz0);
+  rc->de_i = rc->par + rc->perp + rc->rot;
+  return rc->de_i;
 }
 
 void Engine::apply_cell(int i, int face)
@@ -535,7 +710,11 @@ void Engine::handle_global(double t)
     return;
   }
   if (next_sample_ < t_end()) {
-    tally_.sample(p_.data(), int(p_.size()), t, g_, curved_now(), &tails_);
+    if (tally_.extra())
+      tally_.sample_extra(p_.data(), ext_.data(), kinds_.data(), int(p_.size()), t, g_,
+                          curved_now(), &tails_);
+    else
+      tally_.sample(p_.data(), int(p_.size()), t, g_, curved_now(), &tails_);
     next_sample_ = win_.start + double(tally_.samples()) * scene_.sample_interval;
     return;
   }
@@ -654,7 +833,12 @@ Results Engine::results() const
 {
   const double T = ended_ ? win_.end - win_.start : std::max(0.0, now_ - win_.start);
   const Energies e1 = ended_ ? tally_.e_end : energies_at(now_);
-  return tally_.results(T, started_, e1, p_.size(), scene_.gravity);
+  double mass = double(p_.size());
+  if (poly_) {
+    mass = 0.0;
+    for (const Extra &x : ext_) mass += kinds_[size_t(x.species)].m;
+  }
+  return tally_.results(T, started_, e1, p_.size(), scene_.gravity, mass);
 }
 
 Engine::SchedStats Engine::sched_stats() const

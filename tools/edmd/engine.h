@@ -26,6 +26,7 @@
 #include "granvib_physics.h"
 #include "predict.h"
 #include "records.h"
+#include "rough.h"
 #include "scene.h"
 #include "tail.h"
 #include "tally.h"
@@ -39,7 +40,9 @@ namespace granvib::edmd {
 class Engine {
 public:
   explicit Engine(const Scene &scene);    // the scene's initial state (initial.h)
-  Engine(const Scene &scene, std::vector<Particle> init);    // explicit initial state
+  // explicit initial state; ext: each particle's species, radius and spin (empty: species 0,
+  // no spin)
+  Engine(const Scene &scene, std::vector<Particle> init, std::vector<Extra> ext = {});
 
   const Scene &scene() const { return scene_; }
   double now() const { return now_; }
@@ -67,13 +70,33 @@ public:
   Energies energies_at(double t) const;
   double total_energy_at(double t) const;
   const HugeVec<Particle> &particles() const { return p_; }
+  // each particle's spin, radius and species (records.h), in the particles' numbering
+  const HugeVec<Extra> &extras() const { return ext_; }
+  // a species' radius, mass and moment of inertia
+  const Kind &kind(int species) const { return kinds_[size_t(species)]; }
+  double mass(int i) const { return poly_ ? kinds_[size_t(ext_[size_t(i)].species)].m : 1.0; }
+  // the bed has rough contacts (spins change) / spheres of several sizes or masses
+  bool rough() const { return rough_; }
+  bool polydisperse() const { return poly_; }
+  // the contact law of a pair of species, of the wall and of the base
+  const ContactLaw &pair_law(int si, int sj) const { return laws_[size_t(si * ns_ + sj)]; }
+  const ContactLaw &wall_law() const { return wall_law_; }
+  const ContactLaw &base_law() const { return base_law_; }
 
   // --- building blocks shared with the reference scheduler in the tests ---
   // earliest collision time of pair (i, j) (kInf if none), canonical reference time
-  double predict_pair(int i, int j) const { return predict_pair_any(p_[i], p_[j], g_); }
+  double predict_pair(int i, int j) const
+  {
+    if (poly_) {
+      const double s = ext_[size_t(i)].r + ext_[size_t(j)].r;
+      return edmd::predict_pair(p_[i], p_[j], g_, s * s);
+    }
+    return predict_pair_any(p_[i], p_[j], g_);
+  }
   // earliest wall contact of i (kInf if none, or sliding), from t_i (in a tail: its end)
   double predict_wall(int i) const
   {
+    if (poly_) return bnd_.has_wall() ? edmd::predict_wall(p_[i], wall_reach(i)) : kInf;
     return sliding(p_[i]) ? kInf
            : in_tail(p_[i]) ? tails_.end(i, p_[i])
                             : bnd_.wall_time(p_[i]);
@@ -82,6 +105,10 @@ public:
   // (riding: the end of its stroke, and the base's velocity after it)
   double predict_base(int i, double *vb) const
   {
+    if (poly_) {
+      const Particle s = base_view(i);
+      return predict_base_any(s, base_, g_, vb);
+    }
     return in_tail(p_[i]) ? tails_.base(i, p_[i], base_, g_, now_, vb)
                           : predict_base_any(p_[i], base_, g_, vb);
   }
@@ -225,6 +252,7 @@ private:
     v.pod(e.stuck_t_);
     v.pod(e.grid_.nz);
     v.vec(e.p_);
+    v.vec(e.ext_);
     v.vec(e.sched_);
     v.vec(e.grid_.head);
     e.tally_.fields(v);
@@ -249,6 +277,8 @@ private:
       const Particle &a = p_[size_t(i)];
       if (special(a))    // one test on the free particles' path
         fill_singles_special(i);
+      else if (poly_)
+        fill_singles_poly(i);
       else
         fill_singles(sc, a, bnd_.rw, base_, g_);
       if (!bnd_.has_wall()) sc.tw = kInf;
@@ -256,6 +286,20 @@ private:
     return sc;
   }
   void fill_singles_special(int i);    // sliding, riding or in a tail
+  void fill_singles_poly(int i);       // a polydisperse bed: at the particle's own radius
+  // polydisperse: the radius at which particle i's centre touches the wall, and the particle
+  // as the base's predictor sees it (a unit sphere: its centre lowered by r - 1/2)
+  double wall_reach(int i) const { return bnd_.R - ext_[size_t(i)].r; }
+  Particle base_view(int i) const
+  {
+    Particle s = p_[size_t(i)];
+    s.z -= ext_[size_t(i)].r - 0.5;
+    return s;
+  }
+  // the rough or polydisperse collisions (rough.h): pair, wall, base
+  bool rough_pair(int i, int j, double t, double c, EnergySplit *de, RoughChange *rc);
+  double rough_wall(int i, double t, double c, RoughChange *rc);
+  double rough_base(int i, double t, double c, double vb, double *impulse, RoughChange *rc);
   double predict_cell_special(int i, int *face) const;
   void predict(int i);
   void predict_stale(int i);
@@ -301,6 +345,13 @@ private:
   Boundary bnd_;    // the lateral boundary: the cylinder wall or the periodic box
   CollisionRules rules_;
   HugeVec<Particle> p_;
+  HugeVec<Extra> ext_;    // each particle's spin, radius and species
+  std::vector<Kind> kinds_;    // per species
+  std::vector<ContactLaw> laws_;    // per pair of species (ns_ x ns_)
+  ContactLaw wall_law_, base_law_;
+  int ns_ = 1;
+  bool rough_ = false, poly_ = false;
+  bool rough_wall_ = false, rough_base_ = false, rough_pairs_ = false;
   HugeVec<Sched> sched_;    // per particle: its event and pair memo
   HugeVec<SingleCache> single_;
   HugeVec<Particle> images_;    // periodic box: the scan's image copies (scan_images)

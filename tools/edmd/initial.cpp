@@ -15,7 +15,7 @@ namespace granvib::edmd {
 
 namespace {
 // the placement, in placement order (cells: a grid of the scene's, for the overlap tests)
-HugeVec<Particle> place(const Scene &s, CellGrid &cg)
+HugeVec<Particle> place(const Scene &s, CellGrid &cg, std::vector<Extra> *extra)
 {
   Boundary wall;
   wall.setup(s);
@@ -30,16 +30,46 @@ HugeVec<Particle> place(const Scene &s, CellGrid &cg)
     zhi = zlo + n * (kPi / 6.0) / (0.2 * area) + 1.0;
   }
   HugeVec<Particle> p(size_t(n), Particle{});
+  // each placement's species (the larger first) and radius
+  std::vector<Extra> ext(static_cast<size_t>(n));
+  {
+    std::vector<int> order(size_t(s.n_species()));
+    for (int k = 0; k < s.n_species(); ++k) order[size_t(k)] = k;
+    std::stable_sort(order.begin(), order.end(),
+                     [&](int a, int b) { return s.diameter_of(a) > s.diameter_of(b); });
+    size_t i = 0;
+    for (const int k : order) {
+      const long long cnt = s.species.empty() ? s.particles : s.species[size_t(k)].count;
+      for (long long c = 0; c < cnt && i < size_t(n); ++c, ++i) {
+        ext[i].species = k;
+        ext[i].r = 0.5 * s.diameter_of(k);
+      }
+    }
+  }
+  const bool poly = s.polydisperse();
   cg.nz = 0;
   cg.head.clear();
   CellTiles unused;
   cg.grow(int(std::floor((zhi - cg.z0) / cg.cz)) + 2, p, &unused);
   for (int i = 0; i < n; ++i) {
     bool placed = false;
+    const double ri = ext[size_t(i)].r;
+    // a larger sphere: its centre ri - 1/2 further from the wall and the base
+    const double lift = ri - 0.5, rwall = wall.rw - lift;
     for (int attempt = 0; attempt < 1000000 && !placed; ++attempt) {
       double x, y;
       wall.place([&] { return U(rng); }, &x, &y);
       const double z = zlo + (zhi - zlo) * U(rng);
+      if (poly) {
+        if (z < zlo + lift) continue;
+        if (wall.has_wall() && x * x + y * y > rwall * rwall) continue;
+      }
+      // the contact distance to b, squared (1 for unit spheres)
+      auto dmin2 = [&](int k) {
+        if (!poly) return 1.0;
+        const double d = ri + ext[size_t(k)].r;
+        return d * d;
+      };
       int ix, iy, iz;
       cg.coords_of(x, y, z, &ix, &iy, &iz);
       bool ok = true;
@@ -49,7 +79,7 @@ HugeVec<Particle> place(const Scene &s, CellGrid &cg)
                k >= 0 && ok; k = p[size_t(k)].next) {
             const Particle &b = p[size_t(k)];
             const double ddx = b.x + sx - x, ddy = b.y + sy - y, ddz = b.z - z;
-            if (ddx * ddx + ddy * ddy + ddz * ddz < 1.0 + 1e-9) ok = false;
+            if (ddx * ddx + ddy * ddy + ddz * ddz < dmin2(k) + 1e-9) ok = false;
           }
         });
       for (int dz = -1; dz <= 1 && ok && !cg.periodic; ++dz)
@@ -60,7 +90,7 @@ HugeVec<Particle> place(const Scene &s, CellGrid &cg)
             for (int k = cg.head[size_t(cg.cell_of(jx, jy, jz))]; k >= 0; k = p[size_t(k)].next) {
               const Particle &b = p[size_t(k)];
               const double ddx = b.x - x, ddy = b.y - y, ddz = b.z - z;
-              if (ddx * ddx + ddy * ddy + ddz * ddz < 1.0 + 1e-9) {
+              if (ddx * ddx + ddy * ddy + ddz * ddz < dmin2(k) + 1e-9) {
                 ok = false;
                 break;
               }
@@ -91,24 +121,30 @@ HugeVec<Particle> place(const Scene &s, CellGrid &cg)
     a.burst_t = -kInf;
     a.burst_n = 0;
   }
+  if (extra) *extra = std::move(ext);
   return p;
 }
 }    // namespace
 
-std::vector<Particle> initial_state(const Scene &s)
+std::vector<Particle> initial_state(const Scene &s, std::vector<Extra> *extra)
 {
   CellGrid cg;
   cg.setup(s);
-  const HugeVec<Particle> p = place(s, cg);
+  std::vector<Extra> ext;
+  const HugeVec<Particle> p = place(s, cg, &ext);
   // the engine's numbering: cell order (memory locality of the neighbour scans)
   const std::vector<int> order = cg.order(p);
   std::vector<Particle> q(p.size());
   for (size_t k = 0; k < order.size(); ++k) q[k] = p[size_t(order[k])];
+  if (extra) {
+    extra->resize(p.size());
+    for (size_t k = 0; k < order.size(); ++k) (*extra)[k] = ext[size_t(order[k])];
+  }
   return q;
 }
 
 std::string lammps_data(const Scene &s, const std::vector<Particle> &p, double t,
-                        const std::string &what)
+                        const std::string &what, const std::vector<Extra> *extra)
 {
   const auto g = [](double v) {
     char b[40];
@@ -126,17 +162,31 @@ std::string lammps_data(const Scene &s, const std::vector<Particle> &p, double t
   std::ostringstream o;
   o << "GRANVIB " << what << ": " << s.source << ", seed " << s.seed << ", N = " << p.size()
     << ", t = " << g(t) << ", z from the mean base height, ids in the hard engine's numbering\n\n"
-    << p.size() << " atoms\n1 atom types\n\n"
+    << p.size() << " atoms\n" << s.n_species() << " atom types\n\n"
     << g(xlo) << ' ' << g(xhi) << " xlo xhi\n"
     << g(ylo) << ' ' << g(yhi) << " ylo yhi\n"
     << g(-s.amplitude - 1.0) << ' ' << g(ztop + 1.0) << " zlo zhi\n\nAtoms # sphere\n\n";
-  const std::string density = g(6.0 / kPi);
-  for (size_t i = 0; i < p.size(); ++i)
-    o << i + 1 << " 1 1 " << density << ' ' << g(p[i].x) << ' ' << g(p[i].y) << ' ' << g(p[i].z)
-      << '\n';
+  // per species: its diameter and the density that gives its mass
+  std::vector<std::string> diam, dens;
+  for (int k = 0; k < s.n_species(); ++k) {
+    const double d = s.diameter_of(k);
+    diam.push_back(g(d));
+    dens.push_back(g(s.mass_of(k) * 6.0 / (kPi * (d * d * d))));    // (6 / pi for d = m = 1)
+  }
+  const bool ext = extra && extra->size() == p.size();
+  for (size_t i = 0; i < p.size(); ++i) {
+    const int k = ext ? (*extra)[i].species : 0;
+    o << i + 1 << ' ' << k + 1 << ' ' << diam[size_t(k)] << ' ' << dens[size_t(k)] << ' '
+      << g(p[i].x) << ' ' << g(p[i].y) << ' ' << g(p[i].z) << '\n';
+  }
   o << "\nVelocities\n\n";
-  for (size_t i = 0; i < p.size(); ++i)
-    o << i + 1 << ' ' << g(p[i].vx) << ' ' << g(p[i].vy) << ' ' << g(p[i].vz) << " 0 0 0\n";
+  for (size_t i = 0; i < p.size(); ++i) {
+    o << i + 1 << ' ' << g(p[i].vx) << ' ' << g(p[i].vy) << ' ' << g(p[i].vz);
+    if (ext)
+      o << ' ' << g((*extra)[i].wx) << ' ' << g((*extra)[i].wy) << ' ' << g((*extra)[i].wz) << '\n';
+    else
+      o << " 0 0 0\n";
+  }
   return o.str();
 }
 

@@ -21,17 +21,25 @@ namespace granvib::edmd {
 // placed ones (SceneError when a particle does not fit). Then v_a ~ N(0, temperature) per
 // particle in placement order; t = 0, counters and flags 0. Returned in the engine's numbering
 // (cell order: rows along x, then y, then z).
-std::vector<Particle> initial_state(const Scene &s);
+// With [[species]]: the species are placed in the order of decreasing diameter (the larger
+// first: a random sequential placement jams later), each centre at least r_i + r_j from the
+// others, r_i from the base's top and R - r_i from the axis; *extra (if given) receives each
+// particle's species and radius (spin 0), in the returned order. Without [[species]] the same
+// bits as ever.
+std::vector<Particle> initial_state(const Scene &s, std::vector<Extra> *extra = nullptr);
 
 // The state as a LAMMPS data file (atom_style sphere), ids 1..N in the order of p: a comment
 // line, the counts, the box (x and y: the cylinder's bounding square [-R, R]^2 or the periodic
 // box; z: from A + 1 below the mean base height to 1 above the highest centre), `Atoms # sphere`
-// rows `id type diameter density x y z` (type 1, diameter 1, density 6/pi so that m = 1, z from
-// the mean base height) and `Velocities` rows `id vx vy vz 0 0 0`; numbers as %.17g, so that a
+// rows `id type diameter density x y z` (type: the species' number from 1, its diameter, and
+// the density that gives its mass (6/pi for d = m = 1); z from the mean base height) and
+// `Velocities` rows `id vx vy vz wx wy wz` (the spins from extra, 0 without); numbers as %.17g,
+// so that a
 // reader's strtod gives back the same doubles. The comment line names what the state is (what)
 // and its time t as `t = %.17g` (the soft engine's --start-from reads it: the base's phase).
 std::string lammps_data(const Scene &s, const std::vector<Particle> &p, double t = 0.0,
-                        const std::string &what = "initial state (granvib-edmd --initial-data)");
+                        const std::string &what = "initial state (granvib-edmd --initial-data)",
+                        const std::vector<Extra> *extra = nullptr);
 
 }    // namespace granvib::edmd
 

@@ -10,6 +10,7 @@
 // 2 usage/scene error, 3 inelastic collapse (tc = 0), 130 interrupted (checkpoint written).
 #include "engine.h"
 #include "initial.h"
+#include "output.h"
 #include "snapshot.h"
 
 #include <chrono>
@@ -271,6 +272,9 @@ int main(int argc, char **argv)
     // summary.json marks a finished run: it is written last, after the profiles
     write_atomic(out + "/" + e.boundary().map_file(), e.profiles_map_csv());
     write_atomic(out + "/profiles_z.csv", e.profiles_z_csv());
+    for (int k = 0; k < int(e.scene().species.size()) && e.scene().species.size() > 1; ++k)
+      write_atomic(out + "/profiles_z." + e.scene().species[size_t(k)].name + ".csv",
+                   species_z_csv(e, k));
     write_atomic(out + "/final.data",
                  lammps_data(e.scene(), states_by_id(e, e.t_end()), e.t_end(),
                              "state at the end of the run (granvib-edmd DIR/final.data)"));

@@ -12,7 +12,7 @@ class Engine;
 
 // the version of the output contract these writers follow (python/granvib/output_contract.toml,
 // [contract] version; a unit test compares the two)
-constexpr int kContractVersion = 2;
+constexpr int kContractVersion = 3;
 
 // wall_seconds, events, collisions: the whole run's (all segments of a resumed run)
 std::string summary_json(const Engine &e, double wall_seconds, uint64_t events,
@@ -20,6 +20,8 @@ std::string summary_json(const Engine &e, double wall_seconds, uint64_t events,
 // the (lateral, z) map (profiles_rz.csv or profiles_xz.csv: Boundary::map_file)
 std::string profiles_map_csv(const Engine &e);
 std::string profiles_z_csv(const Engine &e);
+// the z profile of one [[species]] (profiles_z.<name>.csv: the contract's [profiles.species])
+std::string species_z_csv(const Engine &e, int species);
 
 }    // namespace granvib::edmd
 

@@ -206,6 +206,13 @@ void PairScan::scan(const Particle *p, int i, int n, double bound, double now, c
     scan_slides(p, i, n, bound, now, g, tails, m);
     return;
   }
+  if (radii) {    // (no curved motion in a polydisperse bed: Engine::init_common)
+    if (p[i].t == now)
+      scan_poly<true>(p, i, n, bound, g.g, m);
+    else
+      scan_poly<false>(p, i, n, bound, g.g, m);
+    return;
+  }
   // right after its collision the particle's state is at now, the latest reference time of all:
   // tr = t_i for every candidate, and the terms advancing it (by exactly 0) can be left out
   if (p[i].t == now)
@@ -307,5 +314,60 @@ void PairScan::scan_t(const Particle *p, int i, int n, double bound, double g, b
   *m = r;
 }
 
+// The scalar screen of scan_t with each pair's own contact distance (a polydisperse bed): the
+// same values as predict_pair with sigma2 = (r_i + r_j)^2, merged into the memo as scan_t does.
+template <bool kFresh>
+void PairScan::scan_poly(const Particle *p, int i, int n, double bound, double g, PairMemo *m)
+{
+  const Particle &a = p[i];
+  const int ia = images ? a.next : i;
+  const double ra = radii[ia].r;
+  const double ax = a.x, ay = a.y, az = a.z, avx = a.vx, avy = a.vy, avz = a.vz, at = a.t;
+  const double hg = 0.5 * g;
+  PairMemo r = *m;
+  if (bound < r.h) r.h = bound;
+  const int32_t *idx = idx_.data();
+  for (int q = 0; q < n; ++q) {
+    const int k = idx[q];
+    const Particle &b = p[k];
+    const int kb = images ? b.next : k;
+    if (kb == ia) continue;
+    const double tb = b.t;
+    double tr, dx, dy, dz, dvz;
+    if constexpr (kFresh) {
+      tr = at;
+      const double db = at - tb;
+      dx = (b.x + b.vx * db) - ax;
+      dy = (b.y + b.vy * db) - ay;
+      dz = (b.z + b.vz * db - hg * db * db) - az;
+      dvz = (b.vz - g * db) - avz;
+    } else {
+      tr = at >= tb ? at : tb;
+      const double da = tr - at, db = tr - tb;
+      dx = (b.x + b.vx * db) - (ax + avx * da);
+      dy = (b.y + b.vy * db) - (ay + avy * da);
+      dz = (b.z + b.vz * db - hg * db * db) - (az + avz * da - hg * da * da);
+      dvz = (b.vz - g * db) - (avz - g * da);
+    }
+    const double dvx = b.vx - avx;
+    const double dvy = b.vy - avy;
+    const double bb = dx * dvx + dy * dvy + dz * dvz;
+    if (!(bb < 0.0)) continue;
+    const double s = ra + radii[kb].r;
+    const double cc = dx * dx + dy * dy + dz * dz - s * s;
+    double t;
+    if (cc <= 0.0) {
+      t = tr;
+    } else {
+      const double v2 = dvx * dvx + dvy * dvy + dvz * dvz;
+      const double disc = bb * bb - v2 * cc;
+      if (!(disc > 0.0) || !(cc <= 2.000001 * (bound - tr) * (-bb))) continue;
+      t = tr + cc / (-bb + std::sqrt(disc));
+    }
+    if (!(t < r.h)) continue;
+    memo_merge(r, t, kb, b.count);
+  }
+  *m = r;
+}
 
 }    // namespace granvib::edmd

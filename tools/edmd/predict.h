@@ -20,8 +20,9 @@ namespace granvib::edmd {
 
 class Tails;
 
-// earliest collision time of the pair (kInf if none)
-inline double predict_pair(const Particle &a, const Particle &b, double g)
+// earliest collision time of the pair (kInf if none); sigma2: the square of the contact
+// distance (r_a + r_b)^2, 1 for unit spheres
+inline double predict_pair(const Particle &a, const Particle &b, double g, double sigma2 = 1.0)
 {
   // advance the earlier of the two to the later reference time (the other moves by exactly 0,
   // which leaves its coordinates bit-identical): symmetric in (a, b), independent of "now"
@@ -36,7 +37,7 @@ inline double predict_pair(const Particle &a, const Particle &b, double g)
   const double dvz = (b.vz - g * db) - (a.vz - g * da);
   const double bb = dx * dvx + dy * dvy + dz * dvz;
   if (bb >= 0.0) return kInf;
-  const double cc = dx * dx + dy * dy + dz * dz - 1.0;
+  const double cc = dx * dx + dy * dy + dz * dz - sigma2;
   if (cc <= 0.0) return tr;    // touching/overlapping by round-off and approaching
   const double v2 = dvx * dvx + dvy * dvy + dvz * dvz;
   const double disc = bb * bb - v2 * cc;
@@ -216,8 +217,14 @@ public:
   // their periodic images next to particle i (the copy p[i] is i itself), each copy's `next` the
   // particle's index, which the memo gets
   bool images = false;
+  // a polydisperse bed: the particles' radii (Extra::r, in the particles' numbering; with
+  // images, a copy's index is its `next`), the contact distance of each pair r_i + r_j; null:
+  // unit spheres
+  const Extra *radii = nullptr;
 
 private:
+  template <bool kFresh>
+  void scan_poly(const Particle *p, int i, int n, double bound, double g, PairMemo *m);
   void scan_slides(const Particle *p, int i, int n, double bound, double now, const Fall &g,
                    const Tails *tails, PairMemo *m);
   template <bool kFresh>

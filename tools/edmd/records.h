@@ -61,6 +61,23 @@ struct alignas(64) Particle {
 };
 static_assert(sizeof(Particle) == 128, "Particle: a hot and a cold cache line");
 
+// What a particle carries beyond a smooth unit sphere, beside it in Engine's array of them
+// (renumbered with the particles, checkpointed): its spin (constant between collisions: no
+// torque acts in flight) and its species (its radius kept here too, for the neighbour scans of
+// a polydisperse bed). Read only by rough collisions, polydisperse predictions and the outputs.
+struct Extra {
+  double wx = 0.0, wy = 0.0, wz = 0.0;    // angular velocity
+  double r = 0.5;                         // radius
+  int32_t species = 0;                    // index into Scene::species (0 without [[species]])
+  int32_t pad = 0;
+};
+static_assert(sizeof(Extra) == 40, "Extra: spin, radius, species");
+
+// A species' constants: radius, mass, moment of inertia ([particle] inertia m r^2)
+struct Kind {
+  double r = 0.5, m = 1.0, I = 0.1;
+};
+
 // Particle::count holds the collision counter in its low kCountBits bits and the state flags
 // (sliding, riding, in a tail: slide.h, tail.h) in the bits above, so that every prediction
 // reads both in its one hot line and a flag change (always at a collision) also invalidates the

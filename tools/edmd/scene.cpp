@@ -519,13 +519,28 @@ bool Scene::rough() const
 
 void validate_run(const Scene &s)
 {
-  if (s.rough())
-    throw SceneError(s.source + ": rough contacts (friction > 0 and tangential_restitution > -1 "
-                     "in [particle], [wall], [base] or a [[species_pair]]): the hard engine "
-                     "models smooth spheres only");
-  if (s.polydisperse())
-    throw SceneError(s.source + ": [[species]] of other diameters or masses than the first: the "
-                     "hard engine models identical spheres only");
+  // the exact continuations of grazing sequences (sliding on the wall, riding on the base) are
+  // those of smooth unit spheres; elsewhere the TC model ends them (Engine::init_common)
+  if (s.tc <= 0.0) {
+    const char *why = nullptr;
+    if (s.polydisperse())
+      why = "[[species]] of other diameters or masses: the wall's and the base's grazing "
+            "sequences are ended by the TC model (sliding and riding are those of unit spheres)";
+    else if (s.wall_contact().rough() && !s.periodic())
+      why = "a rough wall ([wall] friction > 0 and tangential_restitution > -1): a rough "
+            "sphere's grazing sequence on the wall is ended by the TC model (it tends to rolling, "
+            "not to smooth sliding)";
+    else if (s.base_contact().rough())
+      why = "a rough base ([base] friction > 0 and tangential_restitution > -1): a rough "
+            "sphere's bounces on the base are ended by the TC model (not by smooth riding)";
+    if (why)
+      bad(s, "hard", "tc", s.tc,
+          (std::string("must be > 0 with ") + why + "; e.g. --set hard.tc=1e-4").c_str());
+  }
+  if (s.periodic() && std::min(s.box_x, s.box_y) < 3.0 * s.max_diameter())
+    bad(s, "system", "box_x", std::min(s.box_x, s.box_y),
+        ("the periodic box's sides must be at least 3 of the largest diameter (" +
+         fmt(s.max_diameter()) + ")").c_str());
   {
     // the base predictor resolves base segments in time; beyond this speed (the paper's largest
     // is 15.7 sqrt(g d)) round-off in the base phase exceeds the collision tolerance

@@ -38,10 +38,14 @@ struct Ledger {
   // three-body contact in a soft model) and their energy change
   uint64_t n_pushed = 0;
   KSum pw_pushed;
+  // the spin channel and the other channels of rough wall and base contacts: pp_rot the pair
+  // collisions' change of the rotational energy; pw (pb) is the wall's (base's) total change,
+  // pw_par, pw_rot (pb_perp, pb_rot) its parts in z and in the spin (the rest is x, y (z))
+  KSum pp_rot, pw_par, pw_rot, pb_perp, pb_rot;
 };
 
 struct Energies {
-  double K_par = 0, K_perp = 0, Phi = 0;
+  double K_par = 0, K_perp = 0, Phi = 0, K_rot = 0;
 };
 
 // The output contract's error estimator (python/granvib/output_contract.toml, [estimator]): the
@@ -65,6 +69,18 @@ struct Results {
   uint64_t n_pushed = 0;
   double D_pw_pushed = 0;
   double P_b = 0, D_pp = 0, D_pp_par = 0, D_pp_perp = 0, D_pw = 0;
+  double P_b_par = 0, P_b_perp = 0, P_b_rot = 0, D_pw_par = 0, D_pw_perp = 0, D_pw_rot = 0;
+  double D_pp_rot = 0, D_pp_rot_err = kNaN, rot_share = 0, rot_share_err = kNaN;
+  double delta_K_rot = 0, rot_residual = 0, rot_residual_abs = 0;
+  double T_rot = 0, T_rot_err = kNaN;
+  // per [[species]] (empty without): N, T (x, y, z, rot) with errors, the rates of its
+  // particles' own energy changes in base, wall and pair collisions
+  struct Species {
+    double N = 0, T[4] = {0, 0, 0, 0}, T_err[4] = {kNaN, kNaN, kNaN, kNaN};
+    double P_b = 0, D_pw = 0, D_pp = 0;
+  };
+  std::vector<Species> species;
+  bool rough_boundary = false;    // friction at the wall or base: beta_wall is not beta
   double P_b_err = kNaN, D_pp_err = kNaN, D_pp_par_err = kNaN, D_pp_perp_err = kNaN,
          D_pw_err = kNaN;
   double delta_Phi = 0, delta_K_par = 0, delta_K_perp = 0;
@@ -94,11 +110,30 @@ public:
   // one block's sums of the rates' energy changes, the base impulse and the samples
   struct Block {
     double par = 0, perp = 0, pw = 0, pb = 0, impulse = 0;
-    double v2[3] = {0, 0, 0};    // sum of v_a^2 over the block's samples and all particles
+    double v2[3] = {0, 0, 0};    // sum of m v_a^2 over the block's samples and all particles
     double samples = 0;          // samples taken in the block
+    double pp_rot = 0, rot = 0;    // the pairs' spin change; sum of I |w|^2 over the samples
+  };
+  // a species' sums in one block: particle samples, m v_a^2, I |w|^2, its energy changes
+  struct SpeciesBlock {
+    double n = 0, v2[3] = {0, 0, 0}, rot = 0, pb = 0, pw = 0, pp = 0;
+  };
+  // a species' sums in one z bin of one block (the per-species z profiles): particle samples,
+  // their volume in units of a unit sphere's, m v_a^2, I |w|^2
+  struct SpeciesBin {
+    double n = 0, vol = 0, v2[3] = {0, 0, 0}, rot = 0;
+  };
+  // a bin's extra sums where spheres spin or differ in size: their volume (units of a unit
+  // sphere's) and I |w|^2
+  struct BinExtra {
+    double vol = 0, rot = 0;
   };
 
   void setup(const Scene &s, const Window &w);
+  // the particles carry spins or sizes (Engine: rough or polydisperse), and the scene has
+  // [[species]] (the per-species sums): sample_extra instead of sample, the extra bookings
+  bool extra() const { return extra_; }
+  int n_species() const { return species_ ? ns_ : 0; }
 
   // bookings inside the window (the caller decides); `elastic`: the TC model made it elastic
   void pair(double t, const Particle &a, const Particle &b, bool ok, bool elastic,
@@ -142,6 +177,30 @@ public:
     b.pb += de;
     b.impulse += impulse;
   }
+  // the rough or polydisperse parts of a booking: a pair's spin change and each partner's own
+  // change (species si, sj); the wall's z and spin parts; the base's x, y and spin parts
+  void pair_extra(double t, double rot, int si, double dei, int sj, double dej)
+  {
+    led.pp_rot.add(rot);
+    Block &b = blk_[size_t(block_of(t))];
+    b.pp_rot += rot;
+    if (species_) {
+      sblk(t, si).pp += dei;
+      sblk(t, sj).pp += dej;
+    }
+  }
+  void wall_extra(double t, double par, double rot, int s, double de)
+  {
+    led.pw_par.add(par);
+    led.pw_rot.add(rot);
+    if (species_) sblk(t, s).pw += de;
+  }
+  void base_extra(double t, double perp, double rot, int s, double de)
+  {
+    led.pb_perp.add(perp);
+    led.pb_rot.add(rot);
+    if (species_) sblk(t, s).pb += de;
+  }
   // a riding particle's base work and impulse (no collision)
   void ride(double t, double work, double impulse)
   {
@@ -154,6 +213,10 @@ public:
   // one sample of the n particles' states at t (slides: some may be sliding, riding or in a
   // tail, whose windows `tails` holds)
   void sample(const Particle *p, int n, double t, const Fall &g, bool slides, const Tails *tails);
+  // the same where the particles have spins, sizes or species (extra()): m v_a^2, I |w|^2, the
+  // volumes, the species' sums
+  void sample_extra(const Particle *p, const Extra *x, const Kind *kinds, int n, double t,
+                    const Fall &g, bool slides, const Tails *tails);
 
   // Pair collisions' bin updates wait in a batch and are applied a batch at a time, in order
   // (the same sums to the bit): a batch's updates are independent, so their cache misses
@@ -164,7 +227,9 @@ public:
 
   // the results with the window's length T and the energies at its start and at its end (or
   // now) e1, for n particles under gravity g
-  Results results(double T, bool started, const Energies &e1, size_t n, double g) const;
+  // (mass: the particles' total mass, N for unit spheres)
+  Results results(double T, bool started, const Energies &e1, size_t n, double g,
+                  double mass) const;
   // the blocks the window's first T covers, and the length of each
   int blocks_covered(double T) const;
   std::vector<double> block_lengths(double T) const;
@@ -179,6 +244,16 @@ public:
   // bin b's window sums; its sums in block k; the block's own sums
   const BinSample &bin_sample(size_t b) const { return bin_s_[b]; }
   const BinPP &bin_pp_sums(size_t b) const { return bin_d_[b]; }
+  // where extra(): bin b's volume and spin sums, in the window and in block k
+  BinExtra bin_extra(size_t b) const { return extra_ ? bin_x_[b] : BinExtra{}; }
+  BinExtra bin_extra(int k, size_t b) const;
+  // per species (n_species()): its sums in block k, and in z bin iz of block k
+  const SpeciesBlock &species_block(int k, int s) const { return sp_blk_[size_t(k * ns_ + s)]; }
+  const SpeciesBin &species_bin(int k, int s, int iz) const
+  {
+    return sp_bin_[(size_t(k) * size_t(ns_) + size_t(s)) * size_t(nzb_) + size_t(iz)];
+  }
+  double species_count(int s) const { return sp_count_[size_t(s)]; }
   BinSample bin_sample(int k, size_t b) const;
   BinPP bin_pp_sums(int k, size_t b) const;
   const Block &block(int k) const { return blk_[size_t(k)]; }
@@ -196,7 +271,10 @@ public:
     const size_t n = nbins_ * blk_.size();
     return blk_.size() == size_t(w.blocks) && bin_s_.size() == nbins_ &&
            bin_d_.size() == nbins_ && snap_s_.size() == n && snap_d_.size() == n &&
-           cur_block_ >= 0 && size_t(cur_block_) < blk_.size();
+           cur_block_ >= 0 && size_t(cur_block_) < blk_.size() &&
+           bin_x_.size() == (extra_ ? nbins_ : 0) && snap_x_.size() == (extra_ ? n : 0) &&
+           sp_blk_.size() == (species_ ? blk_.size() * size_t(ns_) : 0) &&
+           sp_bin_.size() == (species_ ? blk_.size() * size_t(ns_) * size_t(nzb_) : 0);
   }
 
 private:
@@ -213,7 +291,13 @@ private:
     v.pod(t.cur_block_);
     v.pod(t.tsum_);
     v.pod(t.nsamples_);
+    v.vec(t.bin_x_);
+    v.vec(t.snap_x_);
+    v.vec(t.sp_blk_);
+    v.vec(t.sp_bin_);
+    v.pod(t.rsum_);
   }
+  SpeciesBlock &sblk(double t, int s) { return sp_blk_[size_t(block_of(t) * ns_ + s)]; }
   int block_of(double t) const
   {
     const int nb = int(blk_.size());
@@ -252,6 +336,15 @@ private:
   int bin_pend_n_ = 0;
   double tsum_[3] = {0, 0, 0};
   uint64_t nsamples_ = 0;
+  // rough or polydisperse: the bins' volume and spin sums (running, and block-major copies as
+  // snap_s_), the window's I |w|^2 sum; per species: block sums, z bins, counts
+  bool extra_ = false, species_ = false, rough_boundary_ = false;
+  int ns_ = 1;
+  std::vector<BinExtra> bin_x_, snap_x_;
+  double rsum_ = 0.0;
+  std::vector<SpeciesBlock> sp_blk_;
+  std::vector<SpeciesBin> sp_bin_;
+  std::vector<double> sp_count_;
 };
 
 }    // namespace granvib::edmd

@@ -286,8 +286,10 @@ TEST(Checkpoint, RejectsInconsistentState)
   ASSERT_NE(it, good.end());
   const size_t p0 = size_t(it - good.begin());
   const size_t n = e.particles().size();
-  // the scheduling records follow: size, data (the event first in each)
-  const size_t ev0 = p0 + n * sizeof(Particle) + sizeof(uint64_t);
+  // the extras follow (size, data), then the scheduling records: size, data (the event first in
+  // each)
+  const size_t ev0 = p0 + n * sizeof(Particle) + sizeof(uint64_t) + n * sizeof(Extra) +
+                     sizeof(uint64_t);
   const auto expect_refused = [&](const char *what, size_t off, const void *val, size_t len,
                                   const std::string &msg) {
     std::vector<char> bad = good;

@@ -247,7 +247,7 @@ TEST(Physics, ProfilesIntegrateToLedger)
   std::string line;
   std::getline(is, line);
   EXPECT_EQ(line, "z,eta,T_x,T_y,T_z,D_pp_par,D_pp_perp,eta_err,T_x_err,T_y_err,T_z_err,D_pp_par_err,"
-                  "D_pp_perp_err");
+                  "D_pp_perp_err,T_rot,T_rot_err");
   double spar = 0, sperp = 0, seta = 0;
   while (std::getline(is, line)) {
     if (line.empty() || line[0] == '#') continue;
