@@ -8,7 +8,7 @@ here=$(cd "$(dirname "$0")/.." && pwd)
 build=${1:-$here/build}
 pkgs=(build-essential cmake pkg-config dpkg-dev
       lammps liblammps-dev python3-lammps openmpi-bin libopenmpi-dev
-      libtoml11-dev libgtest-dev libgmock-dev
+      libtoml11-dev libgtest-dev libgmock-dev libeigen3-dev
       python3-pytest python3-numpy python3-matplotlib python3-tqdm)
 missing=()
 for p in "${pkgs[@]}"; do

@@ -65,7 +65,8 @@ inline bool walton(const ContactLaw &law, const double n[3], Body bi, double mi,
   double jt = 0.0;
   bool stuck = false;
   if (law.rough() && gtl > 0.0) {
-    const double inv_mt = inv_mn + bi.r * bi.r * bi.inv_I + bj.r * bj.r * bj.inv_I;
+    // (grouped so that swapping i and j gives the same bits: any scheduler's order of a pair)
+    const double inv_mt = inv_mn + (bi.r * bi.r * bi.inv_I + bj.r * bj.r * bj.inv_I);
     const double js = (1.0 + law.beta0) * gtl / inv_mt, jc = law.mu * jn;
     stuck = js <= jc;
     jt = (stuck ? js : jc) / gtl;    // per unit of g_t

@@ -4,8 +4,11 @@ add_executable(granvib_edmd_tests test_collisions.cpp test_predictors.cpp test_s
                                   test_calendar.cpp test_slide.cpp test_tail.cpp
                                   test_ride_sine.cpp test_periodic.cpp test_output.cpp
                                   test_initial.cpp test_flags.cpp test_base.cpp
-                                  test_snapshot.cpp)
-target_link_libraries(granvib_edmd_tests PRIVATE granvib_edmd_core granvib_options GTest::gtest_main)
+                                  test_snapshot.cpp test_rough.cpp)
+# Eigen: the independent (matrix) form of the rough collision rule in test_rough.cpp
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+target_link_libraries(granvib_edmd_tests PRIVATE granvib_edmd_core granvib_options GTest::gtest_main
+                                                 Eigen3::Eigen)
 target_compile_definitions(granvib_edmd_tests PRIVATE
                            GRANVIB_CONTRACT="${PROJECT_SOURCE_DIR}/python/granvib/output_contract.toml")
 gtest_discover_tests(granvib_edmd_tests TEST_PREFIX "edmd." PROPERTIES LABELS "unit"

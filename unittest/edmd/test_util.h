@@ -129,9 +129,10 @@ inline size_t same_prefix(const std::vector<CollisionRec> &a, const std::vector<
 // collision rules, until `count` collisions are logged. Returns the engine whose states it
 // advanced; *now: the last event's time.
 inline Engine reference_run(const Scene &s, const std::vector<Particle> &init, size_t count,
-                            std::vector<CollisionRec> *log, double *now)
+                            std::vector<CollisionRec> *log, double *now,
+                            const std::vector<Extra> &ext = {})
 {
-  Engine ref(s, init);    // used only for its predictors and collision rules
+  Engine ref(s, init, ext);    // used only for its predictors and collision rules
   ref.tuning.wall_tails = false;    // every wall hit an event
   ref.hooks.on_collision = log_collision;
   ref.hooks.on_collision_ctx = log;
@@ -171,7 +172,8 @@ inline Engine reference_run(const Scene &s, const std::vector<Particle> &init, s
 template <class F>
 std::vector<CollisionRec> expect_matches_reference(Engine &fast, const Scene &s,
                                                    const std::vector<Particle> &init,
-                                                   size_t target, F &&after_chunk)
+                                                   size_t target, F &&after_chunk,
+                                                   const std::vector<Extra> &ext = {})
 {
   fast.tuning.reorder_every = 0;    // keep the particle numbering fixed for the comparison
   // wall-hit sequences followed in tails (tail.h), started at most hits: the reference makes
@@ -194,7 +196,7 @@ std::vector<CollisionRec> expect_matches_reference(Engine &fast, const Scene &s,
 
   std::vector<CollisionRec> rlog;
   double now = 0.0;
-  const Engine ref = reference_run(s, init, flog.size(), &rlog, &now);
+  const Engine ref = reference_run(s, init, flog.size(), &rlog, &now, ext);
   EXPECT_EQ(rlog.size(), flog.size());
   const size_t same = same_prefix(flog, rlog);
   EXPECT_EQ(same, flog.size()) << "first difference at collision " << same;
@@ -203,6 +205,7 @@ std::vector<CollisionRec> expect_matches_reference(Engine &fast, const Scene &s,
     const Particle a = fast.state_at(i, now), b = ref.state_at(i, now);
     EXPECT_EQ(a.x, b.x);
     EXPECT_EQ(a.vz, b.vz);
+    EXPECT_EQ(fast.extras()[size_t(i)].wx, ref.extras()[size_t(i)].wx);
   }
   return flog;
 }
