@@ -50,6 +50,11 @@ LEDGER_NAMES = {
     "RES_PERP": "perp_residual", "BETA": "beta", "BETA_WALL": "beta_wall",
     "DK_ROT": "delta_K_rot", "EPP_ROT": "E_pp_rot", "RES_ROT": "rot_residual",
 }
+# the base's and the wall's work split by channel (a rough base or wall: the base's par part is
+# EBASE - EBASE_PERP - EBASE_ROT, the wall's perp part EWALL - EWALL_PAR - EWALL_ROT), named in
+# LEDGER_NAMES when this checkout's ledger has them (_split_names)
+LEDGER_SPLIT_NAMES = {"EBASE_PERP": "E_b_perp", "EBASE_ROT": "E_b_rot",
+                      "EWALL_PAR": "E_pw_par", "EWALL_ROT": "E_pw_rot"}
 
 
 def ledger_header() -> Path:
@@ -73,14 +78,30 @@ def ledger_enum(header: str | Path | None = None) -> list[str]:
     raise ContractError(f"{path}: no `enum {{ ..., NVALUES }}` (the ledger's global vector)")
 
 
+def _split_names() -> None:
+    """Name the split of the base's and wall's work in LEDGER_NAMES when this checkout's ledger
+    defines it."""
+    try:
+        names = ledger_enum()
+    except ContractError:
+        return
+    for k, v in LEDGER_SPLIT_NAMES.items():
+        if k in names:
+            LEDGER_NAMES[k] = v
+
+
 def ledger_columns(header: str | Path | None = None) -> list[str]:
     """The ledger's global vector (1-based in LAMMPS: f_ledger[k] is element k - 1), named."""
     names = ledger_enum(header)
-    missing = [n for n in names if n not in LEDGER_NAMES]
+    known = dict(LEDGER_NAMES, **LEDGER_SPLIT_NAMES)
+    missing = [n for n in names if n not in known]
     if missing:
         raise ContractError(f"{header or ledger_header()}: ledger value(s) {', '.join(missing)} "
                             "have no summary name in granvib.contract.LEDGER_NAMES")
-    return [LEDGER_NAMES[n] for n in names]
+    return [known[n] for n in names]
+
+
+_split_names()
 
 
 # ------------------------------------------------------------------------------------------
@@ -175,6 +196,16 @@ def _num(v) -> float | None:
     return f if math.isfinite(f) else None
 
 
+def smooth_boundaries(scene: dict) -> bool:
+    """The wall and the base are smooth (friction 0 or tangential restitution -1)."""
+    for sec in ("wall", "base"):
+        x = scene.get(sec) or {}
+        if (x.get("friction") or 0.0) > 0.0 and (x.get("tangential_restitution", -1.0)
+                                                 or -1.0) > -1.0:
+            return False
+    return True
+
+
 def steadiness(summary: dict) -> dict:
     """summary.steady by the contract's [steadiness]: energy_drift, beta_gap (cylinder only),
     force_gap, each null when its inputs are; "unsteady" with one reason per measure beyond its
@@ -184,6 +215,8 @@ def steadiness(summary: dict) -> dict:
     reasons = []
     drift = None
     parts = [_num(s.get(k)) for k in ("delta_Phi", "delta_K_par", "delta_K_perp")]
+    if s.get("delta_K_rot") is not None:          # the spin's stored energy (rough spheres)
+        parts.append(_num(s.get("delta_K_rot")))
     Pb, t = _num(s.get("P_b")), _num(s.get("time"))
     if None not in parts and Pb and t:
         drift = sum(parts) / (Pb * t)
@@ -192,7 +225,10 @@ def steadiness(summary: dict) -> dict:
                            f"{abs(drift):.1%} of the base's input (more than "
                            f"{th['energy_drift_max']:.0%})")
     gap = None
-    if geometry(s.get("scene") or {}) != "periodic":
+    # beta = beta_wall in a steady state only when the wall and the base are smooth: with
+    # friction there they also exchange z, x-y and spin energy, and beta and beta_wall differ
+    # by construction (beta_gap is then null)
+    if geometry(s.get("scene") or {}) != "periodic" and smooth_boundaries(s.get("scene") or {}):
         b, bw = _num(s.get("beta")), _num(s.get("beta_wall"))
         be, bwe = _num(s.get("beta_err")), _num(s.get("beta_wall_err"))
         if b is not None and bw is not None:
@@ -300,6 +336,7 @@ def check_run(run_dir: str | Path) -> list[str]:
         if st.get("verdict") != want:
             problems.append(f"summary.json: steady.verdict = {st.get('verdict')!r}, the "
                             f"contract's thresholds give {want!r}")
+    problems += _check_species(d, s, C)
     scene = s.get("scene")
     if not isinstance(scene, dict) or "bins" not in scene or "system" not in scene:
         problems.append("summary.json: scene has no [system] and [bins]: the bins cannot be "
@@ -372,6 +409,67 @@ def check_run(run_dir: str | Path) -> list[str]:
                                 f"{_fmt_list(bb['z_centres'][bad])}")
     problems += _consistency(tables, bb, files)
     return problems
+
+
+def _check_species(d: Path, s: dict, C: dict) -> list[str]:
+    """summary.species against the summary's scene: one entry per [[species]] (none without),
+    each with the contract's species_entry members, its N, diameter and mass the scene's, T and
+    T_err with the members of T; with two or more species their z profile files
+    (profiles_z.{name}.csv) with the contract's columns and z bins."""
+    out = []
+    sp = s.get("species")
+    scene = s.get("scene") if isinstance(s.get("scene"), dict) else {}
+    want = [e.get("name") for e in scene.get("species") or []] if scene else []
+    if not isinstance(sp, dict):
+        return out if sp is None and "species" not in s else [
+            "summary.json: species is not an object"]
+    for name in want:
+        if name not in sp:
+            out.append(f"summary.json: species.{name} missing (a [[species]] of the scene)")
+    for name, e in sp.items():
+        if name not in want:
+            out.append(f"summary.json: species.{name}: not a [[species]] of the scene")
+            continue
+        if not isinstance(e, dict):
+            out.append(f"summary.json: species.{name} is not an object")
+            continue
+        for m in C["summary"]["species_entry"]:
+            if m not in e:
+                out.append(f"summary.json: species.{name}.{m} missing")
+        for m in e:
+            if m not in C["summary"]["species_entry"]:
+                out.append(f"summary.json: species.{name}.{m} is not in the contract "
+                           f"(species_entry: {', '.join(C['summary']['species_entry'])})")
+        ref = next(x for x in scene["species"] if x.get("name") == name)
+        for k, key in (("N", "count"), ("diameter", "diameter"), ("mass", "mass")):
+            if k in e and ref.get(key) is not None and e[k] != ref[key]:
+                out.append(f"summary.json: species.{name}.{k} = {e[k]!r}; the scene's "
+                           f"[[species]] {name} has {key} = {ref[key]!r}")
+        for t in ("T", "T_err"):
+            if isinstance(e.get(t), dict) and set(e[t]) != set(C["summary"][t]):
+                out.append(f"summary.json: species.{name}.{t} has members "
+                           f"{', '.join(e[t])}; the contract's are {', '.join(C['summary'][t])}")
+    if len(want) >= 2 and "bins" in scene:
+        spec = C["profiles"]["species"]
+        maps = not (s.get("engine") == "soft" and not (scene.get("soft") or {}).get("maps", True))
+        nz = bins(scene)["nz"] if maps else None
+        for name in want:
+            f = d / spec["file"].format(name=name)
+            if not f.exists():
+                if maps:
+                    out.append(f"{f.name}: missing (the z profile of the species {name})")
+                continue
+            try:
+                header, arr = _read_csv(f)
+            except (OSError, ValueError) as e:
+                out.append(f"{f.name}: cannot be read ({e})")
+                continue
+            if header != spec["columns"]:
+                out.append(f"{f.name}: columns {', '.join(header)}; the contract's are "
+                           f"{', '.join(spec['columns'])}")
+            if nz is not None and len(arr) != nz:
+                out.append(f"{f.name}: {len(arr)} rows; the bins are {nz}")
+    return out
 
 
 def _consistency(tables: dict, bb: dict, files: dict) -> list[str]:

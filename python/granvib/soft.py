@@ -1,7 +1,7 @@
 """The soft-sphere engine: a scene -> a readable LAMMPS input in the run folder -> lmp_granvib ->
 the output contract's summary.json and profile CSVs (output_contract.toml), as the hard engine.
 
-Model (doc/granvib-command.md): smooth spheres d = m = 1 with a linear spring-dashpot normal
+Model (doc/granvib-command.md; rough and polydisperse beds: doc/rough.md): smooth spheres d = m = 1 with a linear spring-dashpot normal
 contact (pair gran/hooke with no tangential force: xmu = 0, so no history and no rotation are
 needed and plain fix nve integrates), the GRANVIB base (fix granvib/base), the cylinder wall (fix
 granvib/wall; none in a periodic box), gravity. The pair contacts have the contact time t_c of
@@ -51,6 +51,9 @@ def prepare(scene: dict, out: Path, start_from: Path | None = None) -> dict:
             scene["run"]["equilibrate"] = 0.0
     p = plan(scene)
     p["start_from"] = st
+    ext = soft_input.extended_model(scene, p)
+    if ext is not None:            # friction or species (doc/rough.md); else the smooth input
+        p["extended"] = ext
     soft_input.prepare(scene, Path(out), p)
     return p
 

@@ -129,3 +129,92 @@ def contact_parameters(scene: dict) -> dict:
     p["tc_wall"], p["tc_base"] = tw, tb
     p["dt"] = soft["dt_fraction"] * min(p["tc"], tw, tb)
     return p
+
+
+# ------------------------------------------------------------------------------------------
+# rough and polydisperse beds
+# ------------------------------------------------------------------------------------------
+INERTIA = 0.4       # LAMMPS' fix nve/sphere integrates solid spheres, I = 0.4 m r^2
+
+
+def _rough(mu: float, beta0: float) -> bool:
+    return mu > 0.0 and beta0 > -1.0
+
+
+def species_list(scene: dict) -> list[dict]:
+    """The scene's species, one LAMMPS atom type each (type = index + 1); without [[species]]
+    one species of d = m = 1 (name None)."""
+    sp = scene.get("species") or []
+    if not sp:
+        return [{"name": None, "count": scene["system"]["particles"], "diameter": 1.0,
+                 "mass": 1.0}]
+    return [dict(e) for e in sp]
+
+
+def needs_extended_model(scene: dict) -> bool:
+    """Friction anywhere or [[species]]: the soft engine's rough and polydisperse input (else
+    the smooth one-type input of gran/hooke and fix nve)."""
+    from . import scene as sc
+    return sc.is_rough(scene) or bool(scene.get("species")) or bool(scene.get("species_pair"))
+
+
+def pair_table(scene: dict, tc: float) -> list[dict]:
+    """Per pair of species (types i <= j): restitution c, friction mu, tangential restitution
+    beta0 ([[species_pair]] over [particle]), m_eff = m_i m_j / (m_i + m_j), and the contact
+    parameters: the normal (k_n, gamma_n) for the contact time tc with that pair's m_eff (the
+    contact time and restitution are what is held fixed from pair to pair: k_n grows with m_eff;
+    gamma_n, a rate, does not depend on it) and, for a rough pair, the tangential (k_t, gamma_t)
+    of granvib.physics.tangential_spring_dashpot for the same tc and m_eff."""
+    sp = species_list(scene)
+    p = scene["particle"]
+    over = {}
+    for e in scene.get("species_pair") or []:
+        over[frozenset((e["a"], e["b"]))] = e
+    out = []
+    for i, a in enumerate(sp):
+        for j in range(i, len(sp)):
+            b = sp[j]
+            e = over.get(frozenset((a["name"], b["name"])), {})
+            c = e.get("restitution")
+            mu = e.get("friction")
+            b0 = e.get("tangential_restitution")
+            c = p["restitution"] if c is None else c
+            mu = p["friction"] if mu is None else mu
+            b0 = p["tangential_restitution"] if b0 is None else b0
+            where = (f"[[species_pair]] {a['name']}, {b['name']}" if e else "particle")
+            meff = a["mass"] * b["mass"] / (a["mass"] + b["mass"])
+            kn, gn = spring_dashpot(c, tc, meff, f"{where} restitution")
+            row = {"i": i + 1, "j": j + 1, "c": c, "mu": mu, "beta0": b0, "meff": meff,
+                   "kn": kn, "gamma_n": gn, "kt": 0.0, "gamma_t": 0.0, "rough": _rough(mu, b0),
+                   "where": where}
+            if row["rough"]:
+                row["kt"], row["gamma_t"] = physics.tangential_spring_dashpot(b0, tc, meff,
+                                                                              INERTIA)
+            out.append(row)
+    return out
+
+
+def boundary_tangential(scene: dict, what: str, tc: float) -> dict | None:
+    """The wall's or the base's tangential spring-dashpot (k_t, gamma_t, mu) for the reference
+    sphere (m_eff = m = 1, contact time tc), or None when that contact is smooth. The fixes take
+    one k_t and gamma_t for every atom (force -(k_t xi + m gamma_t u), as gran/hooke/history): a
+    species of mass m then has the normal and tangential periods both scaled by sqrt(m), so
+    their ratio, and with it the sticking restitution of an undamped (beta0 <= 0) contact, is
+    the same for every species; a damped one (beta0 > 0) gives beta0^sqrt(m)."""
+    sec = scene[what]
+    mu, b0 = sec["friction"], sec["tangential_restitution"]
+    if not _rough(mu, b0):
+        return None
+    kt, gt = physics.tangential_spring_dashpot(b0, tc, 1.0, INERTIA)
+    return {"kt": kt, "gamma_t": gt, "mu": mu, "beta0": b0}
+
+
+def check_extended(scene: dict) -> None:
+    """Refuse what the soft engine cannot model in a rough or polydisperse bed."""
+    from . import scene as sc
+    q = scene["particle"]["inertia"]
+    if sc.is_rough(scene) and abs(q - INERTIA) > 1e-12:
+        raise SoftError(f"particle.inertia = {q:g}: the soft engine integrates solid spheres "
+                        f"(LAMMPS' fix nve/sphere: I = {INERTIA} m r^2) and cannot give a rough "
+                        f"bed another moment of inertia; use particle.inertia = {INERTIA} (or the "
+                        "hard engine)")
