@@ -338,7 +338,8 @@ def input_script(scene: dict, p: dict, box: dict | None = None) -> str:
         a(f"compute         binsT all {chunk}")
         a(f"compute         binsP all {chunk}")
         if ext:
-            a("variable        vol atom 4.0*PI/3.0*radius^3   # each atom's own volume")
+            a("compute         rad all property/atom radius")
+            a("variable        vol atom 4.0*PI/3.0*c_rad^3   # each atom's own volume")
             a(f"fix             mapT all ave/chunk {ns} {nrep} {p['nfreq']} binsT v_mvx2 v_mvy2 "
               "v_mvz2 v_trot v_vol norm all file map_T.dat format \" %.17g\"")
         else:

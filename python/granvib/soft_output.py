@@ -216,7 +216,8 @@ def collect(scene: dict, out: Path, p: dict, wall: float, np_: int) -> dict:
     summary = {
         "engine": "soft",
         "contract": contract.version(),
-        "scene": {s: scene[s] for s in sc.SCHEMA},
+        "scene": dict({s: scene[s] for s in sc.SCHEMA},
+                      **{k: scene[k] for k in ("species", "species_pair") if scene.get(k)}),
         "time": t,
         "t_start": p["neq"] * p["dt"],
         "t_end": (p["neq"] + p["navg"]) * p["dt"],
