@@ -166,7 +166,10 @@ int main(int argc, char **argv)
       Scene sc = load_scene(scene_path);
       for (const auto &a : sets) apply_override(sc, a);
       validate(sc);    // (the soft engine's scene: not validate_run, the hard engine's limits)
-      const std::string data = lammps_data(sc, initial_state(sc));
+      std::vector<Extra> ext;
+      const std::vector<Particle> init = initial_state(sc, &ext);
+      const std::string data = lammps_data(sc, init, 0.0,
+                                           "initial state (granvib-edmd --initial-data)", &ext);
       std::ofstream f(initial_data, std::ios::binary | std::ios::trunc);
       f << data;
       f.close();
@@ -275,9 +278,11 @@ int main(int argc, char **argv)
     for (int k = 0; k < int(e.scene().species.size()) && e.scene().species.size() > 1; ++k)
       write_atomic(out + "/profiles_z." + e.scene().species[size_t(k)].name + ".csv",
                    species_z_csv(e, k));
+    const std::vector<Extra> final_extras = extras_by_id(e);
     write_atomic(out + "/final.data",
                  lammps_data(e.scene(), states_by_id(e, e.t_end()), e.t_end(),
-                             "state at the end of the run (granvib-edmd DIR/final.data)"));
+                             "state at the end of the run (granvib-edmd DIR/final.data)",
+                             &final_extras));
     write_atomic(out + "/summary.json", e.summary_json(wall, events, colls));
   } catch (const std::exception &ex) {
     std::fprintf(stderr, "granvib-edmd: error: %s\n", ex.what());

@@ -32,6 +32,14 @@ std::vector<Particle> states_by_id(const Engine &e, double t)
   return q;
 }
 
+std::vector<Extra> extras_by_id(const Engine &e)
+{
+  const size_t n = e.particles().size();
+  std::vector<Extra> x(n);
+  for (size_t i = 0; i < n; ++i) x[size_t(e.particles()[i].id)] = e.extras()[i];
+  return x;
+}
+
 std::string dump_frame(const Engine &e, uint64_t k, double t)
 {
   const Scene &s = e.scene();
@@ -59,16 +67,32 @@ std::string dump_frame(const Engine &e, uint64_t k, double t)
     num(o, hi[d]);
     o += '\n';
   }
-  o += "ITEM: ATOMS id type x y z vx vy vz radius\n";
+  // the species as the type; the spin where the spheres are rough
+  const bool spin = e.rough(), kinds = !s.species.empty();
+  const std::vector<Extra> x = spin || kinds || e.polydisperse() ? extras_by_id(e) : std::vector<Extra>{};
+  o += spin ? "ITEM: ATOMS id type x y z vx vy vz radius omegax omegay omegaz\n"
+            : "ITEM: ATOMS id type x y z vx vy vz radius\n";
   for (int i = 0; i < n; ++i) {
     const Particle &a = q[size_t(i)];
     o += std::to_string(i + 1);
-    o += " 1";
+    o += ' ';
+    o += std::to_string(x.empty() ? 1 : x[size_t(i)].species + 1);
     for (const double v : {a.x, a.y, a.z, a.vx, a.vy, a.vz}) {
       o += ' ';
       num(o, v);
     }
-    o += " 0.5\n";
+    if (x.empty()) {
+      o += " 0.5\n";
+      continue;
+    }
+    o += ' ';
+    num(o, x[size_t(i)].r);
+    if (spin)
+      for (const double v : {x[size_t(i)].wx, x[size_t(i)].wy, x[size_t(i)].wz}) {
+        o += ' ';
+        num(o, v);
+      }
+    o += '\n';
   }
   return o;
 }

@@ -17,6 +17,8 @@
 #include <array>
 #include <cstdint>
 #include <fstream>
+#include "records.h"
+
 #include <string>
 #include <vector>
 
@@ -28,6 +30,8 @@ struct Particle;
 // every particle's state at t (Engine::state_at) in the order of the ids, the initial state's
 // numbering (t: not before the engine's last event)
 std::vector<Particle> states_by_id(const Engine &e, double t);
+// the particles' extras (species, radius, spin) in the same order (by id)
+std::vector<Extra> extras_by_id(const Engine &e);
 
 // the frame of the engine's state at t (frame k)
 std::string dump_frame(const Engine &e, uint64_t k, double t);
