@@ -8,8 +8,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <map>
 #include <random>
 #include <sstream>
+#include <string>
 
 namespace granvib::edmd {
 
@@ -138,6 +141,159 @@ std::string lammps_data(const Scene &s, const std::vector<Particle> &p, double t
   for (size_t i = 0; i < p.size(); ++i)
     o << i + 1 << ' ' << g(p[i].vx) << ' ' << g(p[i].vy) << ' ' << g(p[i].vz) << " 0 0 0\n";
   return o.str();
+}
+
+std::vector<Particle> read_lammps_data(const Scene &s, const std::string &path)
+{
+  std::ifstream f(path);
+  if (!f) throw SceneError(path + ": cannot open the data file (--from-data)");
+  const auto g = [](double v) {
+    char b[40];
+    std::snprintf(b, sizeof b, "%.17g", v);
+    return std::string(b);
+  };
+  struct Row {
+    double x = 0, y = 0, z = 0, vx = 0, vy = 0, vz = 0;
+    bool atom = false, vel = false;
+  };
+  std::map<long long, Row> rows;
+  std::string line, section;
+  long long natoms = -1;
+  bool first = true;
+  while (std::getline(f, line)) {
+    if (first) {    // the title line
+      first = false;
+      continue;
+    }
+    const std::string body = line.substr(0, line.find('#'));
+    std::istringstream in(body);
+    std::vector<std::string> tok;
+    for (std::string w; in >> w;) tok.push_back(w);
+    if (tok.empty()) continue;
+    if (tok.size() == 2 && tok[1] == "atoms") {
+      natoms = std::stoll(tok[0]);
+      continue;
+    }
+    if (std::isalpha(static_cast<unsigned char>(tok[0][0]))) {    // a section header
+      section = tok[0];
+      if (section == "Atoms" && line.find('#') != std::string::npos &&
+          line.find("sphere") == std::string::npos)
+        throw SceneError(path + ": Atoms section of another atom style (" + line +
+                         "): --from-data reads atom_style sphere (id type diameter density x y z)");
+      continue;
+    }
+    if (section != "Atoms" && section != "Velocities") continue;
+    const long long id = std::stoll(tok[0]);
+    Row &r = rows[id];
+    if (section == "Atoms") {
+      if (tok.size() < 7)
+        throw SceneError(path + ": atom " + tok[0] +
+                         ": an Atoms row of atom_style sphere has id type diameter density x y z");
+      const double d = std::stod(tok[2]), rho = std::stod(tok[3]);
+      const double m = rho * kPi / 6.0 * d * d * d;
+      if (std::fabs(d - 1.0) > 1e-9)
+        throw SceneError(path + ": atom " + tok[0] + ": diameter " + g(d) +
+                         ": the hard engine's spheres have diameter 1");
+      if (std::fabs(m - 1.0) > 1e-9)
+        throw SceneError(path + ": atom " + tok[0] + ": mass " + g(m) + " (density " + g(rho) +
+                         "): the hard engine's spheres have mass 1");
+      r.x = std::stod(tok[4]);
+      r.y = std::stod(tok[5]);
+      r.z = std::stod(tok[6]);
+      r.atom = true;
+    } else {
+      if (tok.size() < 4)
+        throw SceneError(path + ": atom " + tok[0] + ": a Velocities row has id vx vy vz");
+      r.vx = std::stod(tok[1]);
+      r.vy = std::stod(tok[2]);
+      r.vz = std::stod(tok[3]);
+      r.vel = true;
+    }
+  }
+  if (natoms >= 0 && natoms != (long long)rows.size())
+    throw SceneError(path + ": " + std::to_string(rows.size()) + " atoms in its sections, " +
+                     std::to_string(natoms) + " in its header");
+  if ((long long)rows.size() != s.particles)
+    throw SceneError(path + ": " + std::to_string(rows.size()) + " atoms; the scene's [system] "
+                     "particles = " + std::to_string(s.particles));
+  CellGrid cg;
+  cg.setup(s);
+  std::vector<Particle> p;
+  std::vector<long long> ids;
+  p.reserve(rows.size());
+  for (const auto &[id, r] : rows) {
+    const std::string who = path + ": atom " + std::to_string(id);
+    if (!r.atom) throw SceneError(who + ": a Velocities row without an Atoms row");
+    if (!r.vel) throw SceneError(who + ": no Velocities row");
+    Particle a{};
+    a.x = r.x, a.y = r.y, a.z = r.z, a.vx = r.vx, a.vy = r.vy, a.vz = r.vz;
+    if (s.periodic()) {
+      a.x = cg.x0 + std::fmod(std::fmod(a.x - cg.x0, cg.lx) + cg.lx, cg.lx);
+      a.y = cg.y0 + std::fmod(std::fmod(a.y - cg.y0, cg.ly) + cg.ly, cg.ly);
+    } else {
+      const double rr = std::sqrt(a.x * a.x + a.y * a.y);
+      if (rr > s.radius - 0.5 + 1e-9)
+        throw SceneError(who + ": centre at r = " + g(rr) + ", beyond the wall contact r = R - 1/2 = " +
+                         g(s.radius - 0.5));
+    }
+    if (a.z < 0.5 - 1e-9)
+      throw SceneError(who + ": centre at z = " + g(a.z) +
+                       ", below the base contact z = 1/2 (the base at its mean height at t = 0)");
+    a.t = 0.0;
+    a.t_last = a.t_wall = a.t_base = -kInf;
+    a.burst_t = -kInf;
+    p.push_back(a);
+    ids.push_back(id);
+  }
+  // overlaps: unit cells over the atoms' extent (periodic box: wrapped)
+  double zmax = 0.0;
+  for (const Particle &a : p) zmax = std::max(zmax, a.z);
+  const double xlo = s.periodic() ? cg.x0 : -s.radius, ylo = s.periodic() ? cg.y0 : -s.radius;
+  const double wx = s.periodic() ? cg.lx : 2.0 * s.radius, wy = s.periodic() ? cg.ly : 2.0 * s.radius;
+  const int nx = std::max(1, int(std::floor(wx))), ny = std::max(1, int(std::floor(wy)));
+  const int nz = int(std::floor(zmax)) + 2;
+  const double cxw = wx / nx, cyw = wy / ny;
+  std::vector<std::vector<int>> cell(size_t(nx) * size_t(ny) * size_t(nz));
+  const auto cix = [&](double v, double lo, double w, int n) {
+    return std::clamp(int(std::floor((v - lo) / w)), 0, n - 1);
+  };
+  for (int i = 0; i < int(p.size()); ++i) {
+    const int ix = cix(p[size_t(i)].x, xlo, cxw, nx), iy = cix(p[size_t(i)].y, ylo, cyw, ny);
+    const int iz = std::clamp(int(std::floor(p[size_t(i)].z)), 0, nz - 1);
+    cell[(size_t(iz) * size_t(ny) + size_t(iy)) * size_t(nx) + size_t(ix)].push_back(i);
+  }
+  for (int i = 0; i < int(p.size()); ++i) {
+    const Particle &a = p[size_t(i)];
+    const int ix = cix(a.x, xlo, cxw, nx), iy = cix(a.y, ylo, cyw, ny);
+    const int iz = std::clamp(int(std::floor(a.z)), 0, nz - 1);
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          int jx = ix + dx, jy = iy + dy;
+          const int jz = iz + dz;
+          if (jz < 0 || jz >= nz) continue;
+          if (s.periodic()) {
+            jx = (jx + nx) % nx;
+            jy = (jy + ny) % ny;
+          } else if (jx < 0 || jy < 0 || jx >= nx || jy >= ny)
+            continue;
+          for (int j : cell[(size_t(jz) * size_t(ny) + size_t(jy)) * size_t(nx) + size_t(jx)]) {
+            if (j <= i) continue;
+            double ddx = p[size_t(j)].x - a.x, ddy = p[size_t(j)].y - a.y;
+            const double ddz = p[size_t(j)].z - a.z;
+            if (s.periodic()) {
+              ddx -= cg.lx * std::round(ddx / cg.lx);
+              ddy -= cg.ly * std::round(ddy / cg.ly);
+            }
+            const double d2 = ddx * ddx + ddy * ddy + ddz * ddz;
+            if (d2 < (1.0 - 1e-9) * (1.0 - 1e-9))
+              throw SceneError(path + ": atoms " + std::to_string(ids[size_t(i)]) + " and " +
+                               std::to_string(ids[size_t(j)]) + " overlap (centre distance " +
+                               g(std::sqrt(d2)) + " < 1): hard spheres start apart");
+          }
+        }
+  }
+  return p;
 }
 
 }    // namespace granvib::edmd

@@ -33,6 +33,17 @@ std::vector<Particle> initial_state(const Scene &s);
 std::string lammps_data(const Scene &s, const std::vector<Particle> &p, double t = 0.0,
                         const std::string &what = "initial state (granvib-edmd --initial-data)");
 
+// The inverse of lammps_data (granvib-edmd SCENE --from-data FILE): the state of a LAMMPS data
+// file of atom_style sphere with an `Atoms # sphere` section (`id type diameter density x y z`,
+// z from the mean base height) and a `Velocities` section (`id vx vy vz ...`), in id order;
+// any other sections are skipped. Every atom must have diameter 1 and mass density pi/6 = 1
+// (|m - 1| <= 1e-9), a velocity row, and lie where the scene's engine starts it: inside the
+// wall (r <= R - 1/2 + 1e-9; the periodic box: in it, x and y are wrapped), above the base at
+// t = 0 (z >= 1/2 - 1e-9: the base is at its mean height moving up) and without overlaps
+// (centre distances >= 1 - 1e-9); the atom count must be the scene's [system] particles.
+// Each departure is a SceneError naming the file, the atom id and the numbers.
+std::vector<Particle> read_lammps_data(const Scene &s, const std::string &path);
+
 }    // namespace granvib::edmd
 
 #endif

@@ -3,6 +3,9 @@
 //                [--stop-at T]
 //   granvib-edmd SCENE.toml [--set ...] --initial-data FILE
 //     writes the scene's initial state as a LAMMPS data file (initial.h) and exits
+//   granvib-edmd SCENE.toml [--set ...] --from-data FILE [--out DIR] [--quiet] [--stop-at T]
+//     starts from the state in a LAMMPS data file (the format of --initial-data; ids in order,
+//     read_lammps_data in initial.h) at t = 0 instead of the scene's generated initial state
 // DIR/snapshots.dump: a LAMMPS text dump every [run] snapshot_interval (snapshot.h);
 // DIR/final.data: the state at the window's end as a LAMMPS data file (initial.h), from which
 // `granvib run --engine soft --start-from DIR` starts a soft run.
@@ -105,7 +108,9 @@ int usage(const char *msg)
                "usage: granvib-edmd SCENE.toml [--set section.key=value ...] [--out DIR] "
                "[--quiet] [--resume DIR] [--stop-at T]\n"
                "       granvib-edmd SCENE.toml [--set section.key=value ...] --initial-data "
-               "FILE\n");
+               "FILE\n"
+               "       granvib-edmd SCENE.toml [--set section.key=value ...] --from-data FILE "
+               "[--out DIR] [--quiet] [--stop-at T]\n");
   return 2;
 }
 
@@ -113,7 +118,7 @@ int usage(const char *msg)
 
 int main(int argc, char **argv)
 {
-  std::string scene_path, out, resume, initial_data;
+  std::string scene_path, out, resume, initial_data, from_data;
   std::vector<std::string> sets;
   bool quiet = false;
   double stop_at = -1.0;
@@ -134,6 +139,8 @@ int main(int argc, char **argv)
         resume = need("--resume");
       else if (s == "--initial-data")
         initial_data = need("--initial-data");
+      else if (s == "--from-data")
+        from_data = need("--from-data");
       else if (s == "--quiet" || s == "-q")
         quiet = true;
       else if (s == "--stop-at") {
@@ -157,6 +164,10 @@ int main(int argc, char **argv)
     }
   }
   if (scene_path.empty() && resume.empty()) return usage("no scene file");
+  if (!from_data.empty() && !resume.empty())
+    return usage("--from-data cannot be combined with --resume (the checkpoint holds the state)");
+  if (!from_data.empty() && !initial_data.empty())
+    return usage("--from-data cannot be combined with --initial-data");
   if (!initial_data.empty()) {
     if (!resume.empty()) return usage("--initial-data cannot be combined with --resume");
     if (!out.empty() || stop_at >= 0.0)
@@ -197,7 +208,10 @@ int main(int argc, char **argv)
       validate(sc);
       validate_run(sc);
       if (out.empty()) out = "edmd_" + fs::path(scene_path).stem().string();
-      engine = std::make_unique<Engine>(sc);
+      if (!from_data.empty())
+        engine = std::make_unique<Engine>(sc, read_lammps_data(sc, from_data));
+      else
+        engine = std::make_unique<Engine>(sc);
     }
   } catch (const SceneError &ex) {
     std::fprintf(stderr, "granvib-edmd: error: %s\n", ex.what());
