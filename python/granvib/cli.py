@@ -9,6 +9,8 @@
   granvib merge DIR... --out DIR    (combine independent runs, e.g. seeds: errors from spread)
   granvib check DIR...              (departures from the output contract)
   granvib keys                      (every scene key with its default, unit and range)
+  granvib crosscheck IN.lammps [--var NAME VALUE ...] [--np K] [--out DIR] [--seeds K]
+                                    (your own LAMMPS script against the hard engine)
 """
 from __future__ import annotations
 
@@ -206,6 +208,11 @@ def cmd_check(a) -> int:
     return 1 if bad else 0
 
 
+def cmd_crosscheck(a) -> int:
+    from . import crosscheck
+    return crosscheck.main(a)
+
+
 def cmd_keys(a) -> int:
     print(sc.describe())
     return 0
@@ -290,6 +297,19 @@ def parser() -> argparse.ArgumentParser:
     ck = sub.add_parser("check", help="check run directories against the output contract")
     ck.add_argument("dirs", nargs="+")
     ck.set_defaults(func=cmd_check)
+
+    x = sub.add_parser("crosscheck", help="your own LAMMPS script against the hard engine, "
+                       "from the state at the start of its fix granvib/ledger window")
+    x.add_argument("script", help="the LAMMPS input script")
+    x.add_argument("--var", nargs=2, action="append", metavar=("NAME", "VALUE"),
+                   help="an index variable, as LAMMPS' -var NAME VALUE (repeatable)")
+    x.add_argument("--np", type=int, default=1, help="MPI ranks for LAMMPS")
+    x.add_argument("--out", default=None, help="folder (default runs/crosscheck-<script>)")
+    x.add_argument("--seeds", type=int, default=1,
+                   help="hard runs from the one state with [run] seed 1..K (checked identical: "
+                        "the seed perturbs nothing; errors come from the window's blocks)")
+    x.add_argument("--quiet", action="store_true")
+    x.set_defaults(func=cmd_crosscheck)
 
     k = sub.add_parser("keys", help="list every scene key")
     k.set_defaults(func=cmd_keys)

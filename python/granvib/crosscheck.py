@@ -1,0 +1,420 @@
+"""`granvib crosscheck IN.lammps [--var NAME VALUE ...] [--np K] [--out DIR] [--seeds K]`: the
+user's own LAMMPS script against the exact hard-sphere engine over the same window from the same
+state (doc/granvib-command.md, "Cross-checking your own LAMMPS script").
+
+The jobs, one module each: crosscheck_script (reading the script, the refusals),
+crosscheck_capture (the modified copy with the capture lines, the LAMMPS run, its outputs),
+crosscheck_state (the hard engine's initial state: overlaps resolved, the data file),
+crosscheck_contact (the pair restitution, exact or measured, and the trade-off bias); this
+module maps them to a scene, runs the hard engine (granvib-edmd --from-data), summarises the soft
+run in the output contract's keys and writes DIR/crosscheck.json and the report.
+
+Errors: both sides' by the contract's block_ratio estimator over the same blocks of whole base
+periods of the one window. A hard run from a given state does not depend on its seed; --seeds K
+repeats it with [run] seed = 1 .. K and checks that the K results are identical (the seed is
+recorded, it perturbs nothing).
+"""
+from __future__ import annotations
+
+import json
+import math
+import shlex
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import contract
+from . import results as res
+from . import scene as sc
+from .crosscheck_capture import (modified_script, read_dump, read_profile, read_series,
+                                 read_start_line, window_plan)
+from .crosscheck_capture import run as run_lammps
+from .crosscheck_contact import pair_contact, tradeoff_bias
+from .crosscheck_script import Refusal, analyze, read_script
+from .crosscheck_state import check_particles, hard_coordinates, overlaps, resolve, write_data
+
+SPHERE = math.pi / 6.0
+COMPARED = ("beta", "P_b", "D_pp_par", "D_pp_perp", "D_pw", "T.x", "T.z", "beta_wall")
+AGREE_SIGMA = 3.0
+
+
+# ------------------------------------------------------------------------------------------
+# the scene
+# ------------------------------------------------------------------------------------------
+def scene_for(spec: dict, n: int, c: float, plan: dict, box: dict | None) -> dict:
+    """The hard engine's scene for the window (raises Refusal for values the schema refuses)."""
+    b = spec["base"]
+    raw = {"system": {"particles": n, "gravity": spec["gravity"]},
+           "base": {"waveform": b["waveform"], "amplitude": b["amplitude"],
+                    "frequency": b["frequency"], "restitution": b["restitution"]},
+           "particle": {"restitution": c},
+           "run": {"seed": 1, "equilibrate": 0.0, "average": plan["window"],
+                   "blocks": plan["blocks"], "sample_interval": 0.1}}
+    if spec["wall"]:
+        raw["system"]["radius"] = spec["wall"]["radius"]
+        raw["wall"] = {"restitution": spec["wall"]["restitution"]}
+    else:
+        raw["system"].update(geometry="periodic", box_x=box["x"][1] - box["x"][0],
+                             box_y=box["y"][1] - box["y"][0])
+    try:
+        scene = sc.validate(raw, "the script's bed")
+    except sc.SceneError as e:
+        raise Refusal(f"a base or wall the scene schema cannot express: {e}") from None
+    scene["_meta"] = {"file": "crosscheck", "overrides": [], "explicit": raw}
+    return scene
+
+
+def base_phase(spec: dict, start: dict) -> float:
+    """The base's phase at the window's start, in periods in (-1/2, 1/2], from z_b and v_b."""
+    b = spec["base"]
+    A = b["amplitude"]
+    if A == 0:
+        return 0.0
+    u = (start["zb"] - b["z0"]) / A
+    u = max(-1.0, min(1.0, u))
+    if b["waveform"] == "sawtooth":
+        s = u / 4.0 if start["vb"] >= 0 else 0.5 - u / 4.0
+    else:
+        s = math.asin(u) / (2 * math.pi) if start["vb"] >= 0 else 0.5 - math.asin(u) / (2 * math.pi)
+    s -= round(s)
+    return s
+
+
+# ------------------------------------------------------------------------------------------
+# the soft summary (output contract keys)
+# ------------------------------------------------------------------------------------------
+def soft_summary(spec: dict, plan: dict, series: np.ndarray, start: dict, d0: dict,
+                 scene: dict, wall: float, np_: int) -> dict:
+    names = contract.ledger_columns()
+    nl = len(names)
+    s0 = int(start["step"])
+    steps = series[:, 0].astype(np.int64)
+    rows = []
+    for k, b in enumerate(plan["bounds"]):
+        if k == 0:
+            continue
+        i = np.searchsorted(steps, s0 + b)
+        if i >= len(steps) or steps[i] != s0 + b:
+            raise RuntimeError(f"series.dat: no sample at the block boundary step {s0 + b}")
+        rows.append(i)
+    at = series[rows]
+    col = {n: np.concatenate([[0.0], at[:, 2 + k]]) for k, n in enumerate(names)}
+    tcol = np.concatenate([[start["time"]], at[:, 1]])
+    pz0 = float(np.sum(d0["mass"] * d0["vz"]))
+    pz = np.concatenate([[pz0], at[:, 2 + nl + 3]])
+    blk = {n: np.diff(v) for n, v in col.items()}
+    dt = np.diff(tcol)
+    B = plan["blocks"]
+    ns = plan["sample_every"]
+    samp = ((steps - s0) % ns == 0) & (steps > s0)
+    mv2 = np.zeros((B, 3))
+    cnt = np.zeros(B)
+    for k in range(B):
+        m = samp & (steps > s0 + plan["bounds"][k]) & (steps <= s0 + plan["bounds"][k + 1])
+        mv2[k] = series[m, 2 + nl:2 + nl + 3].sum(axis=0)
+        cnt[k] = m.sum()
+    br = contract.block_ratio
+
+    def pair(q):
+        v, e = q
+        return (v if math.isfinite(v) else None), (e if math.isfinite(e) else None)
+
+    def rate(*ns_):
+        return pair(br(sum(blk[n] for n in ns_), dt))
+
+    N = len(d0["id"])
+    g = spec["gravity"]
+    led = {n: float(col[n][-1]) for n in names}
+    out = {"engine": "soft", "contract": contract.version(),
+           "scene": {s: scene[s] for s in sc.SCHEMA if s in scene},
+           "time": float(tcol[-1] - tcol[0]), "t_start": float(tcol[0]), "t_end": float(tcol[-1]),
+           "window": {"start": float(tcol[0]), "end": float(tcol[-1]),
+                      "block": plan["periods_per_block"] / spec["base"]["frequency"],
+                      "blocks": B, "periods_per_block": plan["periods_per_block"],
+                      "period": 1.0 / spec["base"]["frequency"]},
+           "finished": True, "samples": int(cnt.sum())}
+    for key, cols in (("P_b", ("E_b",)), ("D_pp", ("E_pp_par", "E_pp_perp")),
+                      ("D_pp_par", ("E_pp_par",)), ("D_pp_perp", ("E_pp_perp",)),
+                      ("D_pw", ("E_pw",))):
+        out[key], out[key + "_err"] = rate(*cols)
+    out["beta"], out["beta_err"] = pair(br(-blk["E_pp_perp"], blk["E_pp_par"]))
+    out["beta_wall"], out["beta_wall_err"] = pair(br(-blk["E_pw"], blk["E_b"]))
+    if not spec["wall"]:
+        out["beta_wall"] = out["beta_wall_err"] = None
+    for k in ("delta_Phi", "delta_K_par", "delta_K_perp"):
+        out[k] = led[k]
+    par_terms = sum(abs(led[k]) for k in ("E_pp_par", "E_b", "delta_K_par", "delta_Phi",
+                                          "delta_U_elastic"))
+    perp_terms = sum(abs(led[k]) for k in ("E_pp_perp", "E_pw", "delta_K_perp"))
+    out["balance"] = {"par_residual": led["par_residual"] / par_terms if par_terms else None,
+                      "perp_residual": led["perp_residual"] / perp_terms if perp_terms else None,
+                      "par_residual_abs": led["par_residual"],
+                      "perp_residual_abs": led["perp_residual"]}
+    out["base_force_mean"], out["base_force_err"] = pair(br(N * g * dt + np.diff(pz), dt))
+    out["base_force_expected"] = N * g
+    T = {a: pair(br(mv2[:, i], cnt)) for i, a in enumerate("xyz")}
+    out["T"] = {a: T[a][0] for a in "xyz"}
+    out["T_err"] = {a: T[a][1] for a in "xyz"}
+    out["counts"] = {"steps_average": int(plan["bounds"][-1]), "samples": int(cnt.sum()),
+                     "blocks": B}
+    out["performance"] = {"wall_seconds": wall, "np": np_,
+                          "note": "the whole script, including anything before the window"}
+    out["ledger_fix"] = led
+    out["delta_U_elastic"] = led["delta_U_elastic"]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out["beta_blocks"] = [float(-x / y) if y else None
+                              for x, y in zip(blk["E_pp_perp"], blk["E_pp_par"])]
+    out["steady"] = contract.steadiness(out)
+    return out
+
+
+def soft_profile(spec: dict, plan: dict, start: dict, prof: tuple, bins: dict,
+                 area: float) -> dict:
+    """profiles_z columns z, eta, T_x, T_y, T_z (+ _err) from the per-sample chunk output."""
+    steps, arr = prof
+    s0 = int(start["step"])
+    B = plan["blocks"]
+    nz = bins["nz"]
+    if arr.ndim != 3 or arr.shape[1] != nz:
+        raise RuntimeError(f"profile_z.dat: {arr.shape[1] if arr.ndim == 3 else 0} chunks, the "
+                           f"contract's z bins are {nz}")
+    cnt = np.zeros((B, nz))
+    mv2 = np.zeros((B, nz, 3))
+    ns_b = np.zeros(B)
+    for k in range(B):
+        m = (steps > s0 + plan["bounds"][k]) & (steps <= s0 + plan["bounds"][k + 1])
+        c = arr[m, :, 2]
+        cnt[k] = c.sum(axis=0)
+        mv2[k] = arr[m, :, 3:6].sum(axis=0)      # norm none: sums over the chunk's atoms
+        ns_b[k] = m.sum()
+    br = contract.block_ratio
+    with np.errstate(invalid="ignore", divide="ignore"):
+        eta, eta_e = br(cnt, ns_b)
+        Tq = [br(mv2[:, :, a], cnt) for a in range(3)]
+    s = SPHERE / (area * bins["dz"])
+    return {"z": bins["z_centres"], "eta": eta * s, "T_x": Tq[0][0], "T_y": Tq[1][0],
+            "T_z": Tq[2][0], "eta_err": eta_e * s, "T_x_err": Tq[0][1], "T_y_err": Tq[1][1],
+            "T_z_err": Tq[2][1]}
+
+
+# ------------------------------------------------------------------------------------------
+# the hard run
+# ------------------------------------------------------------------------------------------
+def run_hard(scene: dict, data: Path, out: Path) -> tuple[dict, float]:
+    from . import hard
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "scene.toml").write_text(sc.hard_scene_text(scene))
+    cmd = [str(hard.binary()), str(out / "scene.toml"), "--from-data", str(data), "--out",
+           str(out), "--quiet"]
+    (out / "command.txt").write_text(" ".join(shlex.quote(c) for c in cmd) + "\n")
+    t0 = time.perf_counter()
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    if p.returncode != 0:
+        raise RuntimeError(f"granvib-edmd --from-data failed (exit {p.returncode}) in {out}:\n"
+                           + (p.stderr.strip() or p.stdout.strip())[-2000:])
+    return res.read_summary(out), wall
+
+
+# ------------------------------------------------------------------------------------------
+# comparison
+# ------------------------------------------------------------------------------------------
+def _get(s: dict, dotted: str):
+    if "." in dotted:
+        a, b = dotted.split(".")
+        return (s.get(a) or {}).get(b), (s.get(a + "_err") or {}).get(b)
+    return s.get(dotted), s.get(dotted + "_err")
+
+
+def verdict(soft: dict, hard: dict) -> dict:
+    rows = {}
+    worst = 0.0
+    for key in COMPARED:
+        (vs, es), (vh, eh) = _get(soft, key), _get(hard, key)
+        if vs is None or vh is None:
+            continue
+        sig = math.sqrt((es or 0.0) ** 2 + (eh or 0.0) ** 2)
+        d = vs - vh
+        z = d / sig if sig > 0 else math.nan
+        rows[key] = {"soft": vs, "soft_err": es, "hard": vh, "hard_err": eh, "diff": d,
+                     "rel": d / vh if vh else None, "sigma": z if math.isfinite(z) else None}
+        if math.isfinite(z):
+            worst = max(worst, abs(z))
+    return {"rows": rows, "max_sigma": worst, "threshold_sigma": AGREE_SIGMA,
+            "verdict": "agree" if worst <= AGREE_SIGMA else "differ"}
+
+
+def _pm(v, e):
+    if v is None:
+        return "-"
+    return f"{v:.5g} +- {e:.2g}" if e else f"{v:.6g}"
+
+
+def report_text(cc: dict) -> str:
+    v = cc["verdict"]
+    L = [f"granvib crosscheck {cc['script']}" + (f"  {cc['vars_text']}" if cc["vars_text"] else ""),
+         f"window: {cc['window']['compared_periods']} base periods (t = {cc['window']['time']:.6g}"
+         f", {cc['window']['blocks']} blocks) from the ledger's definition at step "
+         f"{cc['window']['start_step']}; base phase there {cc['window']['base_phase']:+.2e} periods",
+         f"pair contact: restitution {cc['contact']['restitution']:.6g} ({cc['contact']['source']}"
+         + (f", spread {cc['contact']['spread']:.3g} over impact speeds "
+            + ", ".join(f"{s:.3g}" for s in cc['contact']['per_speed']['speeds'])
+            if cc['contact']['source'] == 'measured' else "") + f"), t_c = {cc['contact']['tc']:.4g}, "
+         f"dt / t_c = {cc['soft_diagnostics']['dt_over_tc']:.3g}",
+         f"overlaps resolved: {cc['overlap_resolution']['moved_atoms']} atoms moved, max "
+         f"{cc['overlap_resolution']['moved_max']:.3g} d, rms {cc['overlap_resolution']['moved_rms']:.3g}"
+         f" d ({cc['overlap_resolution']['sweeps']} sweeps)",
+         f"largest pair overlap in the soft window (samples): "
+         f"{cc['soft_diagnostics']['max_pair_overlap']:.3g} d; finite-stiffness bias: "
+         f"{cc['soft_diagnostics']['tradeoff'].get('note', '')}",
+         "", f"  {'':10s} {'soft (LAMMPS)':>24s} {'hard (exact)':>24s} {'diff':>9s} {'sigma':>7s}"]
+    for key, r in v["rows"].items():
+        L.append(f"  {key:10s} {_pm(r['soft'], r['soft_err']):>24s} "
+                 f"{_pm(r['hard'], r['hard_err']):>24s} "
+                 f"{100 * r['rel'] if r['rel'] is not None else float('nan'):+8.2f}% "
+                 f"{r['sigma'] if r['sigma'] is not None else float('nan'):+7.2f}")
+    L.append("")
+    L.append(f"verdict: {v['verdict']} (largest difference {v['max_sigma']:.2f} sigma; agree "
+             f"within {v['threshold_sigma']:g})")
+    if cc.get("compare"):
+        L += ["", "granvib compare hard soft:", cc["compare"]]
+    return "\n".join(L)
+
+
+# ------------------------------------------------------------------------------------------
+# the command
+# ------------------------------------------------------------------------------------------
+def crosscheck(script: str | Path, variables: dict | None = None, np_: int = 1,
+               out: str | Path | None = None, seeds: int = 1, quiet: bool = False) -> dict:
+    script = Path(script)
+    variables = dict(variables or {})
+    if not script.exists():
+        raise Refusal(f"{script}: no such script")
+    out = Path(out) if out else Path("runs") / f"crosscheck-{script.name}"
+    cmds = read_script(script, variables)
+    spec = analyze(cmds)
+    plan = window_plan(spec)
+    out.mkdir(parents=True, exist_ok=True)
+    # the bins of the profiles: the contract's defaults (the scene schema's [bins])
+    prelim = scene_for(spec, 1, 0.9, plan, {"x": (0, 10), "y": (0, 10)})
+    bins = contract.bins(prelim) if spec["wall"] else None
+    if bins is None:
+        bins = {"nz": contract.bins(prelim)["nz"], "dz": prelim["bins"]["dz"]}
+    path = modified_script(script, cmds, spec, plan, out, bins)
+    wall = run_lammps(script, path, variables, np_, out)
+    start = read_start_line(out)
+    d0 = read_dump(out / "start.dump")
+    check_particles(d0, start, spec)
+    if abs(start["dt"] - spec["dt"]) > 1e-12 * spec["dt"]:
+        raise Refusal(f"the timestep at the window's start is {start['dt']:.17g}, the script "
+                      f"reads {spec['dt']:.17g} (changed by a command the crosscheck does not "
+                      "read)")
+    phase = base_phase(spec, start)
+    nu = spec["base"]["frequency"]
+    if abs(phase) > nu * spec["dt"]:
+        raise Refusal(f"the base is at phase {phase:+.6f} periods at the ledger's definition "
+                      f"(step {int(start['step'])}, z_b = {start['zb']:.6g}, v_b = "
+                      f"{start['vb']:.6g}): the hard engine's base starts at phase 0 (its mean "
+                      "height, moving up), and the scene schema has no phase; define the ledger "
+                      "at a whole base period (after a whole number of periods of the base's "
+                      "clock)")
+    box = None
+    if not spec["wall"]:
+        hdr = (out / "start.dump").read_text().splitlines()
+        k = next(i for i, l in enumerate(hdr) if l.startswith("ITEM: BOX BOUNDS"))
+        bx = [tuple(float(x) for x in hdr[k + 1 + a].split()[:2]) for a in range(2)]
+        box = {"x": bx[0], "y": bx[1]}
+    pos = hard_coordinates(d0, spec)
+    vel = np.stack([d0["vx"], d0["vy"], d0["vz"]], axis=1)
+    pbox = None if box is None else (box["x"][1] - box["x"][0], box["y"][1] - box["y"][0],
+                                     box["x"][0], box["y"][0])
+    before = overlaps(pos, spec, pbox)
+    rs = resolve(pos, spec, pbox)
+    v_base = sc.base_speed({"base": {"waveform": spec["base"]["waveform"],
+                                     "amplitude": spec["base"]["amplitude"],
+                                     "frequency": nu}})
+    contact = pair_contact(spec, rs["positions"], vel, v_base)
+    scene = scene_for(spec, len(d0["id"]), contact["restitution"], plan, box)
+    hard_dir = out / "hard"
+    hard_dir.mkdir(parents=True, exist_ok=True)
+    R = spec["wall"]["radius"] if spec["wall"] else None
+    zt = float(rs["positions"][:, 2].max()) + 1.0
+    dbox = ({"x": (-R, R), "y": (-R, R), "z": (-spec["base"]["amplitude"] - 1.0, zt)} if R else
+            {"x": box["x"], "y": box["y"], "z": (-spec["base"]["amplitude"] - 1.0, zt)})
+    data = hard_dir / "start.data"
+    write_data(data, rs["positions"], vel, dbox, f"the state of {script.name} at the ledger's "
+               f"definition (step {int(start['step'])}), overlaps resolved")
+    hard, hwall = run_hard(scene, data, hard_dir)
+    seed_runs = []
+    for k in range(2, seeds + 1):
+        sk = json.loads(json.dumps({s: scene[s] for s in sc.SCHEMA}))
+        sk["run"]["seed"] = k
+        sk["_meta"] = {"file": "crosscheck", "overrides": [],
+                       "explicit": dict(scene["_meta"]["explicit"], run=dict(
+                           scene["_meta"]["explicit"]["run"], seed=k))}
+        hk, _ = run_hard(sk, data, out / f"hard-seed{k}")
+        seed_runs.append({"seed": k, "beta": hk.get("beta"),
+                          "identical": hk.get("beta") == hard.get("beta")
+                          and hk.get("P_b") == hard.get("P_b")})
+    series = read_series(out / "series.dat")
+    soft = soft_summary(spec, plan, series, start, d0, scene, wall, np_)
+    soft_dir = out / "soft"
+    soft_dir.mkdir(exist_ok=True)
+    res.write_json_atomic(soft_dir / "summary.json", soft)
+    if spec["wall"]:
+        area = math.pi * R * R
+    else:
+        area = (box["x"][1] - box["x"][0]) * (box["y"][1] - box["y"][0])
+    hb = contract.bins(scene)
+    prof = soft_profile(spec, plan, start, read_profile(out / "profile_z.dat"), hb, area)
+    res.write_profile(soft_dir / "profiles_z.csv", prof,
+                      [f"GRANVIB crosscheck: the soft run's z profile over the window, "
+                       f"{plan['blocks']} blocks; z from the base's mean height, dz = {hb['dz']:g}",
+                       "eta: packing fraction; T_a = m <v_a^2>; *_err: block_ratio over the blocks"])
+    dmin = series[:, -1]
+    dmin = dmin[np.isfinite(dmin) & (dmin > 0)]
+    tc = contact["tc"]
+    from . import compare
+    cmp_text = compare.compare([hard_dir, soft_dir], plots=False)
+    cc = {"script": str(script), "vars": variables,
+          "vars_text": " ".join(f"--var {k} {v}" for k, v in variables.items()),
+          "command": "granvib crosscheck " + " ".join(shlex.quote(x) for x in (
+              [str(script)] + [w for k, v in variables.items() for w in ("--var", k, str(v))]
+              + (["--np", str(np_)] if np_ > 1 else []))),
+          "modified_script": str(path),
+          "inserted_after": f"{cmds[spec['ledger_index']].file}:{cmds[spec['ledger_index']].end}",
+          "window": {"start_step": int(start["step"]), "start_time": start["time"],
+                     "ledger_steps": spec["run_total"], "ledger_time": plan["ledger_window"],
+                     "compared_periods": plan["periods"], "blocks": plan["blocks"],
+                     "periods_per_block": plan["periods_per_block"], "time": soft["time"],
+                     "unused_periods": plan["unused_periods"],
+                     "block_boundary_offsets_max": max(abs(x) for x in plan["bound_offsets"]),
+                     "base_phase": phase},
+          "contact": contact,
+          "overlap_resolution": {"before": before, "sweeps": rs["sweeps"],
+                                 "moved_max": rs["moved_max"], "moved_rms": rs["moved_rms"],
+                                 "moved_atoms": rs["moved_atoms"]},
+          "soft_diagnostics": {"tc": tc, "dt": spec["dt"], "dt_over_tc": spec["dt"] / tc,
+                               "max_pair_overlap": float(1.0 - dmin.min()) if len(dmin) else None,
+                               "tradeoff": tradeoff_bias(tc)},
+          "soft": soft, "hard": hard,
+          "hard_seeds": seed_runs,
+          "wall_seconds": {"lammps": wall, "hard": hwall},
+          "verdict": verdict(soft, hard), "compare": cmp_text}
+    res.write_json_atomic(out / "crosscheck.json", cc)
+    return cc
+
+
+def main(a) -> int:
+    variables = {}
+    for name, value in a.var or []:
+        variables[name] = value
+    try:
+        cc = crosscheck(a.script, variables, np_=a.np, out=a.out, seeds=a.seeds, quiet=a.quiet)
+    except Refusal as e:
+        print(f"granvib crosscheck: refused: {e}", file=__import__("sys").stderr)
+        return 2
+    print(report_text(cc))
+    return 0
