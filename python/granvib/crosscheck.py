@@ -278,6 +278,14 @@ def report_text(cc: dict) -> str:
     L.append("")
     L.append(f"verdict: {v['verdict']} (largest difference {v['max_sigma']:.2f} sigma; agree "
              f"within {v['threshold_sigma']:g})")
+    if cc.get("profiles"):
+        L += ["", "z profiles (every 1 d; soft | hard, +- block errors):",
+              f"  {'z':>5s} {'eta soft':>16s} {'eta hard':>16s} {'T_x soft':>15s} "
+              f"{'T_x hard':>15s} {'T_z soft':>15s} {'T_z hard':>15s}"]
+        for r in cc["profiles"]:
+            L.append(f"  {r['z']:5.2f} " + " ".join(
+                f"{_pm(r[q + '_' + w], r[q + '_' + w + '_err']):>{16 if q == 'eta' else 15}s}"
+                for q in ("eta", "T_x", "T_z") for w in ("soft", "hard")))
     if cc.get("compare"):
         L += ["", "granvib compare hard soft:", cc["compare"]]
     return "\n".join(L)
@@ -378,6 +386,19 @@ def crosscheck(script: str | Path, variables: dict | None = None, np_: int = 1,
     tc = contact["tc"]
     from . import compare
     cmp_text = compare.compare([hard_dir, soft_dir], plots=False)
+    hp = res.read_profile(hard_dir / "profiles_z.csv")
+    step = max(1, round(1.0 / hb["dz"]))
+    profiles = []
+    for i in range(0, len(prof["z"]), step):
+        if not (prof["eta"][i] > 1e-3 or hp["eta"][i] > 1e-3):
+            continue
+        row = {"z": float(prof["z"][i])}
+        for q in ("eta", "T_x", "T_z"):
+            for w, src in (("soft", prof), ("hard", hp)):
+                v, e = float(src[q][i]), float(src[q + "_err"][i])
+                row[f"{q}_{w}"] = v if math.isfinite(v) else None
+                row[f"{q}_{w}_err"] = e if math.isfinite(e) else None
+        profiles.append(row)
     cc = {"script": str(script), "vars": variables,
           "vars_text": " ".join(f"--var {k} {v}" for k, v in variables.items()),
           "command": "granvib crosscheck " + " ".join(shlex.quote(x) for x in (
@@ -402,7 +423,7 @@ def crosscheck(script: str | Path, variables: dict | None = None, np_: int = 1,
           "soft": soft, "hard": hard,
           "hard_seeds": seed_runs,
           "wall_seconds": {"lammps": wall, "hard": hwall},
-          "verdict": verdict(soft, hard), "compare": cmp_text}
+          "verdict": verdict(soft, hard), "profiles": profiles, "compare": cmp_text}
     res.write_json_atomic(out / "crosscheck.json", cc)
     return cc
 

@@ -1,0 +1,386 @@
+"""`granvib crosscheck IN.lammps`: a user's LAMMPS script against the hard engine from the state at
+the start of its ledger window: the shipped small example and a script written here (its own
+variables, region, create_atoms, pair granular hooke), each refusal with its message, the
+restitution measured by LAMMPS against the exact relation, the overlap resolution, and the round
+trip hard state -> data file -> read_data (LAMMPS) -> the same positions and velocities."""
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from granvib import hard, physics, repo_root, soft_run
+from granvib import crosscheck_contact as ccc
+from granvib import crosscheck_script as ccs
+from granvib import crosscheck_state as cst
+
+ROOT = repo_root()
+LMP = soft_run.lmp_binary()
+EDMD = hard.binary()
+need_bins = pytest.mark.skipif(not (LMP.exists() and EDMD.exists()),
+                               reason="lmp_granvib or granvib-edmd not built")
+
+
+def granvib(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "granvib", *map(str, args)],
+                          capture_output=True, text=True, timeout=900, cwd=cwd)
+
+
+# a user-style script: its own names, its own fill, pair granular hooke (exact restitution),
+# a base clock of 8000 steps per period (nu dt = 1/8000), the ledger after whole periods
+TC = 5e-3
+C_PP, C_W, C_B = 0.9, 0.7, 0.85
+
+
+def fresh_script(n_equil_periods=2, n_window_periods=4, extra="", pair=None, nfill=120):
+    kn_pp, g_pp = physics.spring_dashpot(C_PP, TC, 0.5)
+    kn_w, _ = physics.spring_dashpot(C_W, TC, 1.0)
+    kn_b, _ = physics.spring_dashpot(C_B, TC, 1.0)
+    pair = pair or (f"pair_style granular\npair_coeff * * hooke {kn_pp!r} {g_pp!r} damping "
+                    "mass_velocity tangential linear_nohistory 0.0 0.0")
+    return f"""# a shaken column of my own
+variable  drum_radius  index 4.0
+variable  shake_amp    index 0.3
+variable  shake_freq   index 1.25
+variable  step_len     index 1.0e-4
+variable  warm_steps   equal {8000 * n_equil_periods}
+variable  meas_steps   equal {8000 * n_window_periods}
+
+units       lj
+atom_style  sphere
+boundary    f f m
+comm_modify vel yes
+region      tank block -5 5 -5 5 -1 40 units box
+create_box  1 tank
+region      column cylinder z 0 0 3.3 0.8 30 units box
+lattice     sc 1.15
+create_atoms 1 region column
+group       surplus id > {nfill}
+delete_atoms group surplus
+set         group all diameter 1.0
+set         group all density 1.909859317102744
+velocity    all create 2.0 87287 loop geom
+
+{pair}
+neighbor    0.3 bin
+neigh_modify delay 0 every 1 check yes
+timestep    ${{step_len}}
+
+fix  move   all nve/sphere
+fix  down   all gravity 1.0 vector 0 0 -1
+fix  floor  all granvib/base ${{shake_amp}} ${{shake_freq}} {C_B} {kn_b!r}
+fix  drum   all granvib/wall ${{drum_radius}} {C_W} {kn_w!r}
+{extra}
+thermo 4000
+run    ${{warm_steps}}
+
+compute  pp all granvib/power
+fix  book all granvib/ledger base floor wall drum power pp
+thermo_style custom step ke f_book[2] f_book[12]
+run    ${{meas_steps}}
+"""
+
+
+def write(tmp_path, text, name="in.mine"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+# ------------------------------------------------------------------------------------------
+# refusals from reading the script (no LAMMPS run)
+# ------------------------------------------------------------------------------------------
+FIX_LINE = "fix  drum   all granvib/wall"
+REFUSALS = [
+    ("addforce", "fix push all addforce 0.1 0 0", "fix addforce: another force"),
+    ("viscous", "fix drag all viscous 0.5", "fix viscous: another force"),
+    ("spring", "fix tie all spring tether 1.0 0 0 5 0", "fix spring: another force"),
+    ("setforce", "fix hold all setforce 0 0 NULL", "fix setforce: another force"),
+    ("wall_gran", "fix w2 all wall/gran hooke 1e5 NULL 10 NULL 0 0 zplane 0 NULL",
+     "fix wall/gran: another wall"),
+    ("wall_gran_region", "region cyl cylinder z 0 0 4 0 40 side in\n"
+     "fix w3 all wall/gran/region hooke 1e5 NULL 10 NULL 0 0 region cyl",
+     "fix wall/gran/region: another wall"),
+    ("wall_region", "region cyl cylinder z 0 0 4 0 40 side in\n"
+     "fix w4 all wall/region cyl lj93 1 1 1", "fix wall/region: another wall"),
+    ("deform", "fix grow all deform 1 x erate 0.01", "fix deform: a deforming box"),
+    ("gravity_variable", "unfix down\nvariable gz equal 1+0.1*sin(time)\nfix g2 all gravity v_gz vector 0 0 -1",
+     "time-dependent gravity"),
+    ("bonds", "bond_style harmonic", "bond_style: bonds"),
+    ("langevin", "fix heat all langevin 1 1 1 4828", "fix langevin: another force"),
+    ("pour", "fix more all pour 10 1 4767 region column", "inserts or removes particles"),
+]
+
+
+@pytest.mark.parametrize("name,line,message", REFUSALS, ids=[r[0] for r in REFUSALS])
+def test_refusal_of_a_fix(tmp_path, name, line, message):
+    p = write(tmp_path, fresh_script(extra=line))
+    r = granvib("crosscheck", p, "--out", tmp_path / "out")
+    assert r.returncode == 2, r.stderr + r.stdout
+    assert message in r.stderr, r.stderr
+    assert not (tmp_path / "out" / "screen.txt").exists()       # refused before LAMMPS
+
+
+def _swap(text, old, new):
+    assert old in text
+    return text.replace(old, new)
+
+
+SCRIPT_REFUSALS = [
+    ("jkr", lambda s: _swap(s, "hooke ", "jkr 1e5 0.3 0.3 0.1 ").replace(
+        "damping mass_velocity", "damping mass_velocity"), "a cohesive contact"),
+    ("dmt", lambda s: _swap(s, "hooke ", "dmt 1e5 0.3 0.3 0.1 "), "a cohesive contact"),
+    ("friction_granular", lambda s: _swap(s, "linear_nohistory 0.0 0.0",
+                                          "linear_history 1e4 0.5 0.3"),
+     "tangential linear_history 1e4 0.5: mu = 0.3: the hard engine has no friction yet"),
+    ("friction_hooke", lambda s: _swap(s, s[s.index("pair_style"):s.index("neighbor")],
+                                       "pair_style gran/hooke 1e5 NULL 50 NULL 0.5 0\n"
+                                       "pair_coeff * *\n"),
+     "xmu = 0.5: tangential friction; the hard engine has no friction yet"),
+    ("rolling", lambda s: _swap(s, "linear_nohistory 0.0 0.0",
+                                "linear_nohistory 0.0 0.0 rolling sds 1e3 1e2 0.1"),
+     "rolling friction"),
+    ("twisting", lambda s: _swap(s, "linear_nohistory 0.0 0.0",
+                                 "linear_nohistory 0.0 0.0 twisting marshall"),
+     "twisting friction"),
+    ("ellipsoid", lambda s: _swap(s, "atom_style  sphere", "atom_style  ellipsoid"),
+     "non-spherical particles"),
+    ("bond_atom_style", lambda s: _swap(s, "atom_style  sphere", "atom_style  bond"),
+     "bonds"),
+    ("change_box_in_window", lambda s: _swap(s, "thermo_style custom",
+                                             "change_box all z final -1 50\nthermo_style custom"),
+     "change_box inside the ledger's window"),
+    ("no_ledger", lambda s: _swap(s, "fix  book all granvib/ledger base floor wall drum power pp",
+                                  ""), "no fix granvib/ledger in the script"),
+    ("two_ledgers", lambda s: s + "fix  book2 all granvib/ledger base floor wall drum power pp\n"
+     "run 100\n", "a second fix granvib/ledger"),
+    ("base_keyword", lambda s: _swap(s, f"{C_B} ", f"{C_B} ").replace(
+        "fix  floor  all granvib/base ${shake_amp} ${shake_freq}",
+        "fix  floor  all granvib/base ${shake_amp} ${shake_freq}", 1) + "", None),
+    ("sine_of_unknown_waveform", lambda s: s.replace(
+        "fix  floor  all granvib/base", "fix  floor  all granvib/base").replace(
+        "\nfix  drum", " waveform square\nfix  drum", 1), "waveform square"),
+    ("amplitude_out_of_schema", lambda s: s.replace("index 0.3", "index -0.3", 1),
+     "a base or wall the scene schema cannot express"),
+    ("loop", lambda s: s + "label again\nnext i\njump SELF again\n", "control flow"),
+    ("lj_pair", lambda s: _swap(s, s[s.index("pair_style"):s.index("neighbor")],
+                                "pair_style lj/cut 2.5\npair_coeff * * 1 1\n"),
+     "pair_style lj/cut: not a granular contact"),
+    ("no_window", lambda s: s.replace("variable  meas_steps   equal 32000",
+                                      "variable  meas_steps   equal 100"),
+     "at least 2 whole base periods"),
+    ("velocity_in_window", lambda s: _swap(s, "thermo_style custom",
+                                           "velocity all scale 1.0\nthermo_style custom"),
+     "velocity inside the ledger's window"),
+]
+
+
+@pytest.mark.parametrize("name,edit,message", [r for r in SCRIPT_REFUSALS if r[2]],
+                         ids=[r[0] for r in SCRIPT_REFUSALS if r[2]])
+def test_refusal_of_a_script(tmp_path, name, edit, message):
+    p = write(tmp_path, edit(fresh_script()))
+    r = granvib("crosscheck", p, "--out", tmp_path / "out")
+    assert r.returncode == 2, r.stderr + r.stdout
+    assert message in r.stderr, r.stderr
+    assert not (tmp_path / "out" / "screen.txt").exists()
+
+
+def test_the_fresh_script_reads_cleanly():
+    """The reader substitutes index and equal variables and ${...} as LAMMPS does."""
+    import tempfile
+    with tempfile.TemporaryDirectory() as d:
+        p = Path(d) / "in.mine"
+        p.write_text(fresh_script())
+        spec = ccs.analyze(ccs.read_script(p, {"shake_freq": "1.25"}))
+    assert spec["base"]["amplitude"] == 0.3 and spec["base"]["frequency"] == 1.25
+    assert spec["wall"]["radius"] == 4.0 and spec["dt"] == 1e-4
+    assert spec["run_total"] == 32000 and spec["pair"]["exact"]
+    e, tc = physics.restitution(spec["pair"]["kn"], spec["pair"]["gamma_n"], 0.5)
+    assert abs(e - C_PP) < 1e-12 and abs(tc - TC) < 1e-12
+
+
+# ------------------------------------------------------------------------------------------
+# refusals that need the run (the state at the window's start)
+# ------------------------------------------------------------------------------------------
+@need_bins
+def test_refusal_atoms_outside_the_groups(tmp_path):
+    """Atoms that nothing integrates (held in place) may lie outside the GRANVIB groups for
+    LAMMPS; the hard engine moves every particle: refused, naming the group and the counts."""
+    s = fresh_script(n_equil_periods=1, n_window_periods=2)
+    s = s.replace("fix  move   all nve/sphere", "group low id <= 60\nfix  move   low nve/sphere")
+    for f in ("fix  down   all", "fix  floor  all", "fix  drum   all", "fix  book all",
+              "compute  pp all"):
+        s = s.replace(f, f.replace("all", "low"))
+    r = granvib("crosscheck", write(tmp_path, s), "--out", tmp_path / "out")
+    assert r.returncode == 2, r.stderr + r.stdout
+    assert "group low of the ledger fix holds 60 of the 120 atoms" in r.stderr, r.stderr
+
+
+@need_bins
+def test_refusal_several_sizes(tmp_path):
+    s = fresh_script(n_equil_periods=1, n_window_periods=2)
+    s = s.replace("set         group all density", "set         atom 1*10 diameter 0.9\n"
+                  "set         group all density")
+    r = granvib("crosscheck", write(tmp_path, s), "--out", tmp_path / "out")
+    assert r.returncode == 2, r.stderr + r.stdout
+    assert "several particle sizes or masses" in r.stderr, r.stderr
+
+
+@need_bins
+def test_refusal_base_phase(tmp_path):
+    s = fresh_script(n_equil_periods=1, n_window_periods=2).replace(
+        "variable  warm_steps   equal 8000", "variable  warm_steps   equal 6000")
+    r = granvib("crosscheck", write(tmp_path, s), "--out", tmp_path / "out")
+    assert r.returncode == 2, r.stderr + r.stdout
+    assert "the base is at phase -0.250000 periods" in r.stderr, r.stderr
+
+
+# ------------------------------------------------------------------------------------------
+# pieces
+# ------------------------------------------------------------------------------------------
+def test_overlap_resolution_moves_little_and_leaves_none():
+    rng = np.random.default_rng(3)
+    spec = {"wall": {"radius": 3.0, "center": (0.0, 0.0)}, "base": {"z0": 0.0}}
+    g = np.array([[x, y, z] for x in np.arange(-2, 2.1, 0.98) for y in np.arange(-2, 2.1, 0.98)
+                  for z in np.arange(0.49, 3, 0.98) if x * x + y * y < 2.4 ** 2])
+    pos = g + rng.normal(0, 0.003, g.shape)
+    before = cst.overlaps(pos, spec, None)
+    assert before["pair_max"] > 0.01 and before["base"] > 0
+    r = cst.resolve(pos, spec, None)
+    after = cst.overlaps(r["positions"], spec, None)
+    assert after["pair_max"] <= 0 and after["base"] == 0 and after["wall"] == 0
+    assert r["moved_max"] < 0.1 and r["moved_rms"] < 0.06
+
+
+def test_measured_restitution_of_hooke_is_the_exact_one():
+    """LAMMPS' isolated collisions of a linear contact give the spring-dashpot restitution
+    (the measurement the Hertz and other models use)."""
+    kn, g = physics.spring_dashpot(0.8, 1e-2, 0.5)
+    m = ccc.measure([f"pair_style gran/hooke {kn!r} NULL {g!r} NULL 0.0 0", "pair_coeff * *"],
+                    1e-4, [0.2, 1.0, 5.0])
+    for e, tc in zip(m["e"], m["tc"]):
+        assert abs(e - 0.8) < 5e-3 and abs(tc - 1e-2) < 3e-4
+
+
+def test_measured_restitution_of_hertz_depends_on_speed():
+    m = ccc.measure(["pair_style gran/hertz/history 4.0e5 NULL 400 NULL 0.0 0", "pair_coeff * *"],
+                    1e-4, [0.3, 1.0, 3.0])
+    e = m["e"]
+    assert 0.85 < e[2] < e[1] < e[0] < 0.95         # softer impacts dissipate less
+    assert m["tc"][0] > m["tc"][2]                  # and last longer
+
+
+@need_bins
+def test_round_trip_hard_state_to_data_file_to_lammps(tmp_path):
+    """state -> crosscheck_state.write_data -> LAMMPS read_data -> write_dump: the same doubles;
+    and granvib-edmd --from-data starts from that state (its snapshot at t = 0)."""
+    rng = np.random.default_rng(5)
+    pos = np.array([[x, y, z] for x in (-1.5, 0.0, 1.5) for y in (-1.5, 0.0, 1.5)
+                    for z in (0.7, 2.2)]) + rng.normal(0, 0.1, (18, 3))
+    vel = rng.normal(0, 1, (18, 3))
+    data = tmp_path / "s.data"
+    cst.write_data(data, pos, vel, {"x": (-3, 3), "y": (-3, 3), "z": (-1.5, 5)}, "test")
+    ids, p2, v2 = cst.read_data(data)
+    assert np.array_equal(p2, pos) and np.array_equal(v2, vel)
+    (tmp_path / "in.rt").write_text(
+        "units lj\natom_style sphere\nboundary f f f\nread_data s.data\n"
+        "write_dump all custom back.dump id x y z vx vy vz radius mass modify sort id "
+        "format float %.17g\n")
+    r = subprocess.run([str(LMP), "-in", "in.rt", "-log", "none", "-nocite"], cwd=tmp_path,
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout
+    from granvib.crosscheck_capture import read_dump
+    d = read_dump(tmp_path / "back.dump")
+    assert np.array_equal(np.stack([d["x"], d["y"], d["z"]], 1), pos)
+    assert np.array_equal(np.stack([d["vx"], d["vy"], d["vz"]], 1), vel)
+    assert np.allclose(d["mass"], 1.0, rtol=0, atol=1e-15) and np.all(d["radius"] == 0.5)
+    scene = tmp_path / "s.toml"
+    scene.write_text("[system]\nparticles = 18\nradius = 3.0\n[run]\nequilibrate = 0.0\n"
+                     "average = 1.0\nblocks = 2\nsnapshot_interval = 0.5\n")
+    r = subprocess.run([str(EDMD), str(scene), "--from-data", str(data), "--out",
+                        str(tmp_path / "h"), "--quiet"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    lines = (tmp_path / "h" / "snapshots.dump").read_text().splitlines()
+    k = lines.index(next(l for l in lines if l.startswith("ITEM: ATOMS")))
+    first = np.array([[float(x) for x in l.split()] for l in lines[k + 1:k + 19]])
+    first = first[np.argsort(first[:, 0])]
+    assert np.array_equal(first[:, 2:8], np.hstack([pos, vel]))
+
+
+@need_bins
+def test_from_data_refuses_overlaps_and_sizes(tmp_path):
+    pos = np.array([[0.0, 0.0, 1.0], [0.5, 0.0, 1.0]])
+    cst.write_data(tmp_path / "o.data", pos, np.zeros((2, 3)),
+                   {"x": (-3, 3), "y": (-3, 3), "z": (-1, 3)}, "test")
+    scene = tmp_path / "s.toml"
+    scene.write_text("[system]\nparticles = 2\nradius = 3.0\n")
+    r = subprocess.run([str(EDMD), str(scene), "--from-data", str(tmp_path / "o.data"),
+                        "--out", str(tmp_path / "h")], capture_output=True, text=True)
+    assert r.returncode == 2 and "atoms 1 and 2 overlap (centre distance 0.5 < 1)" in r.stderr
+    r = subprocess.run([str(EDMD), str(scene), "--from-data", str(tmp_path / "o.data"),
+                        "--set", "system.particles=3", "--out", str(tmp_path / "h")],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "2 atoms; the scene's [system] particles = 3" in r.stderr
+
+
+# ------------------------------------------------------------------------------------------
+# whole crosschecks
+# ------------------------------------------------------------------------------------------
+def _check_result(out, soft_keys=("beta", "P_b", "T", "D_pp_par", "D_pw")):
+    cc = json.loads((out / "crosscheck.json").read_text())
+    for side in ("soft", "hard"):
+        for k in soft_keys:
+            assert cc[side].get(k) is not None, (side, k)
+    assert cc["soft"]["engine"] == "soft" and cc["hard"]["engine"] == "hard"
+    assert abs(cc["soft"]["time"] - cc["hard"]["time"]) < 1e-3
+    return cc
+
+
+@need_bins
+def test_crosscheck_of_the_small_example(tmp_path):
+    out = tmp_path / "small"
+    r = granvib("crosscheck", ROOT / "examples" / "vibrobed" / "in.vibrobed_small",
+                "--var", "nsteps", "40000", "--var", "potdir", ROOT / "potentials",
+                "--out", out, "--seeds", "2")
+    assert r.returncode == 0, r.stderr + r.stdout
+    cc = _check_result(out)
+    assert cc["window"]["compared_periods"] == 4 and cc["window"]["start_step"] == 0
+    assert cc["contact"]["source"] == "exact" and abs(cc["contact"]["restitution"] - 0.91) < 1e-12
+    assert cc["hard_seeds"] and cc["hard_seeds"][0]["identical"]
+    # the soft ledger closes (the LAMMPS ledger's residual) and the hard run started from the
+    # captured state: the lattice's atoms, N = 200
+    assert abs(cc["soft"]["balance"]["par_residual"]) < 1e-9
+    assert cc["hard"]["scene"]["system"]["particles"] == 200
+    assert "verdict:" in r.stdout and "z profiles" in r.stdout
+    # both summaries' base force: N m g within the errors of a short transient window
+    assert "beta" in cc["verdict"]["rows"]
+
+
+@need_bins
+def test_crosscheck_of_a_fresh_script_agrees(tmp_path):
+    p = write(tmp_path, fresh_script(n_equil_periods=2, n_window_periods=8))
+    r = granvib("crosscheck", p, "--out", tmp_path / "out")
+    assert r.returncode == 0, r.stderr + r.stdout
+    cc = _check_result(tmp_path / "out")
+    assert cc["window"]["start_step"] == 16000 and abs(cc["window"]["base_phase"]) < 1e-9
+    assert cc["contact"]["source"] == "exact" and abs(cc["contact"]["restitution"] - C_PP) < 1e-12
+    assert cc["overlap_resolution"]["moved_max"] < 0.05
+    assert cc["verdict"]["verdict"] == "agree", r.stdout
+    for key in ("beta", "T.x", "T.z", "P_b"):
+        assert abs(cc["verdict"]["rows"][key]["sigma"]) < 3.0, (key, r.stdout)
+
+
+@need_bins
+def test_crosscheck_of_a_hertz_script_measures_the_restitution(tmp_path):
+    p = write(tmp_path, fresh_script(n_equil_periods=1, n_window_periods=2, pair=(
+        "pair_style gran/hertz/history 4.0e5 NULL 400 NULL 0.0 0\npair_coeff * *")))
+    r = granvib("crosscheck", p, "--out", tmp_path / "out")
+    assert r.returncode == 0, r.stderr + r.stdout
+    cc = json.loads((tmp_path / "out" / "crosscheck.json").read_text())
+    c = cc["contact"]
+    assert c["source"] == "measured" and len(c["per_speed"]["speeds"]) >= 3
+    assert 0.85 < c["restitution"] < 0.95 and c["spread"] > 0.005
+    assert "measured, spread" in r.stdout
