@@ -278,6 +278,11 @@ def report_text(cc: dict) -> str:
     L.append("")
     L.append(f"verdict: {v['verdict']} (largest difference {v['max_sigma']:.2f} sigma; agree "
              f"within {v['threshold_sigma']:g})")
+    L.append(f"wall time: LAMMPS {cc['wall_seconds']['lammps']:.1f} s (the whole script), hard "
+             f"engine {cc['wall_seconds']['hard']:.2f} s")
+    if cc.get("profile_chi2"):
+        L.append("z profiles, chi2 per bin (soft - hard over the combined block errors): "
+                 + ", ".join(f"{q} {v:.2f}" for q, v in cc["profile_chi2"].items() if v is not None))
     if cc.get("profiles"):
         L += ["", "z profiles (every 1 d; soft | hard, +- block errors):",
               f"  {'z':>5s} {'eta soft':>16s} {'eta hard':>16s} {'T_x soft':>15s} "
@@ -387,6 +392,10 @@ def crosscheck(script: str | Path, variables: dict | None = None, np_: int = 1,
     from . import compare
     cmp_text = compare.compare([hard_dir, soft_dir], plots=False)
     hp = res.read_profile(hard_dir / "profiles_z.csv")
+    chi2 = {}
+    for q in ("eta", "T_x", "T_z"):
+        dq = compare.profile_diff(hp, prof, q)
+        chi2[q] = dq.get("chi2")
     step = max(1, round(1.0 / hb["dz"]))
     profiles = []
     for i in range(0, len(prof["z"]), step):
@@ -423,7 +432,8 @@ def crosscheck(script: str | Path, variables: dict | None = None, np_: int = 1,
           "soft": soft, "hard": hard,
           "hard_seeds": seed_runs,
           "wall_seconds": {"lammps": wall, "hard": hwall},
-          "verdict": verdict(soft, hard), "profiles": profiles, "compare": cmp_text}
+          "verdict": verdict(soft, hard), "profiles": profiles,
+          "profile_chi2": chi2, "compare": cmp_text}
     res.write_json_atomic(out / "crosscheck.json", cc)
     return cc
 

@@ -55,8 +55,8 @@ boundary    f f m
 comm_modify vel yes
 region      tank block -5 5 -5 5 -1 40 units box
 create_box  1 tank
-region      column cylinder z 0 0 3.3 0.8 30 units box
-lattice     sc 1.15
+region      column cylinder z 0 0 3.0 1.3 30 units box
+lattice     sc 0.7
 create_atoms 1 region column
 group       surplus id > {nfill}
 delete_atoms group surplus
@@ -71,8 +71,8 @@ timestep    ${{step_len}}
 
 fix  move   all nve/sphere
 fix  down   all gravity 1.0 vector 0 0 -1
-fix  floor  all granvib/base ${{shake_amp}} ${{shake_freq}} {C_B} {kn_b!r}
-fix  drum   all granvib/wall ${{drum_radius}} {C_W} {kn_w!r}
+fix  floor  all granvib/base ${{shake_amp}} ${{shake_freq}} {C_B} {kn_b!r} z0 0.5
+fix  drum   all granvib/wall ${{drum_radius}} {C_W} {kn_w!r} center 0.2 -0.1
 {extra}
 thermo 4000
 run    ${{warm_steps}}
@@ -371,6 +371,8 @@ def test_crosscheck_of_a_fresh_script_agrees(tmp_path):
     assert cc["verdict"]["verdict"] == "agree", r.stdout
     for key in ("beta", "T.x", "T.z", "P_b"):
         assert abs(cc["verdict"]["rows"][key]["sigma"]) < 3.0, (key, r.stdout)
+    for q in ("eta", "T_x", "T_z"):           # the z profiles bin by bin
+        assert cc["profile_chi2"][q] < 3.0, (q, cc["profile_chi2"], r.stdout)
 
 
 @need_bins
