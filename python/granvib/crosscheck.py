@@ -212,6 +212,11 @@ def run_hard(scene: dict, data: Path, out: Path) -> tuple[dict, float]:
     t0 = time.perf_counter()
     p = subprocess.run(cmd, capture_output=True, text=True)
     wall = time.perf_counter() - t0
+    if p.returncode == 3:
+        raise RuntimeError(f"granvib-edmd --from-data in {out}: an inelastic collapse (exit 3): "
+                           "the bed is too dense or too inelastic for exact hard spheres without "
+                           "the TC model, which the crosscheck does not set:\n"
+                           + (p.stderr.strip() or p.stdout.strip())[-2000:])
     if p.returncode != 0:
         raise RuntimeError(f"granvib-edmd --from-data failed (exit {p.returncode}) in {out}:\n"
                            + (p.stderr.strip() or p.stdout.strip())[-2000:])
@@ -263,6 +268,10 @@ def report_text(cc: dict) -> str:
             + ", ".join(f"{s:.3g}" for s in cc['contact']['per_speed']['speeds'])
             if cc['contact']['source'] == 'measured' else "") + f"), t_c = {cc['contact']['tc']:.4g}, "
          f"dt / t_c = {cc['soft_diagnostics']['dt_over_tc']:.3g}",
+         f"overlaps at the window's start: pairs {cc['overlap_resolution']['before']['pair_max']:.3g} d"
+         f" (largest), base {cc['overlap_resolution']['before']['base_max']:.3g} d"
+         + (f", wall {cc['overlap_resolution']['before']['wall_max']:.3g} d"
+            if 'wall_max' in cc['overlap_resolution']['before'] else ""),
          f"overlaps resolved: {cc['overlap_resolution']['moved_atoms']} atoms moved, max "
          f"{cc['overlap_resolution']['moved_max']:.3g} d, rms {cc['overlap_resolution']['moved_rms']:.3g}"
          f" d ({cc['overlap_resolution']['sweeps']} sweeps)",

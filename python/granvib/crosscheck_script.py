@@ -533,6 +533,9 @@ def analyze(cmds: list[Command]) -> dict:
         elif n == "run":
             if in_window:
                 spec["run_steps"].append(c)
+        elif n == "neigh_modify" and "exclude" in w[1:]:
+            raise Refusal(f"{c.where()}: neigh_modify exclude: pairs excluded from the contacts; "
+                          "the hard engine's spheres all collide")
         elif n == "rerun":
             raise Refusal(f"{c.where()}: rerun: the crosscheck follows a run")
         elif in_window and n in WINDOW_CHANGES:
@@ -552,6 +555,9 @@ def analyze(cmds: list[Command]) -> dict:
         steps = _f(r, 1, "the number of steps")
         if "upto" in r.words[2:]:
             raise Refusal(f"{r.where()}: run ... upto: give the number of steps")
+        if "every" in r.words[2:]:
+            raise Refusal(f"{r.where()}: run ... every: commands between the run's chunks, "
+                          "which the crosscheck does not read; split the run")
         spec["run_total"] += int(steps)
     active = {fid: c for fid, c in fixes.items()}
     by_style: dict[str, list[Command]] = {}

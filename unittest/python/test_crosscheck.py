@@ -172,6 +172,14 @@ SCRIPT_REFUSALS = [
     ("no_window", lambda s: s.replace("variable  meas_steps   equal 32000",
                                       "variable  meas_steps   equal 100"),
      "at least 2 whole base periods"),
+    ("run_every", lambda s: s.replace("run    ${meas_steps}", 'run    ${meas_steps} every 100 "print hi"'),
+     "run ... every"),
+    ("neigh_exclude", lambda s: s.replace("neigh_modify delay 0 every 1 check yes",
+                                          "neigh_modify delay 0 every 1 check yes exclude type 1 1"),
+     "neigh_modify exclude"),
+    ("ledger_in_include", lambda s: s.replace(
+        "fix  book all granvib/ledger base floor wall drum power pp", "include ledger.inc"),
+     "the ledger is defined in an included file"),
     ("velocity_in_window", lambda s: _swap(s, "thermo_style custom",
                                            "velocity all scale 1.0\nthermo_style custom"),
      "velocity inside the ledger's window"),
@@ -181,6 +189,8 @@ SCRIPT_REFUSALS = [
 @pytest.mark.parametrize("name,edit,message", [r for r in SCRIPT_REFUSALS if r[2]],
                          ids=[r[0] for r in SCRIPT_REFUSALS if r[2]])
 def test_refusal_of_a_script(tmp_path, name, edit, message):
+    (tmp_path / "ledger.inc").write_text("fix  book all granvib/ledger base floor wall drum power "
+                                         "pp\n")
     p = write(tmp_path, edit(fresh_script()))
     r = granvib("crosscheck", p, "--out", tmp_path / "out")
     assert r.returncode == 2, r.stderr + r.stdout
@@ -386,3 +396,51 @@ def test_crosscheck_of_a_hertz_script_measures_the_restitution(tmp_path):
     assert c["source"] == "measured" and len(c["per_speed"]["speeds"]) >= 3
     assert 0.85 < c["restitution"] < 0.95 and c["spread"] > 0.005
     assert "measured, spread" in r.stdout
+
+
+@need_bins
+def test_crosscheck_of_a_periodic_box(tmp_path):
+    """No side wall, x and y periodic: the hard engine's [system] geometry = "periodic" with the
+    script's box."""
+    s = fresh_script(n_equil_periods=2, n_window_periods=8, nfill=100)
+    a = 0.7 ** (-1.0 / 3.0)          # the lattice spacing: the box holds whole cells
+    lx, ly = 6 * a, 5 * a
+    s = s.replace("boundary    f f m", "boundary    p p m")
+    s = s.replace("region      tank block -5 5 -5 5 -1 40 units box",
+                  f"region      tank block {-3 * a!r} {3 * a!r} {-2.5 * a!r} {2.5 * a!r} -1 40 "
+                  "units box")
+    s = s.replace("region      column cylinder z 0 0 3.0 1.3 30 units box",
+                  "region      column block INF INF INF INF 1.3 30 units box")
+    s = "\n".join(l for l in s.splitlines() if "granvib/wall" not in l)
+    s = s.replace("base floor wall drum power pp", "base floor power pp")
+    r = granvib("crosscheck", write(tmp_path, s), "--out", tmp_path / "out")
+    assert r.returncode == 0, r.stderr + r.stdout
+    cc = _check_result(tmp_path / "out", soft_keys=("beta", "P_b", "T", "D_pp_par"))
+    sy = cc["hard"]["scene"]["system"]
+    assert sy["geometry"] == "periodic" and sy["particles"] == 100
+    assert abs(sy["box_x"] - lx) < 1e-12 and abs(sy["box_y"] - ly) < 1e-12
+    assert cc["soft"]["beta_wall"] is None and cc["soft"]["D_pw"] == 0.0
+    assert cc["overlap_resolution"]["moved_max"] < 0.05
+    assert cc["hard"]["T"]["z"] < 10.0           # a driven bed, not an exploded lattice
+    assert cc["verdict"]["verdict"] == "agree", r.stdout
+
+
+@need_bins
+@pytest.mark.validation
+@pytest.mark.parametrize("edit", ["cylinder", "hooke_gran"])
+def test_long_crosscheck_agrees(tmp_path, edit):
+    """40 base periods after 10 of warming up (validation label): the fresh script with pair
+    granular hooke and with pair gran/hooke agree on beta, T_x, T_z, P_b within 3 sigma, and
+    their profiles bin by bin."""
+    pair = None
+    if edit == "hooke_gran":
+        kn, g = physics.spring_dashpot(C_PP, TC, 0.5)
+        pair = f"pair_style gran/hooke {kn!r} NULL {g!r} NULL 0.0 0\npair_coeff * *"
+    p = write(tmp_path, fresh_script(n_equil_periods=10, n_window_periods=40, pair=pair,
+                                     nfill=300))
+    r = granvib("crosscheck", p, "--out", tmp_path / "out")
+    assert r.returncode == 0, r.stderr + r.stdout
+    cc = _check_result(tmp_path / "out")
+    assert cc["verdict"]["verdict"] == "agree", r.stdout
+    for q in ("eta", "T_x", "T_z"):
+        assert cc["profile_chi2"][q] < 2.5, (q, r.stdout)
