@@ -259,7 +259,7 @@ def _pm(v, e):
 
 def report_text(cc: dict) -> str:
     v = cc["verdict"]
-    L = [f"granvib crosscheck {cc['script']}" + (f"  {cc['vars_text']}" if cc["vars_text"] else ""),
+    L = [f"granvib crosscheck {cc['script']}" + (f" {cc['vars_text']}" if cc["vars_text"] else ""),
          f"window: {cc['window']['compared_periods']} base periods (t = {cc['window']['time']:.6g}"
          f", {cc['window']['blocks']} blocks) from the ledger's definition at step "
          f"{cc['window']['start_step']}; base phase there {cc['window']['base_phase']:+.2e} periods",
