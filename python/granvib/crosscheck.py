@@ -259,25 +259,24 @@ def _pm(v, e):
 
 def report_text(cc: dict) -> str:
     v = cc["verdict"]
+    w, c, o = cc["window"], cc["contact"], cc["overlap_resolution"]
+    dg, ob = cc["soft_diagnostics"], o["before"]
+    spread = ""
+    if c["source"] == "measured":
+        spread = (f", spread {c['spread']:.3g} over impact speeds "
+                  + ", ".join(f"{s:.3g}" for s in c["per_speed"]["speeds"]))
     L = [f"granvib crosscheck {cc['script']}" + (f" {cc['vars_text']}" if cc["vars_text"] else ""),
-         f"window: {cc['window']['compared_periods']} base periods (t = {cc['window']['time']:.6g}"
-         f", {cc['window']['blocks']} blocks) from the ledger's definition at step "
-         f"{cc['window']['start_step']}; base phase there {cc['window']['base_phase']:+.2e} periods",
-         f"pair contact: restitution {cc['contact']['restitution']:.6g} ({cc['contact']['source']}"
-         + (f", spread {cc['contact']['spread']:.3g} over impact speeds "
-            + ", ".join(f"{s:.3g}" for s in cc['contact']['per_speed']['speeds'])
-            if cc['contact']['source'] == 'measured' else "") + f"), t_c = {cc['contact']['tc']:.4g}, "
-         f"dt / t_c = {cc['soft_diagnostics']['dt_over_tc']:.3g}",
-         f"overlaps at the window's start: pairs {cc['overlap_resolution']['before']['pair_max']:.3g} d"
-         f" (largest), base {cc['overlap_resolution']['before']['base_max']:.3g} d"
-         + (f", wall {cc['overlap_resolution']['before']['wall_max']:.3g} d"
-            if 'wall_max' in cc['overlap_resolution']['before'] else ""),
-         f"overlaps resolved: {cc['overlap_resolution']['moved_atoms']} atoms moved, max "
-         f"{cc['overlap_resolution']['moved_max']:.3g} d, rms {cc['overlap_resolution']['moved_rms']:.3g}"
-         f" d ({cc['overlap_resolution']['sweeps']} sweeps)",
-         f"largest pair overlap in the soft window (samples): "
-         f"{cc['soft_diagnostics']['max_pair_overlap']:.3g} d; finite-stiffness bias: "
-         f"{cc['soft_diagnostics']['tradeoff'].get('note', '')}",
+         f"window: {w['compared_periods']} base periods (t = {w['time']:.6g}, {w['blocks']} "
+         f"blocks) from the ledger's definition at step {w['start_step']}; base phase there "
+         f"{w['base_phase']:+.2e} periods",
+         f"pair contact: restitution {c['restitution']:.6g} ({c['source']}{spread}), t_c = "
+         f"{c['tc']:.4g}, dt / t_c = {dg['dt_over_tc']:.3g}",
+         f"overlaps at the window's start: pairs {ob['pair_max']:.3g} d (largest), base "
+         f"{ob['base_max']:.3g} d" + (f", wall {ob['wall_max']:.3g} d" if "wall_max" in ob else ""),
+         f"overlaps resolved: {o['moved_atoms']} atoms moved, max {o['moved_max']:.3g} d, rms "
+         f"{o['moved_rms']:.3g} d ({o['sweeps']} sweeps)",
+         f"largest pair overlap in the soft window (samples): {dg['max_pair_overlap']:.3g} d; "
+         f"finite-stiffness bias: {dg['tradeoff'].get('note', '')}",
          "", f"  {'':10s} {'soft (LAMMPS)':>24s} {'hard (exact)':>24s} {'diff':>9s} {'sigma':>7s}"]
     for key, r in v["rows"].items():
         L.append(f"  {key:10s} {_pm(r['soft'], r['soft_err']):>24s} "
@@ -291,7 +290,8 @@ def report_text(cc: dict) -> str:
              f"engine {cc['wall_seconds']['hard']:.2f} s")
     if cc.get("profile_chi2"):
         L.append("z profiles, chi2 per bin (soft - hard over the combined block errors): "
-                 + ", ".join(f"{q} {v:.2f}" for q, v in cc["profile_chi2"].items() if v is not None))
+                 + ", ".join(f"{q} {x:.2f}" for q, x in cc["profile_chi2"].items()
+                             if x is not None))
     if cc.get("profiles"):
         L += ["", "z profiles (every 1 d; soft | hard, +- block errors):",
               f"  {'z':>5s} {'eta soft':>16s} {'eta hard':>16s} {'T_x soft':>15s} "
@@ -394,7 +394,8 @@ def crosscheck(script: str | Path, variables: dict | None = None, np_: int = 1,
     res.write_profile(soft_dir / "profiles_z.csv", prof,
                       [f"GRANVIB crosscheck: the soft run's z profile over the window, "
                        f"{plan['blocks']} blocks; z from the base's mean height, dz = {hb['dz']:g}",
-                       "eta: packing fraction; T_a = m <v_a^2>; *_err: block_ratio over the blocks"])
+                       "eta: packing fraction; T_a = m <v_a^2>; *_err: block_ratio over the "
+                       "blocks"])
     dmin = series[:, -1]
     dmin = dmin[np.isfinite(dmin) & (dmin > 0)]
     tc = contact["tc"]

@@ -128,7 +128,8 @@ def modified_script(script: Path, cmds, spec: dict, plan: dict, out: Path, bins:
 
 
 def command(path: Path, variables: dict, np_: int, out: Path) -> list[str]:
-    base = [str(lmp_binary()), "-in", str(path.resolve()), "-log", str((out / "log.lammps").resolve()),
+    base = [str(lmp_binary()), "-in", str(path.resolve()), "-log",
+            str((out / "log.lammps").resolve()),
             "-nocite"]
     for k, v in variables.items():
         base += ["-var", k, str(v)]

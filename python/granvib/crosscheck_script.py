@@ -407,7 +407,8 @@ def parse_pair(style_cmd: Command, coeff_cmds: list[Command]) -> dict:
         elif key == "tangential":
             tmodel = cw[k + 1]
             n = {"linear_nohistory": 2, "linear_history": 3, "mindlin": 3,
-                 "mindlin_rescale": 3, "mindlin/force": 3, "mindlin_rescale/force": 3}.get(tmodel, 3)
+                 "mindlin_rescale": 3, "mindlin/force": 3,
+                 "mindlin_rescale/force": 3}.get(tmodel, 3)
             targs = cw[k + 2:k + 1 + n]
             mu = _f(c, k + 1 + n, "the tangential friction mu")
             if mu > 0:

@@ -233,7 +233,8 @@ std::vector<Particle> read_lammps_data(const Scene &s, const std::string &path)
     } else {
       const double rr = std::sqrt(a.x * a.x + a.y * a.y);
       if (rr > s.radius - 0.5 + 1e-9)
-        throw SceneError(who + ": centre at r = " + g(rr) + ", beyond the wall contact r = R - 1/2 = " +
+        throw SceneError(who + ": centre at r = " + g(rr) +
+                         ", beyond the wall contact r = R - 1/2 = " +
                          g(s.radius - 0.5));
     }
     if (a.z < 0.5 - 1e-9)
@@ -249,7 +250,8 @@ std::vector<Particle> read_lammps_data(const Scene &s, const std::string &path)
   double zmax = 0.0;
   for (const Particle &a : p) zmax = std::max(zmax, a.z);
   const double xlo = s.periodic() ? cg.x0 : -s.radius, ylo = s.periodic() ? cg.y0 : -s.radius;
-  const double wx = s.periodic() ? cg.lx : 2.0 * s.radius, wy = s.periodic() ? cg.ly : 2.0 * s.radius;
+  const double wx = s.periodic() ? cg.lx : 2.0 * s.radius;
+  const double wy = s.periodic() ? cg.ly : 2.0 * s.radius;
   const int nx = std::max(1, int(std::floor(wx))), ny = std::max(1, int(std::floor(wy)));
   const int nz = int(std::floor(zmax)) + 2;
   const double cxw = wx / nx, cyw = wy / ny;

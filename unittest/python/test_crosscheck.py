@@ -107,7 +107,8 @@ REFUSALS = [
     ("wall_region", "region cyl cylinder z 0 0 4 0 40 side in\n"
      "fix w4 all wall/region cyl lj93 1 1 1", "fix wall/region: another wall"),
     ("deform", "fix grow all deform 1 x erate 0.01", "fix deform: a deforming box"),
-    ("gravity_variable", "unfix down\nvariable gz equal 1+0.1*sin(time)\nfix g2 all gravity v_gz vector 0 0 -1",
+    ("gravity_variable", "unfix down\nvariable gz equal 1+0.1*sin(time)\n"
+     "fix g2 all gravity v_gz vector 0 0 -1",
      "time-dependent gravity"),
     ("bonds", "bond_style harmonic", "bond_style: bonds"),
     ("langevin", "fix heat all langevin 1 1 1 4828", "fix langevin: another force"),
@@ -172,10 +173,12 @@ SCRIPT_REFUSALS = [
     ("no_window", lambda s: s.replace("variable  meas_steps   equal 32000",
                                       "variable  meas_steps   equal 100"),
      "at least 2 whole base periods"),
-    ("run_every", lambda s: s.replace("run    ${meas_steps}", 'run    ${meas_steps} every 100 "print hi"'),
+    ("run_every", lambda s: s.replace("run    ${meas_steps}",
+                                      'run    ${meas_steps} every 100 "print hi"'),
      "run ... every"),
-    ("neigh_exclude", lambda s: s.replace("neigh_modify delay 0 every 1 check yes",
-                                          "neigh_modify delay 0 every 1 check yes exclude type 1 1"),
+    ("neigh_exclude", lambda s: s.replace(
+        "neigh_modify delay 0 every 1 check yes",
+        "neigh_modify delay 0 every 1 check yes exclude type 1 1"),
      "neigh_modify exclude"),
     ("ledger_in_include", lambda s: s.replace(
         "fix  book all granvib/ledger base floor wall drum power pp", "include ledger.inc"),
