@@ -51,7 +51,9 @@ def scene_for(spec: dict, n: int, c: float, plan: dict, box: dict | None) -> dic
                     "frequency": b["frequency"], "restitution": b["restitution"]},
            "particle": {"restitution": c},
            "run": {"seed": 1, "equilibrate": 0.0, "average": plan["window"],
-                   "blocks": plan["blocks"], "sample_interval": 0.1}}
+                   "blocks": plan["blocks"], "sample_interval": 0.1},
+           # the pair power half at each centre, as compute granvib/power attributes it
+           "bins": {"attribution": "particles"}}
     if spec["wall"]:
         raw["system"]["radius"] = spec["wall"]["radius"]
         raw["wall"] = {"restitution": spec["wall"]["restitution"]}
@@ -171,8 +173,11 @@ def soft_summary(spec: dict, plan: dict, series: np.ndarray, start: dict, d0: di
 
 
 def soft_profile(spec: dict, plan: dict, start: dict, prof: tuple, bins: dict,
-                 area: float) -> dict:
-    """profiles_z columns z, eta, T_x, T_y, T_z (+ _err) from the per-sample chunk output."""
+                 area: float, power: tuple | None = None) -> dict:
+    """profiles_z columns z, eta, T_x, T_y, T_z from the per-sample chunk output, D_pp_par,
+    D_pp_perp from the per-interval contact power (each output the mean summed power of the bin
+    over the sample interval before it; an output belongs to the block its step ends in), all
+    with their block errors."""
     steps, arr = prof
     s0 = int(start["step"])
     B = plan["blocks"]
@@ -194,9 +199,26 @@ def soft_profile(spec: dict, plan: dict, start: dict, prof: tuple, bins: dict,
         eta, eta_e = br(cnt, ns_b)
         Tq = [br(mv2[:, :, a], cnt) for a in range(3)]
     s = SPHERE / (area * bins["dz"])
-    return {"z": bins["z_centres"], "eta": eta * s, "T_x": Tq[0][0], "T_y": Tq[1][0],
-            "T_z": Tq[2][0], "eta_err": eta_e * s, "T_x_err": Tq[0][1], "T_y_err": Tq[1][1],
-            "T_z_err": Tq[2][1]}
+    out = {"z": bins["z_centres"], "eta": eta * s, "T_x": Tq[0][0], "T_y": Tq[1][0],
+           "T_z": Tq[2][0]}
+    err = {"eta_err": eta_e * s, "T_x_err": Tq[0][1], "T_y_err": Tq[1][1], "T_z_err": Tq[2][1]}
+    if power is not None:
+        psteps, parr = power
+        if parr.ndim != 3 or parr.shape[1] != nz:
+            raise RuntimeError(f"profile_P.dat: {parr.shape[1] if parr.ndim == 3 else 0} "
+                               f"chunks, the contract's z bins are {nz}")
+        pw = np.zeros((B, nz, 2))
+        npw = np.zeros(B)
+        for k in range(B):
+            m = (psteps > s0 + plan["bounds"][k]) & (psteps <= s0 + plan["bounds"][k + 1])
+            pw[k] = parr[m, :, 3:5].sum(axis=0)
+            npw[k] = m.sum()
+        with np.errstate(invalid="ignore", divide="ignore"):
+            Dq = [br(pw[:, :, a], npw) for a in range(2)]
+        out["D_pp_par"], out["D_pp_perp"] = Dq[0][0] / bins["dz"], Dq[1][0] / bins["dz"]
+        err["D_pp_par_err"], err["D_pp_perp_err"] = Dq[0][1] / bins["dz"], Dq[1][1] / bins["dz"]
+    out.update(err)
+    return out
 
 
 # ------------------------------------------------------------------------------------------
@@ -291,7 +313,7 @@ def report_text(cc: dict) -> str:
     if cc.get("profile_chi2"):
         L.append("z profiles, chi2 per bin (soft - hard over the combined block errors): "
                  + ", ".join(f"{q} {x:.2f}" for q, x in cc["profile_chi2"].items()
-                             if x is not None))
+                             if x is not None) + f"; D attribution: {cc['D_attribution']}")
     if cc.get("profiles"):
         L += ["", "z profiles (every 1 d; soft | hard, +- block errors):",
               f"  {'z':>5s} {'eta soft':>16s} {'eta hard':>16s} {'T_x soft':>15s} "
@@ -390,12 +412,14 @@ def crosscheck(script: str | Path, variables: dict | None = None, np_: int = 1,
     else:
         area = (box["x"][1] - box["x"][0]) * (box["y"][1] - box["y"][0])
     hb = contract.bins(scene)
-    prof = soft_profile(spec, plan, start, read_profile(out / "profile_z.dat"), hb, area)
+    prof = soft_profile(spec, plan, start, read_profile(out / "profile_z.dat"), hb, area,
+                        read_profile(out / "profile_P.dat"))
     res.write_profile(soft_dir / "profiles_z.csv", prof,
                       [f"GRANVIB crosscheck: the soft run's z profile over the window, "
                        f"{plan['blocks']} blocks; z from the base's mean height, dz = {hb['dz']:g}",
-                       "eta: packing fraction; T_a = m <v_a^2>; *_err: block_ratio over the "
-                       "blocks"])
+                       "eta: packing fraction; T_a = m <v_a^2>; D_pp_par, D_pp_perp: the pair "
+                       "contact power per unit height (the per-atom attribution of compute "
+                       "granvib/power); *_err: block_ratio over the blocks"])
     dmin = series[:, -1]
     dmin = dmin[np.isfinite(dmin) & (dmin > 0)]
     tc = contact["tc"]
@@ -403,9 +427,13 @@ def crosscheck(script: str | Path, variables: dict | None = None, np_: int = 1,
     cmp_text = compare.compare([hard_dir, soft_dir], plots=False)
     hp = res.read_profile(hard_dir / "profiles_z.csv")
     chi2 = {}
-    for q in ("eta", "T_x", "T_z"):
+    for q in ("eta", "T_x", "T_z", "D_pp_par", "D_pp_perp"):
         dq = compare.profile_diff(hp, prof, q)
         chi2[q] = dq.get("chi2")
+    # compute granvib/power: half of each contact's power at each atom for gran/hooke and
+    # gran/hooke/history without friction (the hard run's attribution "particles"); the power
+    # on each atom's own kinetic energy for the others, whose D profiles differ bin by bin
+    per_contact = spec["pair"]["style"] in ("gran/hooke", "gran/hooke/history")
     step = max(1, round(1.0 / hb["dz"]))
     profiles = []
     for i in range(0, len(prof["z"]), step):
@@ -443,7 +471,10 @@ def crosscheck(script: str | Path, variables: dict | None = None, np_: int = 1,
           "hard_seeds": seed_runs,
           "wall_seconds": {"lammps": wall, "hard": hwall},
           "verdict": verdict(soft, hard), "profiles": profiles,
-          "profile_chi2": chi2, "compare": cmp_text}
+          "profile_chi2": chi2,
+          "D_attribution": "half at each atom (as the hard run)" if per_contact else
+          "each atom's own kinetic energy (compute granvib/power per atom): the D profiles "
+          "compare in their sums, not bin by bin", "compare": cmp_text}
     res.write_json_atomic(out / "crosscheck.json", cc)
     return cc
 

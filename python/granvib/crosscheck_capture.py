@@ -17,7 +17,9 @@ the script itself, not in an included file):
   block boundary (the step nearest to each whole number of blocks of whole base periods), the
   steps an equal-style variable gvx_next gives;
 - a z profile: `compute chunk/atom bin/1d z` on the contract's z bins (from the base's mean
-  height z0) and `fix ave/chunk` of m v_a^2 every sample (DIR/profile_z.dat).
+  height z0) and `fix ave/chunk` of m v_a^2 every sample (DIR/profile_z.dat), and of the ledger's
+  power compute's per-atom contact power (c_POWER[1], c_POWER[2]) averaged over each sample
+  interval, sampled every power_every steps (DIR/profile_P.dat; a second, identical binning).
 
 None of these changes the dynamics (a write_dump, computes and output fixes); nothing else in the
 script is changed. LAMMPS runs in the script's folder (its includes and outputs are where they
@@ -61,8 +63,17 @@ def window_plan(spec: dict) -> dict:
     ns = max(1, round(SAMPLE_INTERVAL / dt))
     bounds = [int(math.floor(k * per_block + 0.5)) for k in range(B + 1)]
     offsets = [b * dt - k * kb / nu for k, b in enumerate(bounds)]
+    # the contact power's cadence: ~10 samples per contact where t_c is known (exact contacts),
+    # else every ns / 100 steps; a divisor of ns (fix ave/chunk's Nrepeat * Nevery = Nfreq)
+    pr = spec["pair"]
+    if pr.get("exact"):
+        from . import physics
+        target = 0.1 * physics.restitution(pr["kn"], pr["gamma_n"], 0.5)[1] / dt
+    else:
+        target = ns / 100.0
+    pe = max(d for d in range(1, ns + 1) if ns % d == 0 and d <= max(1.0, target))
     return {"periods": B * kb, "blocks": B, "periods_per_block": kb, "steps_per_block": per_block,
-            "sample_every": ns, "bounds": bounds, "bound_offsets": offsets,
+            "sample_every": ns, "power_every": pe, "bounds": bounds, "bound_offsets": offsets,
             "window": B * kb / nu, "ledger_window": L, "unused_periods": L * nu - B * kb}
 
 
@@ -109,6 +120,12 @@ def inserted_block(spec: dict, plan: dict, out: Path, bins: dict) -> list[str]:
         f"{base['z0']!r} {ztop!r} discard yes units box",
         f"fix gvx_prof all ave/chunk {plan['sample_every']} 1 {plan['sample_every']} gvx_bins "
         f'v_gvx_mvx2 v_gvx_mvy2 v_gvx_mvz2 norm none file {o}/profile_z.dat format " %.17g"',
+        f"compute gvx_binsP all chunk/atom bin/1d z {base['z0']!r} {bins['dz']!r} bound z "
+        f"{base['z0']!r} {ztop!r} discard yes units box",
+        f"fix gvx_profP all ave/chunk {plan['power_every']} "
+        f"{plan['sample_every'] // plan['power_every']} {plan['sample_every']} gvx_binsP "
+        f"c_{led['power']}[1] c_{led['power']}[2] norm none file {o}/profile_P.dat "
+        'format " %.17g"',
         "# ---- end of the crosscheck's lines",
         "",
     ]

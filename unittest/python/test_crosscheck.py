@@ -356,11 +356,11 @@ def _check_result(out, soft_keys=("beta", "P_b", "T", "D_pp_par", "D_pw")):
 def test_crosscheck_of_the_small_example(tmp_path):
     out = tmp_path / "small"
     r = granvib("crosscheck", ROOT / "examples" / "vibrobed" / "in.vibrobed_small",
-                "--var", "nsteps", "40000", "--var", "potdir", ROOT / "potentials",
+                "--var", "nsteps", "200000", "--var", "potdir", ROOT / "potentials",
                 "--out", out, "--seeds", "2")
     assert r.returncode == 0, r.stderr + r.stdout
     cc = _check_result(out)
-    assert cc["window"]["compared_periods"] == 4 and cc["window"]["start_step"] == 0
+    assert cc["window"]["compared_periods"] == 20 and cc["window"]["start_step"] == 0
     assert cc["contact"]["source"] == "exact" and abs(cc["contact"]["restitution"] - 0.91) < 1e-12
     assert cc["hard_seeds"] and cc["hard_seeds"][0]["identical"]
     # the soft ledger closes (the LAMMPS ledger's residual) and the hard run started from the
@@ -370,6 +370,13 @@ def test_crosscheck_of_the_small_example(tmp_path):
     assert "verdict:" in r.stdout and "z profiles" in r.stdout
     # both summaries' base force: N m g within the errors of a short transient window
     assert "beta" in cc["verdict"]["rows"]
+    # gran/hooke: compute granvib/power puts half of each contact's power at each atom, as the
+    # hard run's attribution "particles": the D profiles compare bin by bin (0.6 here; binned
+    # at the contact point instead, 1.7 - 1.9)
+    for q in ("eta", "T_x", "T_z"):
+        assert cc["profile_chi2"][q] < 2.0, (q, cc["profile_chi2"])
+    for q in ("D_pp_par", "D_pp_perp"):
+        assert cc["profile_chi2"][q] < 1.2, (q, cc["profile_chi2"])
 
 
 @need_bins
@@ -384,7 +391,7 @@ def test_crosscheck_of_a_fresh_script_agrees(tmp_path):
     assert cc["verdict"]["verdict"] == "agree", r.stdout
     for key in ("beta", "T.x", "T.z", "P_b"):
         assert abs(cc["verdict"]["rows"][key]["sigma"]) < 3.0, (key, r.stdout)
-    for q in ("eta", "T_x", "T_z"):           # the z profiles bin by bin
+    for q in ("eta", "T_x", "T_z"):     # the z profiles bin by bin (D: per-atom attribution)
         assert cc["profile_chi2"][q] < 3.0, (q, cc["profile_chi2"], r.stdout)
 
 
@@ -445,5 +452,6 @@ def test_long_crosscheck_agrees(tmp_path, edit):
     assert r.returncode == 0, r.stderr + r.stdout
     cc = _check_result(tmp_path / "out")
     assert cc["verdict"]["verdict"] == "agree", r.stdout
-    for q in ("eta", "T_x", "T_z"):
+    # D profiles bin by bin only where compute granvib/power splits each contact half and half
+    for q in ("eta", "T_x", "T_z") + (("D_pp_par", "D_pp_perp") if pair else ()):
         assert cc["profile_chi2"][q] < 2.5, (q, r.stdout)
