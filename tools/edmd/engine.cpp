@@ -109,7 +109,11 @@ void Engine::init_common()
   rough_wall_ = wall_law_.rough() && bnd_.has_wall();
   rough_pairs_ = false;
   for (const ContactLaw &l : laws_) rough_pairs_ = rough_pairs_ || l.rough();
+  special_pairs_ = poly_ || rough_pairs_ || ns_ > 1;
+  contact_at_centres_ = s.attribution == "particles";
+  special_walls_ = poly_ || rough_wall_ || ns_ > 1;
   rough_base_ = base_law_.rough();
+  special_bases_ = poly_ || rough_base_ || ns_ > 1;
   // the exact continuations (sliding on the wall, riding on the base, the wall's tails) are
   // those of smooth unit spheres: a rough wall or base, or spheres of other sizes, take the TC
   // model there instead (validate_run asks for [hard] tc > 0), with a wall clock
@@ -463,19 +467,15 @@ inline void Engine::note_collision(int i, double t, EventType kind)
 
 void Engine::apply_pair(int i, int j, double t)
 {
+  if (special_pairs_) return apply_pair_special(i, j, t);
   Particle &a = p_[size_t(i)], &b = p_[size_t(j)];
   land(i, t);
   land(j, t);
-  const bool special_pair = poly_ || rough_pairs_ || ns_ > 1;
-  const double c0 = special_pair ? pair_law(ext_[size_t(i)].species, ext_[size_t(j)].species).c
-                                 : rules_.c;
-  const double c = rules_.restitution(a, &b, c0, t, kPair);
+  const double c = rules_.restitution(a, &b, rules_.c, t, kPair);
   EnergySplit de;
-  RoughChange rc;
   for (Particle *q : {&a, &b})    // a rider's base work up to the collision, at its velocity then
     if (riding(*q)) book_ride(*q, t);
-  const bool ok = special_pair ? rough_pair(i, j, t, c, &de, &rc)
-                               : pair_collision(a, b, t, g_, bnd_.rw, c, &de, bnd_.lx, bnd_.ly);
+  const bool ok = pair_collision(a, b, t, g_, bnd_.rw, c, &de, bnd_.lx, bnd_.ly);
   // a pair collision ends sliding and riding: the particle is free at the contact on the wall or
   // the base (a velocity into it hits it at once, one away from it flies off)
   for (Particle *q : {&a, &b}) {
@@ -490,11 +490,51 @@ void Engine::apply_pair(int i, int j, double t)
       double dx = b.x - a.x, dy = b.y - a.y;
       bnd_.nearest(&dx, &dy);
       bi.x = a.x + dx, bi.y = a.y + dy;
-      tally_.pair(t, a, bi, ok, c != c0, de);
+      tally_.pair(t, a, bi, ok, c != rules_.c, de);
     } else {
-      tally_.pair(t, a, b, ok, c != c0, de);
+      tally_.pair(t, a, b, ok, c != rules_.c, de);
     }
-    if (special_pair && ok)
+  }
+  if (hooks.on_collision) hooks.on_collision(hooks.on_collision_ctx, kPair, i, j, t);
+}
+
+// (rough, polydisperse or several species: rough.h)
+__attribute__((noinline)) void Engine::apply_pair_special(int i, int j, double t)
+{
+  Particle &a = p_[size_t(i)], &b = p_[size_t(j)];
+  land(i, t);
+  land(j, t);
+  const double c0 = pair_law(ext_[size_t(i)].species, ext_[size_t(j)].species).c;
+  const double c = rules_.restitution(a, &b, c0, t, kPair);
+  EnergySplit de;
+  RoughChange rc;
+  for (Particle *q : {&a, &b})    // a rider's base work up to the collision, at its velocity then
+    if (riding(*q)) book_ride(*q, t);
+  const bool ok = rough_pair(i, j, t, c, &de, &rc);
+  // a pair collision ends sliding and riding: the particle is free at the contact on the wall or
+  // the base (a velocity into it hits it at once, one away from it flies off)
+  for (Particle *q : {&a, &b}) {
+    if (sliding(*q)) q->count &= ~kSlideBit, --n_sliding_, ++stats_.slide_ends;
+    if (riding(*q)) q->count &= ~kRideBit, --n_riding_, ++stats_.ride_ends;
+  }
+  note_collision(i, t, kPair);
+  note_collision(j, t, kPair);
+  if (in_window()) {
+    Particle bi = b;    // b's image next to a (periodic box), for the contact point's bin
+    double dx = b.x - a.x, dy = b.y - a.y;
+    bnd_.nearest(&dx, &dy);
+    bi.x = a.x + dx, bi.y = a.y + dy;
+    if (poly_ && !contact_at_centres_) {
+      // the contact point r_a from a's centre (the midpoint of spheres of one size): both
+      // bookings' points there
+      const double ra = ext_[size_t(i)].r, rb = ext_[size_t(j)].r, w = ra / (ra + rb);
+      Particle cp = a;
+      cp.x = a.x + w * (bi.x - a.x), cp.y = a.y + w * (bi.y - a.y), cp.z = a.z + w * (b.z - a.z);
+      tally_.pair(t, cp, cp, ok, c != c0, de);
+    } else {
+      tally_.pair(t, a, bi, ok, c != c0, de);
+    }
+    if (ok)
       tally_.pair_extra(t, rc.rot, ext_[size_t(i)].species, rc.de_i, ext_[size_t(j)].species,
                         rc.de_j);
   }
@@ -503,12 +543,31 @@ void Engine::apply_pair(int i, int j, double t)
 
 void Engine::apply_wall(int i, double t)
 {
+  if (special_walls_) return apply_wall_special(i, t);
+  Particle &a = p_[size_t(i)];
+  land(i, t);    // (the tail's end: its hits before this one)
+  const double cr = rules_.restitution(a, nullptr, rules_.cw, t, kWall);
+  bool slide = false;
+  const double de = bnd_.hit(a, t, g_, cr, slide_alpha, &slide);
+  note_collision(i, t, kWall);
+  if (slide) a.count |= kSlideBit, ++n_sliding_;
+  else if (tails_allowed() && grazing(a, tuning.tail_alpha)) start_tail(a);
+  // pushed into the wall by a pair collision at this instant (t_last: the pair clock, unless
+  // the TC model's clocks are shared)
+  const bool pushed = !rules_.tc_shared && a.t_last == t;
+  if (in_window()) tally_.wall(t, cr != rules_.cw, de, slide, false, pushed);
+  if (hooks.on_collision) hooks.on_collision(hooks.on_collision_ctx, kWall, i, -1, t);
+}
+
+// (rough, polydisperse or several species: rough.h)
+__attribute__((noinline)) void Engine::apply_wall_special(int i, double t)
+{
   Particle &a = p_[size_t(i)];
   land(i, t);    // (the tail's end: its hits before this one)
   const double cr = rules_.restitution(a, nullptr, rules_.cw, t, kWall);
   bool slide = false;
   RoughChange rc;
-  const bool special_wall = poly_ || rough_wall_;
+  const bool special_wall = poly_ || rough_wall_;    // (else: several species)
   const double de = special_wall ? rough_wall(i, t, cr, &rc)
                                  : bnd_.hit(a, t, g_, cr, slide_alpha, &slide);
   note_collision(i, t, kWall);
@@ -526,6 +585,46 @@ void Engine::apply_wall(int i, double t)
 }
 
 void Engine::apply_base(int i, double t, double vb)
+{
+  if (special_bases_) return apply_base_special(i, t, vb);
+  Particle &a = p_[size_t(i)];
+  const bool tail = in_tail(a);    // its chords go on after a base event (v_z only changes)
+  land(i, t);
+  if (riding(a)) {    // the end of its ride
+    book_ride(a, t);
+    advance_any(a, t, g_, bnd_.rw);
+    a.count &= ~kRideBit, --n_riding_, ++stats_.ride_ends;
+    // the top of a stroke, or a sine base's acceleration below -g: the base drops away, the
+    // particle flies on at the base's speed
+    if (base_.flies_off(vb)) {
+      bump(a);
+      if (tail) start_tail(a);
+      single_[size_t(i)].tw = kNaN;
+      return;
+    }
+    // the bottom of a stroke: the base turns upwards and hits the particle (at relative speed
+    // 2 v_b)
+  }
+  const double cr = rules_.restitution(a, nullptr, rules_.cb, t, kBase);
+  double impulse;
+  double de = base_collision(a, t, g_, bnd_.rw, cr, vb, &impulse);
+  const double vz0 = a.vz - impulse;    // at the contact
+  const bool ride = starts_riding(a, t, vb, cr, ride_u, base_, g_);    // (slide.h)
+  if (ride) {
+    a.vz = vb;
+    a.z = base_.z(t) + 0.5;
+    de = 0.5 * (vb * vb - vz0 * vz0);
+    impulse = vb - vz0;
+  }
+  note_collision(i, t, kBase);
+  if (tail) start_tail(a);
+  if (ride) a.count |= kRideBit, ++n_riding_, a.ride_t = t;
+  if (in_window()) tally_.base(t, cr != rules_.cb, de, impulse, ride);
+  if (hooks.on_collision) hooks.on_collision(hooks.on_collision_ctx, kBase, i, -1, t);
+}
+
+// (rough, polydisperse or several species: rough.h)
+__attribute__((noinline)) void Engine::apply_base_special(int i, double t, double vb)
 {
   Particle &a = p_[size_t(i)];
   const bool tail = in_tail(a);    // its chords go on after a base event (v_z only changes)
@@ -548,7 +647,7 @@ void Engine::apply_base(int i, double t, double vb)
   const double cr = rules_.restitution(a, nullptr, rules_.cb, t, kBase);
   double impulse;
   RoughChange rc;
-  const bool special_base = poly_ || rough_base_;
+  const bool special_base = poly_ || rough_base_;    // (else: several species)
   double de = special_base ? rough_base(i, t, cr, vb, &impulse, &rc)
                            : base_collision(a, t, g_, bnd_.rw, cr, vb, &impulse);
   const double vz0 = a.vz - impulse;    // at the contact
