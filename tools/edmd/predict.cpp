@@ -97,11 +97,14 @@ const int32_t (&kPackI)[16][8] = kPack.i;
 // and stored without a branch (a branch on the mask lost: headline 0.983). The caller pads the
 // list to a multiple of 4 with the particle itself (never a survivor). Returns the survivor
 // count.
-template <bool kFresh>
+// kPoly: each pair's contact distance r_a + r_b from the radii (Extra::r; with images, a copy's
+// index is its `next`), the same operations as the scalar screen
+template <bool kFresh, bool kPoly = false>
 __attribute__((target("avx2"))) int
 screen_avx2(const Particle *__restrict pp, const Particle &a, const int32_t *__restrict idx, int n,
             double g, double bound, double *__restrict str, double *__restrict sbb,
-            double *__restrict scc, double *__restrict sds, int32_t *__restrict sel)
+            double *__restrict scc, double *__restrict sds, int32_t *__restrict sel,
+            const Extra *radii = nullptr, bool images = false, double ra = 0.0)
 {
   const __m256d ax = _mm256_set1_pd(a.x), ay = _mm256_set1_pd(a.y), az = _mm256_set1_pd(a.z);
   const __m256d avx = _mm256_set1_pd(a.vx), avy = _mm256_set1_pd(a.vy);
@@ -157,10 +160,17 @@ screen_avx2(const Particle *__restrict pp, const Particle &a, const int32_t *__r
     const __m256d dvx = _mm256_sub_pd(bvx, avx), dvy = _mm256_sub_pd(bvy, avy);
     const __m256d bb = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dvx), _mm256_mul_pd(dy, dvy)),
                                      _mm256_mul_pd(dz, dvz));
+    __m256d sig2 = one;
+    if constexpr (kPoly) {
+      const auto rad = [&](int k) { return radii[images ? pp[k].next : k].r; };
+      const __m256d rb = _mm256_set_pd(rad(idx[q + 3]), rad(idx[q + 2]), rad(idx[q + 1]), rad(idx[q]));
+      const __m256d s = _mm256_add_pd(_mm256_set1_pd(ra), rb);
+      sig2 = _mm256_mul_pd(s, s);
+    }
     const __m256d cc =
         _mm256_sub_pd(_mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
                                     _mm256_mul_pd(dz, dz)),
-                      one);
+                      sig2);
     const __m256d v2 = _mm256_add_pd(
         _mm256_add_pd(_mm256_mul_pd(dvx, dvx), _mm256_mul_pd(dvy, dvy)), _mm256_mul_pd(dvz, dvz));
     const __m256d disc = _mm256_sub_pd(_mm256_mul_pd(bb, bb), _mm256_mul_pd(v2, cc));
@@ -208,9 +218,9 @@ void PairScan::scan(const Particle *p, int i, int n, double bound, double now, c
   }
   if (radii) {    // (no curved motion in a polydisperse bed: Engine::init_common)
     if (p[i].t == now)
-      scan_poly<true>(p, i, n, bound, g.g, m);
+      scan_t<true, true>(p, i, n, bound, g.g, simd, m);
     else
-      scan_poly<false>(p, i, n, bound, g.g, m);
+      scan_t<false, true>(p, i, n, bound, g.g, simd, m);
     return;
   }
   // right after its collision the particle's state is at now, the latest reference time of all:
@@ -246,11 +256,12 @@ void PairScan::scan_slides(const Particle *p, int i, int n, double bound, double
   *m = r;
 }
 
-template <bool kFresh>
+template <bool kFresh, bool kPoly>
 void PairScan::scan_t(const Particle *p, int i, int n, double bound, double g, bool simd,
                       PairMemo *m)
 {
   const Particle &a = p[i];
+  const double ra = kPoly ? radii[images ? a.next : i].r : 0.0;
   const double ax = a.x, ay = a.y, az = a.z, avx = a.vx, avy = a.vy, avz = a.vz, at = a.t;
   const double hg = 0.5 * g;
   double *__restrict str = s_[0].data(), *__restrict sbb = s_[1].data();
@@ -261,7 +272,8 @@ void PairScan::scan_t(const Particle *p, int i, int n, double bound, double g, b
 #ifdef GRANVIB_SIMD_SCAN
   if (simd && cpu_has_avx2()) {
     for (int q = n; q < ((n + 3) & ~3); ++q) idx[q] = i;    // padding: the particle itself
-    ns = screen_avx2<kFresh>(p, a, idx, n, g, bound, str, sbb, scc, sds, sel);
+    ns = screen_avx2<kFresh, kPoly>(p, a, idx, n, g, bound, str, sbb, scc, sds, sel, radii,
+                                    images, ra);
     n = 0;    // the scalar screen below has nothing left to do
   }
 #endif
@@ -288,7 +300,12 @@ void PairScan::scan_t(const Particle *p, int i, int n, double bound, double g, b
     const double dvx = b.vx - avx;
     const double dvy = b.vy - avy;
     const double bb = dx * dvx + dy * dvy + dz * dvz;
-    const double cc = dx * dx + dy * dy + dz * dz - 1.0;
+    double sig2 = 1.0;
+    if constexpr (kPoly) {
+      const double s = ra + radii[images ? b.next : k].r;
+      sig2 = s * s;
+    }
+    const double cc = dx * dx + dy * dy + dz * dz - sig2;
     const double v2 = dvx * dvx + dvy * dvy + dvz * dvz;
     const double disc = bb * bb - v2 * cc;
     // approaching, and touching by round-off or a real root not certainly beyond the bound
@@ -310,62 +327,6 @@ void PairScan::scan_t(const Particle *p, int i, int n, double bound, double g, b
     if (!(t < r.h)) continue;
     const int k = sel[q];
     memo_merge(r, t, images ? p[k].next : k, p[k].count);
-  }
-  *m = r;
-}
-
-// The scalar screen of scan_t with each pair's own contact distance (a polydisperse bed): the
-// same values as predict_pair with sigma2 = (r_i + r_j)^2, merged into the memo as scan_t does.
-template <bool kFresh>
-void PairScan::scan_poly(const Particle *p, int i, int n, double bound, double g, PairMemo *m)
-{
-  const Particle &a = p[i];
-  const int ia = images ? a.next : i;
-  const double ra = radii[ia].r;
-  const double ax = a.x, ay = a.y, az = a.z, avx = a.vx, avy = a.vy, avz = a.vz, at = a.t;
-  const double hg = 0.5 * g;
-  PairMemo r = *m;
-  if (bound < r.h) r.h = bound;
-  const int32_t *idx = idx_.data();
-  for (int q = 0; q < n; ++q) {
-    const int k = idx[q];
-    const Particle &b = p[k];
-    const int kb = images ? b.next : k;
-    if (kb == ia) continue;
-    const double tb = b.t;
-    double tr, dx, dy, dz, dvz;
-    if constexpr (kFresh) {
-      tr = at;
-      const double db = at - tb;
-      dx = (b.x + b.vx * db) - ax;
-      dy = (b.y + b.vy * db) - ay;
-      dz = (b.z + b.vz * db - hg * db * db) - az;
-      dvz = (b.vz - g * db) - avz;
-    } else {
-      tr = at >= tb ? at : tb;
-      const double da = tr - at, db = tr - tb;
-      dx = (b.x + b.vx * db) - (ax + avx * da);
-      dy = (b.y + b.vy * db) - (ay + avy * da);
-      dz = (b.z + b.vz * db - hg * db * db) - (az + avz * da - hg * da * da);
-      dvz = (b.vz - g * db) - (avz - g * da);
-    }
-    const double dvx = b.vx - avx;
-    const double dvy = b.vy - avy;
-    const double bb = dx * dvx + dy * dvy + dz * dvz;
-    if (!(bb < 0.0)) continue;
-    const double s = ra + radii[kb].r;
-    const double cc = dx * dx + dy * dy + dz * dz - s * s;
-    double t;
-    if (cc <= 0.0) {
-      t = tr;
-    } else {
-      const double v2 = dvx * dvx + dvy * dvy + dvz * dvz;
-      const double disc = bb * bb - v2 * cc;
-      if (!(disc > 0.0) || !(cc <= 2.000001 * (bound - tr) * (-bb))) continue;
-      t = tr + cc / (-bb + std::sqrt(disc));
-    }
-    if (!(t < r.h)) continue;
-    memo_merge(r, t, kb, b.count);
   }
   *m = r;
 }

@@ -223,11 +223,10 @@ public:
   const Extra *radii = nullptr;
 
 private:
-  template <bool kFresh>
-  void scan_poly(const Particle *p, int i, int n, double bound, double g, PairMemo *m);
+
   void scan_slides(const Particle *p, int i, int n, double bound, double now, const Fall &g,
                    const Tails *tails, PairMemo *m);
-  template <bool kFresh>
+  template <bool kFresh, bool kPoly = false>
   void scan_t(const Particle *p, int i, int n, double bound, double g, bool simd, PairMemo *m);
   std::vector<int32_t> idx_, sel_;    // candidates, survivors
   std::vector<double> s_[4];          // survivors: t_ref, b, r^2 - 1, discriminant

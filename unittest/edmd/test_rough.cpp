@@ -441,3 +441,21 @@ TEST(Rough, RefusesWhatItCannotFollow)
     EXPECT_NE(std::string(e.what()).find("[hard] tc"), std::string::npos) << e.what();
   }
 }
+
+// The vector screen with each pair's contact distance gives the scalar screen's events, bit for
+// bit (and both the reference's: FastMatchesBruteForceReferenceWithSpecies)
+TEST(Rough, SpeciesScalarAndVectorScreensAgree)
+{
+  const Scene s = species_scene();
+  Engine a(s), b(s);
+  a.tuning.simd_scan = false;
+  b.tuning.simd_scan = true;
+  std::vector<CollisionRec> la, lb;
+  a.hooks.on_collision = b.hooks.on_collision = log_collision;
+  a.hooks.on_collision_ctx = &la;
+  b.hooks.on_collision_ctx = &lb;
+  a.run_events(30000);
+  b.run_events(30000);
+  ASSERT_GT(la.size(), 5000u);
+  EXPECT_EQ(same_prefix(la, lb), la.size());
+}
