@@ -6,7 +6,8 @@
 //                      [--no-high] [--no-periodic] [--verbose]
 // (--tail-alpha: Engine::Tuning::tail_alpha; 0 = no tails, every wall hit an event)
 // (--no-strong: without the v_b = 15.7 headline case; --no-high: without the high flights, the
-// headline base under gravity 0.01; --no-periodic: without the headline bed in a periodic box)
+// headline base under gravity 0.01; --no-periodic: without the headline bed in a periodic box;
+// --no-rough: without the rough (mu = 0.3, beta_0 = 0.4) and the bidisperse headline beds)
 // Each case: equilibrate, then time run_until over `measure` simulated time units (includes the
 // averaging bookkeeping: ledger, binning, sampling). Process CPU time; medians over K repeats
 // (different seeds). Under `valgrind --tool=callgrind --collect-atstart=no` only the timed
@@ -98,7 +99,7 @@ int main(int argc, char **argv)
 {
   int repeat = 3;
   double measure = 20.0, warm = 30.0;
-  bool headline = true, strong = true, high = true, periodic = true;
+  bool headline = true, strong = true, high = true, periodic = true, rough = true;
   std::vector<long long> sizes = {700, 2100, 21000, 210000};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -124,6 +125,8 @@ int main(int argc, char **argv)
       high = false;
     else if (a == "--no-periodic")
       periodic = false;
+    else if (a == "--no-rough")
+      rough = false;
     else if (a == "--sizes" && i + 1 < argc) {
       sizes.clear();
       std::stringstream ss(argv[++i]);
@@ -133,7 +136,7 @@ int main(int argc, char **argv)
       std::fprintf(stderr,
                    "usage: %s [--repeat K] [--measure T] [--warm T] [--sizes a,b,c] "
                    "[--reorder K] [--prefetch K] [--tail-alpha A] [--no-headline] [--no-strong] "
-                   "[--no-high] [--no-periodic] [--verbose]\n",
+                   "[--no-high] [--no-periodic] [--no-rough] [--verbose]\n",
                    argv[0]);
       return 2;
     }
@@ -173,6 +176,20 @@ int main(int argc, char **argv)
       s.geometry = "periodic";
       s.box_x = s.box_y = std::sqrt(granvib::kPi) * s.radius;
     });
+  if (headline && rough) {
+    // rough spheres (Walton: mu = 0.3, beta_0 = 0.4) on pairs, wall and base
+    bench("rough mu=0.3 b0=0.4", 2100, 1.57, repeat, 50.0, [](Scene &s) {
+      s.friction = s.wall_friction = s.base_friction = 0.3;
+      s.tangential_restitution = s.wall_tangential_restitution = s.base_tangential_restitution = 0.4;
+    });
+    // bidisperse: a quarter of the spheres of diameter 1.5 (mass 3.375)
+    bench("bidisperse d=1,1.5", 2100, 1.57, repeat, 50.0, [](Scene &s) {
+      SpeciesKeys a, b;
+      a.name = "small", a.count = 1575, a.diameter = 1.0, a.mass = 1.0;
+      b.name = "large", b.count = 525, b.diameter = 1.5, b.mass = 3.375;
+      s.species = {a, b};
+    });
+  }
   for (long long n : sizes)
     // one repeat for the largest (minutes each); the radius grows with sqrt(N): the same
     // particles per base area
