@@ -191,6 +191,60 @@ def test_both_engines_follow_the_contract_with_the_same_keys_columns_and_bins(ru
     assert ss["window"]["blocks"] == 4
 
 
+ROUGH_SPECIES = ["particle.friction=0.3", "particle.tangential_restitution=0.4", "hard.tc=1e-4"]
+SPECIES_TABLES = """
+[[species]]
+name = "small"
+count = 45
+
+[[species]]
+name = "big"
+count = 15
+diameter = 1.5
+"""
+
+
+@pytest.fixture(scope="module")
+def rough_runs(tmp_path_factory):
+    need_engines()
+    d = tmp_path_factory.mktemp("contract_rough")
+    out = {}
+    for engine in ("hard", "soft"):
+        (d / engine).mkdir()
+        path = d / engine / "scene.toml"
+        path.write_text(SCENE.replace("particles = 60\n", "") + SPECIES_TABLES)
+        cmd = [sys.executable, "-m", "granvib", "run", str(path), "--engine", engine, "--out",
+               str(d / engine / "run"), "--quiet"]
+        for s in ROUGH_SPECIES:
+            cmd += ["--set", s]
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr + r.stdout
+        out[engine] = d / engine / "run"
+    return out["hard"], out["soft"]
+
+
+def test_both_engines_describe_rough_bidisperse_beds_alike(rough_runs):
+    # planted: the hard engine's species profiles not written -> "profiles_z.big.csv: missing";
+    # its T_rot column dropped -> the columns differ
+    h, s = rough_runs
+    assert contract.check_run(h) == []
+    assert contract.check_run(s) == []
+    assert contract.differences(h, s) == []
+    sh = json.loads((h / "summary.json").read_text())
+    ss = json.loads((s / "summary.json").read_text())
+    for q in (sh, ss):
+        assert set(q["species"]) == {"small", "big"}
+        assert q["T"]["rot"] > 0 and q["species"]["big"]["T"]["rot"] > 0
+        assert abs(q["balance"]["rot_residual"]) < 1e-6
+    for name in ("small", "big"):
+        hh, _ = contract._read_csv(h / f"profiles_z.{name}.csv")
+        hs, _ = contract._read_csv(s / f"profiles_z.{name}.csv")
+        assert hh == hs == contract.read()["profiles"]["species"]["columns"]
+    # both started from one state: the soft engine's data file is the hard engine's
+    data = (s / "init.data").read_text()
+    assert "2 atom types" in data and " 2 1.5 " in data
+
+
 def test_both_engines_start_from_one_initial_state(runs):
     h, s = runs
     data = (s / "init.data").read_text()
