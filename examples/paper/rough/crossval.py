@@ -6,8 +6,9 @@ its own seed (`granvib run --engine soft --start-from`).
     /usr/bin/python3 examples/paper/rough/crossval.py BED [--tc 4e-3,2e-3,1e-3] [--seeds 3]
         [--average 40] [--out runs/rough] [--jobs 2]
 
-BED: rough700 (N = 700, v_b = 7.86, mu = 0.3, beta_0 = 0.4 on pairs), rough2100, rough700slow
-(v_b = 1.57), bi700 (N = 700, v_b = 7.86, a quarter of d = 1.5), bi2100. Prints one table
+BED: all700, all2100 (N = 700, 2100, v_b = 7.86, mu = 0.3, beta_0 = 0.4 on pairs, wall and
+base), all700slow, all2100slow (v_b = 1.57); rough700, rough2100, rough700slow (the same on pairs
+only); bi700, bi2100 (v_b = 7.86, a quarter of the spheres of d = 1.5). Prints one table
 (beta, T_rot / T_tr, the species' temperature ratio, with errors; the soft values per t_c, their
 linear extrapolation to t_c = 0, and the difference in % and combined sigma) and writes it to
 OUT/BED/table.md.
@@ -23,7 +24,14 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[3]
 GRANVIB = [str(ROOT / "tools" / "granvib")]
 ROUGH = ["particle.friction=0.3", "particle.tangential_restitution=0.4", "hard.tc=1e-4"]
+ALL = ROUGH + ["wall.friction=0.3", "wall.tangential_restitution=0.4", "base.friction=0.3",
+               "base.tangential_restitution=0.4"]
 BEDS = {
+    # mu = 0.3, beta_0 = 0.4 on pairs, wall and base (the paper's N = 700 and 2100 beds, R = 14.5)
+    "all700": (["system.particles=700", "base.frequency=5.65"] + ALL, None),
+    "all2100": (["system.particles=2100", "base.frequency=5.65"] + ALL, None),
+    "all700slow": (["system.particles=700"] + ALL, None),
+    "all2100slow": (["system.particles=2100"] + ALL, None),
     "rough700": (["system.particles=700", "base.frequency=5.65"] + ROUGH, None),
     "rough2100": (["system.particles=2100", "base.frequency=5.65"] + ROUGH, None),
     "rough700slow": (["system.particles=700"] + ROUGH, None),
