@@ -196,8 +196,14 @@ def collect(scene: dict, out: Path, p: dict, wall: float, np_: int) -> dict:
     beta_wall, beta_wall_err = _pair(br(-bk["E_pw"], bk["E_b"]))
     if contract.geometry(scene) == "periodic":    # no wall: undefined, as the hard engine writes
         beta_wall = beta_wall_err = None
-    # total momentum: dP_z/dt = F_base - N m g (pair forces cancel, a smooth wall has no z force)
-    F, F_err = _pair(br(N * g * dt + bk["P_z"], dt))
+    # total momentum: dP_z/dt = F_base - M g (pair forces cancel, a smooth wall has no z force;
+    # M: the species' total mass, N for unit spheres). A rough wall's friction enters the same
+    # balance, which then cannot give the base's part: null, as the expected value
+    M = sum(e["count"] * e["mass"] for e in scene.get("species") or []) or N
+    w = scene["wall"]
+    rough_wall = (contract.geometry(scene) != "periodic" and (w.get("friction") or 0) > 0
+                  and (w.get("tangential_restitution") or -1) > -1)
+    F, F_err = (None, None) if rough_wall else _pair(br(M * g * dt + bk["P_z"], dt))
     T = {a: _pair(br(bk["mv2"][:, i], bk["samples"])) for i, a in enumerate("xyz")}
     if "trot" in bk["sampled"]:
         T["rot"] = _pair(br(bk["sampled"]["trot"], bk["samples"]))
@@ -242,7 +248,7 @@ def collect(scene: dict, out: Path, p: dict, wall: float, np_: int) -> dict:
                     "perp_residual_abs": led["perp_residual"],
                     "rot_residual_abs": led.get("rot_residual", 0.0)},
         "base_force_mean": F, "base_force_err": F_err,
-        "base_force_expected": N * g,
+        "base_force_expected": None if rough_wall else M * g,
         "T": {a: T[a][0] for a in ("x", "y", "z", "rot")},
         "T_err": {a: T[a][1] for a in ("x", "y", "z", "rot")},
         "steady": None,

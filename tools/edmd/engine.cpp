@@ -568,6 +568,8 @@ __attribute__((noinline)) void Engine::apply_wall_special(int i, double t)
   bool slide = false;
   RoughChange rc;
   const bool special_wall = poly_ || rough_wall_;    // (else: several species)
+  advance_any(a, t, g_, bnd_.rw);
+  const double vz0 = a.vz;    // (at the contact)
   const double de = special_wall ? rough_wall(i, t, cr, &rc)
                                  : bnd_.hit(a, t, g_, cr, slide_alpha, &slide);
   note_collision(i, t, kWall);
@@ -579,7 +581,8 @@ __attribute__((noinline)) void Engine::apply_wall_special(int i, double t)
   if (in_window()) {
     tally_.wall(t, cr != rules_.cw, de, slide, false, pushed);
     if (special_wall || ns_ > 1)
-      tally_.wall_extra(t, rc.par, rc.rot, ext_[size_t(i)].species, special_wall ? rc.de_i : de);
+      tally_.wall_extra(t, rc.par, rc.rot, ext_[size_t(i)].species, special_wall ? rc.de_i : de,
+                        special_wall ? mass(i) * (a.vz - vz0) : 0.0);
   }
   if (hooks.on_collision) hooks.on_collision(hooks.on_collision_ctx, kWall, i, -1, t);
 }

@@ -186,7 +186,8 @@ std::string summary_json(const Engine &e, double wall_seconds, uint64_t events, 
     << ", \"cross_rescan\": " << stats.cross_rescan << "}}"
     // the wall hits at the instant of a pair collision (counts.wall_pushed) and their energy
     // change rate
-    << ",\n  \"hard\": {\"D_pw_pushed\": " << num(R.D_pw_pushed) << "}\n}\n";
+    << ",\n  \"hard\": {\"D_pw_pushed\": " << num(R.D_pw_pushed)
+    << ", \"wall_force_z\": " << num(R.wall_force_z) << "}\n}\n";
   return o.str();
 }
 

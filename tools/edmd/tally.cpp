@@ -306,7 +306,9 @@ Results Tally::results(double T, bool started, const Energies &e1, size_t n, dou
   for (int a = 0; a < 3; ++a)
     R.T_err[a] = block_ratio(col([&](const Block &b) { return b.v2[a]; }), nsk);
   R.T_rot_err = block_ratio(col([](const Block &b) { return b.rot / 3.0; }), nsk);
-  R.base_force_expected = mass * g;
+  // what a steady bed's base carries: its weight, less what a rough wall's friction carries
+  R.wall_force_z = T > 0 ? led.wall_impulse_z.value() / T : 0.0;
+  R.base_force_expected = mass * g - R.wall_force_z;
   // balances: sum of collision energy changes = Delta K + Delta Phi (the smooth scene's sums
   // as they always were: its wall and base have no z and x, y parts)
   const bool parts = extra_;

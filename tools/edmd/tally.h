@@ -42,6 +42,8 @@ struct Ledger {
   // collisions' change of the rotational energy; pw (pb) is the wall's (base's) total change,
   // pw_par, pw_rot (pb_perp, pb_rot) its parts in z and in the spin (the rest is x, y (z))
   KSum pp_rot, pw_par, pw_rot, pb_perp, pb_rot;
+  // a rough wall's vertical impulse on the particles (friction carries part of the weight)
+  KSum wall_impulse_z;
 };
 
 struct Energies {
@@ -81,6 +83,7 @@ struct Results {
   };
   std::vector<Species> species;
   bool rough_boundary = false;    // friction at the wall or base: beta_wall is not beta
+  double wall_force_z = 0;        // a rough wall's mean vertical force on the particles
   double P_b_err = kNaN, D_pp_err = kNaN, D_pp_par_err = kNaN, D_pp_perp_err = kNaN,
          D_pw_err = kNaN;
   double delta_Phi = 0, delta_K_par = 0, delta_K_perp = 0;
@@ -189,8 +192,9 @@ public:
       sblk(t, sj).pp += dej;
     }
   }
-  void wall_extra(double t, double par, double rot, int s, double de)
+  void wall_extra(double t, double par, double rot, int s, double de, double impulse_z = 0.0)
   {
+    led.wall_impulse_z.add(impulse_z);
     led.pw_par.add(par);
     led.pw_rot.add(rot);
     if (species_) sblk(t, s).pw += de;
