@@ -7,7 +7,9 @@
    (granvib_contact::contact_in_units, any unit style), so that the
    restitution against the base is exactly c_b. The work done by the base is
    tallied with full-step velocities (granvib_tally.h, FixGranvibContact),
-   see doc/src/fix_granvib_base.rst.
+   With keyword tangential kt gamma_t mu, a tangential spring-dashpot with
+   history and a Coulomb cap acts at the contact point -r_i z
+   (FixGranvibContact::tangential_force), see doc/src/fix_granvib_base.rst.
 ------------------------------------------------------------------------- */
 
 #include "fix_granvib_base.h"
@@ -53,6 +55,10 @@ FixGranvibBase::FixGranvibBase(LAMMPS *lmp_, int narg, char **arg) :
   int iarg = 7;
   int seen[3] = {0, 0, 0};
   while (iarg < narg) {
+    if (strcmp(arg[iarg], "tangential") == 0) {
+      iarg = parse_tangential(iarg, narg, arg);
+      continue;
+    }
     const int k = (strcmp(arg[iarg], "waveform") == 0) ? 0
         : (strcmp(arg[iarg], "z0") == 0)               ? 1
         : (strcmp(arg[iarg], "phase") == 0)            ? 2
@@ -86,7 +92,9 @@ FixGranvibBase::FixGranvibBase(LAMMPS *lmp_, int narg, char **arg) :
 
   ename = "c_b";
   ncomp = 1;    // f_z
+  native = 0;
   set_contact(cb, knb);
+  setup_history();
   size_vector = 4;
   time_depend = 1;
 
@@ -203,6 +211,10 @@ void FixGranvibBase::contact_forces()
   const double dt = update->dt;
   ncontact = 0;
   double eel = 0.0;
+  if (tang) {
+    contact_forces_tangential(zb, vb);
+    return;
+  }
   for (int i = 0; i < nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
     const double delta = radius[i] - (x[i][2] - zb);
@@ -217,6 +229,52 @@ void FixGranvibBase::contact_forces()
     clist[ncontact] = i;
     cforce[ncontact][0] = fz;
     ncontact++;
+    if (delta > 0.0) eel += 0.5 * kn * delta * delta;
+  }
+  elastic_now = eel;
+}
+
+/* ----------------------------------------------------------------------
+   keyword tangential: the normal force as above, then the tangential one
+   (cforce: F_x, F_y, F_z, tau_x, tau_y, tau_z); the history of an atom out of
+   contact is 0
+------------------------------------------------------------------------- */
+
+void FixGranvibBase::contact_forces_tangential(double zb, double vb)
+{
+  double **x = atom->x;
+  double **v = atom->v;
+  double **f = atom->f;
+  double *radius = atom->radius;
+  double *rmass = atom->rmass;
+  int *mask = atom->mask;
+  const int nlocal = atom->nlocal;
+  const double dt = update->dt;
+  const bool setup_step = update->setupflag;
+  static const double normal[3] = {0.0, 0.0, 1.0};
+  const double vsurf[3] = {0.0, 0.0, vb};
+  double eel = 0.0;
+  for (int i = 0; i < nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    const double delta = radius[i] - (x[i][2] - zb);
+    const double u = vb - v[i][2];    // d(delta)/dt
+    bool touch = false;
+    double fz = 0.0;
+    if (delta > -0.5 * dt * std::fabs(u)) {
+      const double m = rmass[i];
+      const double gam = gamma1 / std::sqrt(m);
+      fz = granvib_contact::window_force(delta, u, dt, kn, m * gam, &touch);
+    }
+    if (!touch) {
+      if (!setup_step) xi[i][0] = xi[i][1] = xi[i][2] = 0.0;
+      continue;
+    }
+    f[i][2] += fz;
+    double *c = cforce[ncontact];
+    clist[ncontact] = i;
+    ncontact++;
+    eel += tangential_force(i, normal, vsurf, fz, c);
+    c[2] += fz;
     if (delta > 0.0) eel += 0.5 * kn * delta * delta;
   }
   elastic_now = eel;

@@ -34,6 +34,7 @@ class FixGranvibBase : public FixGranvibContact {
   bigint step_ref;
 
   void contact_forces() override;
+  void contact_forces_tangential(double zb, double vb);
   double local_power() const override;
   void init_geometry() override;
   void check_atoms() override;

@@ -7,6 +7,11 @@
    checked against those of the fix restored from it), the global vector
    reduced once per step, and the checks every such wall makes in init()
    and setup().
+   With keyword tangential, a linear tangential spring-dashpot with history
+   and a Coulomb cap (the rule of LAMMPS' granular tangential linear_history):
+   the elastic tangential displacement of each atom in contact is a per-atom
+   array that migrates with the atoms and is written to restart files; its
+   power is split into the z, x-y and spin channels.
    A geometry supplies contact_forces() and local_power().
 ------------------------------------------------------------------------- */
 
@@ -35,10 +40,27 @@ class FixGranvibContact : public Fix {
   void restart(char *) override;
   double memory_usage() override;
 
+  // the per-atom tangential history (keyword tangential)
+  void grow_arrays(int) override;
+  void copy_arrays(int, int, int) override;
+  void set_arrays(int) override;
+  int pack_exchange(int, double *) override;
+  int unpack_exchange(int, double *) override;
+  int pack_restart(int, double *) override;
+  void unpack_restart(int, int) override;
+  int size_restart(int) override;
+  int maxsize_restart() override;
+
   // for fix granvib/ledger: this rank's tallies
   double energy_local() const { return tally.value(); }    // cumulative work on my atoms
   double power_local() const { return power_now; }         // sum f . v at the last step
   double elastic_local() const { return elastic_now; }     // sum kn delta^2 / 2 now
+  // the power at the last step by channel: z (par), x-y (perp), spin (tau . omega)
+  const double *power_channels() const { return power_dir; }
+  // this rank's cumulative work in the two channels other than the geometry's own normal one
+  // (base: perp, rot; wall: par, rot); both 0 without keyword tangential
+  double channel_energy_local(int k) const { return tally_ch[k].value(); }
+  int tangential() const { return tang; }
 
  protected:
   std::string name;     // "Fix granvib/base", the start of every message
@@ -56,6 +78,14 @@ class FixGranvibContact : public Fix {
   double power_now, elastic_now;
   granvib_tally::Trapezoid tally;
 
+  // keyword tangential: F_t = -kt xi - m gamma_t v_tr / ftm2v, |F_t| <= mu |F_n|
+  int tang;
+  double kt, gammat, mu;
+  double **xi;              // per atom: elastic tangential displacement (0 out of contact)
+  int native;               // the channel of the normal force: 0 (base, z) or 1 (wall, x-y)
+  double power_dir[3];      // power by channel at the last step (z, x-y, spin)
+  granvib_tally::Trapezoid tally_ch[2];    // the two other channels, in the order z, x-y, spin
+
   bigint reduced_step;
   double vector_all[4];
 
@@ -63,6 +93,23 @@ class FixGranvibContact : public Fix {
   void set_contact(double e, double kn_);
   // atom_style sphere (radius and rmass), with the style's message
   void check_sphere();
+  // keyword tangential kt gamma_t mu at arg[iarg] (returns the next index); its checks
+  int parse_tangential(int iarg, int narg, char **arg);
+  // after the arguments: the per-atom history and its callbacks (keyword tangential)
+  void setup_history();
+  // init(): omega and torque, and an integrator that updates the spin
+  void check_tangential();
+  // the tangential force on atom i in contact: n the unit normal from the surface into the
+  // particle, vs the surface's velocity, fn the normal force; updates xi[i] (except at setup)
+  // and adds force and torque to the atom; writes F (3) and the torque (3) to out and returns
+  // the spring's elastic energy kt |xi|^2 / 2
+  double tangential_force(int i, const double *n, const double *vs, double fn, double *out);
+  // the power of the contacts' forces and torques (cforce: 6 components) by channel
+  void channel_power(double *p) const;
+  // power_now and power_dir at full-step velocities
+  void measure_power();
+  // the k-th channel (0, 1) besides the native one, in the order z, x-y, spin
+  int other_channel(int k) const { return k == 1 ? 2 : (native == 0 ? 1 : 0); }
   // clist and cforce for atom->nmax atoms
   void grow_contacts();
   // an out-of-range index of the global vector (extract_fix) is an error
@@ -82,7 +129,7 @@ class FixGranvibContact : public Fix {
 
   // the geometry
   virtual void contact_forces() = 0;         // adds to f; sets clist, cforce, ncontact, elastic_now
-  virtual double local_power() const = 0;    // sum over contacts of cforce . v
+  virtual double local_power() const = 0;    // sum over contacts of cforce . v (no tangential)
   virtual void init_geometry() {}            // init(): checks before the atom radius check
   virtual void init_sizes() {}               // init(): checks before the timestep check
   virtual void check_atoms() {}              // setup(): every atom on the right side

@@ -18,13 +18,21 @@
    over atoms this equals the sum over contacts of F_ij . (v_i - v_j), the
    global vector of compute granvib/power.
 
+   With keyword tangential, the base and the wall exert forces along their
+   surfaces and torques: their power is split by channel the same way
+   (F_z v_z, F_x v_x + F_y v_y, tau . omega, tallied by those fixes) and
+   subtracted from the atoms' total in each channel, so that the pair power
+   stays what is left; the end-point terms need only the total forces and
+   torques and are unchanged.
+
    The spin: fix nve/sphere updates omega with torque dt/2 / I, I = 0.4 m r^2,
    the same half-kick structure as v with f / m. The same identity with no
    gravity term gives, summed over particles,
      Delta K_rot - trapz(tau . omega) = C_rot(t_N) - C_rot(t_0),
      C_rot = -sum_i ftm2v dt^2 |tau_i|^2 / (8 I_i),
    K_rot = sum_i I_i |omega_i|^2 / 2, with tau the total torque at the end of
-   each step (pair contacts; base, wall and gravity exert none). It is exact
+   each step (pair contacts, and the base and wall with keyword tangential;
+   gravity exerts none). It is exact
    only for that integrator: with a pair style that exerts torques, every atom
    of the group must be integrated by fix nve/sphere (or nve/sphere/omp).
 
@@ -113,6 +121,7 @@ FixGranvibLedger::FixGranvibLedger(LAMMPS *lmp_, int narg, char **arg) :
   dt_ref = update->dt;
   step_ref = update->ntimestep;
   eb0 = ew0 = g0 = u0 = 0.0;
+  for (double &e : ech0) e = 0.0;
   k0[0] = k0[1] = k0[2] = 0.0;
   for (int a = 0; a < 3; a++) corr_closed[a] = c_start[a] = 0.0;
   dt_seg = update->dt;
@@ -150,6 +159,16 @@ void FixGranvibLedger::init()
 double FixGranvibLedger::wall_energy_local() const
 {
   return wall ? wall->energy_local() : 0.0;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixGranvibLedger::channel_energy_local(double *e) const
+{
+  e[0] = base->channel_energy_local(0);
+  e[1] = base->channel_energy_local(1);
+  e[2] = wall ? wall->channel_energy_local(0) : 0.0;
+  e[3] = wall ? wall->channel_energy_local(1) : 0.0;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -221,10 +240,15 @@ void FixGranvibLedger::pp_power_local(double *p) const
       pperp += f[i][0] * v[i][0] + f[i][1] * v[i][1];
     }
   }
-  p[0] = ppar - base->power_local();
-  p[1] = pperp - (wall ? wall->power_local() : 0.0);
-  // the torques' power on the spin (every torque is a contact torque: base, wall, gravity
-  // exert none)
+  // the base's and wall's power by channel (z, x-y, spin; only the normal channel of each
+  // without keyword tangential)
+  const double *pb = base->power_channels();
+  const double zero[3] = {0.0, 0.0, 0.0};
+  const double *pw = wall ? wall->power_channels() : zero;
+  p[0] = ppar - pb[0] - pw[0];
+  p[1] = pperp - pw[1] - pb[1];
+  // the torques' power on the spin (every torque is a contact torque: pair, and base and wall
+  // with keyword tangential; gravity exerts none)
   double prot = 0.0;
   if (atom->torque_flag && atom->omega_flag) {
     double **t = atom->torque;
@@ -232,7 +256,7 @@ void FixGranvibLedger::pp_power_local(double *p) const
     for (int i = 0; i < nlocal; i++)
       if (mask[i] & groupbit) prot += t[i][0] * om[i][0] + t[i][1] * om[i][1] + t[i][2] * om[i][2];
   }
-  p[2] = prot;
+  p[2] = prot - pb[2] - pw[2];
 }
 
 /* ---------------------------------------------------------------------- */
@@ -357,10 +381,12 @@ void FixGranvibLedger::setup(int /*vflag*/)
   gvec_run.clear();
   for (auto *g : gvec) gvec_run.insert(gvec_run.end(), g, g + 3);
   if (!started) {
-    double loc[2] = {base->energy_local(), wall_energy_local()}, all[2];
-    MPI_Allreduce(loc, all, 2, MPI_DOUBLE, MPI_SUM, world);
+    double loc[6] = {base->energy_local(), wall_energy_local()}, all[6];
+    channel_energy_local(loc + 2);
+    MPI_Allreduce(loc, all, 6, MPI_DOUBLE, MPI_SUM, world);
     eb0 = all[0];
     ew0 = all[1];
+    for (int k = 0; k < 4; k++) ech0[k] = all[2 + k];
     kinetic(k0);
     g0 = gravity_sum();
     u0 = elastic_all();
@@ -440,10 +466,13 @@ double FixGranvibLedger::compute_vector(int n)
   if (reduced_step != update->ntimestep) {
     // one reduction: base, wall and pair work (par, perp, rot), kinetic energies (par, perp,
     // rot), end-point terms (par, perp, rot), gravity, elastic energy
-    enum { L_EB, L_EW, L_EPP, L_K = L_EPP + 3, L_C = L_K + 3, L_G = L_C + 3, L_U, L_N };
+    enum {
+      L_EB, L_EW, L_EPP, L_K = L_EPP + 3, L_C = L_K + 3, L_G = L_C + 3, L_U, L_ECH, L_N = L_ECH + 4
+    };
     double loc[L_N] = {base->energy_local(), wall_energy_local(), epp[0].value(), epp[1].value(),
                        epp[2].value()};
     kinetic_local(loc + L_K);
+    channel_energy_local(loc + L_ECH);
     if (segment_open)
       correction_local(loc + L_C);
     else
@@ -459,6 +488,11 @@ double FixGranvibLedger::compute_vector(int n)
     }
     const double *e = all + L_EPP;
     const double eb = all[L_EB] - eb0, ew = all[L_EW] - ew0;
+    double ech[4];
+    for (int c = 0; c < 4; c++) ech[c] = all[L_ECH + c] - ech0[c];
+    // the base's z work and the wall's x-y work: the totals less the other channels
+    const double eb_par = eb - ech[0] - ech[1];
+    const double ew_perp = ew - ech[2] - ech[3];
     const double dphi = -(all[L_G] - g0);
     double *r = vector_all;
     r[TIME] = elapsed();
@@ -470,13 +504,17 @@ double FixGranvibLedger::compute_vector(int n)
     r[DK_PAR] = k[0] - k0[0];
     r[DK_PERP] = k[1] - k0[1];
     r[DELASTIC] = all[L_U] - u0;
-    r[RES_PAR] = r[DK_PAR] + dphi - eb - e[0] - corr[0];
-    r[RES_PERP] = r[DK_PERP] - ew - e[1] - corr[1];
+    r[RES_PAR] = r[DK_PAR] + dphi - eb_par - ech[2] - e[0] - corr[0];
+    r[RES_PERP] = r[DK_PERP] - ew_perp - ech[0] - e[1] - corr[1];
     r[BETA] = (e[0] != 0.0) ? -e[1] / e[0] : 0.0;
     r[BETA_WALL] = (eb != 0.0) ? -ew / eb : 0.0;
     r[DK_ROT] = k[2] - k0[2];
     r[EPP_ROT] = e[2];
-    r[RES_ROT] = r[DK_ROT] - e[2] - corr[2];
+    r[RES_ROT] = r[DK_ROT] - e[2] - ech[1] - ech[3] - corr[2];
+    r[EBASE_PERP] = ech[0];
+    r[EBASE_ROT] = ech[1];
+    r[EWALL_PAR] = ech[2];
+    r[EWALL_ROT] = ech[3];
     reduced_step = update->ntimestep;
   }
   return vector_all[n];

@@ -36,7 +36,8 @@ class FixGranvibLedger : public Fix {
 
   enum {
     TIME, EBASE, EWALL, EPP_PAR, EPP_PERP, DPHI, DK_PAR, DK_PERP, DELASTIC,
-    RES_PAR, RES_PERP, BETA, BETA_WALL, DK_ROT, EPP_ROT, RES_ROT, NVALUES
+    RES_PAR, RES_PERP, BETA, BETA_WALL, DK_ROT, EPP_ROT, RES_ROT, EBASE_PERP, EBASE_ROT,
+    EWALL_PAR, EWALL_ROT, NVALUES
   };
 
  private:
@@ -60,8 +61,10 @@ class FixGranvibLedger : public Fix {
   double t_ref, dt_ref;
   bigint step_ref;
 
-  // reference values at the start (global)
+  // reference values at the start (global); the base's x-y and spin work, the wall's z and
+  // spin work (keyword tangential of those fixes)
   double eb0, ew0, k0[3], g0, u0;
+  double ech0[4];
   // end-point corrections of the Verlet identity (global): par, perp, rot
   double corr_closed[3], c_start[3], dt_seg;
   // pair work on this rank: par, perp, and the work of the torques on the spin (rot)
@@ -86,6 +89,8 @@ class FixGranvibLedger : public Fix {
   void check_pair_work();
   // granvib_ledger_restart.cpp: the older record format (no rotational state)
   void restart_norot(const double *list);
+  // the base's and wall's channel work on this rank: base perp, base rot, wall par, wall rot
+  void channel_energy_local(double *e) const;
   // fix_granvib_ledger.cpp
   double wall_energy_local() const;
   double elapsed() const;

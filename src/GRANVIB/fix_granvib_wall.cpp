@@ -7,7 +7,9 @@
    gamma_i from granvib::SpringDashpot::from_e_kn(c_w, kn ftm2v, m_i) / ftm2v
    (granvib_contact::contact_in_units, any unit style): restitution
    exactly c_w. The work is tallied as for the base (FixGranvibContact).
-   See doc/src/fix_granvib_wall.rst.
+   With keyword tangential kt gamma_t mu, a tangential spring-dashpot with
+   history and a Coulomb cap acts at the contact point r_i n
+   (FixGranvibContact::tangential_force). See doc/src/fix_granvib_wall.rst.
 ------------------------------------------------------------------------- */
 
 #include "fix_granvib_wall.h"
@@ -55,6 +57,8 @@ FixGranvibWall::FixGranvibWall(LAMMPS *lmp_, int narg, char **arg) :
       xc = granvib_compat::numeric(lmp, sty, "center xc", arg[iarg + 1]);
       yc = granvib_compat::numeric(lmp, sty, "center yc", arg[iarg + 2]);
       iarg += 3;
+    } else if (strcmp(arg[iarg], "tangential") == 0) {
+      iarg = parse_tangential(iarg, narg, arg);
     } else
       error->all(FLERR, "Unknown fix granvib/wall keyword '{}'", arg[iarg]);
   }
@@ -63,7 +67,9 @@ FixGranvibWall::FixGranvibWall(LAMMPS *lmp_, int narg, char **arg) :
 
   ename = "c_w";
   ncomp = 2;    // f_x, f_y
+  native = 1;
   set_contact(cw, knw);
+  setup_history();
   size_vector = 2;
 }
 
@@ -206,10 +212,16 @@ void FixGranvibWall::contact_forces()
     const double gap2 = lim * lim - rsq;
     if (gap2 > 0.0) {
       const double vsq = v[i][0] * v[i][0] + v[i][1] * v[i][1];
-      if (gap2 * gap2 >= lim * lim * dt * dt * vsq) continue;
+      if (gap2 * gap2 >= lim * lim * dt * dt * vsq) {
+        if (tang && !update->setupflag) xi[i][0] = xi[i][1] = xi[i][2] = 0.0;
+        continue;
+      }
     }
     const double rho = std::sqrt(rsq);
-    if (rho == 0.0) continue;
+    if (rho == 0.0) {
+      if (tang && !update->setupflag) xi[i][0] = xi[i][1] = xi[i][2] = 0.0;
+      continue;
+    }
     const double delta = rho - lim;
     const double nx = dx / rho, ny = dy / rho;
     const double m = rmass[i];
@@ -217,13 +229,26 @@ void FixGranvibWall::contact_forces()
     const double vn = v[i][0] * nx + v[i][1] * ny;    // d(delta)/dt
     bool touch = false;
     const double fn = -granvib_contact::window_force(delta, vn, dt, kn, m * gam, &touch);
-    if (!touch) continue;
+    if (!touch) {
+      if (tang && !update->setupflag) xi[i][0] = xi[i][1] = xi[i][2] = 0.0;
+      continue;
+    }
     const double fx = fn * nx, fy = fn * ny;
     f[i][0] += fx;
     f[i][1] += fy;
     clist[ncontact] = i;
-    cforce[ncontact][0] = fx;
-    cforce[ncontact][1] = fy;
+    if (tang) {
+      // the normal from the wall into the particle (inward), a still wall
+      const double normal[3] = {-nx, -ny, 0.0};
+      static const double vsurf[3] = {0.0, 0.0, 0.0};
+      double *c = cforce[ncontact];
+      eel += tangential_force(i, normal, vsurf, fn, c);
+      c[0] += fx;
+      c[1] += fy;
+    } else {
+      cforce[ncontact][0] = fx;
+      cforce[ncontact][1] = fy;
+    }
     ncontact++;
     if (delta > 0.0) eel += 0.5 * kn * delta * delta;
   }

@@ -26,6 +26,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <string>
 #include <utility>
 
 using namespace LAMMPS_NS;
@@ -140,12 +141,21 @@ void FixGranvibLedger::resolve(bool strict)
 
 void FixGranvibLedger::check_integrator() const
 {
-  if (!power->pair_torques()) return;
+  // who exerts the torques: the pair style, else the base or wall with keyword tangential
+  std::string src;
+  if (power->pair_torques())
+    src = std::string("pair_style ") + force->pair_style;
+  else if (base->tangential())
+    src = "fix " + id_base + " (granvib/base tangential)";
+  else if (wall && wall->tangential())
+    src = "fix " + id_wall + " (granvib/wall tangential)";
+  else
+    return;
   const char *gname = group->names[igroup];
-  const char *ps = force->pair_style;
+  const char *ps = src.c_str();
   if (!atom->omega_flag || !atom->torque_flag || !atom->radius_flag)
     error->all(FLERR,
-               "Fix granvib/ledger: pair_style {} exerts contact torques; the ledger needs atom "
+               "Fix granvib/ledger: {} exerts contact torques; the ledger needs atom "
                "attributes radius, omega and torque (atom_style sphere)",
                ps);
   int *mask = atom->mask;
@@ -169,7 +179,7 @@ void FixGranvibLedger::check_integrator() const
     }
     if (count(f->groupbit, true) > 0)
       error->all(FLERR,
-                 "Fix granvib/ledger: pair_style {} exerts contact torques, and fix {} (style {}) "
+                 "Fix granvib/ledger: {} exerts contact torques, and fix {} (style {}) "
                  "integrates atoms of group {}; the rotational energy identity is implemented "
                  "for fix nve/sphere and nve/sphere/omp only",
                  ps, f->id, f->style, gname);
@@ -177,7 +187,7 @@ void FixGranvibLedger::check_integrator() const
   const bigint all = count(sphere_bits, false);
   if (all > 0)
     error->all(FLERR,
-               "Fix granvib/ledger: pair_style {} exerts contact torques, and {} atoms of group "
+               "Fix granvib/ledger: {} exerts contact torques, and {} atoms of group "
                "{} are not integrated by fix nve/sphere (or nve/sphere/omp), the integrator whose "
                "rotational energy identity the ledger implements",
                ps, all, gname);

@@ -1,9 +1,12 @@
 /* ----------------------------------------------------------------------
    GRANVIB package: fix granvib/ledger, its restart record. The record holds
    the start references, the pair work, the accumulated end-point terms and
-   the state at writing (what the next run is checked against). The older
-   format without the rotational state is still read: its rotational columns
-   count from the first run after read_restart (a warning says so).
+   the state at writing (what the next run is checked against), then the
+   references of the base's and wall's channel work. The older formats are
+   still read: without those references (written before the base and wall had
+   keyword tangential: their channel work is 0), and without the rotational
+   state (its rotational columns count from the first run after read_restart,
+   a warning says so).
 ------------------------------------------------------------------------- */
 
 #include "fix_granvib_ledger.h"
@@ -18,7 +21,8 @@ using namespace LAMMPS_NS;
 // first value of the restart record: the format with the end-of-run state and the rotational
 // channel; RESTART_TAG_NOROT: the same without the rotational state (read; the rotational
 // columns then count from the first run after read_restart)
-static constexpr double RESTART_TAG = -5.0e300;
+static constexpr double RESTART_TAG = -6.0e300;
+static constexpr double RESTART_TAG_NOCH = -5.0e300;
 static constexpr double RESTART_TAG_NOROT = -4.0e300;
 static constexpr int NSNAP_NOROT = 8;
 
@@ -35,7 +39,7 @@ void FixGranvibLedger::write_restart(FILE *fp)
   if (segment_open) correction_now(c);
   double now[NSNAP];
   take_snapshot(now);
-  double list[17 + NSNAP];
+  double list[21 + NSNAP];
   int n = 0;
   list[n++] = RESTART_TAG;
   list[n++] = started;
@@ -56,6 +60,8 @@ void FixGranvibLedger::write_restart(FILE *fp)
   list[n++] = all[2];
   list[n++] = rot_pending;
   for (double v : now) list[n++] = v;
+  // the references of the base's and wall's channel work (absent from the older formats)
+  for (double e : ech0) list[n++] = e;
   granvib_tally::write_restart_record(fp, list, n, comm->me);
 }
 
@@ -65,7 +71,8 @@ void FixGranvibLedger::restart(char *buf)
 {
   auto *list = (double *) buf;
   const bool norot = (list[0] == RESTART_TAG_NOROT);
-  if (list[0] != RESTART_TAG && !norot)
+  const bool noch = norot || (list[0] == RESTART_TAG_NOCH);
+  if (list[0] != RESTART_TAG && !noch)
     error->all(FLERR,
                "Fix granvib/ledger {}: the restart file holds its state in an older format; use "
                "another fix ID to start a new ledger",
@@ -96,6 +103,7 @@ void FixGranvibLedger::restart(char *buf)
     rot_pending = (int) list[n++];
     for (double &v : snap) v = list[n++];
   }
+  for (int k = 0; k < 4; k++) ech0[k] = noch ? 0.0 : list[n++];
   snap_valid = 1;
   segment_open = 0;
 }
