@@ -9,7 +9,7 @@ set(_env "GRANVIB_LMP=${GRANVIB_TEST_LMP}" ${GRANVIB_TEST_ENV} "GRANVIB_ROOT=${P
          "PYTHONDONTWRITEBYTECODE=1")
 
 foreach(t potentials collisions base_motion ledger errors guard_rails numerics groups pair_styles
-          rotation contact_models omp sources coding_standard readme)
+          rotation tangential contact_models omp sources coding_standard readme)
   add_test(NAME lammps_${t}
            COMMAND ${_py} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.py
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
