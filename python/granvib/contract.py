@@ -49,6 +49,8 @@ LEDGER_NAMES = {
     "DK_PERP": "delta_K_perp", "DELASTIC": "delta_U_elastic", "RES_PAR": "par_residual",
     "RES_PERP": "perp_residual", "BETA": "beta", "BETA_WALL": "beta_wall",
     "DK_ROT": "delta_K_rot", "EPP_ROT": "E_pp_rot", "RES_ROT": "rot_residual",
+    "EBASE_PERP": "E_b_perp", "EBASE_ROT": "E_b_rot", "EWALL_PAR": "E_pw_par",
+    "EWALL_ROT": "E_pw_rot",
 }
 
 

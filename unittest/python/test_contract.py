@@ -124,7 +124,7 @@ def test_every_ledger_value_has_a_summary_name(tmp_path):
     assert len(cols) == len(names) and len(set(cols)) == len(cols)
     assert set(contract.LEDGER_NAMES) == set(names), "LEDGER_NAMES and the ledger's enum differ"
     # a value added to the enum without a summary name is an error naming it
-    text = contract.ledger_header().read_text().replace("RES_ROT, NVALUES", "RES_ROT, E_NEW, NVALUES")
+    text = contract.ledger_header().read_text().replace("EWALL_ROT, NVALUES", "EWALL_ROT, E_NEW, NVALUES")
     assert "E_NEW" in text
     (tmp_path / "ledger.h").write_text(text)
     with pytest.raises(contract.ContractError, match="E_NEW"):
