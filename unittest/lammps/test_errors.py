@@ -55,6 +55,52 @@ CASES = [
      "Fix granvib/wall radius R = 0.4 is not larger than the particle radius 0.5"),
     ("wall_dt_error", OK_WALL + "timestep $(v_gv_tc/4)\nrun 0\n",
      "Fix granvib/wall timestep 0.0025 exceeds t_c/5"),
+    # keyword tangential of fix granvib/base and granvib/wall
+    ("base_tang_missing", "fix b all granvib/base 0.3 1.1 0.88 1e5 tangential 1e4 1.0\n",
+     "Fix granvib/base keyword tangential needs 3 values (kt gamma_t mu), got 2"),
+    ("wall_tang_missing", "fix w all granvib/wall 5 0.68 1e5 tangential\n",
+     "Fix granvib/wall keyword tangential needs 3 values (kt gamma_t mu), got 0"),
+    ("base_tang_twice", "fix b all granvib/base 0.3 1.1 0.88 1e5 tangential 1e4 1 0.5 "
+     "tangential 1e4 1 0.5\n", "Fix granvib/base keyword tangential is given twice"),
+    ("wall_tang_twice", "fix w all granvib/wall 5 0.68 1e5 tangential 1e4 1 0.5 "
+     "tangential 1e4 1 0.5\n", "Fix granvib/wall keyword tangential is given twice"),
+    ("wall_tang_kt", "fix w all granvib/wall 5 0.68 1e5 tangential -1 1 0.5\n",
+     "Fix granvib/wall tangential kt must be >= 0, got -1"),
+    ("base_tang_kt", "fix b all granvib/base 0.3 1.1 0.88 1e5 tangential -2 1 0.5\n",
+     "Fix granvib/base tangential kt must be >= 0, got -2"),
+    ("wall_tang_gamma", "fix w all granvib/wall 5 0.68 1e5 tangential 1e4 -1 0.5\n",
+     "Fix granvib/wall tangential gamma_t must be >= 0, got -1"),
+    ("base_tang_mu", "fix b all granvib/base 0.3 1.1 0.88 1e5 tangential 1e4 1 -0.5\n",
+     "Fix granvib/base tangential mu must be >= 0, got -0.5"),
+    ("wall_tang_zero", "fix w all granvib/wall 5 0.68 1e5 tangential 0 0 0.5\n",
+     "Fix granvib/wall tangential kt and gamma_t are both 0 (no tangential force)"),
+    ("base_tang_nonnumeric", "fix b all granvib/base 0.3 1.1 0.88 1e5 tangential 1e4 1 rough\n",
+     "Fix granvib/base tangential mu must be a number, got 'rough'"),
+    ("wall_tang_nonnumeric", "fix w all granvib/wall 5 0.68 1e5 tangential stiff 1 0.5\n",
+     "Fix granvib/wall tangential kt must be a number, got 'stiff'"),
+    ("base_tang_center_after", "fix w all granvib/wall 5 0.68 1e5 tangential 1e4 1 0.5 center\n",
+     "Fix granvib/wall keyword center needs 2 values (xc yc)"),
+    ("base_tang_nve", "unfix integ\nfix integ all nve\n"
+     "fix b all granvib/base 0.348 1.13 ${gv_c_base} ${gv_kn_base} tangential 1e4 1 0.5\nrun 0\n",
+     "Fix granvib/base tangential exerts torques, and fix integ (style nve) integrates 1 atoms of "
+     "group all; the spin is integrated by fix nve/sphere (or nve/sphere/omp) only"),
+    ("wall_tang_nve", "unfix integ\nfix integ all nve\n"
+     "fix w all granvib/wall 5.0 ${gv_c_wall} ${gv_kn_wall} tangential 1e4 1 0.5\nrun 0\n",
+     "Fix granvib/wall tangential exerts torques, and fix integ (style nve) integrates 1 atoms of "
+     "group all"),
+    ("base_tang_dt", "fix b all granvib/base 0.348 1.13 ${gv_c_base} ${gv_kn_base} tangential "
+     "1e8 1 0.5\nrun 0\n",
+     "Fix granvib/base timestep 0.0001 exceeds t_t/5 = "),
+    ("wall_tang_damping", "fix w all granvib/wall 5.0 ${gv_c_wall} ${gv_kn_wall} tangential "
+     "1e4 5000 0.5\nrun 0\n",
+     "Fix granvib/wall tangential damping gamma_t = 5000 is too strong for timestep 0.0001"),
+    ("ledger_tang_unintegrated", "unfix integ\ncreate_atoms 1 single 1 0 2 units box\n"
+     "set group all diameter 1.0\nset group all density 1.909859317102744\n"
+     "group one id 1\nfix integ one nve/sphere\n"
+     "fix base all granvib/base 0.348 1.13 ${gv_c_base} ${gv_kn_base} tangential 1e4 1 0.5\n"
+     + OK_WALL + OK_POW + "fix l all granvib/ledger base base wall wall power pow\nrun 0\n",
+     "Fix granvib/ledger: fix base (granvib/base tangential) exerts contact torques, and 1 atoms "
+     "of group all are not integrated by fix nve/sphere"),
     # compute granvib/power
     ("power_args", "compute p all granvib/power extra\n",
      "Compute granvib/power takes no arguments, got 1"),
@@ -116,6 +162,19 @@ def test_error_no_radius(tmp_path, lmp_exists, cmd, msg):
     text = SETUP.format(pot=potential_file("1e-2"), style="atomic", bnd="f f f") + "mass 1 1.0\n" + cmd
     rc, out = run_lmp(text, tmp_path, check=False)
     assert rc != 0 and msg in out, out[-2000:]
+
+
+def test_error_tangential_without_spin(tmp_path, lmp_exists):
+    """atom_style body has radius and rmass but no omega: the tangential contact's torques have
+    no spin to act on."""
+    text = (SETUP.format(pot=potential_file("1e-2"), style="body nparticle 1 2", bnd="f f f")
+            + "fix integ all nve\ntimestep ${gv_dt}\n"
+            + "fix b all granvib/base 0.348 1.13 ${gv_c_base} ${gv_kn_base} tangential 1e4 1 0.5\n"
+            + "run 0\n")
+    rc, out = run_lmp(text, tmp_path, check=False)
+    assert rc != 0
+    assert ("Fix granvib/base tangential requires atom attributes omega and torque "
+            "(atom_style sphere)") in out, out[-1500:]
 
 
 def test_error_periodic_z(tmp_path, lmp_exists):
