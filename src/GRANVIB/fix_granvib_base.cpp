@@ -95,7 +95,7 @@ FixGranvibBase::FixGranvibBase(LAMMPS *lmp_, int narg, char **arg) :
   native = 0;
   set_contact(cb, knb);
   setup_history();
-  size_vector = 4;
+  size_vector = 6;
   time_depend = 1;
 
   t_ref = 0.0;
@@ -291,7 +291,8 @@ double FixGranvibBase::local_power() const
 }
 
 /* ----------------------------------------------------------------------
-   global vector: work, base position, base velocity, contacts
+   global vector: work, base position, base velocity, contacts, the work into the x-y motion
+   and into the spin (keyword tangential; 0 without)
 ------------------------------------------------------------------------- */
 
 void FixGranvibBase::vector_values(const double *sum, double *out)
@@ -301,6 +302,8 @@ void FixGranvibBase::vector_values(const double *sum, double *out)
   out[1] = motion.z(t);
   out[2] = motion.v(t);
   out[3] = sum[1];
+  out[4] = sum[2];
+  out[5] = sum[3];
 }
 
 /* ----------------------------------------------------------------------

@@ -587,8 +587,7 @@ void FixGranvibContact::post_run()
 
 void FixGranvibContact::vector_values(const double *sum, double *out)
 {
-  out[0] = sum[0];
-  out[1] = sum[1];
+  for (int k = 0; k < 4; k++) out[k] = sum[k];
 }
 
 /* ---------------------------------------------------------------------- */
@@ -597,9 +596,9 @@ double FixGranvibContact::compute_vector(int n)
 {
   check_index(n);
   if (reduced_step != update->ntimestep) {
-    double loc[2] = {tally.value(), (double) ncontact};
-    double all[2];
-    MPI_Allreduce(loc, all, 2, MPI_DOUBLE, MPI_SUM, world);
+    double loc[4] = {tally.value(), (double) ncontact, tally_ch[0].value(), tally_ch[1].value()};
+    double all[4];
+    MPI_Allreduce(loc, all, 4, MPI_DOUBLE, MPI_SUM, world);
     vector_values(all, vector_all);
     reduced_step = update->ntimestep;
   }

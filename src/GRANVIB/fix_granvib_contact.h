@@ -87,7 +87,7 @@ class FixGranvibContact : public Fix {
   granvib_tally::Trapezoid tally_ch[2];    // the two other channels, in the order z, x-y, spin
 
   bigint reduced_step;
-  double vector_all[4];
+  double vector_all[6];
 
   // after the arguments: restitution e, spring kn (gamma1 from them)
   void set_contact(double e, double kn_);
@@ -133,7 +133,7 @@ class FixGranvibContact : public Fix {
   virtual void init_geometry() {}            // init(): checks before the atom radius check
   virtual void init_sizes() {}               // init(): checks before the timestep check
   virtual void check_atoms() {}              // setup(): every atom on the right side
-  // the global vector from the sums over ranks of (work, contacts)
+  // the global vector from the sums over ranks of (work, contacts, the two channel works)
   virtual void vector_values(const double *sum, double *out);
   // restart: values stored before the work (returns how many); the parameters too, which
   // unpack checks against the fix's own (check_restored)

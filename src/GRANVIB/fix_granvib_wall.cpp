@@ -70,7 +70,7 @@ FixGranvibWall::FixGranvibWall(LAMMPS *lmp_, int narg, char **arg) :
   native = 1;
   set_contact(cw, knw);
   setup_history();
-  size_vector = 2;
+  size_vector = 4;    // work, contacts, work into the z motion and into the spin
 }
 
 /* ----------------------------------------------------------------------

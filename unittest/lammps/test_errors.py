@@ -78,7 +78,7 @@ CASES = [
      "Fix granvib/base tangential mu must be a number, got 'rough'"),
     ("wall_tang_nonnumeric", "fix w all granvib/wall 5 0.68 1e5 tangential stiff 1 0.5\n",
      "Fix granvib/wall tangential kt must be a number, got 'stiff'"),
-    ("base_tang_center_after", "fix w all granvib/wall 5 0.68 1e5 tangential 1e4 1 0.5 center\n",
+    ("wall_tang_center_after", "fix w all granvib/wall 5 0.68 1e5 tangential 1e4 1 0.5 center\n",
      "Fix granvib/wall keyword center needs 2 values (xc yc)"),
     ("base_tang_nve", "unfix integ\nfix integ all nve\n"
      "fix b all granvib/base 0.348 1.13 ${gv_c_base} ${gv_kn_base} tangential 1e4 1 0.5\nrun 0\n",

@@ -205,11 +205,11 @@ def _clean_env():
 
 
 @pytest.mark.parametrize("fix,index,msg", [
-    ("ledger", 16, "Fix granvib/ledger global vector index 17 is out of range (1-16)"),
-    ("ledger", -1, "Fix granvib/ledger global vector index 0 is out of range (1-16)"),
-    ("base", 4, "Fix granvib/base global vector index 5 is out of range (1-4)"),
-    ("wall", 2, "Fix granvib/wall global vector index 3 is out of range (1-2)"),
-    ("ledger", 15, None),    # the last one is fine
+    ("ledger", 20, "Fix granvib/ledger global vector index 21 is out of range (1-20)"),
+    ("ledger", -1, "Fix granvib/ledger global vector index 0 is out of range (1-20)"),
+    ("base", 6, "Fix granvib/base global vector index 7 is out of range (1-6)"),
+    ("wall", 4, "Fix granvib/wall global vector index 5 is out of range (1-4)"),
+    ("ledger", 19, None),    # the last one is fine
 ])
 def test_extract_fix_index(tmp_path, lmp_exists, fix, index, msg):
     lib = _clean_env()["GRANVIB_LIB"]

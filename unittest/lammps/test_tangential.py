@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from conftest import POTENTIALS, potential_file, run_lmp, tagged
+from test_pair_styles import trapz_file
 from test_rotation import FRICTION, bed_text
 
 # the ledger's columns (1-based in LAMMPS: index + 1)
@@ -242,15 +243,27 @@ def test_oblique_wall_impact_against_direct_integration(tmp_path, lmp_exists, ca
 # --------------------------------------------------------------------------------------------
 # (c) the ledger with friction in pairs, base and wall
 
+CHANNELS = ('print "CH $(f_base[1]:%.17g) $(f_base[5]:%.17g) $(f_base[6]:%.17g) '
+            '$(f_wall[1]:%.17g) $(f_wall[3]:%.17g) $(f_wall[4]:%.17g)"\n')
+
+
 def tangential_bed(pair=FRICTION["gran_hooke_history"], extra=""):
-    text = bed_text(pair, extra).replace(LEDGER16, LEDGER20)
+    """The small bed with friction in the pairs, the base and the wall; the base's and wall's
+    channel work printed (CH) before the ledger starts and at the end."""
+    text = bed_text(pair, extra).replace(LEDGER16, LEDGER20 + CHANNELS)
     lines = text.splitlines()
     for k, l in enumerate(lines):
         if l.startswith("fix") and " granvib/base " in l:
             lines[k] = l + " tangential $(2.0/7.0*v_gv_kn_base) 20 0.4"
         if l.startswith("fix") and " granvib/wall " in l:
             lines[k] = l + " tangential $(2.0/7.0*v_gv_kn_wall) 20 0.3"
+        if l.startswith("fix") and " granvib/ledger " in l:
+            lines[k] = CHANNELS.strip() + "\n" + l
     return "\n".join(lines) + "\n"
+
+
+def channel_lines(out):
+    return [[float(x) for x in l.split()[1:]] for l in out.splitlines() if l.startswith("CH ")]
 
 
 LEDGER16 = "print \"LEDGER " + " ".join(f"$(f_ledger[{i}]:%.17g)" for i in range(1, 17)) + "\"\n"
@@ -261,8 +274,14 @@ BED_VARS = {"potdir": POTENTIALS, "nequil": 2000, "nsteps": 3000, "nthermo": 300
 def test_ledger_closes_with_tangential_base_and_wall(tmp_path, lmp_exists, np_):
     """The three residuals are round-off (< 1e-10 of E_b) with friction in the pairs, the base
     and the wall; the base's x-y and spin work and the wall's z and spin work are not
-    negligible; 1 and 2 ranks agree."""
-    _, out = run_lmp(tangential_bed(), tmp_path, np=np_, variables=BED_VARS)
+    negligible and are the changes of the base's and wall's own channel work (f_base[5], [6],
+    f_wall[3], [4]); the pair works are the trapezoidal sums of compute granvib/power (so the
+    base and wall power is not booked as pair power); 1 and 2 ranks agree."""
+    text = tangential_bed().replace(
+        "run             ${nsteps}",
+        'fix pw all ave/time 1 1 1 c_pow[1] c_pow[2] c_pow[3] file pw.txt format " %.17g"\n'
+        "run             ${nsteps}")
+    _, out = run_lmp(text, tmp_path, np=np_, variables=BED_VARS)
     led = tagged(out, "LEDGER")
     assert len(led) == 20
     eb = abs(led[EB])
@@ -273,6 +292,15 @@ def test_ledger_closes_with_tangential_base_and_wall(tmp_path, lmp_exists, np_):
         assert abs(led[i]) > 1e-3 * eb, f"ledger[{i + 1}] = {led[i]}"
     # the base's z work and the wall's x-y work are what is left of the totals
     assert abs(led[EB] - led[EBPERP] - led[EBROT]) > 0.5 * eb
+    c0, c1 = channel_lines(out)
+    d = [b - a for a, b in zip(c0, c1)]
+    assert c0[1] != 0.0, "the base must have done channel work before the ledger started"
+    for k, i in enumerate((EB, EBPERP, EBROT, EW, EWPAR, EWROT)):
+        assert led[i] == pytest.approx(d[k], rel=1e-12, abs=1e-12 * eb), f"ledger[{i + 1}]"
+    (wpar, wperp, wrot), _ = trapz_file(os.path.join(str(tmp_path), "pw.txt"), 1e-4)
+    assert wpar == pytest.approx(led[EPAR], abs=1e-10 * eb)
+    assert wperp == pytest.approx(led[EPERP], abs=1e-10 * eb)
+    assert wrot == pytest.approx(led[EROT], abs=1e-10 * eb)
     if np_ == 2:
         _, out1 = run_lmp(tangential_bed(), tmp_path, np=1, variables=BED_VARS)
         ref = tagged(out1, "LEDGER")
@@ -337,7 +365,7 @@ def test_restart_keeps_the_history(tmp_path, lmp_exists):
 def test_restart_continues_ledger_with_tangential(tmp_path, lmp_exists, np_):
     """The bed with friction everywhere, split by a restart file: the channel columns go on as
     in the unsplit run, still closed."""
-    v = dict(BED_VARS, nequil=1500, nsteps=1000)
+    v = dict(BED_VARS, nequil=3000, nsteps=1000)
     _, out = run_lmp(tangential_bed(extra="run 300\n" + LEDGER20), tmp_path, np=np_, variables=v)
     ref = tagged(out, "LEDGER")
     run_lmp(tangential_bed(extra="write_restart granvib.rst\n"), tmp_path, np=np_, variables=v)
@@ -409,3 +437,18 @@ def test_history_migrates_across_ranks(tmp_path, lmp_exists):
     xi1, xi2 = tagged(out1, "XI base"), tagged(out2, "XI base")
     assert xi1[0] == pytest.approx(2.0 / 7.0 * 0.3 / KT, rel=1e-3)
     assert xi2 == xi1
+
+
+def test_setup_leaves_the_history(tmp_path, lmp_exists):
+    """The forces a run recomputes at its setup use the history without advancing it: runs of
+    0 steps leave it as it is, bit for bit (a sphere rolling under a force, mid-run; and
+    sliding)."""
+    for v0, omega in ((0.5, 1.0), (1.0, 0.0)):
+        text = ROLL.format(x0=-5.0, v0=v0, procs="", fpush=0.3, n1=1500)
+        text = text.replace("set atom 1 omega 0.0 $(2.0*{}) 0.0".format(v0),
+                            f"set atom 1 omega 0.0 {omega} 0.0")
+        text += "run 0\nrun 0\n" + history("base").replace("XI base", "XI2 base")
+        _, out = run_lmp(text, tmp_path)
+        a, b = tagged(out, "XI base"), tagged(out, "XI2 base")
+        assert a[0] != 0.0
+        assert b == a
