@@ -452,3 +452,21 @@ def test_setup_leaves_the_history(tmp_path, lmp_exists):
         a, b = tagged(out, "XI base"), tagged(out, "XI2 base")
         assert a[0] != 0.0
         assert b == a
+
+
+def test_ledger_books_the_tangential_spring_energy(tmp_path, lmp_exists):
+    """Index 9 of the ledger (the change of the stored elastic energy) includes the base's
+    tangential spring, kt |xi|^2 / 2: a sphere rolling under a force, whose spring holds the
+    static friction, in a box periodic in x and y (no wall)."""
+    text = ROLL.format(x0=-5.0, v0=0.5, procs="", fpush=0.3, n1=0).replace(
+        "run 0\n", "compute pow all granvib/power\n"
+        "fix ledger all granvib/ledger base base power pow\nrun 0\n"
+        'print "Z0 $(z[1]:%.17g)"\nrun 4000\n'
+        'print "DEL $(f_ledger[9]:%.17g)"\n', 1)
+    _, out = run_lmp(text, tmp_path)
+    z0, z1 = tagged(out, "Z0")[0], tagged(out, "STATE")[2]
+    xi = tagged(out, "XI base")
+    u_n = [0.5 * KN * (0.5 - z) ** 2 for z in (z0, z1)]
+    u_t = 0.5 * KT * sum(x * x for x in xi)
+    assert u_t > 1e-7
+    assert tagged(out, "DEL")[0] == pytest.approx(u_n[1] - u_n[0] + u_t, rel=1e-9, abs=1e-16)
