@@ -13,6 +13,14 @@
      comm->forward_comm(Compute *) / reverse_comm   else *_comm_compute()
      comm->reverse_comm(Fix *)                      else reverse_comm_fix()
      modify->get_fix_by_id() / get_compute_by_id()  else find_fix() / fix[]
+   What needs no detection, being the same in every version from 2021 to
+   2026: the per-atom arrays of a fix (the tangential history of fix
+   granvib/base and granvib/wall): atom->add_callback(Atom::GROW) and
+   (Atom::RESTART), delete_callback(id, ...), the Fix members grow_arrays,
+   copy_arrays, set_arrays, pack_exchange, unpack_exchange, pack_restart,
+   unpack_restart, size_restart, maxsize_restart, the atom->extra layout of
+   per-atom restart data (a count, then the values) and update->setupflag.
+   tools/check_lammps_api.sh compiles every source against the three trees.
 ------------------------------------------------------------------------- */
 
 #ifndef LMP_GRANVIB_COMPAT_H
