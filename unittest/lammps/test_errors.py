@@ -172,6 +172,8 @@ def test_error_tangential_without_spin(tmp_path, lmp_exists):
             + "fix b all granvib/base 0.348 1.13 ${gv_c_base} ${gv_kn_base} tangential 1e4 1 0.5\n"
             + "run 0\n")
     rc, out = run_lmp(text, tmp_path, check=False)
+    if "Unrecognized body style" in out or "Unrecognized atom style" in out:
+        pytest.skip("this LAMMPS has no BODY package (atom_style body)")
     assert rc != 0
     assert ("Fix granvib/base tangential requires atom attributes omega and torque "
             "(atom_style sphere)") in out, out[-1500:]
