@@ -35,9 +35,9 @@ using namespace LAMMPS_NS;
 using namespace FixConst;
 
 static constexpr double BIG = 1.0e300;
-// first value of a restart record: marks the record format with parameters
-// RESTART_TAG_TANG: the format that also holds the tangential parameters and the channel work
-// (written); RESTART_TAG: the format without them (read as a contact without tangential)
+// first value of a restart record, its format: RESTART_TAG_TANG (written) holds the parameters,
+// the tangential ones and the channel work; RESTART_TAG, the older format, the parameters only
+// (read as a contact without tangential)
 static constexpr double RESTART_TAG = -4.0e300;
 static constexpr double RESTART_TAG_TANG = -6.0e300;
 static constexpr int RESTART_MAX = 24;
@@ -83,14 +83,14 @@ FixGranvibContact::~FixGranvibContact()
 
 int FixGranvibContact::parse_tangential(int iarg, int narg, char **arg)
 {
-  const std::string sty = name;
+  const char *sty = name.c_str();
   if (tang) error->all(FLERR, "{} keyword tangential is given twice", name);
   if (iarg + 3 >= narg)
     error->all(FLERR, "{} keyword tangential needs 3 values (kt gamma_t mu), got {}", name,
                narg - iarg - 1);
-  kt = granvib_compat::numeric(lmp, sty.c_str(), "tangential kt", arg[iarg + 1]);
-  gammat = granvib_compat::numeric(lmp, sty.c_str(), "tangential gamma_t", arg[iarg + 2]);
-  mu = granvib_compat::numeric(lmp, sty.c_str(), "tangential mu", arg[iarg + 3]);
+  kt = granvib_compat::numeric(lmp, sty, "tangential kt", arg[iarg + 1]);
+  gammat = granvib_compat::numeric(lmp, sty, "tangential gamma_t", arg[iarg + 2]);
+  mu = granvib_compat::numeric(lmp, sty, "tangential mu", arg[iarg + 3]);
   if (kt < 0.0) error->all(FLERR, "{} tangential kt must be >= 0, got {}", name, kt);
   if (gammat < 0.0)
     error->all(FLERR, "{} tangential gamma_t must be >= 0, got {}", name, gammat);
