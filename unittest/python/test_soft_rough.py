@@ -58,7 +58,7 @@ def scene_from(text, tmp_path, name="scene.toml", sets=()):
 
 def test_the_smooth_input_is_unchanged():
     # the generated input of a smooth one-kind bed, byte for byte as before rough and
-    # polydisperse beds existed (planted: the extended model switched on for every scene, so
+    # polydisperse beds existed but for the ledger's four channel columns it records (planted: the extended model switched on for every scene, so
     # that nve/sphere and the spin columns enter the smooth input: this test fails)
     s = sc.load(DATA / "soft_smooth.toml")
     p = soft_plan.plan(s)
