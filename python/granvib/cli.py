@@ -86,6 +86,16 @@ def show_text(run_dir: str | Path) -> str:
                       ("D_pw", "particle-wall")):
         v = res.num(s.get(key))
         L.append(f"  {key + '  ' + desc:42s} {_fmt(v, 8):>14s} {_fmt(v / Pb if Pb else math.nan, 4):>10s}")
+    spin = any(res.num(s.get(k)) for k in ("D_pp_rot", "P_b_perp", "P_b_rot", "D_pw_par",
+                                           "D_pw_rot") if s.get(k) is not None)
+    if spin:    # rough contacts: the spin channel, and the base's and wall's parts
+        for key, desc in (("D_pp_rot", "particle-particle, spin"),
+                          ("P_b_par", "base into z"), ("P_b_perp", "base into x, y"),
+                          ("P_b_rot", "base into spin"), ("D_pw_par", "wall, z"),
+                          ("D_pw_perp", "wall, x, y"), ("D_pw_rot", "wall, spin")):
+            v = res.num(s.get(key))
+            L.append(f"  {key + '  ' + desc:42s} {_fmt(v, 8):>14s} "
+                     f"{_fmt(v / Pb if Pb else math.nan, 4):>10s}")
     tot = sum(res.num(s.get(k)) for k in ("P_b", "D_pp", "D_pw"))
     L.append(f"  {'P_b + D_pp + D_pw (steady: 0)':42s} {_fmt(tot, 4):>14s} "
              f"{_fmt(tot / Pb if Pb else math.nan, 3):>10s}")
@@ -95,6 +105,7 @@ def show_text(run_dir: str | Path) -> str:
     bal = s.get("balance") or {}
     L.append(f"  balance residuals: parallel {_fmt(bal.get('par_residual'), 3)}, perpendicular "
              f"{_fmt(bal.get('perp_residual'), 3)}"
+             + (f", spin {_fmt(bal.get('rot_residual'), 3)}" if spin else "")
              + (f" (relative to {bal['relative_to']})" if bal.get("relative_to") else
                 " (each relative to the sum of its channel's |terms|)"))
     L.append("")
@@ -112,10 +123,24 @@ def show_text(run_dir: str | Path) -> str:
         L.append(f"T_x, T_y, T_z = {_fmt(T.get('x'), 5)}, {_fmt(T.get('y'), 5)}, "
                  f"{_fmt(T.get('z'), 5)}  (m g d; T_z / T_x = "
                  f"{_fmt(res.num(T.get('z')) / res.num(T.get('x')) if res.num(T.get('x')) else math.nan, 4)})")
+    if spin and T.get("rot") is not None:
+        L.append(f"T_rot = <I w^2> / 3 = {_pm(T.get('rot'), Te.get('rot'))}  (m g d); rot_share = "
+                 f"D_pp_rot / D_pp = {_pm(s.get('rot_share'), s.get('rot_share_err'))}")
+    for name, q in (s.get("species") or {}).items():
+        qT, qe = q.get("T") or {}, q.get("T_err") or {}
+        share = q.get("share") or {}
+        L.append(f"species {name} (N = {_fmt(q.get('N'))}, d = {_fmt(q.get('diameter'))}, "
+                 f"m = {_fmt(q.get('mass'))}): T_x, T_y, T_z, T_rot = "
+                 + ", ".join(_pm(qT.get(a), qe.get(a)) for a in ("x", "y", "z", "rot"))
+                 + "; shares of P_b, D_pw, D_pp: "
+                 + ", ".join(_fmt(share.get(k), 3) for k in ("P_b", "D_pw", "D_pp")))
     if s.get("base_force_mean") is not None:
         exp = s.get("base_force_expected")
         L.append(f"mean base force = {_pm(s['base_force_mean'], s.get('base_force_err'))}"
-                 + (f"  (N m g = {_fmt(exp, 6)})" if exp is not None else ""))
+                 + (f"  (expected {_fmt(exp, 6)}: N m g"
+                    + (", less the rough wall's vertical force" if
+                       ((s.get("hard") or {}).get("wall_force_z") or 0) else "") + ")"
+                    if exp is not None else ""))
     if st.get("verdict") == "steady":
         L.append("steady window: energy drift "
                  f"{_fmt(st.get('energy_drift'), 3)}, beta gap {_fmt(st.get('beta_gap'), 3)}, "
