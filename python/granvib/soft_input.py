@@ -261,6 +261,8 @@ def input_script(scene: dict, p: dict, box: dict | None = None) -> str:
           f"{p['kn_wall']:.10g} center 0.0 0.0" + _tangential_words(ext, "wall"))
     if ext and ext["rough"]:
         a("fix             integrate all nve/sphere   # spins: rough contacts exert torques")
+    elif ext and ext["style"] == "granular":
+        a("fix             integrate all nve/sphere   # pair granular registers contact torques")
     else:
         a("fix             integrate all nve")
     if ext and ext["groups"]:

@@ -245,3 +245,15 @@ def test_a_planted_species_problem_is_reported(rough_run, tmp_path):
     assert any("species.big.T_err has members" in x for x in p), p
     assert any("species.small.N = 3" in x for x in p), p
     assert any("profiles_z.big.csv: missing" in x for x in p), p
+
+
+def test_a_smooth_bidisperse_bed_integrates_spins(tmp_path):
+    # pair granular registers contact torques even without friction, and the ledger's spin
+    # identity holds for fix nve/sphere only (the ledger refuses fix nve there)
+    s = scene_from(ROUGH.replace("friction = 0.25", "friction = 0.0")
+                   .replace("friction = 0.5", "friction = 0.0"), tmp_path)
+    p = soft_plan.plan(s)
+    ext = p["extended"] = soft_input.extended_model(s, p)
+    assert ext["style"] == "granular" and not ext["rough"]
+    text = soft_input.input_script(s, p, BOX)
+    assert "fix             integrate all nve/sphere" in text
