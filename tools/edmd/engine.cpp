@@ -111,9 +111,7 @@ void Engine::init_common()
   for (const ContactLaw &l : laws_) rough_pairs_ = rough_pairs_ || l.rough();
   special_pairs_ = poly_ || rough_pairs_ || ns_ > 1;
   contact_at_centres_ = s.attribution == "particles";
-  special_walls_ = poly_ || rough_wall_ || ns_ > 1;
   rough_base_ = base_law_.rough();
-  special_bases_ = poly_ || rough_base_ || ns_ > 1;
   // the exact continuations (sliding on the wall, riding on the base, the wall's tails) are
   // those of smooth unit spheres: a rough wall or base, or spheres of other sizes, take the TC
   // model there instead (validate_run asks for [hard] tc > 0), with a wall clock
@@ -541,35 +539,17 @@ __attribute__((noinline)) void Engine::apply_pair_special(int i, int j, double t
   if (hooks.on_collision) hooks.on_collision(hooks.on_collision_ctx, kPair, i, j, t);
 }
 
-void Engine::apply_wall(int i, double t)
-{
-  if (special_walls_) return apply_wall_special(i, t);
-  Particle &a = p_[size_t(i)];
-  land(i, t);    // (the tail's end: its hits before this one)
-  const double cr = rules_.restitution(a, nullptr, rules_.cw, t, kWall);
-  bool slide = false;
-  const double de = bnd_.hit(a, t, g_, cr, slide_alpha, &slide);
-  note_collision(i, t, kWall);
-  if (slide) a.count |= kSlideBit, ++n_sliding_;
-  else if (tails_allowed() && grazing(a, tuning.tail_alpha)) start_tail(a);
-  // pushed into the wall by a pair collision at this instant (t_last: the pair clock, unless
-  // the TC model's clocks are shared)
-  const bool pushed = !rules_.tc_shared && a.t_last == t;
-  if (in_window()) tally_.wall(t, cr != rules_.cw, de, slide, false, pushed);
-  if (hooks.on_collision) hooks.on_collision(hooks.on_collision_ctx, kWall, i, -1, t);
-}
 
-// (rough, polydisperse or several species: rough.h)
-__attribute__((noinline)) void Engine::apply_wall_special(int i, double t)
+void Engine::apply_wall(int i, double t)
 {
   Particle &a = p_[size_t(i)];
   land(i, t);    // (the tail's end: its hits before this one)
   const double cr = rules_.restitution(a, nullptr, rules_.cw, t, kWall);
   bool slide = false;
   RoughChange rc;
-  const bool special_wall = poly_ || rough_wall_;    // (else: several species)
-  advance_any(a, t, g_, bnd_.rw);
-  const double vz0 = a.vz;    // (at the contact)
+  const bool special_wall = poly_ || rough_wall_;    // Walton's rule, the species' masses
+  double vz0 = 0.0;    // (at the contact: a rough wall's vertical impulse)
+  if (special_wall) advance_any(a, t, g_, bnd_.rw), vz0 = a.vz;
   const double de = special_wall ? rough_wall(i, t, cr, &rc)
                                  : bnd_.hit(a, t, g_, cr, slide_alpha, &slide);
   note_collision(i, t, kWall);
@@ -587,47 +567,8 @@ __attribute__((noinline)) void Engine::apply_wall_special(int i, double t)
   if (hooks.on_collision) hooks.on_collision(hooks.on_collision_ctx, kWall, i, -1, t);
 }
 
-void Engine::apply_base(int i, double t, double vb)
-{
-  if (special_bases_) return apply_base_special(i, t, vb);
-  Particle &a = p_[size_t(i)];
-  const bool tail = in_tail(a);    // its chords go on after a base event (v_z only changes)
-  land(i, t);
-  if (riding(a)) {    // the end of its ride
-    book_ride(a, t);
-    advance_any(a, t, g_, bnd_.rw);
-    a.count &= ~kRideBit, --n_riding_, ++stats_.ride_ends;
-    // the top of a stroke, or a sine base's acceleration below -g: the base drops away, the
-    // particle flies on at the base's speed
-    if (base_.flies_off(vb)) {
-      bump(a);
-      if (tail) start_tail(a);
-      single_[size_t(i)].tw = kNaN;
-      return;
-    }
-    // the bottom of a stroke: the base turns upwards and hits the particle (at relative speed
-    // 2 v_b)
-  }
-  const double cr = rules_.restitution(a, nullptr, rules_.cb, t, kBase);
-  double impulse;
-  double de = base_collision(a, t, g_, bnd_.rw, cr, vb, &impulse);
-  const double vz0 = a.vz - impulse;    // at the contact
-  const bool ride = starts_riding(a, t, vb, cr, ride_u, base_, g_);    // (slide.h)
-  if (ride) {
-    a.vz = vb;
-    a.z = base_.z(t) + 0.5;
-    de = 0.5 * (vb * vb - vz0 * vz0);
-    impulse = vb - vz0;
-  }
-  note_collision(i, t, kBase);
-  if (tail) start_tail(a);
-  if (ride) a.count |= kRideBit, ++n_riding_, a.ride_t = t;
-  if (in_window()) tally_.base(t, cr != rules_.cb, de, impulse, ride);
-  if (hooks.on_collision) hooks.on_collision(hooks.on_collision_ctx, kBase, i, -1, t);
-}
 
-// (rough, polydisperse or several species: rough.h)
-__attribute__((noinline)) void Engine::apply_base_special(int i, double t, double vb)
+void Engine::apply_base(int i, double t, double vb)
 {
   Particle &a = p_[size_t(i)];
   const bool tail = in_tail(a);    // its chords go on after a base event (v_z only changes)
@@ -650,7 +591,7 @@ __attribute__((noinline)) void Engine::apply_base_special(int i, double t, doubl
   const double cr = rules_.restitution(a, nullptr, rules_.cb, t, kBase);
   double impulse;
   RoughChange rc;
-  const bool special_base = poly_ || rough_base_;    // (else: several species)
+  const bool special_base = poly_ || rough_base_;    // Walton's rule, the species' masses
   double de = special_base ? rough_base(i, t, cr, vb, &impulse, &rc)
                            : base_collision(a, t, g_, bnd_.rw, cr, vb, &impulse);
   const double vz0 = a.vz - impulse;    // at the contact

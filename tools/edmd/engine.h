@@ -117,8 +117,6 @@ public:
   void apply_wall(int i, double t);
   void apply_base(int i, double t, double vb);
   void apply_pair_special(int i, int j, double t);
-  void apply_wall_special(int i, double t);
-  void apply_base_special(int i, double t, double vb);
 
   const Ledger &ledger() const { return tally_.led; }
   const Tally &tally() const { return tally_; }
@@ -356,7 +354,7 @@ private:
   bool rough_ = false, poly_ = false;
   bool rough_wall_ = false, rough_base_ = false, rough_pairs_ = false;
   // the collisions that take the rough or polydisperse rules (or book per-species shares)
-  bool special_pairs_ = false, special_walls_ = false, special_bases_ = false;
+  bool special_pairs_ = false;
   bool contact_at_centres_ = false;    // [bins] attribution = "particles"
   HugeVec<Sched> sched_;    // per particle: its event and pair memo
   HugeVec<SingleCache> single_;
