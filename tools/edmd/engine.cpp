@@ -463,6 +463,16 @@ inline void Engine::note_collision(int i, double t, EventType kind)
   single_[size_t(i)].tw = kNaN;    // invalid
 }
 
+// a pair collision ends sliding and riding: the particle is free at the contact on the wall or
+// the base (a velocity into it hits it at once, one away from it flies off)
+inline void Engine::end_contact_states(Particle &a, Particle &b)
+{
+  for (Particle *q : {&a, &b}) {
+    if (sliding(*q)) q->count &= ~kSlideBit, --n_sliding_, ++stats_.slide_ends;
+    if (riding(*q)) q->count &= ~kRideBit, --n_riding_, ++stats_.ride_ends;
+  }
+}
+
 void Engine::apply_pair(int i, int j, double t)
 {
   if (special_pairs_) return apply_pair_special(i, j, t);
@@ -474,12 +484,7 @@ void Engine::apply_pair(int i, int j, double t)
   for (Particle *q : {&a, &b})    // a rider's base work up to the collision, at its velocity then
     if (riding(*q)) book_ride(*q, t);
   const bool ok = pair_collision(a, b, t, g_, bnd_.rw, c, &de, bnd_.lx, bnd_.ly);
-  // a pair collision ends sliding and riding: the particle is free at the contact on the wall or
-  // the base (a velocity into it hits it at once, one away from it flies off)
-  for (Particle *q : {&a, &b}) {
-    if (sliding(*q)) q->count &= ~kSlideBit, --n_sliding_, ++stats_.slide_ends;
-    if (riding(*q)) q->count &= ~kRideBit, --n_riding_, ++stats_.ride_ends;
-  }
+  end_contact_states(a, b);
   note_collision(i, t, kPair);
   note_collision(j, t, kPair);
   if (in_window()) {
@@ -509,12 +514,7 @@ __attribute__((noinline)) void Engine::apply_pair_special(int i, int j, double t
   for (Particle *q : {&a, &b})    // a rider's base work up to the collision, at its velocity then
     if (riding(*q)) book_ride(*q, t);
   const bool ok = rough_pair(i, j, t, c, &de, &rc);
-  // a pair collision ends sliding and riding: the particle is free at the contact on the wall or
-  // the base (a velocity into it hits it at once, one away from it flies off)
-  for (Particle *q : {&a, &b}) {
-    if (sliding(*q)) q->count &= ~kSlideBit, --n_sliding_, ++stats_.slide_ends;
-    if (riding(*q)) q->count &= ~kRideBit, --n_riding_, ++stats_.ride_ends;
-  }
+  end_contact_states(a, b);
   note_collision(i, t, kPair);
   note_collision(j, t, kPair);
   if (in_window()) {

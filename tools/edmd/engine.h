@@ -329,6 +329,7 @@ private:
   // events
   void apply_cell(int i, int face);
   void note_collision(int i, double t, EventType kind);
+  void end_contact_states(Particle &a, Particle &b);
   bool in_window() const { return started_ && !ended_; }
   int step(double t_stop);    // 0 = stop, 1 = global action, 2 = particle event
   double next_global() const;
