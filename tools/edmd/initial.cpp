@@ -193,7 +193,8 @@ std::string lammps_data(const Scene &s, const std::vector<Particle> &p, double t
   return o.str();
 }
 
-std::vector<Particle> read_lammps_data(const Scene &s, const std::string &path)
+std::vector<Particle> read_lammps_data(const Scene &s, const std::string &path,
+                                       std::vector<Extra> *extra)
 {
   std::ifstream f(path);
   if (!f) throw SceneError(path + ": cannot open the data file (--from-data)");
@@ -203,8 +204,16 @@ std::vector<Particle> read_lammps_data(const Scene &s, const std::string &path)
     return std::string(b);
   };
   struct Row {
-    double x = 0, y = 0, z = 0, vx = 0, vy = 0, vz = 0;
+    double x = 0, y = 0, z = 0, vx = 0, vy = 0, vz = 0, wx = 0, wy = 0, wz = 0;
+    int species = 0;
     bool atom = false, vel = false;
+  };
+  const int ns = s.n_species();
+  // a species' name in messages
+  const auto species_name = [&](int k) {
+    return s.species.empty() ? std::string("the scene's one species (d = m = 1)")
+                             : "[[species]] " + std::to_string(k + 1) + " (" +
+                                   s.species[size_t(k)].name + ")";
   };
   std::map<long long, Row> rows;
   std::string line, section;
@@ -239,14 +248,22 @@ std::vector<Particle> read_lammps_data(const Scene &s, const std::string &path)
       if (tok.size() < 7)
         throw SceneError(path + ": atom " + tok[0] +
                          ": an Atoms row of atom_style sphere has id type diameter density x y z");
+      const int type = std::stoi(tok[1]);
+      if (type < 1 || type > ns)
+        throw SceneError(path + ": atom " + tok[0] + ": type " + tok[1] + ": the scene has " +
+                         std::to_string(ns) + (ns == 1 ? " species (type 1)" : " species (types 1 to " +
+                         std::to_string(ns) + ", in the order of its [[species]])"));
+      const int k = type - 1;
       const double d = std::stod(tok[2]), rho = std::stod(tok[3]);
       const double m = rho * kPi / 6.0 * d * d * d;
-      if (std::fabs(d - 1.0) > 1e-9)
-        throw SceneError(path + ": atom " + tok[0] + ": diameter " + g(d) +
-                         ": the hard engine's spheres have diameter 1");
-      if (std::fabs(m - 1.0) > 1e-9)
-        throw SceneError(path + ": atom " + tok[0] + ": mass " + g(m) + " (density " + g(rho) +
-                         "): the hard engine's spheres have mass 1");
+      const double dk = s.diameter_of(k), mk = s.mass_of(k);
+      if (std::fabs(d - dk) > 1e-9 * dk)
+        throw SceneError(path + ": atom " + tok[0] + ": type " + tok[1] + ", diameter " + g(d) +
+                         ": " + species_name(k) + " has diameter " + g(dk));
+      if (std::fabs(m - mk) > 1e-9 * mk)
+        throw SceneError(path + ": atom " + tok[0] + ": type " + tok[1] + ", mass " + g(m) +
+                         " (density " + g(rho) + "): " + species_name(k) + " has mass " + g(mk));
+      r.species = k;
       r.x = std::stod(tok[4]);
       r.y = std::stod(tok[5]);
       r.z = std::stod(tok[6]);
@@ -257,6 +274,11 @@ std::vector<Particle> read_lammps_data(const Scene &s, const std::string &path)
       r.vx = std::stod(tok[1]);
       r.vy = std::stod(tok[2]);
       r.vz = std::stod(tok[3]);
+      if (tok.size() >= 7) {    // atom_style sphere: the spins
+        r.wx = std::stod(tok[4]);
+        r.wy = std::stod(tok[5]);
+        r.wz = std::stod(tok[6]);
+      }
       r.vel = true;
     }
   }
@@ -268,13 +290,25 @@ std::vector<Particle> read_lammps_data(const Scene &s, const std::string &path)
                      "particles = " + std::to_string(s.particles));
   CellGrid cg;
   cg.setup(s);
+  // the base's height at t = 0 ([base] phase; 0 at phase 0: its mean height, moving up)
+  BaseMotion bm;
+  bm.waveform = s.waveform == "sine" ? Waveform::Sine : Waveform::Sawtooth;
+  bm.amplitude = s.amplitude;
+  bm.frequency = s.frequency;
+  bm.phase = s.base_phase;
+  const double zb0 = bm.z(0.0);
   std::vector<Particle> p;
+  std::vector<Extra> ext;
   std::vector<long long> ids;
+  std::vector<long long> per_species(size_t(ns), 0);
   p.reserve(rows.size());
+  ext.reserve(rows.size());
+  double dmax = 0.0;
   for (const auto &[id, r] : rows) {
     const std::string who = path + ": atom " + std::to_string(id);
     if (!r.atom) throw SceneError(who + ": a Velocities row without an Atoms row");
     if (!r.vel) throw SceneError(who + ": no Velocities row");
+    const double ri = 0.5 * s.diameter_of(r.species);
     Particle a{};
     a.x = r.x, a.y = r.y, a.z = r.z, a.vx = r.vx, a.vy = r.vy, a.vz = r.vz;
     if (s.periodic()) {
@@ -282,42 +316,64 @@ std::vector<Particle> read_lammps_data(const Scene &s, const std::string &path)
       a.y = cg.y0 + std::fmod(std::fmod(a.y - cg.y0, cg.ly) + cg.ly, cg.ly);
     } else {
       const double rr = std::sqrt(a.x * a.x + a.y * a.y);
-      if (rr > s.radius - 0.5 + 1e-9)
+      if (rr > s.radius - ri + 1e-9)
         throw SceneError(who + ": centre at r = " + g(rr) +
-                         ", beyond the wall contact r = R - 1/2 = " +
-                         g(s.radius - 0.5));
+                         ", beyond the wall contact r = R - " +
+                         (ri == 0.5 ? std::string("1/2") : "r_i = R - " + g(ri)) + " = " +
+                         g(s.radius - ri));
     }
-    if (a.z < 0.5 - 1e-9)
-      throw SceneError(who + ": centre at z = " + g(a.z) +
-                       ", below the base contact z = 1/2 (the base at its mean height at t = 0)");
+    if (a.z < zb0 + ri - 1e-9) {
+      if (zb0 == 0.0)
+        throw SceneError(who + ": centre at z = " + g(a.z) + ", below the base contact z = " +
+                         (ri == 0.5 ? std::string("1/2") : g(ri)) +
+                         " (the base at its mean height at t = 0)");
+      throw SceneError(who + ": centre at z = " + g(a.z) + ", below the base contact z = " +
+                       g(zb0 + ri) + " (the base at z_b = " + g(zb0) + " at t = 0, [base] phase = " +
+                       g(s.base_phase) + ")");
+    }
     a.t = 0.0;
     a.t_last = a.t_wall = a.t_base = -kInf;
     a.burst_t = -kInf;
     p.push_back(a);
+    Extra x{};
+    x.wx = r.wx, x.wy = r.wy, x.wz = r.wz;
+    x.r = ri;
+    x.species = r.species;
+    ext.push_back(x);
     ids.push_back(id);
+    ++per_species[size_t(r.species)];
+    dmax = std::max(dmax, 2.0 * ri);
   }
-  // overlaps: unit cells over the atoms' extent (periodic box: wrapped)
+  for (size_t k = 0; k < s.species.size(); ++k)
+    if (per_species[k] != s.species[k].count)
+      throw SceneError(path + ": " + std::to_string(per_species[k]) + " atoms of type " +
+                       std::to_string(k + 1) + "; " + species_name(int(k)) + " has count = " +
+                       std::to_string(s.species[k].count));
+  // overlaps: cells of the largest diameter over the atoms' extent (periodic box: wrapped)
   double zmax = 0.0;
   for (const Particle &a : p) zmax = std::max(zmax, a.z);
   const double xlo = s.periodic() ? cg.x0 : -s.radius, ylo = s.periodic() ? cg.y0 : -s.radius;
   const double wx = s.periodic() ? cg.lx : 2.0 * s.radius;
   const double wy = s.periodic() ? cg.ly : 2.0 * s.radius;
-  const int nx = std::max(1, int(std::floor(wx))), ny = std::max(1, int(std::floor(wy)));
-  const int nz = int(std::floor(zmax)) + 2;
+  const double cw = std::max(1.0, dmax);
+  const int nx = std::max(1, int(std::floor(wx / cw))), ny = std::max(1, int(std::floor(wy / cw)));
+  const double z_lo = std::min(0.0, zb0);
+  const int nz = int(std::floor((zmax - z_lo) / cw)) + 2;
   const double cxw = wx / nx, cyw = wy / ny;
   std::vector<std::vector<int>> cell(size_t(nx) * size_t(ny) * size_t(nz));
   const auto cix = [&](double v, double lo, double w, int n) {
     return std::clamp(int(std::floor((v - lo) / w)), 0, n - 1);
   };
+  const auto ciz = [&](double z) { return std::clamp(int(std::floor((z - z_lo) / cw)), 0, nz - 1); };
   for (int i = 0; i < int(p.size()); ++i) {
     const int ix = cix(p[size_t(i)].x, xlo, cxw, nx), iy = cix(p[size_t(i)].y, ylo, cyw, ny);
-    const int iz = std::clamp(int(std::floor(p[size_t(i)].z)), 0, nz - 1);
+    const int iz = ciz(p[size_t(i)].z);
     cell[(size_t(iz) * size_t(ny) + size_t(iy)) * size_t(nx) + size_t(ix)].push_back(i);
   }
   for (int i = 0; i < int(p.size()); ++i) {
     const Particle &a = p[size_t(i)];
     const int ix = cix(a.x, xlo, cxw, nx), iy = cix(a.y, ylo, cyw, ny);
-    const int iz = std::clamp(int(std::floor(a.z)), 0, nz - 1);
+    const int iz = ciz(a.z);
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
@@ -338,13 +394,17 @@ std::vector<Particle> read_lammps_data(const Scene &s, const std::string &path)
               ddy -= cg.ly * std::round(ddy / cg.ly);
             }
             const double d2 = ddx * ddx + ddy * ddy + ddz * ddz;
-            if (d2 < (1.0 - 1e-9) * (1.0 - 1e-9))
+            const double contact = ext[size_t(i)].r + ext[size_t(j)].r;
+            if (d2 < (contact - 1e-9) * (contact - 1e-9))
               throw SceneError(path + ": atoms " + std::to_string(ids[size_t(i)]) + " and " +
                                std::to_string(ids[size_t(j)]) + " overlap (centre distance " +
-                               g(std::sqrt(d2)) + " < 1): hard spheres start apart");
+                               g(std::sqrt(d2)) + " < " +
+                               (contact == 1.0 ? std::string("1") : "r_i + r_j = " + g(contact)) +
+                               "): hard spheres start apart");
           }
         }
   }
+  if (extra) *extra = std::move(ext);
   return p;
 }
 

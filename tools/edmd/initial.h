@@ -43,14 +43,20 @@ std::string lammps_data(const Scene &s, const std::vector<Particle> &p, double t
 
 // The inverse of lammps_data (granvib-edmd SCENE --from-data FILE): the state of a LAMMPS data
 // file of atom_style sphere with an `Atoms # sphere` section (`id type diameter density x y z`,
-// z from the mean base height) and a `Velocities` section (`id vx vy vz ...`), in id order;
-// any other sections are skipped. Every atom must have diameter 1 and mass density pi/6 = 1
-// (|m - 1| <= 1e-9), a velocity row, and lie where the scene's engine starts it: inside the
-// wall (r <= R - 1/2 + 1e-9; the periodic box: in it, x and y are wrapped), above the base at
-// t = 0 (z >= 1/2 - 1e-9: the base is at its mean height moving up) and without overlaps
-// (centre distances >= 1 - 1e-9); the atom count must be the scene's [system] particles.
-// Each departure is a SceneError naming the file, the atom id and the numbers.
-std::vector<Particle> read_lammps_data(const Scene &s, const std::string &path);
+// z from the mean base height) and a `Velocities` section (`id vx vy vz [wx wy wz]`), in id
+// order; any other sections are skipped. Atom type k is the scene's k-th [[species]] (without
+// [[species]]: type 1, d = m = 1): its diameter and its mass (density pi d^3 / 6) must be the
+// species' (relative 1e-9), and the atoms of each type the species' count. Every atom needs a
+// velocity row (its spin wx wy wz from the row's last three columns, 0 without) and must lie
+// where the scene's engine starts it: inside the wall (r <= R - r_i + 1e-9; the periodic box:
+// in it, x and y are wrapped), above the base at t = 0 (z >= z_b(0) + r_i - 1e-9; z_b(0) = 0 at
+// [base] phase 0: the base at its mean height moving up) and without overlaps (centre
+// distances >= r_i + r_j - 1e-9); the atom count must be the scene's [system] particles. Each
+// departure is a SceneError naming the file, the atom id and the numbers (a mismatched type:
+// the atom, its type, its value and the species'). *extra (if given) receives each particle's
+// species, radius and spin, in id order.
+std::vector<Particle> read_lammps_data(const Scene &s, const std::string &path,
+                                       std::vector<Extra> *extra = nullptr);
 
 }    // namespace granvib::edmd
 

@@ -5,7 +5,8 @@
 //     writes the scene's initial state as a LAMMPS data file (initial.h) and exits
 //   granvib-edmd SCENE.toml [--set ...] --from-data FILE [--out DIR] [--quiet] [--stop-at T]
 //     starts from the state in a LAMMPS data file (the format of --initial-data; ids in order,
-//     read_lammps_data in initial.h) at t = 0 instead of the scene's generated initial state
+//     types as the scene's [[species]], spins from the Velocities rows; read_lammps_data in
+//     initial.h) at t = 0 instead of the scene's generated initial state
 // DIR/snapshots.dump: a LAMMPS text dump every [run] snapshot_interval (snapshot.h);
 // DIR/final.data: the state at the window's end as a LAMMPS data file (initial.h), from which
 // `granvib run --engine soft --start-from DIR` starts a soft run.
@@ -212,8 +213,11 @@ int main(int argc, char **argv)
       validate(sc);
       validate_run(sc);
       if (out.empty()) out = "edmd_" + fs::path(scene_path).stem().string();
-      if (!from_data.empty())
-        engine = std::make_unique<Engine>(sc, read_lammps_data(sc, from_data));
+      if (!from_data.empty()) {
+        std::vector<Extra> ext;    // each atom's species (its type), radius and spin
+        std::vector<Particle> init = read_lammps_data(sc, from_data, &ext);
+        engine = std::make_unique<Engine>(sc, std::move(init), std::move(ext));
+      }
       else
         engine = std::make_unique<Engine>(sc);
     }
