@@ -80,7 +80,8 @@ def initial_data(scene_file: Path, out: Path) -> Path:
 # the keys a hard state must share with the soft run it starts (the bed and its driving)
 START_KEYS = ("system.particles", "system.geometry", "system.radius", "system.box_x",
               "system.box_y", "system.gravity", "base.waveform", "base.amplitude",
-              "base.frequency", "base.restitution", "particle.restitution", "wall.restitution")
+              "base.frequency", "base.phase", "base.restitution", "particle.restitution",
+              "wall.restitution")
 
 
 def data_time(path: Path) -> float:
@@ -96,8 +97,8 @@ def data_time(path: Path) -> float:
 
 def start_state(scene: dict, hard_dir: Path) -> dict:
     """The state a soft run starts from with --start-from HARD_DIR: the finished hard run's
-    final.data, its time t and the base's phase frac(nu t) there (in periods; within 1e-9 of a
-    whole period: 0). The hard run's bed and driving must be the scene's (START_KEYS)."""
+    final.data, its time t and the base's phase frac(nu t + [base] phase) there (in periods;
+    within 1e-9 of a whole period: 0). The hard run's bed and driving must be the scene's (START_KEYS)."""
     hard_dir = Path(hard_dir)
     summ = hard_dir / "summary.json"
     data = hard_dir / "final.data"
@@ -127,7 +128,8 @@ def start_state(scene: dict, hard_dir: Path) -> dict:
                             "bed and driving)")
     t = data_time(data)
     nu = scene["base"]["frequency"]
-    phase = nu * t - math.floor(nu * t)
+    x = nu * t + scene["base"]["phase"]
+    phase = x - math.floor(x)
     if phase < 1e-9 or phase > 1.0 - 1e-9:
         phase = 0.0
     return {"dir": str(hard_dir.resolve()), "data": str(data.resolve()), "time": t,
@@ -254,7 +256,8 @@ def input_script(scene: dict, p: dict, box: dict | None = None) -> str:
     bt = _tangential_words(ext, "base")
     a(f"fix             base all granvib/base {b['amplitude']} {b['frequency']} "
       f"{b['restitution']} {p['kn_base']:.10g} waveform {b['waveform']} z0 0.0" + bt
-      + (f" phase {st['phase']:.17g}   # the base's phase at the hard state's time" if st else ""))
+      + (f" phase {st['phase']:.17g}   # the base's phase at the hard state's time" if st
+         else f" phase {b['phase']!r}" if b["phase"] else ""))
     if not periodic:
         a(f"fix             wall all granvib/wall {R} {s['wall']['restitution']} "
           f"{p['kn_wall']:.10g} center 0.0 0.0" + _tangential_words(ext, "wall"))

@@ -83,7 +83,7 @@ void Engine::init_common()
   base_.amplitude = s.amplitude;
   base_.frequency = s.frequency;
   base_.z0 = 0.0;
-  base_.phase = 0.0;
+  base_.phase = s.base_phase;
   g_ = Fall(s.gravity, base_);
   bnd_.setup(s);
   rules_.setup(s);
