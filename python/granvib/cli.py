@@ -10,6 +10,7 @@
   granvib check DIR...              (departures from the output contract)
   granvib keys                      (every scene key with its default, unit and range)
   granvib crosscheck IN.lammps [--var NAME VALUE ...] [--np K] [--out DIR] [--seeds K]
+                     [--hard-tc TC]
                                     (your own LAMMPS script against the hard engine)
 """
 from __future__ import annotations
@@ -308,6 +309,9 @@ def parser() -> argparse.ArgumentParser:
     x.add_argument("--seeds", type=int, default=1,
                    help="hard runs from the one state with [run] seed 1..K (checked identical: "
                         "the seed perturbs nothing; errors come from the window's blocks)")
+    x.add_argument("--hard-tc", type=float, default=None, metavar="TC",
+                   help="[hard] tc of the hard run (default 1e-4 where the hard engine needs "
+                        "the TC model: a rough wall or base, several sizes; else 0)")
     x.add_argument("--quiet", action="store_true")
     x.set_defaults(func=cmd_crosscheck)
 

@@ -521,6 +521,10 @@ def differences(run_a: str | Path, run_b: str | Path) -> list[str]:
     qa, qb = sa.get("scene") or {}, sb.get("scene") or {}
     for sec in sorted((set(qa) | set(qb)) - {"soft", "hard"}):
         xa, xb = qa.get(sec) or {}, qb.get(sec) or {}
+        if isinstance(xa, list) or isinstance(xb, list):     # [[species]], [[species_pair]]
+            if xa != xb:
+                out.append(f"scene [[{sec}]]: {xa!r} in {a.name}, {xb!r} in {b.name}")
+            continue
         for k in sorted(set(xa) | set(xb)):
             if xa.get(k, "(none)") != xb.get(k, "(none)"):
                 out.append(f"scene {sec}.{k}: {xa.get(k, '(none)')!r} in {a.name}, "

@@ -31,32 +31,79 @@ from . import scene as sc
 from .crosscheck_capture import (modified_script, read_dump, read_profile, read_series,
                                  read_start_line, window_plan)
 from .crosscheck_capture import run as run_lammps
-from .crosscheck_contact import pair_contact, tradeoff_bias
+from .crosscheck_contact import pair_contact, tradeoff_bias, wall_tangential
 from .crosscheck_script import Refusal, analyze, read_script
-from .crosscheck_state import check_particles, hard_coordinates, overlaps, resolve, write_data
+from .crosscheck_state import (check_particles, hard_coordinates, overlaps, radii_of, resolve,
+                               write_data)
 
 SPHERE = math.pi / 6.0
-COMPARED = ("beta", "P_b", "D_pp_par", "D_pp_perp", "D_pw", "T.x", "T.z", "beta_wall")
+COMPARED = ("beta", "P_b", "D_pp", "D_pp_par", "D_pp_perp", "D_pp_rot", "D_pw", "T.x", "T.z",
+            "T.rot", "beta_wall")
 AGREE_SIGMA = 3.0
+# [hard] tc where the hard engine needs the TC model (a rough wall or base, several sizes):
+# short against the bed's times between collisions, long against round-off (--hard-tc)
+HARD_TC = 1e-4
 
 
 # ------------------------------------------------------------------------------------------
 # the scene
 # ------------------------------------------------------------------------------------------
-def scene_for(spec: dict, n: int, c: float, plan: dict, box: dict | None) -> dict:
-    """The hard engine's scene for the window (raises Refusal for values the schema refuses)."""
+def scene_for(spec: dict, n: int, c, plan: dict, box: dict | None, species=None,
+              phase: float = 0.0, walls: dict | None = None, hard_tc: float | None = None
+              ) -> dict:
+    """The hard engine's scene for the window (raises Refusal for values the schema refuses).
+    c: the pair contact (crosscheck_contact.pair_contact; a number: a smooth restitution);
+    species: crosscheck_state.species_of's list (one species: none in the scene); phase: the
+    base's at the window's start; walls: the wall's and base's friction (wall_tangential);
+    hard_tc: [hard] tc (None: HARD_TC where the hard engine needs the TC model, else 0)."""
     b = spec["base"]
+    if not isinstance(c, dict):
+        c = {"restitution": c, "friction": 0.0, "tangential_restitution": -1.0}
     raw = {"system": {"particles": n, "gravity": spec["gravity"]},
            "base": {"waveform": b["waveform"], "amplitude": b["amplitude"],
                     "frequency": b["frequency"], "restitution": b["restitution"]},
-           "particle": {"restitution": c},
+           "particle": {"restitution": c["restitution"]},
            "run": {"seed": 1, "equilibrate": 0.0, "average": plan["window"],
                    "blocks": plan["blocks"], "sample_interval": 0.1},
            # the pair power half at each centre, as compute granvib/power attributes it
            "bins": {"attribution": "particles"}}
+    if phase:
+        raw["base"]["phase"] = phase
+    rough = c["friction"] > 0 and c["tangential_restitution"] > -1
+    for pc in (c.get("pairs") or {}).values():
+        rough = rough or (pc["friction"] > 0 and pc["tangential_restitution"] > -1)
+    if c["friction"] > 0:
+        raw["particle"].update(friction=c["friction"],
+                               tangential_restitution=c["tangential_restitution"])
+    if rough:
+        raw["particle"]["inertia"] = 0.4       # fix nve/sphere: solid spheres
+    need_tc = False
+    walls = walls or {}
+    for key in ("wall", "base"):
+        wt = walls.get(key)
+        if wt and wt["friction"] > 0:
+            raw.setdefault(key, {}).update(friction=wt["friction"],
+                                           tangential_restitution=wt["tangential_restitution"])
+            need_tc = need_tc or wt["tangential_restitution"] > -1
+    if species and len(species) > 1:
+        need_tc = True
+        raw["species"] = [{"name": sp["name"], "count": sp["count"], "diameter": sp["diameter"],
+                           "mass": sp["mass"]} for sp in species]
+        raw["species_pair"] = []
+        for key, pc in c["pairs"].items():
+            a, bb = (int(x) for x in key.split("-"))
+            if (a, bb) == (0, 0):
+                continue
+            e = {"a": species[a]["name"], "b": species[bb]["name"],
+                 "restitution": pc["restitution"], "friction": pc["friction"],
+                 "tangential_restitution": pc["tangential_restitution"]}
+            raw["species_pair"].append(e)
+    tc = hard_tc if hard_tc is not None else (HARD_TC if need_tc else 0.0)
+    if tc:
+        raw["hard"] = {"tc": tc}
     if spec["wall"]:
         raw["system"]["radius"] = spec["wall"]["radius"]
-        raw["wall"] = {"restitution": spec["wall"]["restitution"]}
+        raw.setdefault("wall", {})["restitution"] = spec["wall"]["restitution"]
     else:
         raw["system"].update(geometry="periodic", box_x=box["x"][1] - box["x"][0],
                              box_y=box["y"][1] - box["y"][0])
@@ -78,10 +125,28 @@ def base_phase(spec: dict, start: dict) -> float:
     u = max(-1.0, min(1.0, u))
     if b["waveform"] == "sawtooth":
         s = u / 4.0 if start["vb"] >= 0 else 0.5 - u / 4.0
-    else:
-        s = math.asin(u) / (2 * math.pi) if start["vb"] >= 0 else 0.5 - math.asin(u) / (2 * math.pi)
+    else:       # z = A sin(2 pi s), v = 2 pi nu A cos(2 pi s): exact at the turning points too
+        s = math.atan2((start["zb"] - b["z0"]) / A,
+                       start["vb"] / (2 * math.pi * b["frequency"] * A)) / (2 * math.pi)
     s -= round(s)
     return s
+
+
+def hard_phase(s: float) -> float:
+    """[base] phase in [0, 1) of a phase in periods (0 within 1e-12 of a whole period)."""
+    p = s - math.floor(s)
+    return 0.0 if p < 1e-12 or p > 1.0 - 1e-12 else p
+
+
+def base_height(spec: dict, phase: float) -> float:
+    """The hard base's height at t = 0 at [base] phase p (granvib::BaseMotion::z(0))."""
+    b = spec["base"]
+    A = b["amplitude"]
+    if b["waveform"] == "sine":
+        return A * math.sin(2.0 * math.pi * phase)
+    tri = 4.0 * phase if phase < 0.25 else (2.0 - 4.0 * phase if phase < 0.75 else
+                                             4.0 * phase - 4.0)
+    return A * tri
 
 
 # ------------------------------------------------------------------------------------------
@@ -112,10 +177,12 @@ def soft_summary(spec: dict, plan: dict, series: np.ndarray, start: dict, d0: di
     ns = plan["sample_every"]
     samp = ((steps - s0) % ns == 0) & (steps > s0)
     mv2 = np.zeros((B, 3))
+    trot = np.zeros(B)
     cnt = np.zeros(B)
     for k in range(B):
         m = samp & (steps > s0 + plan["bounds"][k]) & (steps <= s0 + plan["bounds"][k + 1])
         mv2[k] = series[m, 2 + nl:2 + nl + 3].sum(axis=0)
+        trot[k] = 2.0 / 3.0 * series[m, 2 + nl + 4].sum()    # <I |omega|^2> / 3
         cnt[k] = m.sum()
     br = contract.block_ratio
 
@@ -137,7 +204,8 @@ def soft_summary(spec: dict, plan: dict, series: np.ndarray, start: dict, d0: di
                       "blocks": B, "periods_per_block": plan["periods_per_block"],
                       "period": 1.0 / spec["base"]["frequency"]},
            "finished": True, "samples": int(cnt.sum())}
-    for key, cols in (("P_b", ("E_b",)), ("D_pp", ("E_pp_par", "E_pp_perp")),
+    rot = ("E_pp_rot",) if "E_pp_rot" in blk else ()
+    for key, cols in (("P_b", ("E_b",)), ("D_pp", ("E_pp_par", "E_pp_perp") + rot),
                       ("D_pp_par", ("E_pp_par",)), ("D_pp_perp", ("E_pp_perp",)),
                       ("D_pw", ("E_pw",))):
         out[key], out[key + "_err"] = rate(*cols)
@@ -156,9 +224,12 @@ def soft_summary(spec: dict, plan: dict, series: np.ndarray, start: dict, d0: di
                       "perp_residual_abs": led["perp_residual"]}
     out["base_force_mean"], out["base_force_err"] = pair(br(N * g * dt + np.diff(pz), dt))
     out["base_force_expected"] = N * g
+    from .soft_output import _spin_channel
+    out.update(_spin_channel(blk, led, rate, out["P_b"], out["D_pw"]))
     T = {a: pair(br(mv2[:, i], cnt)) for i, a in enumerate("xyz")}
-    out["T"] = {a: T[a][0] for a in "xyz"}
-    out["T_err"] = {a: T[a][1] for a in "xyz"}
+    T["rot"] = pair(br(trot, cnt))
+    out["T"] = {a: T[a][0] for a in ("x", "y", "z", "rot")}
+    out["T_err"] = {a: T[a][1] for a in ("x", "y", "z", "rot")}
     out["counts"] = {"steps_average": int(plan["bounds"][-1]), "samples": int(cnt.sum()),
                      "blocks": B}
     out["performance"] = {"wall_seconds": wall, "np": np_,
@@ -174,7 +245,8 @@ def soft_summary(spec: dict, plan: dict, series: np.ndarray, start: dict, d0: di
 
 def soft_profile(spec: dict, plan: dict, start: dict, prof: tuple, bins: dict,
                  area: float, power: tuple | None = None) -> dict:
-    """profiles_z columns z, eta, T_x, T_y, T_z from the per-sample chunk output, D_pp_par,
+    """profiles_z columns z, eta (each atom's own volume), T_x, T_y, T_z from the per-sample
+    chunk output, D_pp_par,
     D_pp_perp from the per-interval contact power (each output the mean summed power of the bin
     over the sample interval before it; an output belongs to the block its step ends in), all
     with their block errors."""
@@ -186,6 +258,7 @@ def soft_profile(spec: dict, plan: dict, start: dict, prof: tuple, bins: dict,
         raise RuntimeError(f"profile_z.dat: {arr.shape[1] if arr.ndim == 3 else 0} chunks, the "
                            f"contract's z bins are {nz}")
     cnt = np.zeros((B, nz))
+    vol = np.zeros((B, nz))
     mv2 = np.zeros((B, nz, 3))
     ns_b = np.zeros(B)
     for k in range(B):
@@ -193,12 +266,13 @@ def soft_profile(spec: dict, plan: dict, start: dict, prof: tuple, bins: dict,
         c = arr[m, :, 2]
         cnt[k] = c.sum(axis=0)
         mv2[k] = arr[m, :, 3:6].sum(axis=0)      # norm none: sums over the chunk's atoms
+        vol[k] = arr[m, :, 6].sum(axis=0)        # each atom's own volume
         ns_b[k] = m.sum()
     br = contract.block_ratio
     with np.errstate(invalid="ignore", divide="ignore"):
-        eta, eta_e = br(cnt, ns_b)
+        eta, eta_e = br(vol, ns_b)
         Tq = [br(mv2[:, :, a], cnt) for a in range(3)]
-    s = SPHERE / (area * bins["dz"])
+    s = 1.0 / (area * bins["dz"])
     out = {"z": bins["z_centres"], "eta": eta * s, "T_x": Tq[0][0], "T_y": Tq[1][0],
            "T_z": Tq[2][0]}
     err = {"eta_err": eta_e * s, "T_x_err": Tq[0][1], "T_y_err": Tq[1][1], "T_z_err": Tq[2][1]}
@@ -279,6 +353,37 @@ def _pm(v, e):
     return f"{v:.5g} +- {e:.2g}" if e else f"{v:.6g}"
 
 
+def _rough_lines(cc: dict) -> list[str]:
+    """The report's lines on friction, the species, the wall's and base's friction and tc."""
+    c = cc["contact"]
+    L = []
+    sp = cc.get("species") or []
+    for key, pc in (c.get("pairs") or {"0-0": c}).items():
+        a, b = (int(x) for x in key.split("-"))
+        who = (f"types {sp[a]['type']}-{sp[b]['type']}: " if sp else "")
+        if pc.get("tangential_source", "smooth") == "smooth" and not sp:
+            continue
+        line = f"  {who}restitution {pc['restitution']:.6g} ({pc['source']})"
+        if pc.get("tangential_source", "smooth") != "smooth":
+            line += (f", friction mu = {pc['friction']:.6g}, beta_0 = "
+                     f"{pc['tangential_restitution']:.6g} ({pc['tangential_source']}")
+            if pc["tangential_source"] == "measured":
+                line += f", spread {pc['tangential_spread']:.3g}"
+            line += ")"
+        L.append(line)
+    if sp:
+        L.insert(0, "species (atom types): " + ", ".join(
+            f"{x['name']} N = {x['count']}, d = {x['diameter']:.6g}, m = {x['mass']:.6g}"
+            for x in sp))
+    for k, w in (cc.get("walls") or {}).items():
+        if w["source"] != "smooth":
+            L.append(f"  {k}: friction mu = {w['friction']:.6g}, beta_0 = "
+                     f"{w['tangential_restitution']:.6g} ({w['source']})")
+    if cc.get("hard_tc"):
+        L.append(f"  hard engine: TC model, [hard] tc = {cc['hard_tc']:g}")
+    return L
+
+
 def report_text(cc: dict) -> str:
     v = cc["verdict"]
     w, c, o = cc["window"], cc["contact"], cc["overlap_resolution"]
@@ -293,12 +398,15 @@ def report_text(cc: dict) -> str:
          f"{w['base_phase']:+.2e} periods",
          f"pair contact: restitution {c['restitution']:.6g} ({c['source']}{spread}), t_c = "
          f"{c['tc']:.4g}, dt / t_c = {dg['dt_over_tc']:.3g}",
+         *_rough_lines(cc),
          f"overlaps at the window's start: pairs {ob['pair_max']:.3g} d (largest), base "
          f"{ob['base_max']:.3g} d" + (f", wall {ob['wall_max']:.3g} d" if "wall_max" in ob else ""),
          f"overlaps resolved: {o['moved_atoms']} atoms moved, max {o['moved_max']:.3g} d, rms "
          f"{o['moved_rms']:.3g} d ({o['sweeps']} sweeps)",
-         f"largest pair overlap in the soft window (samples): {dg['max_pair_overlap']:.3g} d; "
-         f"finite-stiffness bias: {dg['tradeoff'].get('note', '')}",
+         (f"largest pair overlap in the soft window (samples): {dg['max_pair_overlap']:.3g} d; "
+          if dg.get("max_pair_overlap") is not None else
+          f"smallest pair distance in the soft window (samples): {dg['min_pair_distance']:.4g} "
+          "d; ") + f"finite-stiffness bias: {dg['tradeoff'].get('note', '')}",
          "", f"  {'':10s} {'soft (LAMMPS)':>24s} {'hard (exact)':>24s} {'diff':>9s} {'sigma':>7s}"]
     for key, r in v["rows"].items():
         L.append(f"  {key:10s} {_pm(r['soft'], r['soft_err']):>24s} "
@@ -331,7 +439,8 @@ def report_text(cc: dict) -> str:
 # the command
 # ------------------------------------------------------------------------------------------
 def crosscheck(script: str | Path, variables: dict | None = None, np_: int = 1,
-               out: str | Path | None = None, seeds: int = 1, quiet: bool = False) -> dict:
+               out: str | Path | None = None, seeds: int = 1, quiet: bool = False,
+               hard_tc: float | None = None) -> dict:
     script = Path(script)
     variables = dict(variables or {})
     if not script.exists():
@@ -350,20 +459,16 @@ def crosscheck(script: str | Path, variables: dict | None = None, np_: int = 1,
     wall = run_lammps(script, path, variables, np_, out)
     start = read_start_line(out)
     d0 = read_dump(out / "start.dump")
-    check_particles(d0, start, spec)
+    species = check_particles(d0, start, spec)
+    rad = radii_of(d0, species)
     if abs(start["dt"] - spec["dt"]) > 1e-12 * spec["dt"]:
         raise Refusal(f"the timestep at the window's start is {start['dt']:.17g}, the script "
                       f"reads {spec['dt']:.17g} (changed by a command the crosscheck does not "
                       "read)")
     phase = base_phase(spec, start)
     nu = spec["base"]["frequency"]
-    if abs(phase) > nu * spec["dt"]:
-        raise Refusal(f"the base is at phase {phase:+.6f} periods at the ledger's definition "
-                      f"(step {int(start['step'])}, z_b = {start['zb']:.6g}, v_b = "
-                      f"{start['vb']:.6g}): the hard engine's base starts at phase 0 (its mean "
-                      "height, moving up), and the scene schema has no phase; define the ledger "
-                      "at a whole base period (after a whole number of periods of the base's "
-                      "clock)")
+    hphase = hard_phase(phase)          # the hard run's [base] phase
+    zb0 = base_height(spec, hphase)
     box = None
     if not spec["wall"]:
         hdr = (out / "start.dump").read_text().splitlines()
@@ -374,13 +479,19 @@ def crosscheck(script: str | Path, variables: dict | None = None, np_: int = 1,
     vel = np.stack([d0["vx"], d0["vy"], d0["vz"]], axis=1)
     pbox = None if box is None else (box["x"][1] - box["x"][0], box["y"][1] - box["y"][0],
                                      box["x"][0], box["y"][0])
-    before = overlaps(pos, spec, pbox)
-    rs = resolve(pos, spec, pbox)
+    poly = len(species) > 1
+    before = overlaps(pos, spec, pbox, rad if poly else None, zb0)
+    rs = resolve(pos, spec, pbox, rad=rad if poly else None, zb0=zb0)
     v_base = sc.base_speed({"base": {"waveform": spec["base"]["waveform"],
                                      "amplitude": spec["base"]["amplitude"],
                                      "frequency": nu}})
-    contact = pair_contact(spec, rs["positions"], vel, v_base)
-    scene = scene_for(spec, len(d0["id"]), contact["restitution"], plan, box)
+    contact = pair_contact(spec, rs["positions"], vel, v_base, species)
+    walls = {"base": wall_tangential(spec["base"], spec["base"]["restitution"],
+                                     spec["base"]["kn"], species, "fix granvib/base")}
+    if spec["wall"]:
+        walls["wall"] = wall_tangential(spec["wall"], spec["wall"]["restitution"],
+                                        spec["wall"]["kn"], species, "fix granvib/wall")
+    scene = scene_for(spec, len(d0["id"]), contact, plan, box, species, hphase, walls, hard_tc)
     hard_dir = out / "hard"
     hard_dir.mkdir(parents=True, exist_ok=True)
     R = spec["wall"]["radius"] if spec["wall"] else None
@@ -388,12 +499,15 @@ def crosscheck(script: str | Path, variables: dict | None = None, np_: int = 1,
     dbox = ({"x": (-R, R), "y": (-R, R), "z": (-spec["base"]["amplitude"] - 1.0, zt)} if R else
             {"x": box["x"], "y": box["y"], "z": (-spec["base"]["amplitude"] - 1.0, zt)})
     data = hard_dir / "start.data"
+    spins = np.stack([d0["omegax"], d0["omegay"], d0["omegaz"]], axis=1)
     write_data(data, rs["positions"], vel, dbox, f"the state of {script.name} at the ledger's "
-               f"definition (step {int(start['step'])}), overlaps resolved")
+               f"definition (step {int(start['step'])}), overlaps resolved",
+               types=d0["type"], species=species, spins=spins)
     hard, hwall = run_hard(scene, data, hard_dir)
     seed_runs = []
     for k in range(2, seeds + 1):
-        sk = json.loads(json.dumps({s: scene[s] for s in sc.SCHEMA}))
+        sk = json.loads(json.dumps({s: scene[s] for s in list(sc.SCHEMA) + list(sc.LISTS)
+                                    if s in scene}))
         sk["run"]["seed"] = k
         sk["_meta"] = {"file": "crosscheck", "overrides": [],
                        "explicit": dict(scene["_meta"]["explicit"], run=dict(
@@ -461,11 +575,18 @@ def crosscheck(script: str | Path, variables: dict | None = None, np_: int = 1,
                      "block_boundary_offsets_max": max(abs(x) for x in plan["bound_offsets"]),
                      "base_phase": phase},
           "contact": contact,
+          "species": species if poly else [],
+          "walls": walls,
+          "hard_tc": scene["hard"]["tc"],
           "overlap_resolution": {"before": before, "sweeps": rs["sweeps"],
                                  "moved_max": rs["moved_max"], "moved_rms": rs["moved_rms"],
                                  "moved_atoms": rs["moved_atoms"]},
           "soft_diagnostics": {"tc": tc, "dt": spec["dt"], "dt_over_tc": spec["dt"] / tc,
-                               "max_pair_overlap": float(1.0 - dmin.min()) if len(dmin) else None,
+                               "min_pair_distance": float(dmin.min()) if len(dmin) else None,
+                               # (unit spheres: 1 - the smallest distance; with species the
+                               # contact distances differ: not given)
+                               "max_pair_overlap": float(1.0 - dmin.min()) if len(dmin)
+                               and not poly else None,
                                "tradeoff": tradeoff_bias(tc)},
           "soft": soft, "hard": hard,
           "hard_seeds": seed_runs,
@@ -484,7 +605,8 @@ def main(a) -> int:
     for name, value in a.var or []:
         variables[name] = value
     try:
-        cc = crosscheck(a.script, variables, np_=a.np, out=a.out, seeds=a.seeds, quiet=a.quiet)
+        cc = crosscheck(a.script, variables, np_=a.np, out=a.out, seeds=a.seeds, quiet=a.quiet,
+                        hard_tc=getattr(a, "hard_tc", None))
     except Refusal as e:
         print(f"granvib crosscheck: refused: {e}", file=__import__("sys").stderr)
         return 2

@@ -9,15 +9,17 @@ the script itself, not in an included file):
   (sorted by id, %.17g): the state at the ledger's definition, the window's start;
 - a `print` of the step, the time, the timestep, the atom count, the counts of the ledger's,
   the base's, the wall's and the integrator's groups, and the base's z_b, v_b (its phase);
-- the sums every sample: `compute reduce` of m v_a^2 (mean per atom) and of m v_z (the total z
-  momentum: the base force), and the smallest pair distance (`compute pair/local dist` +
+- the sums every sample: `compute reduce` of m v_a^2 (mean per atom), of m v_z (the total z
+  momentum: the base force) and of I |omega|^2 / 2 (`compute erotate/sphere/atom`, mean per
+  atom: T_rot = 2/3 of it), and the smallest pair distance (`compute pair/local dist` +
   `compute reduce min`: the largest pair overlap);
 - `fix gvx_series all print v_gvx_next ... file DIR/series.dat`: the ledger's vector and those
   sums at every sample step (every round(0.1 / dt) steps from the window's start) and at every
   block boundary (the step nearest to each whole number of blocks of whole base periods), the
   steps an equal-style variable gvx_next gives;
 - a z profile: `compute chunk/atom bin/1d z` on the contract's z bins (from the base's mean
-  height z0) and `fix ave/chunk` of m v_a^2 every sample (DIR/profile_z.dat), and of the ledger's
+  height z0) and `fix ave/chunk` of m v_a^2 and of each atom's volume every sample
+  (DIR/profile_z.dat), and of the ledger's
   power compute's per-atom contact power (c_POWER[1], c_POWER[2]) averaged over each sample
   interval, sampled every power_every steps (DIR/profile_P.dat; a second, identical binning).
 
@@ -108,18 +110,24 @@ def inserted_block(spec: dict, plan: dict, out: Path, bins: dict) -> list[str]:
         "variable gvx_mvy2 atom mass*vy*vy",
         "variable gvx_mvz2 atom mass*vz*vz",
         "variable gvx_mvz atom mass*vz",
+        "compute gvx_rad all property/atom radius",
+        "variable gvx_vol atom 4.0/3.0*PI*c_gvx_rad^3",
         "compute gvx_mv2 all reduce ave v_gvx_mvx2 v_gvx_mvy2 v_gvx_mvz2",
         "compute gvx_pz all reduce sum v_gvx_mvz",
+        "compute gvx_erot_atom all erotate/sphere/atom",
+        "compute gvx_erot all reduce ave c_gvx_erot_atom",
         "compute gvx_pl all pair/local dist",
         "compute gvx_dmin all reduce min c_gvx_pl",
         f'fix gvx_series all print v_gvx_next "$(step) $(time:%.17g) '
         f'{_ledger_print(led["id"], ncols)} $(c_gvx_mv2[1]:%.17g) $(c_gvx_mv2[2]:%.17g) '
-        f'$(c_gvx_mv2[3]:%.17g) $(c_gvx_pz:%.17g) $(c_gvx_dmin:%.17g)" file {o}/series.dat '
-        'screen no title "# step time ledger[1..] mv2_x mv2_y mv2_z P_z dmin"',
+        f'$(c_gvx_mv2[3]:%.17g) $(c_gvx_pz:%.17g) $(c_gvx_erot:%.17g) $(c_gvx_dmin:%.17g)" '
+        f'file {o}/series.dat screen no title "# step time ledger[1..] mv2_x mv2_y mv2_z P_z '
+        'erot dmin"',
         f"compute gvx_bins all chunk/atom bin/1d z {base['z0']!r} {bins['dz']!r} bound z "
         f"{base['z0']!r} {ztop!r} discard yes units box",
         f"fix gvx_prof all ave/chunk {plan['sample_every']} 1 {plan['sample_every']} gvx_bins "
-        f'v_gvx_mvx2 v_gvx_mvy2 v_gvx_mvz2 norm none file {o}/profile_z.dat format " %.17g"',
+        f'v_gvx_mvx2 v_gvx_mvy2 v_gvx_mvz2 v_gvx_vol norm none file {o}/profile_z.dat '
+        'format " %.17g"',
         f"compute gvx_binsP all chunk/atom bin/1d z {base['z0']!r} {bins['dz']!r} bound z "
         f"{base['z0']!r} {ztop!r} discard yes units box",
         f"fix gvx_profP all ave/chunk {plan['power_every']} "

@@ -290,14 +290,28 @@ def parse_base(cmd: Command) -> dict:
             b["z0"] = _f(cmd, k + 1, "z0")
         elif key == "phase":
             b["phase"] = _f(cmd, k + 1, "the phase")
+        elif key == "tangential":
+            b["tangential"] = _tangential_keyword(cmd, k, "fix granvib/base")
+            k += 4
+            continue
         else:
-            raise Refusal(f"{cmd.where()}: keyword {key} of fix granvib/base: the scene "
-                          "schema has waveform, amplitude, frequency, restitution only")
+            raise Refusal(f"{cmd.where()}: keyword {key} of fix granvib/base: the crosscheck "
+                          "knows waveform, z0, phase and tangential")
         k += 2
     if b["waveform"] not in ("sawtooth", "sine"):
         raise Refusal(f"{cmd.where()}: waveform {b['waveform']}: the hard engine's base is "
                       "sawtooth or sine")
     return b
+
+
+def _tangential_keyword(cmd: Command, k: int, what: str) -> dict:
+    """`tangential kt gamma_t mu` of fix granvib/base or granvib/wall (F_t = -(k_t xi +
+    m_i gamma_t u), capped at mu |F_n|)."""
+    if k + 3 >= len(cmd.words):
+        raise Refusal(f"{cmd.where()}: keyword tangential of {what} needs kt gamma_t mu")
+    return {"kt": _f(cmd, k + 1, "kt of keyword tangential"),
+            "gamma_t": _f(cmd, k + 2, "gamma_t of keyword tangential"),
+            "mu": _f(cmd, k + 3, "mu of keyword tangential")}
 
 
 def parse_wall(cmd: Command) -> dict:
@@ -310,6 +324,9 @@ def parse_wall(cmd: Command) -> dict:
         if w[k] == "center":
             d["center"] = (_f(cmd, k + 1, "the centre x"), _f(cmd, k + 2, "the centre y"))
             k += 3
+        elif w[k] == "tangential":
+            d["tangential"] = _tangential_keyword(cmd, k, "fix granvib/wall")
+            k += 4
         else:
             raise Refusal(f"{cmd.where()}: keyword {w[k]} of fix granvib/wall: the scene "
                           "schema's wall is a cylinder of radius R about a vertical axis")
@@ -356,9 +373,29 @@ def parse_ledger(cmd: Command) -> dict:
     return d
 
 
+def _null(cmd: Command, k: int, what: str):
+    """A number, or None for NULL (LAMMPS' default)."""
+    if k < len(cmd.words) and cmd.words[k] == "NULL":
+        return None
+    return _f(cmd, k, what)
+
+
+def type_matches(pattern: str, t: int) -> bool:
+    """Whether atom type t is in a pair_coeff type pattern (n, *, n*, *m, n*m)."""
+    pattern = str(pattern)
+    if "*" not in pattern:
+        return int(pattern) == t
+    lo, hi = pattern.split("*", 1)
+    return (not lo or t >= int(lo)) and (not hi or t <= int(hi))
+
+
 def parse_pair(style_cmd: Command, coeff_cmds: list[Command]) -> dict:
-    """The pair contact: its model, whether the hooke relation gives its restitution exactly
-    (kn, gamma_n, m_eff = 1/2), the lines to reproduce it, and the friction refusals."""
+    """The pair contact, per pair_coeff line: its normal model, whether the spring-dashpot
+    relation gives its restitution exactly (k_n, gamma_n), its tangential model (k_t, gamma_t
+    and mu: F_t = -(k_t xi + m_eff gamma_t u) capped at mu |F_n|) and whether the tangential
+    relation gives its beta_0 exactly; the lines to reproduce it; the refusals (rolling and
+    twisting resistance, cohesion). The top-level kn, gamma_n, exact are those of the first
+    line (for the sampling cadence); crosscheck_contact evaluates each pair of types."""
     w = style_cmd.words
     style = w[1]
     if style not in GRAN_PAIRS:
@@ -367,25 +404,54 @@ def parse_pair(style_cmd: Command, coeff_cmds: list[Command]) -> dict:
                           "gran/hooke, gran/hooke/history, gran/hertz/history and granular")
         raise Refusal(f"{style_cmd.where()}: pair_style {style}: not a granular contact; the "
                       "hard engine's spheres interact only by collisions")
-    if len(coeff_cmds) != 1:
-        raise Refusal(f"{style_cmd.where()}: {len(coeff_cmds)} pair_coeff lines: the hard "
-                      "engine has one contact for all pairs (one pair_coeff * *)")
-    c = coeff_cmds[0]
-    out = {"style": style, "lines": [style_cmd.text, c.text], "exact": False}
+    if not coeff_cmds:
+        raise Refusal(f"{style_cmd.where()}: no pair_coeff line")
+    out = {"style": style, "lines": [style_cmd.text] + [c.text for c in coeff_cmds],
+           "exact": False}
     if style in ("gran/hooke", "gran/hooke/history", "gran/hertz/history"):
+        if len(coeff_cmds) != 1 or len(coeff_cmds[0].words) > 3:
+            raise Refusal(f"{coeff_cmds[-1].where()}: pair_style {style} takes one pair_coeff "
+                          "* * (its coefficients are the pair_style's)")
         kn = _f(style_cmd, 2, "kn")
+        kt = _null(style_cmd, 3, "kt")
         gn = _f(style_cmd, 4, "gamma_n")
+        gt = _null(style_cmd, 5, "gamma_t")
         xmu = _f(style_cmd, 6, "xmu")
-        if xmu > 0:
-            raise Refusal(f"{style_cmd.where()}: pair_style {style} with xmu = {xmu:g}: "
-                          "tangential friction; the hard engine has no friction yet")
-        limit = "limit_damping" in w[7:]
-        out.update(kn=kn, gamma_n=gn, model="hertz" if "hertz" in style else "hooke",
-                   limit_damping=limit)
-        out["exact"] = style != "gran/hertz/history" and not limit
+        dampflag = _f(style_cmd, 7, "dampflag")
+        kt = 2.0 / 7.0 * kn if kt is None else kt
+        gt = 0.5 * gn if gt is None else gt
+        if dampflag == 0:
+            gt = 0.0
+        if style == "gran/hooke":      # no tangential history: a viscous tangential force only
+            kt = 0.0
+        limit = "limit_damping" in w[8:]
+        hertz = "hertz" in style
+        entry = {"I": "*", "J": "*", "line": coeff_cmds[0].where(), "model": style,
+                 "kn": kn, "gamma_n": gn, "gamma_n_per_mass": True,
+                 "normal_exact": not hertz and not limit,
+                 "kt": kt, "gamma_t": gt, "mu": xmu,
+                 "tangential": "history" if style != "gran/hooke" else "viscous",
+                 "tangential_exact": not hertz and not limit}
+        out.update(kn=kn, gamma_n=gn, model="hertz" if hertz else "hooke", limit_damping=limit,
+                   exact=entry["normal_exact"], entries=[entry])
         return out
-    # pair granular: pair_coeff * * MODEL args [damping D] [tangential T args] [rolling ...]
+    # pair granular: pair_coeff I J MODEL args [damping D] [tangential T args] [rolling ...]
+    entries = [_granular_coeff(c) for c in coeff_cmds]
+    first = entries[0]
+    out.update(model=first["model"], params=first["params"], damping=first["damping"],
+               tangential=first["tangential"], limit_damping=first["limit_damping"],
+               entries=entries)
+    if first["normal_exact"]:
+        out.update(kn=first["kn"], gamma_n=first["gamma_n"] if first["gamma_n_per_mass"]
+                   else first["gamma_n"] / 0.5, exact=True)
+    return out
+
+
+def _granular_coeff(c: Command) -> dict:
+    """One pair_coeff line of pair granular."""
     cw = c.words
+    if len(cw) < 4:
+        raise Refusal(f"{c.where()}: pair_coeff of pair granular needs I J and a normal model")
     k = 3
     model = cw[k]
     if model in ("jkr", "dmt"):
@@ -397,7 +463,7 @@ def parse_pair(style_cmd: Command, coeff_cmds: list[Command]) -> dict:
                       "hooke, hertz and hertz/material")
     params = [_f(c, k + 1 + i, f"{model} parameter {i + 1}") for i in range(nargs)]
     k += 1 + nargs
-    damping, tangential = "viscoelastic", None
+    damping, tangential, targs, mu = "viscoelastic", None, [], 0.0
     limit = False
     while k < len(cw):
         key = cw[k]
@@ -411,15 +477,12 @@ def parse_pair(style_cmd: Command, coeff_cmds: list[Command]) -> dict:
                  "mindlin_rescale/force": 3}.get(tmodel, 3)
             targs = cw[k + 2:k + 1 + n]
             mu = _f(c, k + 1 + n, "the tangential friction mu")
-            if mu > 0:
-                raise Refusal(f"{c.where()}: pair granular tangential {tmodel} "
-                              f"{' '.join(str(x) for x in targs)}: mu = {mu:g}: the hard engine "
-                              "has no friction yet")
             tangential = tmodel
             k += 2 + n
         elif key in ("rolling", "twisting"):
-            raise Refusal(f"{c.where()}: pair granular {key} {cw[k + 1]}: {key} friction; the "
-                          "hard engine has no friction yet")
+            raise Refusal(f"{c.where()}: pair granular {key} {cw[k + 1]}: {key} resistance; "
+                          f"the hard engine's rough spheres have no {key} resistance (Walton's "
+                          "rule: normal and tangential restitution and Coulomb friction)")
         elif key == "limit_damping":
             limit = True
             k += 1
@@ -428,13 +491,23 @@ def parse_pair(style_cmd: Command, coeff_cmds: list[Command]) -> dict:
         else:
             raise Refusal(f"{c.where()}: pair granular keyword {key}: not known to the "
                           "crosscheck")
-    out.update(model=model, params=params, damping=damping, tangential=tangential,
-               limit_damping=limit)
+    e = {"I": cw[1], "J": cw[2], "line": c.where(), "model": model, "params": params,
+         "damping": damping, "tangential": tangential, "limit_damping": limit, "mu": mu,
+         "kt": 0.0, "gamma_t": 0.0, "normal_exact": False, "tangential_exact": False,
+         "gamma_n_per_mass": damping == "mass_velocity"}
     if model == "hooke" and damping in ("mass_velocity", "velocity") and not limit:
         kn, damp = params
-        out.update(kn=kn, gamma_n=damp if damping == "mass_velocity" else damp / 0.5,
-                   exact=True)
-    return out
+        e.update(kn=kn, gamma_n=damp, normal_exact=True)
+    if tangential in ("linear_history", "linear_nohistory") and e["normal_exact"]:
+        vals = [_f(c, cw.index("tangential") + 2 + i, f"{tangential} parameter {i + 1}")
+                for i in range(len(targs))]
+        kt, xgt = (vals if tangential == "linear_history" else [0.0] + vals)
+        # pair granular: damp_tangential = x_gamma_t damp_normal_prefactor, i.e. gamma_t =
+        # x_gamma_t gamma_n in m_eff units (mass_velocity; velocity: both divided by m_eff)
+        e.update(kt=kt, x_gamma_t=xgt, tangential_exact=True)
+    elif tangential is None:
+        e.update(tangential_exact=True)      # no tangential force
+    return e
 
 
 def analyze(cmds: list[Command]) -> dict:
@@ -602,6 +675,14 @@ def analyze(cmds: list[Command]) -> dict:
                       "far too long for granular contacts)")
     spec["dt"] = _f(spec["timestep"], 1, "the timestep")
     spec["pair"] = parse_pair(spec["pair_style"], spec["pair_coeff"])
+    rough = [e["line"] for e in spec["pair"]["entries"] if e["mu"] > 0 and (
+        e["kt"] > 0 or e["gamma_t"] > 0 or e.get("x_gamma_t", 0) > 0
+        or not e["tangential_exact"])]
+    rough += [spec[k]["id"] for k in ("base", "wall") if spec[k] and spec[k].get("tangential")]
+    if rough and spec["integrator"].words[3] == "nve":
+        raise Refusal(f"{spec['integrator'].where()}: fix nve with tangential friction ("
+                      f"{rough[0]}): fix nve does not turn the spheres, the hard engine's rough "
+                      "spheres spin (solid spheres, I = 2/5 m r^2: fix nve/sphere)")
     if spec["boundary"][2] == "p":
         raise Refusal(f"boundary {' '.join(spec['boundary'])}: periodic in z; the base needs a "
                       "non-periodic z")

@@ -24,19 +24,43 @@ MARGIN = 1e-9
 DENSITY = 6.0 / math.pi
 
 
-def check_particles(d: dict, start: dict, spec: dict) -> None:
-    """Every atom a sphere of diameter 1 and mass 1 in the ledger's, base's, wall's and
-    integrator's groups (the hard engine's particles); spins reported, not used."""
+def species_of(d: dict) -> list[dict]:
+    """The atom types of the state as the hard engine's species: one per type present, each of
+    one diameter and one mass (else refused); the first species the one of d = m = 1 (the hard
+    engine's units; refused when no type has it). [{'type', 'name', 'count', 'diameter',
+    'mass'}], in the hard engine's order (type order, the unit species moved first)."""
+    types = d["type"].astype(int)
+    diam, mass = 2.0 * d["radius"], d["mass"]
+    out = []
+    for t in sorted(set(types.tolist())):
+        sel = types == t
+        dt, mt = diam[sel], mass[sel]
+        if np.ptp(dt) > 1e-12 * dt.max() or np.ptp(mt) > 1e-12 * mt.max():
+            raise Refusal(f"atom type {t}: {int(sel.sum())} atoms with diameters "
+                          f"{dt.min():.6g} ... {dt.max():.6g} and masses {mt.min():.6g} ... "
+                          f"{mt.max():.6g}: the hard engine's species are the atom types, each "
+                          "of one diameter and one mass (give each size its own type)")
+        out.append({"type": t, "name": f"type{t}", "count": int(sel.sum()),
+                    "diameter": float(dt[0]), "mass": float(mt[0])})
+    unit = [k for k, sp in enumerate(out)
+            if abs(sp["diameter"] - 1.0) <= 1e-9 and abs(sp["mass"] - 1.0) <= 1e-9]
+    if not unit:
+        raise Refusal("atom types " + ", ".join(
+            f"{sp['type']} (d = {sp['diameter']:.12g}, m = {sp['mass']:.12g})" for sp in out)
+            + ": the hard engine's units are d = m = 1 of its first species; no atom type has "
+            "them (set one type's diameter 1 and density 6/pi)")
+    out.insert(0, out.pop(unit[0]))
+    for sp in out:       # the hard engine's d and m: exactly 1 for the unit species
+        if sp is out[0]:
+            sp["diameter"] = sp["mass"] = 1.0
+    return out
+
+
+def check_particles(d: dict, start: dict, spec: dict) -> list[dict]:
+    """The species (species_of), and every atom in the ledger's, base's, wall's and
+    integrator's groups (the hard engine's particles)."""
     n = len(d["id"])
-    diam = 2.0 * d["radius"]
-    mass = d["mass"]
-    if np.ptp(diam) > 1e-12 or np.ptp(mass) > 1e-12 * max(1.0, float(np.max(mass))):
-        raise Refusal(f"{n} atoms with diameters {diam.min():.6g} ... {diam.max():.6g} and masses "
-                      f"{mass.min():.6g} ... {mass.max():.6g}: several particle sizes or masses; "
-                      "the hard engine has one species yet")
-    if abs(diam[0] - 1.0) > 1e-9 or abs(mass[0] - 1.0) > 1e-9:
-        raise Refusal(f"atoms of diameter {diam[0]:.12g} and mass {mass[0]:.12g}: the hard "
-                      "engine's units are d = m = 1 (set the diameter 1 and the density 6/pi)")
+    species = species_of(d)
     for key, group in spec["groups"].items():
         if group is None:
             continue
@@ -45,6 +69,13 @@ def check_particles(d: dict, start: dict, spec: dict) -> None:
             raise Refusal(f"group {group} of the {key} fix holds {int(cnt)} of the {n} atoms: "
                           "atoms outside the GRANVIB groups (the hard engine moves every "
                           "particle under gravity, the base and the wall)")
+    return species
+
+
+def radii_of(d: dict, species: list[dict]) -> np.ndarray:
+    """Each atom's radius as the hard engine has it (its species')."""
+    r = {sp["type"]: 0.5 * sp["diameter"] for sp in species}
+    return np.array([r[int(t)] for t in d["type"]])
 
 
 def hard_coordinates(d: dict, spec: dict) -> np.ndarray:
@@ -99,53 +130,67 @@ def _brute(p, cut, per):
     return np.array(out, dtype=int).reshape(-1, 2)
 
 
-def overlaps(pos: np.ndarray, spec: dict, box: tuple | None) -> dict:
-    """The largest pair, wall and base overlaps of a state (hard coordinates)."""
-    ij, dd = _pairs(pos, box)
+def _contacts(p: np.ndarray, box: tuple | None, rad: np.ndarray | None):
+    """Pairs closer than r_i + r_j: (ij, displacement, distance, contact distance)."""
+    cut = 1.0 if rad is None else 2.0 * float(rad.max())
+    ij, dd = _pairs(p, box, cut)
     dist = np.linalg.norm(dd, axis=1) if len(ij) else np.zeros(0)
-    out = {"pairs": int(len(ij)), "pair_max": float((1.0 - dist).max()) if len(ij) else 0.0}
+    rs = np.ones(len(ij)) if rad is None else rad[ij[:, 0]] + rad[ij[:, 1]]
+    keep = dist < rs
+    return ij[keep], dd[keep], dist[keep], rs[keep]
+
+
+def overlaps(pos: np.ndarray, spec: dict, box: tuple | None, rad: np.ndarray | None = None,
+             zb0: float = 0.0) -> dict:
+    """The largest pair, wall and base overlaps of a state (hard coordinates; rad: each atom's
+    radius, None: 1/2; zb0: the base's height at the window's start)."""
+    ij, dd, dist, rs = _contacts(pos, box, rad)
+    r_i = np.full(len(pos), 0.5) if rad is None else rad
+    out = {"pairs": int(len(ij)), "pair_max": float((rs - dist).max()) if len(ij) else 0.0}
     if spec["wall"]:
         r = np.hypot(pos[:, 0], pos[:, 1])
-        w = r - (spec["wall"]["radius"] - 0.5)
+        w = r - (spec["wall"]["radius"] - r_i)
         out["wall"] = int((w > 0).sum())
         out["wall_max"] = float(max(0.0, w.max()))
-    b = 0.5 - pos[:, 2]
+    b = zb0 + r_i - pos[:, 2]
     out["base"] = int((b > 0).sum())
     out["base_max"] = float(max(0.0, b.max()))
     return out
 
 
-def resolve(pos: np.ndarray, spec: dict, box: tuple | None, max_sweeps: int = 10000) -> dict:
-    """Push overlapping pairs apart and atoms off the wall and the base (module doc); returns the
-    new positions and the displacement statistics."""
+def resolve(pos: np.ndarray, spec: dict, box: tuple | None, max_sweeps: int = 10000,
+            rad: np.ndarray | None = None, zb0: float = 0.0) -> dict:
+    """Push overlapping pairs apart and atoms off the wall and the base (module doc; rad: each
+    atom's radius, None: 1/2; zb0: the base's height at t = 0); returns the new positions and
+    the displacement statistics."""
     p = pos.copy()
     R = spec["wall"]["radius"] if spec["wall"] else None
+    r_i = np.full(len(p), 0.5) if rad is None else rad
     sweeps = 0
     for sweeps in range(1, max_sweeps + 1):
         moved = False
-        ij, dd = _pairs(p, box)
+        ij, dd, dist, rs = _contacts(p, box, rad)
         if len(ij):
-            dist = np.linalg.norm(dd, axis=1)
-            bad = dist < 1.0 + MARGIN * 0.5
+            bad = dist < rs + MARGIN * 0.5
             if bad.any():
                 moved = True
                 i, j = ij[bad, 0], ij[bad, 1]
                 n = dd[bad] / dist[bad, None]
-                push = 0.5 * (1.0 + MARGIN - dist[bad])[:, None] * n
+                push = 0.5 * (rs[bad] + MARGIN - dist[bad])[:, None] * n
                 np.add.at(p, i, -push)
                 np.add.at(p, j, push)
         if R is not None:
             r = np.hypot(p[:, 0], p[:, 1])
-            out = r > R - 0.5
+            out = r > R - r_i
             if out.any():
                 moved = True
-                s = (R - 0.5 - MARGIN) / r[out]
+                s = (R - r_i[out] - MARGIN) / r[out]
                 p[out, 0] *= s
                 p[out, 1] *= s
-        low = p[:, 2] < 0.5
+        low = p[:, 2] < zb0 + r_i
         if low.any():
             moved = True
-            p[low, 2] = 0.5 + MARGIN
+            p[low, 2] = zb0 + r_i[low] + MARGIN
         if not moved:
             break
     else:
@@ -161,21 +206,35 @@ def resolve(pos: np.ndarray, spec: dict, box: tuple | None, max_sweeps: int = 10
             "moved_atoms": int((disp > 0).sum())}
 
 
-def write_data(path: Path, pos: np.ndarray, vel: np.ndarray, box: dict, title: str) -> None:
-    """The data file granvib-edmd --from-data reads (ids 1..N in order)."""
+def write_data(path: Path, pos: np.ndarray, vel: np.ndarray, box: dict, title: str,
+               types: np.ndarray | None = None, species: list[dict] | None = None,
+               spins: np.ndarray | None = None) -> None:
+    """The data file granvib-edmd --from-data reads (ids 1..N in order): each atom's hard
+    species number (types: the atoms' LAMMPS types, species: species_of's list; None: type 1,
+    d = m = 1) with its diameter and density, and its spin (None: 0)."""
     g = repr
+    species = species or [{"type": 1, "diameter": 1.0, "mass": 1.0}]
+    kind = {sp["type"]: k for k, sp in enumerate(species)}
     L = [f"GRANVIB crosscheck: {title}, t = 0, z from the mean base height", "",
-         f"{len(pos)} atoms", "1 atom types", ""]
+         f"{len(pos)} atoms", f"{len(species)} atom types", ""]
     for a in "xyz":
         lo, hi = box[a]
         L.append(f"{g(float(lo))} {g(float(hi))} {a}lo {a}hi")
     L += ["", "Atoms # sphere", ""]
-    dens = g(DENSITY)
-    L += [f"{i + 1} 1 1 {dens} {g(float(x))} {g(float(y))} {g(float(z))}"
-          for i, (x, y, z) in enumerate(pos)]
+    cols = []
+    for sp in species:
+        d = sp["diameter"]
+        cols.append(f"{g(float(d))} " + (g(DENSITY) if d == 1.0 and sp["mass"] == 1.0 else
+                                         g(float(sp["mass"] / (math.pi / 6.0 * d ** 3)))))
+        if d == 1.0:
+            cols[-1] = "1 " + cols[-1].split()[1]
+    for i, (x, y, z) in enumerate(pos):
+        k = 0 if types is None else kind[int(types[i])]
+        L.append(f"{i + 1} {k + 1} {cols[k]} {g(float(x))} {g(float(y))} {g(float(z))}")
     L += ["", "Velocities", ""]
-    L += [f"{i + 1} {g(float(x))} {g(float(y))} {g(float(z))} 0 0 0"
-          for i, (x, y, z) in enumerate(vel)]
+    for i, (x, y, z) in enumerate(vel):
+        w = "0 0 0" if spins is None else " ".join(g(float(c)) for c in spins[i])
+        L.append(f"{i + 1} {g(float(x))} {g(float(y))} {g(float(z))} {w}")
     path.write_text("\n".join(L) + "\n")
 
 

@@ -1,8 +1,10 @@
 """`granvib crosscheck IN.lammps`: a user's LAMMPS script against the hard engine from the state at
-the start of its ledger window: the shipped small example and a script written here (its own
-variables, region, create_atoms, pair granular hooke), each refusal with its message, the
-restitution measured by LAMMPS against the exact relation, the overlap resolution, and the round
-trip hard state -> data file -> read_data (LAMMPS) -> the same positions and velocities."""
+the start of its ledger window: the shipped small example and scripts written here (their own
+variables, region, create_atoms, pair granular hooke; rough gran/hooke/history; two sizes with
+per-type pair_coeff; a base not at phase 0), each refusal with its message, the restitution and
+the tangential restitution measured by LAMMPS against the exact relations, the overlap
+resolution, and the round trip hard state -> data file -> read_data (LAMMPS) -> the same
+positions and velocities."""
 import json
 import math
 import subprocess
@@ -84,6 +86,39 @@ run    ${{meas_steps}}
 """
 
 
+# a rough pair contact: gran/hooke/history with beta_0 = 0.4 at t_c (exact), mu = 0.3
+MU, BETA0 = 0.3, 0.4
+
+
+def rough_pair(beta0=BETA0, mu=MU):
+    kn, gn = physics.spring_dashpot(C_PP, TC, 0.5)
+    kt, gt = physics.tangential_spring_dashpot(beta0, TC, 0.5)
+    return f"pair_style gran/hooke/history {kn!r} {kt!r} {gn!r} {gt!r} {mu} 1\npair_coeff * *"
+
+
+# two sizes: type 2 of diameter 1.5 and mass 1.5^3 (the same density), its own pair_coeff
+# per pair of types (pair granular hooke: restitution 0.9, 0.85, 0.8 at t_c = TC each)
+D2, M2 = 1.5, 3.375
+C_PAIRS = {(1, 1): 0.9, (1, 2): 0.85, (2, 2): 0.8}
+
+
+def bidisperse_script(n_equil_periods=2, n_window_periods=4, nfill=120, n_large=30):
+    masses = {1: 1.0, 2: M2}
+    lines = ["pair_style granular"]
+    for (i, j), c in C_PAIRS.items():
+        meff = masses[i] * masses[j] / (masses[i] + masses[j])
+        kn, g = physics.spring_dashpot(c, TC, meff)
+        lines.append(f"pair_coeff {i} {j} hooke {kn!r} {g!r} damping mass_velocity tangential "
+                     "linear_nohistory 0.0 0.0")
+    s = fresh_script(n_equil_periods, n_window_periods, pair="\n".join(lines), nfill=nfill)
+    s = _swap(s, "create_box  1 tank", "create_box  2 tank")
+    s = _swap(s, "lattice     sc 0.7", "lattice     sc 0.25")
+    s = _swap(s, "velocity    all create", f"set         atom 1*{n_large} type 2\n"
+              f"set         type 2 diameter {D2}\nset         type 2 density 1.909859317102744\n"
+              "velocity    all create")
+    return s
+
+
 def write(tmp_path, text, name="in.mine"):
     p = tmp_path / name
     p.write_text(text)
@@ -134,19 +169,27 @@ SCRIPT_REFUSALS = [
     ("jkr", lambda s: _swap(s, "hooke ", "jkr 1e5 0.3 0.3 0.1 ").replace(
         "damping mass_velocity", "damping mass_velocity"), "a cohesive contact"),
     ("dmt", lambda s: _swap(s, "hooke ", "dmt 1e5 0.3 0.3 0.1 "), "a cohesive contact"),
-    ("friction_granular", lambda s: _swap(s, "linear_nohistory 0.0 0.0",
-                                          "linear_history 1e4 0.5 0.3"),
-     "tangential linear_history 1e4 0.5: mu = 0.3: the hard engine has no friction yet"),
-    ("friction_hooke", lambda s: _swap(s, s[s.index("pair_style"):s.index("neighbor")],
-                                       "pair_style gran/hooke 1e5 NULL 50 NULL 0.5 0\n"
-                                       "pair_coeff * *\n"),
-     "xmu = 0.5: tangential friction; the hard engine has no friction yet"),
     ("rolling", lambda s: _swap(s, "linear_nohistory 0.0 0.0",
                                 "linear_nohistory 0.0 0.0 rolling sds 1e3 1e2 0.1"),
-     "rolling friction"),
+     "pair granular rolling sds: rolling resistance; the hard engine's rough spheres have no "
+     "rolling resistance"),
     ("twisting", lambda s: _swap(s, "linear_nohistory 0.0 0.0",
                                  "linear_nohistory 0.0 0.0 twisting marshall"),
-     "twisting friction"),
+     "pair granular twisting marshall: twisting resistance; the hard engine's rough spheres "
+     "have no twisting resistance"),
+    ("friction_under_fix_nve", lambda s: _swap(
+        _swap(s, s[s.index("pair_style"):s.index("neighbor")], rough_pair() + "\n"),
+        "fix  move   all nve/sphere", "fix  move   all nve"),
+     "fix nve with tangential friction"),
+    ("gran_pair_coeff_per_type", lambda s: _swap(
+        s, s[s.index("pair_style"):s.index("neighbor")], rough_pair() + "\npair_coeff 1 1\n"),
+     "takes one pair_coeff * * (its coefficients are the pair_style's)"),
+    ("base_keyword_unknown", lambda s: _swap(s, "z0 0.5", "z0 0.5 wiggle 2"),
+     "keyword wiggle of fix granvib/base: the crosscheck knows waveform, z0, phase and "
+     "tangential"),
+    ("wall_tangential_short", lambda s: _swap(s, "center 0.2 -0.1", "center 0.2 -0.1 tangential "
+                                              "100 1"),
+     "keyword tangential of fix granvib/wall needs kt gamma_t mu"),
     ("ellipsoid", lambda s: _swap(s, "atom_style  sphere", "atom_style  ellipsoid"),
      "non-spherical particles"),
     ("bond_atom_style", lambda s: _swap(s, "atom_style  sphere", "atom_style  bond"),
@@ -233,22 +276,122 @@ def test_refusal_atoms_outside_the_groups(tmp_path):
 
 
 @need_bins
-def test_refusal_several_sizes(tmp_path):
+def test_refusal_several_sizes_in_one_type(tmp_path):
     s = fresh_script(n_equil_periods=1, n_window_periods=2)
     s = s.replace("set         group all density", "set         atom 1*10 diameter 0.9\n"
                   "set         group all density")
     r = granvib("crosscheck", write(tmp_path, s), "--out", tmp_path / "out")
     assert r.returncode == 2, r.stderr + r.stdout
-    assert "several particle sizes or masses" in r.stderr, r.stderr
+    assert ("atom type 1: 120 atoms with diameters 0.9 ... 1 and masses 0.729 ... 1: the hard "
+            "engine's species are the atom types, each of one diameter and one mass") \
+        in r.stderr, r.stderr
+
+
+def test_species_of_the_atom_types():
+    """Types -> species: the d = m = 1 type first, counts, one size per type; refused without a
+    unit type."""
+    d = {"type": np.array([2, 1, 2, 2, 1.0]), "radius": np.array([0.5, 0.75, 0.5, 0.5, 0.75]),
+         "mass": np.array([1.0, 3.375, 1.0, 1.0, 3.375])}
+    sp = cst.species_of(d)
+    assert [(x["type"], x["count"], x["diameter"], x["mass"]) for x in sp] == [
+        (2, 3, 1.0, 1.0), (1, 2, 1.5, 3.375)]
+    assert list(cst.radii_of(d, sp)) == [0.5, 0.75, 0.5, 0.5, 0.75]
+    d["radius"] = np.array([0.6, 0.75, 0.6, 0.6, 0.75])
+    with pytest.raises(ccs.Refusal, match=r"atom types 1 \(d = 1.5, m = 3.375\), 2 \(d = 1.2, "
+                       r"m = 1\): the hard engine's units are d = m = 1 of its first species"):
+        cst.species_of(d)
+
+
+def test_the_wall_tangential_keyword_maps_to_beta0():
+    """fix granvib/wall ... tangential kt gamma_t mu: beta_0 of a sticking contact over the wall's
+    contact time (the inverse of the soft engine's tangential_spring_dashpot with m_eff = m); one
+    beta_0 for every species when gamma_t = 0, refused when gamma_t > 0 damps them apart."""
+    c, kn = 0.7, 2.0e5
+    tc = math.sqrt((math.pi ** 2 + math.log(c) ** 2) / kn)
+    kt, gt = physics.tangential_spring_dashpot(0.5, tc, 1.0)
+    unit = [{"mass": 1.0}]
+    w = ccc.wall_tangential({"tangential": {"kt": kt, "gamma_t": gt, "mu": 0.2}}, c, kn, unit,
+                            "fix granvib/wall")
+    assert abs(w["tangential_restitution"] - 0.5) < 1e-12 and w["friction"] == 0.2
+    kt0, _ = physics.tangential_spring_dashpot(-0.3, tc, 1.0)
+    two = [{"mass": 1.0}, {"mass": 3.375}]
+    w = ccc.wall_tangential({"tangential": {"kt": kt0, "gamma_t": 0.0, "mu": 0.2}}, c, kn, two,
+                            "fix granvib/wall")
+    assert abs(w["tangential_restitution"] + 0.3) < 1e-12
+    with pytest.raises(ccs.Refusal, match="its sticking tangential restitution differs between "
+                       "the species"):
+        ccc.wall_tangential({"tangential": {"kt": kt, "gamma_t": gt, "mu": 0.2}}, c, kn, two,
+                            "fix granvib/wall")
+    assert ccc.wall_tangential({}, c, kn, unit, "w")["source"] == "smooth"
+
+
+def test_the_script_reader_parses_friction_and_the_tangential_keywords():
+    import tempfile
+    s = fresh_script(pair=rough_pair())
+    s = _swap(s, "center 0.2 -0.1", "center 0.2 -0.1 tangential 1000 5 0.25")
+    s = _swap(s, "z0 0.5", "z0 0.5 tangential 2000 0 0.5")
+    with tempfile.TemporaryDirectory() as d:
+        p = Path(d) / "in.mine"
+        p.write_text(s)
+        spec = ccs.analyze(ccs.read_script(p))
+    e = spec["pair"]["entries"][0]
+    kt, gt = physics.tangential_spring_dashpot(BETA0, TC, 0.5)
+    assert (e["kt"], e["gamma_t"], e["mu"]) == (kt, gt, MU) and e["tangential_exact"]
+    assert spec["wall"]["tangential"] == {"kt": 1000.0, "gamma_t": 5.0, "mu": 0.25}
+    assert spec["base"]["tangential"] == {"kt": 2000.0, "gamma_t": 0.0, "mu": 0.5}
+    # LAMMPS' defaults: kt NULL = 2/7 kn, gamma_t NULL = gamma_n / 2, dampflag 0: no damping
+    pr = ccs.parse_pair(ccs.Command("x", 1, "pair_style gran/hooke/history 7e4 NULL 50 NULL "
+                                    "0.5 1".split(), ""), [ccs.Command("x", 2, ["pair_coeff", "*",
+                                                                                "*"], "")])
+    assert pr["entries"][0]["kt"] == 2e4 and pr["entries"][0]["gamma_t"] == 25.0
+    pr = ccs.parse_pair(ccs.Command("x", 1, "pair_style gran/hooke 7e4 NULL 50 NULL 0.5 "
+                                    "0".split(), ""), [ccs.Command("x", 2, ["pair_coeff", "*",
+                                                                            "*"], "")])
+    assert pr["entries"][0]["kt"] == 0.0 and pr["entries"][0]["gamma_t"] == 0.0
+    for pat, t, hit in (("*", 3, True), ("2*", 1, False), ("*2", 2, True), ("1*3", 4, False),
+                        ("2", 2, True)):
+        assert ccs.type_matches(pat, t) is hit, (pat, t)
+
+
+def test_pair_contact_exact_and_measured_tangential_restitution():
+    """gran/hooke/history: beta_0 from the sticking relation, exactly the one the soft engine
+    inverts; the same contact measured by LAMMPS in oblique sticking collisions at tan psi =
+    mu / 2 gives it within the attractive tail's slip (doc/rough.md: +4 % at small angles);
+    pair granular per type pair, m_eff = m_i m_j / (m_i + m_j)."""
+    spec = {"pair": ccs.parse_pair(ccs.Command("x", 1, rough_pair().split("\n")[0].split(), ""),
+                                   [ccs.Command("x", 2, ["pair_coeff", "*", "*"], "")]),
+            "dt": 1e-4}
+    spec["pair"]["lines"] = rough_pair().split("\n")
+    pos = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 1.2]])
+    c = ccc.pair_contact(spec, pos, np.zeros((2, 3)), 1.0)
+    assert c["tangential_source"] == "exact" and abs(c["tangential_restitution"] - BETA0) < 1e-12
+    assert c["friction"] == MU and abs(c["restitution"] - C_PP) < 1e-12
+    m = ccc.measure_cases(spec["pair"]["lines"], 1e-4, [
+        {"ta": 1, "tb": 1, "da": 1.0, "db": 1.0, "ma": 1.0, "mb": 1.0, "vn": v, "ut": 0.5 * MU * v}
+        for v in (0.3, 1.0, 3.0)], 1)
+    for e, b in zip(m["e"], m["beta"]):
+        assert abs(e - C_PP) < 5e-3 and 0.39 < b < 0.43, (e, b)
+    # the same contact with limit_damping: not exact, measured (its spread reported)
+    spec["pair"]["entries"][0].update(normal_exact=False, tangential_exact=False)
+    c = ccc.pair_contact(spec, pos, np.array([[0, 0, 0.5], [0, 0, -0.5]]), 1.0)
+    assert c["source"] == "measured" and c["tangential_source"] == "measured"
+    assert 0.39 < c["tangential_restitution"] < 0.43 and c["tangential_spread"] >= 0
+    assert len(c["tangential_per_speed"]["beta"]) >= 2
 
 
 @need_bins
-def test_refusal_base_phase(tmp_path):
+def test_a_base_phase_is_mapped(tmp_path):
+    """The ledger defined a quarter period early: the base at phase 3/4 (its bottom); the hard
+    run starts there ([base] phase = 0.75) from the state, every atom above the base."""
     s = fresh_script(n_equil_periods=1, n_window_periods=2).replace(
         "variable  warm_steps   equal 8000", "variable  warm_steps   equal 6000")
     r = granvib("crosscheck", write(tmp_path, s), "--out", tmp_path / "out")
-    assert r.returncode == 2, r.stderr + r.stdout
-    assert "the base is at phase -0.250000 periods" in r.stderr, r.stderr
+    assert r.returncode == 0, r.stderr + r.stdout
+    cc = _check_result(tmp_path / "out")
+    assert abs(cc["window"]["base_phase"] + 0.25) < 1e-9
+    assert abs(cc["hard"]["scene"]["base"]["phase"] - 0.75) < 1e-9
+    assert "base phase there -2.50e-01 periods" in r.stdout
+    assert cc["verdict"]["verdict"] == "agree", r.stdout
 
 
 # ------------------------------------------------------------------------------------------
@@ -393,6 +536,59 @@ def test_crosscheck_of_a_fresh_script_agrees(tmp_path):
         assert abs(cc["verdict"]["rows"][key]["sigma"]) < 3.0, (key, r.stdout)
     for q in ("eta", "T_x", "T_z"):     # the z profiles bin by bin (D: per-atom attribution)
         assert cc["profile_chi2"][q] < 3.0, (q, cc["profile_chi2"], r.stdout)
+
+
+@need_bins
+def test_crosscheck_of_a_rough_script_agrees(tmp_path):
+    """gran/hooke/history with friction (mu = 0.3, beta_0 = 0.4 exact at t_c = 5e-3): the hard
+    engine's rough spheres ([particle] friction, tangential_restitution, inertia 0.4; no TC model)
+    from the same state with the spins, within the errors in beta, T_x, T_z, T_rot, P_b."""
+    p = write(tmp_path, fresh_script(n_equil_periods=2, n_window_periods=8, pair=rough_pair()))
+    r = granvib("crosscheck", p, "--out", tmp_path / "out")
+    assert r.returncode == 0, r.stderr + r.stdout
+    cc = _check_result(tmp_path / "out")
+    c = cc["contact"]
+    assert c["tangential_source"] == "exact" and abs(c["tangential_restitution"] - BETA0) < 1e-12
+    part = cc["hard"]["scene"]["particle"]
+    assert part["friction"] == MU and abs(part["tangential_restitution"] - BETA0) < 1e-12
+    assert part["inertia"] == 0.4 and cc["hard_tc"] == 0.0
+    assert "friction mu = 0.3, beta_0 = 0.4 (exact)" in r.stdout
+    rows = cc["verdict"]["rows"]
+    assert cc["verdict"]["verdict"] == "agree", r.stdout
+    assert rows["T.rot"]["soft"] > 0.02 and rows["T.rot"]["hard"] > 0.02      # spinning
+    for key in ("beta", "T.x", "T.z", "T.rot", "P_b", "D_pp_rot"):
+        assert abs(rows[key]["sigma"]) < 3.0, (key, r.stdout)
+    # the spins at the window's start are the hard run's (its data file's Velocities)
+    data = (tmp_path / "out" / "hard" / "start.data").read_text().split("Velocities")[1]
+    assert any(float(l.split()[6]) != 0.0 for l in data.strip().splitlines())
+
+
+@need_bins
+def test_crosscheck_of_a_bidisperse_script_agrees(tmp_path):
+    """Two atom types of diameters 1 and 1.5 (m = d^3), pair granular per type pair: the hard
+    engine's [[species]] and [[species_pair]] (restitution exact per pair at its m_eff), the TC
+    model (--hard-tc), the z profile's eta from each atom's volume."""
+    p = write(tmp_path, bidisperse_script(n_window_periods=8))
+    r = granvib("crosscheck", p, "--out", tmp_path / "out", "--hard-tc", "2e-4")
+    assert r.returncode == 0, r.stderr + r.stdout
+    cc = _check_result(tmp_path / "out")
+    sc_ = cc["hard"]["scene"]
+    assert [(x["name"], x["count"], x["diameter"], x["mass"]) for x in sc_["species"]] == [
+        ("type1", 90, 1.0, 1.0), ("type2", 30, D2, M2)]
+    pairs = {(x["a"], x["b"]): x["restitution"] for x in sc_["species_pair"]}
+    assert abs(pairs[("type1", "type2")] - 0.85) < 1e-12
+    assert abs(pairs[("type2", "type2")] - 0.8) < 1e-12
+    assert abs(sc_["particle"]["restitution"] - 0.9) < 1e-12
+    assert cc["hard_tc"] == 2e-4 and sc_["hard"]["tc"] == 2e-4
+    assert cc["verdict"]["verdict"] == "agree", r.stdout
+    for key in ("beta", "T.x", "T.z", "P_b"):
+        assert abs(cc["verdict"]["rows"][key]["sigma"]) < 3.0, (key, r.stdout)
+    assert cc["profile_chi2"]["eta"] < 3.0, r.stdout
+    # the data file: types as species, their diameters and densities
+    rows = (tmp_path / "out" / "hard" / "start.data").read_text().split("Atoms # sphere")[1]
+    rows = rows.split("Velocities")[0].split()
+    assert "2 atom types" in (tmp_path / "out" / "hard" / "start.data").read_text()
+    assert sum(1 for i in range(1, len(rows), 7) if rows[i] == "2" and rows[i + 1] == "1.5") == 30
 
 
 @need_bins
