@@ -547,7 +547,8 @@ def crosscheck(script: str | Path, variables: dict | None = None, np_: int = 1,
     # compute granvib/power: half of each contact's power at each atom for gran/hooke and
     # gran/hooke/history without friction (the hard run's attribution "particles"); the power
     # on each atom's own kinetic energy for the others, whose D profiles differ bin by bin
-    per_contact = spec["pair"]["style"] in ("gran/hooke", "gran/hooke/history")
+    per_contact = spec["pair"]["style"] in ("gran/hooke", "gran/hooke/history") and all(
+        pc.get("tangential_source", "smooth") == "smooth" for pc in contact["pairs"].values())
     step = max(1, round(1.0 / hb["dz"]))
     profiles = []
     for i in range(0, len(prof["z"]), step):

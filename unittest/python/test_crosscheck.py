@@ -605,6 +605,21 @@ def test_crosscheck_of_a_hertz_script_measures_the_restitution(tmp_path):
 
 
 @need_bins
+def test_crosscheck_of_a_rough_hertz_script_measures_beta0(tmp_path):
+    """gran/hertz/history with friction: no exact relation; e and beta_0 measured by LAMMPS in
+    oblique sticking collisions at the bed's impact speeds, reported with their spread."""
+    p = write(tmp_path, fresh_script(n_equil_periods=1, n_window_periods=2, pair=(
+        "pair_style gran/hertz/history 4.0e5 NULL 400 NULL 0.3 1\npair_coeff * *")))
+    r = granvib("crosscheck", p, "--out", tmp_path / "out")
+    assert r.returncode == 0, r.stderr + r.stdout
+    c = json.loads((tmp_path / "out" / "crosscheck.json").read_text())["contact"]
+    assert c["source"] == "measured" and c["tangential_source"] == "measured"
+    assert 0.5 < c["tangential_restitution"] < 1.0 and c["tangential_spread"] > 0.005
+    assert len(c["tangential_per_speed"]["beta"]) == len(c["per_speed"]["speeds"]) >= 3
+    assert "friction mu = 0.3, beta_0 = " in r.stdout and "(measured, spread" in r.stdout
+
+
+@need_bins
 def test_crosscheck_of_a_periodic_box(tmp_path):
     """No side wall, x and y periodic: the hard engine's [system] geometry = "periodic" with the
     script's box."""
@@ -651,3 +666,22 @@ def test_long_crosscheck_agrees(tmp_path, edit):
     # D profiles bin by bin only where compute granvib/power splits each contact half and half
     for q in ("eta", "T_x", "T_z") + (("D_pp_par", "D_pp_perp") if pair else ()):
         assert cc["profile_chi2"][q] < 2.5, (q, r.stdout)
+
+
+@need_bins
+@pytest.mark.validation
+@pytest.mark.parametrize("kind", ["rough", "bidisperse"])
+def test_long_rough_and_bidisperse_crosschecks_agree(tmp_path, kind):
+    """40 base periods after 10 (validation label): the rough gran/hooke/history script and the
+    bidisperse one agree on beta, T_x, T_z (T_rot: rough), P_b, D_pw within 3 sigma."""
+    if kind == "rough":
+        s = fresh_script(n_equil_periods=10, n_window_periods=40, pair=rough_pair())
+    else:
+        s = bidisperse_script(n_equil_periods=10, n_window_periods=40)
+    r = granvib("crosscheck", write(tmp_path, s), "--out", tmp_path / "out")
+    assert r.returncode == 0, r.stderr + r.stdout
+    cc = _check_result(tmp_path / "out")
+    assert cc["verdict"]["verdict"] == "agree", r.stdout
+    keys = ("beta", "T.x", "T.z", "P_b", "D_pw") + (("T.rot",) if kind == "rough" else ())
+    for key in keys:
+        assert abs(cc["verdict"]["rows"][key]["sigma"]) < 3.0, (key, r.stdout)
