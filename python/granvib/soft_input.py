@@ -32,7 +32,8 @@ def tangential_keyword(lmp: Path | None = None) -> bool:
     if key in _KEYWORD_CACHE:
         return _KEYWORD_CACHE[key]
     script = "\n".join([
-        "units lj", "atom_style sphere", "boundary f f m", "region box block -3 3 -3 3 -1 3",
+        "units lj", "atom_style sphere", "boundary f f m", "comm_modify vel yes",
+        "region box block -3 3 -3 3 -1 3",
         "create_box 1 box", "create_atoms 1 single 0 0 1", "pair_style gran/hooke 1 0 0 0 0 0",
         "pair_coeff * *", "fix base all granvib/base 0.01 1 0.9 1000 tangential 500 1 0.5",
         "fix wall all granvib/wall 2 0.9 1000 tangential 500 1 0.5",

@@ -563,6 +563,38 @@ def test_crosscheck_of_a_rough_script_agrees(tmp_path):
     assert any(float(l.split()[6]) != 0.0 for l in data.strip().splitlines())
 
 
+def _keyword_tangential():
+    from granvib import soft_input
+    return LMP.exists() and soft_input.tangential_keyword()
+
+
+@need_bins
+@pytest.mark.skipif(not _keyword_tangential(), reason="this build's fix granvib/wall and "
+                    "granvib/base have no keyword tangential")
+def test_crosscheck_of_a_rough_wall_and_base(tmp_path):
+    """fix granvib/wall and granvib/base with keyword tangential (beta_0 0.3 and 0.5 at the
+    reference sphere's contact time): the hard [wall] and [base] friction and beta_0, the TC
+    model at 1e-4; the rough script with them agrees (10 + 40 periods: beta -2.1, T_rot -3.0
+    sigma at the edge: LAMMPS' sticking wall and base contacts slip a little at their end; 8
+    periods here)."""
+    kn_w, _ = physics.spring_dashpot(C_W, TC, 1.0)
+    ktw, gtw = physics.tangential_spring_dashpot(0.3, TC, 1.0)
+    ktb, gtb = physics.tangential_spring_dashpot(0.5, TC, 1.0)
+    s = fresh_script(n_equil_periods=2, n_window_periods=8, pair=rough_pair())
+    s = _swap(s, "center 0.2 -0.1", f"center 0.2 -0.1 tangential {ktw!r} {gtw!r} 0.25")
+    s = _swap(s, "z0 0.5", f"z0 0.5 tangential {ktb!r} {gtb!r} 0.4")
+    r = granvib("crosscheck", write(tmp_path, s), "--out", tmp_path / "out")
+    assert r.returncode == 0, r.stderr + r.stdout
+    cc = _check_result(tmp_path / "out")
+    sc_ = cc["hard"]["scene"]
+    assert sc_["wall"]["friction"] == 0.25 and abs(sc_["wall"]["tangential_restitution"] - 0.3) \
+        < 1e-12
+    assert sc_["base"]["friction"] == 0.4 and abs(sc_["base"]["tangential_restitution"] - 0.5) \
+        < 1e-12
+    assert cc["hard_tc"] == 1e-4
+    assert cc["verdict"]["verdict"] == "agree", r.stdout
+
+
 @need_bins
 def test_crosscheck_of_a_bidisperse_script_agrees(tmp_path):
     """Two atom types of diameters 1 and 1.5 (m = d^3), pair granular per type pair: the hard
