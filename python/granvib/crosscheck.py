@@ -29,7 +29,7 @@ from . import contract
 from . import results as res
 from . import scene as sc
 from .crosscheck_capture import (modified_script, read_dump, read_profile, read_series,
-                                 read_start_line, window_plan)
+                                 read_start_line, type_count, window_plan)
 from .crosscheck_capture import run as run_lammps
 from .crosscheck_contact import pair_contact, tradeoff_bias, wall_tangential
 from .crosscheck_script import Refusal, analyze, read_script
@@ -179,11 +179,15 @@ def soft_summary(spec: dict, plan: dict, series: np.ndarray, start: dict, d0: di
     mv2 = np.zeros((B, 3))
     trot = np.zeros(B)
     cnt = np.zeros(B)
+    nt = type_count(spec)
+    per_type = np.zeros((B, nt, 5))      # per type: count, m v_a^2 (x, y, z), I |omega|^2 / 2
     for k in range(B):
         m = samp & (steps > s0 + plan["bounds"][k]) & (steps <= s0 + plan["bounds"][k + 1])
         mv2[k] = series[m, 2 + nl:2 + nl + 3].sum(axis=0)
         trot[k] = 2.0 / 3.0 * series[m, 2 + nl + 4].sum()    # <I |omega|^2> / 3
         cnt[k] = m.sum()
+        if nt:
+            per_type[k] = series[m, 2 + nl + 5:2 + nl + 5 + 5 * nt].sum(axis=0).reshape(nt, 5)
     br = contract.block_ratio
 
     def pair(q):
@@ -230,6 +234,19 @@ def soft_summary(spec: dict, plan: dict, series: np.ndarray, start: dict, d0: di
     T["rot"] = pair(br(trot, cnt))
     out["T"] = {a: T[a][0] for a in ("x", "y", "z", "rot")}
     out["T_err"] = {a: T[a][1] for a in ("x", "y", "z", "rot")}
+    out["species"] = {}
+    for e in scene.get("species") or []:        # names type<k>: atom type k
+        t = int(e["name"][4:])
+        if not 1 <= t <= nt:
+            continue
+        q = per_type[:, t - 1]
+        Ts = {a: pair(br(q[:, 1 + i], q[:, 0])) for i, a in enumerate("xyz")}
+        Ts["rot"] = pair(br(2.0 / 3.0 * q[:, 4], q[:, 0]))
+        out["species"][e["name"]] = {
+            "N": e["count"], "diameter": e["diameter"], "mass": e["mass"],
+            "T": {a: v[0] for a, v in Ts.items()}, "T_err": {a: v[1] for a, v in Ts.items()},
+            "P_b": None, "D_pw": None, "D_pp": None,
+            "share": {"P_b": None, "D_pw": None, "D_pp": None}}
     out["counts"] = {"steps_average": int(plan["bounds"][-1]), "samples": int(cnt.sum()),
                      "blocks": B}
     out["performance"] = {"wall_seconds": wall, "np": np_,
@@ -323,6 +340,10 @@ def run_hard(scene: dict, data: Path, out: Path) -> tuple[dict, float]:
 # comparison
 # ------------------------------------------------------------------------------------------
 def _get(s: dict, dotted: str):
+    if dotted.startswith("species."):          # species.<name>.T.<a>
+        _, name, q, a = dotted.split(".")
+        e = (s.get("species") or {}).get(name) or {}
+        return (e.get(q) or {}).get(a), (e.get(q + "_err") or {}).get(a)
     if "." in dotted:
         a, b = dotted.split(".")
         return (s.get(a) or {}).get(b), (s.get(a + "_err") or {}).get(b)
@@ -332,7 +353,11 @@ def _get(s: dict, dotted: str):
 def verdict(soft: dict, hard: dict) -> dict:
     rows = {}
     worst = 0.0
-    for key in COMPARED:
+    keys = list(COMPARED)
+    for name, e in (soft.get("species") or {}).items():     # each species' temperatures
+        if name in (hard.get("species") or {}):
+            keys += [f"species.{name}.T.{a}" for a in ("x", "z", "rot")]
+    for key in keys:
         (vs, es), (vh, eh) = _get(soft, key), _get(hard, key)
         if vs is None or vh is None:
             continue
@@ -409,7 +434,8 @@ def report_text(cc: dict) -> str:
           "d; ") + f"finite-stiffness bias: {dg['tradeoff'].get('note', '')}",
          "", f"  {'':10s} {'soft (LAMMPS)':>24s} {'hard (exact)':>24s} {'diff':>9s} {'sigma':>7s}"]
     for key, r in v["rows"].items():
-        L.append(f"  {key:10s} {_pm(r['soft'], r['soft_err']):>24s} "
+        lab = key[8:].replace(".T.", " T.") if key.startswith("species.") else key
+        L.append(f"  {lab:10s} {_pm(r['soft'], r['soft_err']):>24s} "
                  f"{_pm(r['hard'], r['hard_err']):>24s} "
                  f"{100 * r['rel'] if r['rel'] is not None else float('nan'):+8.2f}% "
                  f"{r['sigma'] if r['sigma'] is not None else float('nan'):+7.2f}")

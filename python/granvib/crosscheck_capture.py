@@ -11,7 +11,8 @@ the script itself, not in an included file):
   the base's, the wall's and the integrator's groups, and the base's z_b, v_b (its phase);
 - the sums every sample: `compute reduce` of m v_a^2 (mean per atom), of m v_z (the total z
   momentum: the base force) and of I |omega|^2 / 2 (`compute erotate/sphere/atom`, mean per
-  atom: T_rot = 2/3 of it), and the smallest pair distance (`compute pair/local dist` +
+  atom: T_rot = 2/3 of it), the same sums per atom type (with several types: its count, m v_a^2,
+  I |omega|^2 / 2), and the smallest pair distance (`compute pair/local dist` +
   `compute reduce min`: the largest pair overlap);
 - `fix gvx_series all print v_gvx_next ... file DIR/series.dat`: the ledger's vector and those
   sums at every sample step (every round(0.1 / dt) steps from the window's start) and at every
@@ -83,6 +84,32 @@ def _ledger_print(ledger_id: str, ncols: int) -> str:
     return " ".join(f"$(f_{ledger_id}[{k}]:%.17g)" for k in range(1, ncols + 1))
 
 
+def type_count(spec: dict) -> int:
+    """The atom types sampled one by one (several types: create_box's or the data file's
+    count; else none)."""
+    n = spec.get("ntypes")
+    return n if n and n > 1 else 0
+
+
+def _type_sums(spec: dict) -> list[str]:
+    """Per atom type: the count, m v_a^2 and I |omega|^2 / 2 summed over its atoms."""
+    L = []
+    for t in range(1, type_count(spec) + 1):
+        L += [f'variable gvx_t{t}n atom "type=={t}"',
+              f'variable gvx_t{t}x atom "(type=={t})*mass*vx*vx"',
+              f'variable gvx_t{t}y atom "(type=={t})*mass*vy*vy"',
+              f'variable gvx_t{t}z atom "(type=={t})*mass*vz*vz"',
+              f'variable gvx_t{t}r atom "(type=={t})*c_gvx_erot_atom"',
+              f"compute gvx_t{t} all reduce sum v_gvx_t{t}n v_gvx_t{t}x v_gvx_t{t}y "
+              f"v_gvx_t{t}z v_gvx_t{t}r"]
+    return L
+
+
+def _type_print(spec: dict) -> str:
+    return "".join(f"$(c_gvx_t{t}[{k}]:%.17g) " for t in range(1, type_count(spec) + 1)
+                   for k in range(1, 6))
+
+
 def inserted_block(spec: dict, plan: dict, out: Path, bins: dict) -> list[str]:
     led = spec["ledger"]
     base = spec["base"]
@@ -116,13 +143,14 @@ def inserted_block(spec: dict, plan: dict, out: Path, bins: dict) -> list[str]:
         "compute gvx_pz all reduce sum v_gvx_mvz",
         "compute gvx_erot_atom all erotate/sphere/atom",
         "compute gvx_erot all reduce ave c_gvx_erot_atom",
+    ] + _type_sums(spec) + [
         "compute gvx_pl all pair/local dist",
         "compute gvx_dmin all reduce min c_gvx_pl",
         f'fix gvx_series all print v_gvx_next "$(step) $(time:%.17g) '
         f'{_ledger_print(led["id"], ncols)} $(c_gvx_mv2[1]:%.17g) $(c_gvx_mv2[2]:%.17g) '
-        f'$(c_gvx_mv2[3]:%.17g) $(c_gvx_pz:%.17g) $(c_gvx_erot:%.17g) $(c_gvx_dmin:%.17g)" '
-        f'file {o}/series.dat screen no title "# step time ledger[1..] mv2_x mv2_y mv2_z P_z '
-        'erot dmin"',
+        f'$(c_gvx_mv2[3]:%.17g) $(c_gvx_pz:%.17g) $(c_gvx_erot:%.17g) {_type_print(spec)}'
+        f'$(c_gvx_dmin:%.17g)" file {o}/series.dat screen no title "# step time ledger[1..] '
+        'mv2_x mv2_y mv2_z P_z erot [n mv2_x mv2_y mv2_z erot of each type] dmin"',
         f"compute gvx_bins all chunk/atom bin/1d z {base['z0']!r} {bins['dz']!r} bound z "
         f"{base['z0']!r} {ztop!r} discard yes units box",
         f"fix gvx_prof all ave/chunk {plan['sample_every']} 1 {plan['sample_every']} gvx_bins "

@@ -510,13 +510,29 @@ def _granular_coeff(c: Command) -> dict:
     return e
 
 
+def _data_types(path: Path):
+    """The atom type count in a data file's header (None when it cannot be read)."""
+    try:
+        with open(path, errors="replace") as f:
+            for k, line in enumerate(f):
+                t = line.split("#")[0].split()
+                if len(t) == 3 and t[1:] == ["atom", "types"]:
+                    return int(t[0])
+                if k > 50:
+                    break
+    except OSError:
+        pass
+    return None
+
+
 def analyze(cmds: list[Command]) -> dict:
     """The bed described by the script, or Refusal. The ledger window: from its definition to the
     end of the runs after it."""
     fixes: dict[str, Command] = {}       # active fixes by id
     spec = {"units": "lj", "pair_style": None, "pair_coeff": [], "timestep": None,
             "ledger": None, "ledger_index": None, "runs_after": 0, "run_steps": [],
-            "boundary": ["p", "p", "p"], "atom_style": "atomic", "dimension": 3}
+            "boundary": ["p", "p", "p"], "atom_style": "atomic", "dimension": 3,
+            "ntypes": None}
     ledgers = []
     for i, c in enumerate(cmds):
         n = c.name
@@ -549,6 +565,10 @@ def analyze(cmds: list[Command]) -> dict:
             spec["atom_style"] = style
         elif n == "boundary":
             spec["boundary"] = w[1:4]
+        elif n == "create_box" and len(w) > 1 and w[1] is not None:
+            spec["ntypes"] = int(float(w[1]))
+        elif n == "read_data" and len(w) > 1 and w[1] is not None and not in_window:
+            spec["ntypes"] = _data_types(Path(c.file).parent / w[1])
         elif n == "pair_style":
             if in_window:
                 raise Refusal(f"{c.where()}: pair_style changed inside the ledger's window")

@@ -616,6 +616,13 @@ def test_crosscheck_of_a_bidisperse_script_agrees(tmp_path):
     for key in ("beta", "T.x", "T.z", "P_b"):
         assert abs(cc["verdict"]["rows"][key]["sigma"]) < 3.0, (key, r.stdout)
     assert cc["profile_chi2"]["eta"] < 3.0, r.stdout
+    # each species' temperatures (the heavy spheres hotter: no equipartition), soft per type
+    rows = cc["verdict"]["rows"]
+    for name in ("type1", "type2"):
+        for a in ("x", "z"):
+            assert abs(rows[f"species.{name}.T.{a}"]["sigma"]) < 3.0, (name, a, r.stdout)
+    assert rows["species.type2.T.z"]["soft"] > 1.3 * rows["species.type1.T.z"]["soft"]
+    assert "type2 T.z" in r.stdout
     # the data file: types as species, their diameters and densities
     rows = (tmp_path / "out" / "hard" / "start.data").read_text().split("Atoms # sphere")[1]
     rows = rows.split("Velocities")[0].split()
