@@ -222,10 +222,15 @@ def soft_summary(spec: dict, plan: dict, series: np.ndarray, start: dict, d0: di
     par_terms = sum(abs(led[k]) for k in ("E_pp_par", "E_b", "delta_K_par", "delta_Phi",
                                           "delta_U_elastic"))
     perp_terms = sum(abs(led[k]) for k in ("E_pp_perp", "E_pw", "delta_K_perp"))
+    rot_terms = sum(abs(led.get(k, 0.0)) for k in ("E_pp_rot", "E_pw_rot", "E_b_rot",
+                                                  "delta_K_rot"))
     out["balance"] = {"par_residual": led["par_residual"] / par_terms if par_terms else None,
                       "perp_residual": led["perp_residual"] / perp_terms if perp_terms else None,
+                      "rot_residual": (led.get("rot_residual", 0.0) / rot_terms if rot_terms
+                                       else 0.0),
                       "par_residual_abs": led["par_residual"],
-                      "perp_residual_abs": led["perp_residual"]}
+                      "perp_residual_abs": led["perp_residual"],
+                      "rot_residual_abs": led.get("rot_residual", 0.0)}
     out["base_force_mean"], out["base_force_err"] = pair(br(N * g * dt + np.diff(pz), dt))
     out["base_force_expected"] = N * g
     from .soft_output import _spin_channel
@@ -276,6 +281,7 @@ def soft_profile(spec: dict, plan: dict, start: dict, prof: tuple, bins: dict,
                            f"contract's z bins are {nz}")
     cnt = np.zeros((B, nz))
     vol = np.zeros((B, nz))
+    erot = np.zeros((B, nz))
     mv2 = np.zeros((B, nz, 3))
     ns_b = np.zeros(B)
     for k in range(B):
@@ -284,11 +290,12 @@ def soft_profile(spec: dict, plan: dict, start: dict, prof: tuple, bins: dict,
         cnt[k] = c.sum(axis=0)
         mv2[k] = arr[m, :, 3:6].sum(axis=0)      # norm none: sums over the chunk's atoms
         vol[k] = arr[m, :, 6].sum(axis=0)        # each atom's own volume
+        erot[k] = arr[m, :, 7].sum(axis=0)       # I |omega|^2 / 2
         ns_b[k] = m.sum()
     br = contract.block_ratio
     with np.errstate(invalid="ignore", divide="ignore"):
         eta, eta_e = br(vol, ns_b)
-        Tq = [br(mv2[:, :, a], cnt) for a in range(3)]
+        Tq = [br(mv2[:, :, a], cnt) for a in range(3)] + [br(2.0 / 3.0 * erot, cnt)]
     s = 1.0 / (area * bins["dz"])
     out = {"z": bins["z_centres"], "eta": eta * s, "T_x": Tq[0][0], "T_y": Tq[1][0],
            "T_z": Tq[2][0]}
@@ -309,6 +316,7 @@ def soft_profile(spec: dict, plan: dict, start: dict, prof: tuple, bins: dict,
         out["D_pp_par"], out["D_pp_perp"] = Dq[0][0] / bins["dz"], Dq[1][0] / bins["dz"]
         err["D_pp_par_err"], err["D_pp_perp_err"] = Dq[0][1] / bins["dz"], Dq[1][1] / bins["dz"]
     out.update(err)
+    out["T_rot"], out["T_rot_err"] = Tq[3]       # (last, as the hard engine writes them)
     return out
 
 
@@ -567,7 +575,7 @@ def crosscheck(script: str | Path, variables: dict | None = None, np_: int = 1,
     cmp_text = compare.compare([hard_dir, soft_dir], plots=False)
     hp = res.read_profile(hard_dir / "profiles_z.csv")
     chi2 = {}
-    for q in ("eta", "T_x", "T_z", "D_pp_par", "D_pp_perp"):
+    for q in ("eta", "T_x", "T_z", "T_rot", "D_pp_par", "D_pp_perp"):
         dq = compare.profile_diff(hp, prof, q)
         chi2[q] = dq.get("chi2")
     # compute granvib/power: half of each contact's power at each atom for gran/hooke and

@@ -19,7 +19,8 @@ the script itself, not in an included file):
   block boundary (the step nearest to each whole number of blocks of whole base periods), the
   steps an equal-style variable gvx_next gives;
 - a z profile: `compute chunk/atom bin/1d z` on the contract's z bins (from the base's mean
-  height z0) and `fix ave/chunk` of m v_a^2 and of each atom's volume every sample
+  height z0) and `fix ave/chunk` of m v_a^2, of each atom's volume and of I |omega|^2 / 2
+  every sample
   (DIR/profile_z.dat), and of the ledger's
   power compute's per-atom contact power (c_POWER[1], c_POWER[2]) averaged over each sample
   interval, sampled every power_every steps (DIR/profile_P.dat; a second, identical binning).
@@ -154,8 +155,8 @@ def inserted_block(spec: dict, plan: dict, out: Path, bins: dict) -> list[str]:
         f"compute gvx_bins all chunk/atom bin/1d z {base['z0']!r} {bins['dz']!r} bound z "
         f"{base['z0']!r} {ztop!r} discard yes units box",
         f"fix gvx_prof all ave/chunk {plan['sample_every']} 1 {plan['sample_every']} gvx_bins "
-        f'v_gvx_mvx2 v_gvx_mvy2 v_gvx_mvz2 v_gvx_vol norm none file {o}/profile_z.dat '
-        'format " %.17g"',
+        f'v_gvx_mvx2 v_gvx_mvy2 v_gvx_mvz2 v_gvx_vol c_gvx_erot_atom norm none file '
+        f'{o}/profile_z.dat format " %.17g"',
         f"compute gvx_binsP all chunk/atom bin/1d z {base['z0']!r} {bins['dz']!r} bound z "
         f"{base['z0']!r} {ztop!r} discard yes units box",
         f"fix gvx_profP all ave/chunk {plan['power_every']} "
