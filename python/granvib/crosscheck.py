@@ -336,7 +336,7 @@ def run_hard(scene: dict, data: Path, out: Path) -> tuple[dict, float]:
     if p.returncode == 3:
         raise RuntimeError(f"granvib-edmd --from-data in {out}: an inelastic collapse (exit 3): "
                            "the bed is too dense or too inelastic for exact hard spheres without "
-                           "the TC model, which the crosscheck does not set:\n"
+                           "the TC model (give it one: --hard-tc 1e-4):\n"
                            + (p.stderr.strip() or p.stdout.strip())[-2000:])
     if p.returncode != 0:
         raise RuntimeError(f"granvib-edmd --from-data failed (exit {p.returncode}) in {out}:\n"
