@@ -221,13 +221,11 @@ def write_data(path: Path, pos: np.ndarray, vel: np.ndarray, box: dict, title: s
         lo, hi = box[a]
         L.append(f"{g(float(lo))} {g(float(hi))} {a}lo {a}hi")
     L += ["", "Atoms # sphere", ""]
-    cols = []
+    cols = []        # each species' diameter and density (unit spheres: 1 and 6/pi)
     for sp in species:
-        d = sp["diameter"]
-        cols.append(f"{g(float(d))} " + (g(DENSITY) if d == 1.0 and sp["mass"] == 1.0 else
-                                         g(float(sp["mass"] / (math.pi / 6.0 * d ** 3)))))
-        if d == 1.0:
-            cols[-1] = "1 " + cols[-1].split()[1]
+        d, m = float(sp["diameter"]), float(sp["mass"])
+        rho = DENSITY if d == 1.0 and m == 1.0 else m / (math.pi / 6.0 * d ** 3)
+        cols.append(("1" if d == 1.0 else g(d)) + " " + g(rho))
     for i, (x, y, z) in enumerate(pos):
         k = 0 if types is None else kind[int(types[i])]
         L.append(f"{i + 1} {k + 1} {cols[k]} {g(float(x))} {g(float(y))} {g(float(z))}")
