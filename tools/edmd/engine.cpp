@@ -614,8 +614,10 @@ void Engine::apply_base(int i, double t, double vb)
 }
 
 // Rough or polydisperse collisions (rough.h): Walton's rule with the species' masses, radii and
-// moments of inertia. A collision the TC model makes elastic (c = 1) is also smooth: no
-// tangential impulse, no energy change. Returns as pair_collision, wall_collision and
+// moments of inertia. A collision the TC model makes elastic has c = 1 and keeps its
+// tangential rule: the TC model's frequent hits of a sphere on a rough wall then tend to rolling
+// (the contact's slip g_t -> 0) as tc -> 0, where smooth ones would let it slide without
+// friction (doc/edmd.md, "Rough spheres and species"). Returns as pair_collision, wall_collision and
 // base_collision do: *de (pair) the translational change by channel, the wall's total change,
 // the base's total change and its impulse on v_z; *rc every channel and each body's share.
 bool Engine::rough_pair(int i, int j, double t, double c, EnergySplit *de, RoughChange *rc)
@@ -630,7 +632,7 @@ bool Engine::rough_pair(int i, int j, double t, double c, EnergySplit *de, Rough
   Extra &xa = ext_[size_t(i)], &xb = ext_[size_t(j)];
   const Kind &ka = kinds_[size_t(xa.species)], &kb = kinds_[size_t(xb.species)];
   ContactLaw law = pair_law(xa.species, xb.species);
-  if (c != law.c) law = ContactLaw{c, 0.0, -1.0};    // made elastic by the TC model
+  law.c = c;    // (1 where the TC model made it elastic: the tangential rule stays)
   double va[3] = {a.vx, a.vy, a.vz}, vb[3] = {b.vx, b.vy, b.vz};
   double wa[3] = {xa.wx, xa.wy, xa.wz}, wb[3] = {xb.wx, xb.wy, xb.wz};
   if (!walton(law, n, Body{va, wa, 1.0 / ka.m, ka.r, 1.0 / ka.I}, ka.m,
@@ -654,7 +656,7 @@ double Engine::rough_wall(int i, double t, double c, RoughChange *rc)
   Extra &x = ext_[size_t(i)];
   const Kind &k = kinds_[size_t(x.species)];
   ContactLaw law = wall_law_;
-  if (c != law.c) law = ContactLaw{c, 0.0, -1.0};
+  law.c = c;
   double v[3] = {a.vx, a.vy, a.vz}, w[3] = {x.wx, x.wy, x.wz};
   double v0[3] = {0.0, 0.0, 0.0}, w0[3] = {0.0, 0.0, 0.0};
   *rc = RoughChange{};
@@ -683,7 +685,7 @@ double Engine::rough_base(int i, double t, double c, double vb, double *impulse,
   Extra &x = ext_[size_t(i)];
   const Kind &k = kinds_[size_t(x.species)];
   ContactLaw law = base_law_;
-  if (c != law.c) law = ContactLaw{c, 0.0, -1.0};
+  law.c = c;
   double v[3] = {a.vx, a.vy, a.vz}, w[3] = {x.wx, x.wy, x.wz};
   double v0[3] = {0.0, 0.0, vb}, w0[3] = {0.0, 0.0, 0.0};
   const double vz0 = a.vz;
