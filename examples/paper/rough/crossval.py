@@ -104,6 +104,56 @@ def extrapolate(tcs: list[float], vals: list[tuple]) -> tuple:
     return a, math.sqrt(Sxx / D)
 
 
+def read_z(path: Path) -> dict:
+    rows = [r for r in path.read_text().splitlines() if r and not r.startswith("#")]
+    head = rows[0].split(",")
+    cols = {h: [] for h in head}
+    for r in rows[1:]:
+        for h, x in zip(head, r.split(",")):
+            cols[h].append(float(x))
+    return cols
+
+
+def profile_lines(a, scene: Path, base: list, out: Path, tc: float) -> list:
+    """D_pp_par(z) and D_pp_perp(z), hard against soft at t_c = tc over K seeds (means of the
+    seeds' profiles, errors from their block errors): chi^2 per bin and the largest |difference|
+    in sigma, over the bins where both have errors."""
+    jobs, seeds = [], range(1, a.profiles + 1)
+    att = ["--set", "bins.attribution=particles"]
+    for k in seeds:
+        h, s = out / f"prof_hard_s{k}", out / f"prof_soft_tc{tc:g}_s{k}"
+        if not (h / "summary.json").exists():
+            run(["run", str(scene), "--engine", "hard", "--out", str(h), "--set",
+                 f"run.seed={k}"] + base + att)
+        if not (s / "summary.json").exists():
+            jobs.append(["run", str(scene), "--engine", "soft", "--out", str(s), "--start-from",
+                         str(out / f"hard_s{k}"), "--set", f"run.seed={k}", "--set",
+                         "run.equilibrate=5", "--set", f"run.average={a.average}", "--set",
+                         f"soft.tc={tc:g}"] + base + att)
+    with ThreadPoolExecutor(a.jobs) as ex:
+        list(ex.map(run, jobs))
+    res = []
+    for q in ("D_pp_par", "D_pp_perp"):
+        prof = {}
+        for eng, pre in (("hard", "prof_hard_s"), ("soft", f"prof_soft_tc{tc:g}_s")):
+            zs = [read_z(out / f"{pre}{k}" / "profiles_z.csv") for k in seeds]
+            n = len(zs[0]["z"])
+            v = [sum(z[q][i] for z in zs) / len(zs) for i in range(n)]
+            e = [math.sqrt(sum(z[q + "_err"][i] ** 2 for z in zs)) / len(zs) for i in range(n)]
+            prof[eng] = (zs[0]["z"], v, e)
+        z, hv, he = prof["hard"]
+        _, sv, se = prof["soft"]
+        chi = [(x - y) / math.hypot(ex, ey) for x, y, ex, ey in zip(hv, sv, he, se)
+               if math.isfinite(ex) and math.isfinite(ey) and math.hypot(ex, ey) > 0]
+        worst = max(range(len(chi)), key=lambda i: abs(chi[i])) if chi else None
+        res.append(f"| {q}(z) | {len(chi)} | {sum(c * c for c in chi) / max(len(chi), 1):.2f} | "
+                   + (f"{chi[worst]:+.1f}" if chi else "-") + " |")
+    return [f"D(z), hard against soft at t_c = {tc:g} ({a.profiles} seeds, bins of dz = 0.25; "
+            "pair energy half at each centre in both):", "",
+            "| profile | bins compared | chi^2 per bin | largest difference (sigma) |",
+            "|---|---|---|---|"] + res
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("bed", choices=sorted(BEDS))
@@ -112,6 +162,9 @@ def main(argv=None) -> int:
     ap.add_argument("--average", type=float, default=40.0)
     ap.add_argument("--out", default="runs/rough")
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--profiles", type=int, default=0, metavar="K",
+                    help="also compare D_pp_par(z), D_pp_perp(z) of K seeds at the smallest t_c "
+                         "(soft maps on; both engines bin pair energy half at each centre)")
     a = ap.parse_args(argv)
     out = Path(a.out) / a.bed
     out.mkdir(parents=True, exist_ok=True)
@@ -149,6 +202,8 @@ def main(argv=None) -> int:
         sig = math.hypot(he, xe)
         lines.append(f"| {k} | {hv:.4f} ± {he:.4f} | " + " | ".join(f"{v:.4f} ± {e:.4f}" for v, e in vals)
                      + f" | {x:.4f} ± {xe:.4f} | {100 * (x - hv) / hv:+.2f} % ({(x - hv) / sig:+.1f} σ) |")
+    if a.profiles:
+        lines += [""] + profile_lines(a, scene, base, out, min(tcs))
     text = "\n".join(lines) + "\n"
     (out / "table.md").write_text(text)
     print(text)
