@@ -274,7 +274,7 @@ def input_script(scene: dict, p: dict, box: dict | None = None) -> str:
         a(f"# snapshots every {p['snapshot_every']} steps (t = {p['snapshot_every'] * p['dt']:.6g},"
           " [run] snapshot_interval) from step 0: the hard engine's columns (OVITO, read_dump)")
         a(f"dump            snap all custom {p['snapshot_every']} snapshots.dump id type x y z "
-          "vx vy vz radius")
+          "vx vy vz radius" + (" omegax omegay omegaz" if ext and ext["rough"] else ""))
         a('dump_modify     snap time yes sort id format float %.17g')
         a("")
     a("# transient")

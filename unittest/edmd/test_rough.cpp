@@ -7,12 +7,14 @@
 
 #include "initial.h"
 #include "rough.h"
+#include "snapshot.h"
 
 #include <Eigen/Dense>
 #include <cmath>
 #include <cstdio>
 #include <gtest/gtest.h>
 #include <random>
+#include <sstream>
 #include <string>
 #include <unistd.h>
 #include <vector>
@@ -458,4 +460,34 @@ TEST(Rough, SpeciesScalarAndVectorScreensAgree)
   b.run_events(30000);
   ASSERT_GT(la.size(), 5000u);
   EXPECT_EQ(same_prefix(la, lb), la.size());
+}
+
+// Snapshots and the final data file of a rough bed of two species: the species as the type, each
+// particle's radius, and its spin (OVITO and read_dump read them)
+TEST(Rough, SnapshotsCarryTypeRadiusAndSpin)
+{
+  const Scene s = species_scene();
+  Engine e(s);
+  e.run_events(20000);
+  const std::string f = dump_frame(e, 0, e.now());
+  EXPECT_NE(f.find("ITEM: ATOMS id type x y z vx vy vz radius omegax omegay omegaz\n"),
+            std::string::npos);
+  const std::vector<Extra> x = extras_by_id(e);
+  size_t large = 0;
+  while (x[large].species != 1) ++large;
+  std::istringstream is(f.substr(f.find("omegaz\n") + 7));
+  std::string line;
+  int nonzero_spins = 0;
+  for (size_t i = 0; std::getline(is, line); ++i) {
+    std::istringstream ls(line);
+    double v[12];
+    for (double &q : v) ls >> q;
+    ASSERT_EQ(v[0], double(i + 1));
+    EXPECT_EQ(v[1], double(x[i].species + 1)) << "atom " << i + 1;
+    EXPECT_EQ(v[8], x[i].r);
+    EXPECT_EQ(v[11], x[i].wz);
+    nonzero_spins += v[9] != 0.0;
+  }
+  EXPECT_GT(nonzero_spins, 30);
+  EXPECT_EQ(x[large].r, 0.75);
 }
