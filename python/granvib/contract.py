@@ -49,14 +49,11 @@ LEDGER_NAMES = {
     "DK_PERP": "delta_K_perp", "DELASTIC": "delta_U_elastic", "RES_PAR": "par_residual",
     "RES_PERP": "perp_residual", "BETA": "beta", "BETA_WALL": "beta_wall",
     "DK_ROT": "delta_K_rot", "EPP_ROT": "E_pp_rot", "RES_ROT": "rot_residual",
+    # the base's and the wall's work split by channel (a rough base or wall: the base's par
+    # part is EBASE - EBASE_PERP - EBASE_ROT, the wall's perp part EWALL - EWALL_PAR - EWALL_ROT)
     "EBASE_PERP": "E_b_perp", "EBASE_ROT": "E_b_rot", "EWALL_PAR": "E_pw_par",
     "EWALL_ROT": "E_pw_rot",
 }
-# the base's and the wall's work split by channel (a rough base or wall: the base's par part is
-# EBASE - EBASE_PERP - EBASE_ROT, the wall's perp part EWALL - EWALL_PAR - EWALL_ROT), named in
-# LEDGER_NAMES when this checkout's ledger has them (_split_names)
-LEDGER_SPLIT_NAMES = {"EBASE_PERP": "E_b_perp", "EBASE_ROT": "E_b_rot",
-                      "EWALL_PAR": "E_pw_par", "EWALL_ROT": "E_pw_rot"}
 
 
 def ledger_header() -> Path:
@@ -80,30 +77,15 @@ def ledger_enum(header: str | Path | None = None) -> list[str]:
     raise ContractError(f"{path}: no `enum {{ ..., NVALUES }}` (the ledger's global vector)")
 
 
-def _split_names() -> None:
-    """Name the split of the base's and wall's work in LEDGER_NAMES when this checkout's ledger
-    defines it."""
-    try:
-        names = ledger_enum()
-    except ContractError:
-        return
-    for k, v in LEDGER_SPLIT_NAMES.items():
-        if k in names:
-            LEDGER_NAMES[k] = v
-
-
 def ledger_columns(header: str | Path | None = None) -> list[str]:
     """The ledger's global vector (1-based in LAMMPS: f_ledger[k] is element k - 1), named."""
     names = ledger_enum(header)
-    known = dict(LEDGER_NAMES, **LEDGER_SPLIT_NAMES)
+    known = LEDGER_NAMES
     missing = [n for n in names if n not in known]
     if missing:
         raise ContractError(f"{header or ledger_header()}: ledger value(s) {', '.join(missing)} "
                             "have no summary name in granvib.contract.LEDGER_NAMES")
     return [known[n] for n in names]
-
-
-_split_names()
 
 
 # ------------------------------------------------------------------------------------------
