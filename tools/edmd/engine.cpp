@@ -270,7 +270,7 @@ void Engine::book_ride(Particle &a, double t)
   if (in_window() && t > a.ride_t) {
     double work, impulse;
     base_.ride_work(a.vz, a.ride_t, t, g_, &work, &impulse);
-    tally_.ride(t, work, impulse);
+    tally_.ride(t, work, impulse, ext_[size_t(&a - p_.data())].species);
   }
   a.ride_t = t;
 }

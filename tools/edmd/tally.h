@@ -206,13 +206,14 @@ public:
     if (species_) sblk(t, s).pb += de;
   }
   // a riding particle's base work and impulse (no collision)
-  void ride(double t, double work, double impulse)
+  void ride(double t, double work, double impulse, int species = 0)
   {
     led.pb.add(work);
     led.base_impulse.add(impulse);
     Block &b = blk_[size_t(block_of(t))];
     b.pb += work;
     b.impulse += impulse;
+    if (species_) sblk(t, species).pb += work;
   }
   // one sample of the n particles' states at t (slides: some may be sliding, riding or in a
   // tail, whose windows `tails` holds)

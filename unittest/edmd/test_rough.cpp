@@ -491,3 +491,43 @@ TEST(Rough, SnapshotsCarryTypeRadiusAndSpin)
   EXPECT_GT(nonzero_spins, 30);
   EXPECT_EQ(x[large].r, 0.75);
 }
+
+// Two species of one size: the smooth unit spheres' continuations (riding here) stay on, and every
+// energy change, the riders' base work too, is a species' own: three spheres dropped on a slow
+// base (nu = 0.1, c_b = 0.3) ride it
+TEST(Rough, SpeciesOfOneSizeKeepTheContinuationsAndShareEveryChange)
+{
+  Scene s = quiet_scene(5.0);
+  s.equilibrate = 0.0;
+  s.average = 40.0;
+  s.blocks = 1;
+  s.tc = 0.0;
+  s.frequency = 0.1;
+  s.base_restitution = 0.3;
+  s.zmax = 10;
+  s.particles = 3;
+  SpeciesKeys a, b;
+  a.name = "red", a.count = 1, a.diameter = 1.0, a.mass = 1.0;
+  b.name = "blue", b.count = 2, b.diameter = 1.0, b.mass = 1.0;
+  s.species = {a, b};
+  validate(s);
+  validate_run(s);    // (no TC model needed: unit spheres)
+  std::vector<Particle> init = {make_particle(0.5, -0.3, 2.0, 0.2, 0.1, 0.0),
+                                make_particle(-2.0, 1.0, 3.0, -0.1, 0.3, 0.5),
+                                make_particle(1.5, 2.0, 1.5, 0.0, -0.2, -1.0)};
+  std::vector<Extra> ext(3);
+  ext[1].species = ext[2].species = 1;
+  Engine e(s, init, ext);
+  ASSERT_FALSE(e.polydisperse());
+  ASSERT_TRUE(e.run_until(kInf));
+  const Results R = e.results();
+  EXPECT_GT(R.n_ride, 5u);
+  ASSERT_EQ(R.species.size(), 2u);
+  double pb = 0, pp = 0, pw = 0;
+  for (const auto &q : R.species) pb += q.P_b, pp += q.D_pp, pw += q.D_pw;
+  EXPECT_NEAR(pb, R.P_b, 1e-9 * std::fabs(R.P_b));
+  EXPECT_NEAR(pp, R.D_pp, 1e-9 * std::fabs(R.D_pp) + 1e-15);
+  EXPECT_NEAR(pw, R.D_pw, 1e-9 * std::fabs(R.D_pw) + 1e-15);
+  EXPECT_LT(std::fabs(R.par_residual), 1e-12);
+  EXPECT_LT(std::fabs(R.perp_residual), 1e-12);
+}
