@@ -43,6 +43,7 @@ import numpy as np
 from . import contract
 from . import die_with_parent, stop_process
 from .crosscheck_script import Refusal
+from .soft_output import read_chunks, read_series  # noqa: F401 (read_series: crosscheck)
 from .soft_run import lmp_binary
 
 SAMPLE_INTERVAL = 0.1       # time between samples (the scene default [run] sample_interval)
@@ -234,29 +235,11 @@ def read_dump(path: Path) -> dict:
     return {c: v[order] for c, v in d.items()}
 
 
-def read_series(path: Path) -> np.ndarray:
-    rows = [[float(x) for x in l.split()] for l in path.read_text().splitlines()
-            if l.strip() and not l.startswith("#")]
-    return np.array(rows)
-
-
 def read_profile(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    """fix ave/chunk output -> (steps, array (samples, chunks, columns))."""
-    steps, blocks, cur = [], [], None
-    for line in path.read_text().splitlines():
-        if line.startswith("#") or not line.strip():
-            continue
-        tok = line.split()
-        if len(tok) == 3:
-            if cur is not None:
-                blocks.append(cur)
-            steps.append(int(tok[0]))
-            cur = []
-            continue
-        cur.append([float(x) for x in tok])
-    if cur is not None:
-        blocks.append(cur)
-    return np.array(steps), np.array(blocks, dtype=float)
+    """fix ave/chunk output -> (steps, array (samples, chunks, columns)): the soft engine's
+    reader (soft_output.read_chunks)."""
+    steps, blocks, _ = read_chunks(path)
+    return np.array(steps), blocks
 
 
 def parse_number(s: str) -> float:
