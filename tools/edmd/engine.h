@@ -12,7 +12,8 @@
 //
 // The parts, one job each: records.h (particle and event records), cell_grid.h (cell lists),
 // predict.h (predictors, the neighbour scan), calendar.h (the event calendar), collide.h
-// (collisions, TC model, collapse detector), tally.h (ledger, blocks, bins, samples), output.h
+// (collisions, TC model, collapse detector), rough.h (Walton's rule for rough spheres of any
+// sizes and masses), tally.h (ledger, blocks, bins, samples), output.h
 // (summary.json and the profile CSVs), checkpoint.h (save, load, check). The Engine owns the
 // parts and runs the event loop.
 #ifndef GRANVIB_EDMD_ENGINE_H
